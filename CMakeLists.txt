@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.18)
+project(pbrtfilm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(PBRTFILM_WERROR "Treat warnings as errors" OFF)
+option(PBRTFILM_SANITIZE "Build with -fsanitize=<value> (e.g. address,undefined or thread)" "")
+option(PBRTFILM_NATIVE_KERNELS "Compile the AVX2 splat kernel (chosen at run time by CPU dispatch)" ON)
+option(PBRTFILM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+set(PBRTFILM_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder holding the pbrt-v3 reference cases (pbrt-v3/manifest.json)")
+
+# Warnings: -Wall -Wextra for the usual suspects, -Wshadow because the film code
+# has many similarly named bounds, -Wconversion is off (float<->int casts are
+# deliberate and follow pbrt-v3 exactly).
+set(PBRTFILM_WARNINGS -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic)
+if(PBRTFILM_WERROR)
+  list(APPEND PBRTFILM_WARNINGS -Werror)
+endif()
+# Bit-reproducible arithmetic: no contraction into FMA, so the portable and the
+# AVX2 kernels (and every machine) give the same bits.
+add_compile_options(-ffp-contract=off)
+if(PBRTFILM_SANITIZE)
+  add_compile_options(-fsanitize=${PBRTFILM_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${PBRTFILM_SANITIZE})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(OpenEXR REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/pbrtfilm/version.h @ONLY)
+
+add_library(pbrtfilm_core STATIC
+  src/color.cpp
+  src/errors.cpp
+  src/filters.cpp
+  src/filter_table.cpp
+  src/sample_reader.cpp
+  src/sample_reader_json.cpp
+  src/film.cpp
+  src/splat_kernel.cpp
+  src/tile_scheduler.cpp
+  src/image_writer.cpp
+  src/reconstruct.cpp
+)
+target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
+target_link_libraries(pbrtfilm_core PUBLIC PkgConfig::OIIO OpenEXR::OpenEXR
+  nlohmann_json::nlohmann_json Threads::Threads)
+if(PBRTFILM_NATIVE_KERNELS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_compile_definitions(pbrtfilm_core PRIVATE PBRTFILM_HAVE_AVX2_KERNEL=1)
+endif()
+
+add_executable(pbrtfilm apps/pbrtfilm.cpp)
+target_compile_options(pbrtfilm PRIVATE ${PBRTFILM_WARNINGS})
+target_link_libraries(pbrtfilm PRIVATE pbrtfilm_core CLI11::CLI11)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,153 @@
+// pbrtfilm: turns a dump of renderer samples into the image pbrt-v3's film
+// would have written. Each subcommand fills a params struct and calls the
+// library; every error path returns a documented exit code:
+//   0 success, 1 bad input or I/O error, 2 usage error.
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+
+#include "errors.h"
+#include "reconstruct.h"
+#include "splat_kernel.h"
+#include "pbrtfilm/version.h"
+
+using namespace pbrtfilm;
+
+namespace {
+
+const char* kExitCodes =
+    "\nExit codes: 0 success, 1 bad input or I/O error (the message names the file and the byte\n"
+    "offset or JSON path), 2 usage error (bad or contradictory options).\n";
+
+struct ReconstructArgs {
+  ReconstructOptions o;
+  std::string filter = "box";
+  float radius = 0, xradius = 0, yradius = 0;
+  float alpha = NAN, B = NAN, C = NAN, tau = NAN;
+  std::string table = "16";
+  std::vector<float> crop;
+  std::string invalid = "drop";
+  std::string kernel = "auto";
+  double memoryMiB = 64;
+};
+
+void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
+  CLI::App* r = app.add_subcommand("reconstruct", "Reconstruct an image from one or more sample dumps");
+  r->footer(kExitCodes);
+  r->add_option("inputs", a.o.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
+      ->required();
+  r->add_option("-o,--output", a.o.output, "Output image: .exr, .png, .pfm, .tif/.tiff, .hdr")->required();
+  r->add_option("--filter", a.filter, "box | triangle | gaussian | mitchell | sinc (default box, as pbrt-v3)");
+  auto* rad = r->add_option("--radius", a.radius, "Filter radius in pixels, both axes (pbrt xwidth/ywidth)");
+  auto* xr = r->add_option("--xradius", a.xradius, "Filter radius along x");
+  auto* yr = r->add_option("--yradius", a.yradius, "Filter radius along y");
+  xr->excludes(rad);
+  yr->excludes(rad);
+  r->add_option("--alpha", a.alpha, "Gaussian falloff (default 2)");
+  r->add_option("--B", a.B, "Mitchell B (default 1/3)");
+  r->add_option("--C", a.C, "Mitchell C (default 1/3)");
+  r->add_option("--tau", a.tau, "Lanczos sinc window tau (default 3)");
+  r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
+  r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
+  r->add_option("--max-sample-luminance", a.o.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
+  r->add_option("--splat-scale", a.o.splatScale, "Scale applied to splats (default 1)");
+  r->add_option("--scale", a.o.scale, "Scale applied to the whole image (default 1)");
+  r->add_option("--threads", a.o.threads, "Worker threads (default: all cores); the pixels are identical for any N")
+      ->check(CLI::Range(1, 4096));
+  r->add_option("--memory", a.memoryMiB, "MiB for sample chunks in flight (default 64); the film comes on top")
+      ->check(CLI::Range(1.0, 1048576.0));
+  r->add_option("--chunk-records", a.o.chunkRecords, "Records per chunk (overrides --memory; for testing)")
+      ->check(CLI::Range(1, 1 << 30));
+  r->add_option("--invalid", a.invalid,
+                "NaN/Inf/negative/outside samples: drop (default), zero (pbrt-v3: L = 0, weight kept) or error")
+      ->check(CLI::IsMember({"drop", "zero", "error"}));
+  r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
+  r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
+  r->add_flag("-q,--quiet", a.o.quiet, "No report on stderr");
+  r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
+      ->check(CLI::IsMember({"auto", "portable", "avx2"}));
+}
+
+void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
+  FilterParams f = DefaultFilterParams(ParseFilterKind(a.filter));
+  if (sub.count("--radius")) f.radius = {a.radius, a.radius};
+  if (sub.count("--xradius")) f.radius.x = a.xradius;
+  if (sub.count("--yradius")) f.radius.y = a.yradius;
+  auto only = [&](const char* opt, FilterKind k) {
+    if (sub.count(opt) && f.kind != k)
+      throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
+  };
+  only("--alpha", FilterKind::Gaussian);
+  only("--B", FilterKind::Mitchell);
+  only("--C", FilterKind::Mitchell);
+  only("--tau", FilterKind::Sinc);
+  if (sub.count("--alpha")) f.alpha = a.alpha;
+  if (sub.count("--B")) f.B = a.B;
+  if (sub.count("--C")) f.C = a.C;
+  if (sub.count("--tau")) f.tau = a.tau;
+  ValidateFilterParams(f);
+  a.o.filter = f;
+  if (a.table == "exact") {
+    a.o.tableSize = 0;
+  } else {
+    char* end = nullptr;
+    long n = std::strtol(a.table.c_str(), &end, 10);
+    if (a.table.empty() || *end || n < 1 || n > 65536)
+      throw UsageError("--filter-table: expected 1..65536 or 'exact', found \"" + a.table + "\"");
+    a.o.tableSize = int(n);
+  }
+  if (!a.crop.empty()) a.o.crop = std::array<float, 4>{a.crop[0], a.crop[1], a.crop[2], a.crop[3]};
+  a.o.invalid = a.invalid == "zero" ? InvalidPolicy::Zero : a.invalid == "error" ? InvalidPolicy::Error : InvalidPolicy::Drop;
+  a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
+  if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
+  if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
+  if (!(a.o.splatScale == a.o.splatScale) || !std::isfinite(a.o.scale) || !std::isfinite(a.o.splatScale))
+    throw UsageError("--scale and --splat-scale must be finite");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pbrtfilm " PBRTFILM_VERSION ": reconstructs images from renderer sample dumps, exactly as pbrt-v3's film"};
+  app.footer(kExitCodes);
+  app.set_version_flag("--version", std::string("pbrtfilm ") + PBRTFILM_VERSION);
+  app.require_subcommand(1);
+  ReconstructArgs rec;
+  AddReconstruct(app, rec);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+  try {
+    if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
+      FinishReconstructArgs(rec, *sub);
+      ReconstructResult r = RunReconstruct(rec.o);
+      if (!rec.o.quiet)
+        for (auto& line : ReportLines(r, rec.o)) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
+    }
+    return kExitOk;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
+    return kExitUsage;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
+    return kExitInput;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "pbrtfilm: error: out of memory\n");
+    return kExitInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
+    return kExitInput;
+  }
+}

@@ -1,0 +1,30 @@
+// Errors carry where they happened, so a user can find the bad byte:
+//   "dump.bin:1048: block 3: unknown kind 7, expected 1 or 2"
+//   "scene.json: samples[12].L: expected an array of 3 numbers, found string"
+// Exit codes (apps/pbrtfilm.cpp): 0 success, 1 bad input or I/O, 2 usage.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace pbrtfilm {
+
+enum ExitCode : int { kExitOk = 0, kExitInput = 1, kExitUsage = 2 };
+
+// Bad input data or a failed read/write.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+  // file:offset: message
+  static InputError AtOffset(const std::string& file, uint64_t offset, const std::string& msg);
+  // file: path: message   (JSON path such as samples[12].L)
+  static InputError AtPath(const std::string& file, const std::string& path, const std::string& msg);
+};
+
+// Bad options or contradictory arguments.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace pbrtfilm

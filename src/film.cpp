@@ -1,0 +1,162 @@
+#include "film.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "color.h"
+#include "errors.h"
+
+namespace pbrtfilm {
+
+Bounds2i CroppedPixelBounds(Point2i res, const std::array<float, 4>& c) {
+  // pbrt-v3 film.cpp 55-59: int * float in float, then ceil.
+  Bounds2i b;
+  b.pMin = {int(std::ceil(float(res.x) * c[0])), int(std::ceil(float(res.y) * c[2]))};
+  b.pMax = {int(std::ceil(float(res.x) * c[1])), int(std::ceil(float(res.y) * c[3]))};
+  return b;
+}
+
+Bounds2i SampleBounds(const Bounds2i& cpb, Point2f r) {
+  // pbrt-v3 film.cpp 80-86: Floor(pMin + 0.5 - r), Ceil(pMax - 0.5 + r), in float.
+  Bounds2i b;
+  b.pMin = {int(std::floor((float(cpb.pMin.x) + 0.5f) - r.x)), int(std::floor((float(cpb.pMin.y) + 0.5f) - r.y))};
+  b.pMax = {int(std::ceil((float(cpb.pMax.x) - 0.5f) + r.x)), int(std::ceil((float(cpb.pMax.y) - 0.5f) + r.y))};
+  return b;
+}
+
+const char* InvalidPolicyName(InvalidPolicy p) {
+  return p == InvalidPolicy::Drop ? "drop" : p == InvalidPolicy::Zero ? "zero" : "error";
+}
+
+const char* InvalidClassName(int c) {
+  static const char* n[] = {"nan", "inf", "negative", "outside"};
+  return c >= 0 && c < kInvalidClasses ? n[c] : "?";
+}
+
+void InvalidStats::Merge(const InvalidStats& o) {
+  for (int c = 0; c < kInvalidClasses; ++c) {
+    count[c] += o.count[c];
+    for (uint64_t i : o.first[c])
+      if (first[c].size() < kFirst) first[c].push_back(i);
+  }
+}
+
+int ClassifySample(const Record& r, const Bounds2i& sb) {
+  const float v[6] = {r.px, r.py, r.L[0], r.L[1], r.L[2], r.weight};
+  bool nan = false, inf = false, neg = false;
+  for (float x : v) {
+    nan |= std::isnan(x);
+    inf |= std::isinf(x);
+  }
+  if (nan) return kInvalidNaN;
+  if (inf) return kInvalidInf;
+  // Closed bounds: a sample exactly on the far edge still reaches the last pixel.
+  if (!(r.px >= float(sb.pMin.x) && r.px <= float(sb.pMax.x) && r.py >= float(sb.pMin.y) &&
+        r.py <= float(sb.pMax.y)))
+    return kInvalidOutside;
+  for (int c = 0; c < 3; ++c) neg |= r.L[c] < 0.f;
+  neg |= r.weight < 0.f;
+  return neg ? kInvalidNegative : -1;
+}
+
+int ClassifySplat(const Record& r, float v[3], ColorSpace color) {
+  for (int c = 0; c < 3; ++c) v[c] = r.L[c] * r.weight;
+  if (std::isnan(r.px) || std::isnan(r.py) || std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2]))
+    return kInvalidNaN;
+  if (std::isinf(r.px) || std::isinf(r.py)) return kInvalidInf;
+  const float y = Luminance(v, color);
+  if (std::isnan(y)) return kInvalidNaN;
+  if (std::isinf(y) || std::isinf(v[0]) || std::isinf(v[1]) || std::isinf(v[2])) return kInvalidInf;
+  if (y < 0.f) return kInvalidNegative;  // pbrt-v3 film.cpp 149-152
+  return -1;
+}
+
+uint64_t Film::RequiredBytes(const Bounds2i& cpb) {
+  uint64_t tx = (uint64_t(cpb.Width()) + kTileSize - 1) / kTileSize;
+  uint64_t ty = (uint64_t(cpb.Height()) + kTileSize - 1) / kTileSize;
+  return tx * ty * kTileSize * kTileSize * 4 * sizeof(double);
+}
+
+Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.filter, s.tableSize)) {
+  croppedPixelBounds_ = CroppedPixelBounds(s.header.fullResolution, s.crop);
+  if (croppedPixelBounds_.Empty()) throw UsageError("the crop window covers no pixel");
+  sampleBounds_ = SampleBounds(croppedPixelBounds_, s.filter.radius);
+  tilesX_ = (croppedPixelBounds_.Width() + kTileSize - 1) / kTileSize;
+  tilesY_ = (croppedPixelBounds_.Height() + kTileSize - 1) / kTileSize;
+  acc_.assign(RequiredBytes(croppedPixelBounds_) / sizeof(double), 0.0);
+}
+
+Bounds2i Film::TileBounds(int tile) const {
+  const int tx = tile % tilesX_, ty = tile / tilesX_;
+  Bounds2i b;
+  b.pMin = {croppedPixelBounds_.pMin.x + tx * kTileSize, croppedPixelBounds_.pMin.y + ty * kTileSize};
+  b.pMax = {std::min(b.pMin.x + kTileSize, croppedPixelBounds_.pMax.x),
+            std::min(b.pMin.y + kTileSize, croppedPixelBounds_.pMax.y)};
+  return b;
+}
+
+const double* Film::PixelSums(Point2i p) const {
+  const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
+  const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
+  return TilePixels(tile) + ((ly % kTileSize) * kTileSize + lx % kTileSize) * 4;
+}
+
+void Film::AddSplat(Point2i p, const float v[3]) {
+  if (splat_.empty()) splat_.assign(size_t(croppedPixelBounds_.Area()) * 3, 0.0);
+  const size_t i = size_t(p.y - croppedPixelBounds_.pMin.y) * size_t(croppedPixelBounds_.Width()) +
+                   size_t(p.x - croppedPixelBounds_.pMin.x);
+  for (int c = 0; c < 3; ++c) splat_[i * 3 + c] += double(v[c]);
+}
+
+const double* Film::SplatSums(Point2i p) const {
+  if (splat_.empty()) return nullptr;
+  const size_t i = size_t(p.y - croppedPixelBounds_.pMin.y) * size_t(croppedPixelBounds_.Width()) +
+                   size_t(p.x - croppedPixelBounds_.pMin.x);
+  return splat_.data() + i * 3;
+}
+
+// Input colour space -> output RGB, through XYZ as pbrt-v3 does (its two
+// matrices are not exact inverses; keeping the round trip keeps parity).
+static void ToOutputRGB(const double in[3], ColorSpace color, double out[3]) {
+  if (color == ColorSpace::RGB) {
+    double xyz[3];
+    RGBToXYZ(in, xyz);
+    XYZToRGB(xyz, out);
+  } else {
+    XYZToRGB(in, out);
+  }
+}
+
+Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats) {
+  const Bounds2i& b = film.GetCroppedPixelBounds();
+  const ColorSpace color = film.Settings().header.color;
+  Image img;
+  img.fullResolution = film.FullResolution();
+  img.dataWindow = b;
+  img.rgb.resize(size_t(b.Area()) * 3);
+  DevelopStats st;
+  size_t o = 0;
+  for (int y = b.pMin.y; y < b.pMax.y; ++y)
+    for (int x = b.pMin.x; x < b.pMax.x; ++x, o += 3) {
+      const double* s = film.PixelSums({x, y});
+      double rgb[3];
+      ToOutputRGB(s, color, rgb);
+      const double wsum = s[3];
+      if (wsum != 0) {
+        for (double& c : rgb) c = std::max(0.0, c / wsum);
+        if (wsum < 0) ++st.negativeWeightPixels;
+      } else {
+        ++st.zeroWeightPixels;
+      }
+      if (const double* sp = film.SplatSums({x, y})) {
+        double srgb[3];
+        ToOutputRGB(sp, color, srgb);
+        for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
+      }
+      for (int c = 0; c < 3; ++c) img.rgb[o + size_t(c)] = float(rgb[c] * double(opts.scale));
+    }
+  if (stats) *stats = st;
+  return img;
+}
+
+}  // namespace pbrtfilm

@@ -1,0 +1,127 @@
+// The film: pbrt-v3's Film and FilmTile, rebuilt for determinism and precision.
+//
+// Conventions: bounds half-open; pixel centres at +0.5; y down; all sums in
+// double. Accumulators live in 16x16 tiles over croppedPixelBounds (tile-major,
+// 4 doubles per pixel: r, g, b, weight sum, in the dump's colour space), so a
+// worker that owns a tile touches one contiguous 8 KiB block and no other
+// worker writes it: no locks and no merge step, and each pixel sums its
+// samples in dump order, whatever the thread count or chunk size.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "filter_table.h"
+#include "samples.h"
+
+namespace pbrtfilm {
+
+constexpr int kTileSize = 16;
+
+// Film::Film (film.cpp 55-59) and Film::GetSampleBounds (film.cpp 80-86).
+Bounds2i CroppedPixelBounds(Point2i fullResolution, const std::array<float, 4>& crop);
+Bounds2i SampleBounds(const Bounds2i& croppedPixelBounds, Point2f radius);
+
+enum class InvalidPolicy { Drop, Zero, Error };
+const char* InvalidPolicyName(InvalidPolicy p);
+
+// Classes of bad records, counted separately.
+enum InvalidClass : int {
+  kInvalidNaN = 0,      // NaN in pFilm, L or weight
+  kInvalidInf = 1,      // +-Inf in pFilm, L or weight
+  kInvalidNegative = 2, // a negative L channel or weight (splats: negative luminance)
+  kInvalidOutside = 3,  // pFilm outside the (closed) sample bounds, e.g. 1e30
+  kInvalidClasses = 4
+};
+const char* InvalidClassName(int c);
+
+struct InvalidStats {
+  static constexpr size_t kFirst = 5;  // record indices kept per class
+  uint64_t count[kInvalidClasses] = {0, 0, 0, 0};
+  std::vector<uint64_t> first[kInvalidClasses];
+  void Add(int cls, uint64_t index) {
+    ++count[cls];
+    if (first[cls].size() < kFirst) first[cls].push_back(index);
+  }
+  void Merge(const InvalidStats& o);
+  uint64_t Total() const { return count[0] + count[1] + count[2] + count[3]; }
+};
+
+struct FilmSettings {
+  Header header;                        // resolution, colour (crop already applied)
+  std::array<float, 4> crop = {0, 1, 0, 1};
+  FilterParams filter;
+  int tableSize = 16;                   // 0 = exact
+  float maxSampleLuminance = std::numeric_limits<float>::infinity();
+  InvalidPolicy invalid = InvalidPolicy::Drop;
+};
+
+// Classifies one camera sample; returns -1 if it is valid.
+int ClassifySample(const Record& r, const Bounds2i& sampleBounds);
+// Classifies one splat (after v = L * weight) as pbrt-v3 Film::AddSplat does.
+int ClassifySplat(const Record& r, float v[3], ColorSpace color);
+
+class Film {
+ public:
+  explicit Film(const FilmSettings& s);
+
+  const FilmSettings& Settings() const { return settings_; }
+  const FilterTable& Table() const { return table_; }
+  Point2i FullResolution() const { return settings_.header.fullResolution; }
+  const Bounds2i& GetCroppedPixelBounds() const { return croppedPixelBounds_; }
+  const Bounds2i& GetSampleBounds() const { return sampleBounds_; }
+
+  int TilesX() const { return tilesX_; }
+  int TilesY() const { return tilesY_; }
+  int TileCount() const { return tilesX_ * tilesY_; }
+  Bounds2i TileBounds(int tile) const;
+  double* TilePixels(int tile) { return acc_.data() + size_t(tile) * kTileSize * kTileSize * 4; }
+  const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * kTileSize * kTileSize * 4; }
+
+  // Accumulator access for pixel p of croppedPixelBounds: r, g, b, weight sum.
+  const double* PixelSums(Point2i p) const;
+
+  // pbrt-v3 Film::AddSplat, serial, in dump order. v is L * weight.
+  void AddSplat(Point2i pixel, const float v[3]);
+  bool HasSplats() const { return !splat_.empty(); }
+  const double* SplatSums(Point2i p) const;
+
+  // Bytes the accumulators need for these settings (checked before allocating).
+  static uint64_t RequiredBytes(const Bounds2i& cropped);
+
+ private:
+  FilmSettings settings_;
+  FilterTable table_;
+  Bounds2i croppedPixelBounds_, sampleBounds_;
+  int tilesX_ = 0, tilesY_ = 0;
+  std::vector<double> acc_;    // tile-major, 4 doubles per pixel
+  std::vector<double> splat_;  // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
+};
+
+struct DevelopOptions {
+  float splatScale = 1.f;
+  float scale = 1.f;
+};
+
+// The developed image: croppedPixelBounds, row-major, RGB float.
+struct Image {
+  Point2i fullResolution;
+  Bounds2i dataWindow;
+  std::vector<float> rgb;
+  int Width() const { return dataWindow.Width(); }
+  int Height() const { return dataWindow.Height(); }
+};
+
+struct DevelopStats {
+  uint64_t zeroWeightPixels = 0;      // no sample reached them
+  uint64_t negativeWeightPixels = 0;  // negative weight sum (negative lobes)
+};
+
+// pbrt-v3 Film::WriteImage (film.cpp 169-211) per pixel:
+//   out = scale * (max(0, M_xyz2rgb * M_rgb2xyz * sum / wsum) + splatScale * splats)
+// with the division and clamp only when wsum != 0.
+Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats = nullptr);
+
+}  // namespace pbrtfilm

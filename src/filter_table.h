@@ -1,0 +1,40 @@
+// The filter as the splat loop sees it: per-axis weight lookups.
+//
+// pbrt-v3 tabulates one quadrant of the filter in a 16x16 table at bin centres
+// (film.cpp 69-77) and indexes it with
+//   ifx = min((int)floor(|(x - pFilmDiscrete.x) * invFilterRadius.x * 16|), 15)
+// (film.h 137-148). Because every pbrt-v3 filter is a float product
+// f(x) * f(y), the 2D table entry table[iy][ix] equals tx[ix] * ty[iy]
+// (one float multiply) exactly; we keep the two 1D rows and multiply.
+// size N > 0 generalises the table to N bins; size 0 ("exact") evaluates the
+// filter at the true distance of every pixel centre.
+#pragma once
+#include <cmath>
+#include <vector>
+
+#include "filters.h"
+
+namespace pbrtfilm {
+
+struct FilterTable {
+  FilterParams filter;
+  int size = 16;  // bins per axis over [0, radius]; 0 = exact evaluation
+  Point2f invRadius;
+  std::vector<float> tx, ty;  // bin-centre values per axis (empty if exact)
+
+  static FilterTable Make(const FilterParams& f, int size);
+
+  // The 1D factor for integer pixel coordinate p at discrete sample position d
+  // (pFilm - 0.5) along `axis`.
+  float Weight(int axis, int p, float d) const {
+    const float delta = float(p) - d;
+    if (size == 0) return Evaluate1D(filter, axis, delta);
+    const float inv = axis == 0 ? invRadius.x : invRadius.y;
+    const float f = std::abs(delta * inv * float(size));
+    int i = int(std::floor(f));
+    if (i > size - 1) i = size - 1;
+    return (axis == 0 ? tx : ty)[size_t(i)];
+  }
+};
+
+}  // namespace pbrtfilm

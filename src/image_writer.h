@@ -1,0 +1,43 @@
+// Image output through OpenImageIO (format by extension), plus the project's
+// own PFM writer in pbrt-v3's layout. Every file is written to a temporary
+// name beside the target and renamed, so a failure leaves no partial image.
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "film.h"
+
+namespace pbrtfilm {
+
+enum class ImageFormat { EXR, PNG, PFM, TIFF, HDR };
+// Format from the file extension (case-insensitive); throws UsageError.
+ImageFormat FormatFromPath(const std::string& path);
+const char* FormatName(ImageFormat f);
+
+struct WriteOptions {
+  bool half = false;  // EXR only: half-float channels (overflow clamped to +-65504 and counted)
+};
+
+// Key/value metadata, stored as EXR/TIFF/PNG attributes ("pbrtfilm:<key>").
+struct Metadata {
+  std::vector<std::pair<std::string, std::string>> strings;
+  std::vector<std::pair<std::string, float>> floats;
+  std::vector<std::pair<std::string, int>> ints;
+};
+
+struct WriteStats {
+  uint64_t halfOverflow = 0;  // values clamped to the half range
+  uint64_t nanWritten = 0;    // NaN written as 0 (8-bit formats)
+};
+
+// Writes `img` to `path` atomically. Extra channels (name, values) are written
+// after R, G, B where the format allows (EXR, TIFF).
+WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
+                      const std::vector<std::pair<std::string, std::vector<float>>>& extra = {});
+
+// Throws UsageError/InputError now if `path` cannot be written later
+// (unknown extension, missing or unwritable folder, a directory).
+void CheckOutputPath(const std::string& path);
+
+}  // namespace pbrtfilm

@@ -1,0 +1,292 @@
+#include "reconstruct.h"
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "errors.h"
+#include "splat_kernel.h"
+#include "pbrtfilm/version.h"
+
+namespace pbrtfilm {
+
+using Clock = std::chrono::steady_clock;
+static double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+uint64_t PeakRssBytes() {
+  struct rusage ru {};
+  getrusage(RUSAGE_SELF, &ru);
+  return uint64_t(ru.ru_maxrss) * 1024;
+}
+
+static uint64_t PhysicalMemory() {
+  long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? uint64_t(pages) * uint64_t(size) : 0;
+}
+
+namespace {
+
+// The reader runs on its own thread, one chunk ahead of the splatting: two
+// chunks exist, one being filled and one being splatted.
+class ChunkPipe {
+ public:
+  ChunkPipe(SampleSource& src, int chunks) : src_(src) {
+    for (int i = 0; i < chunks; ++i) free_.emplace_back();
+    thread_ = std::thread([this] { Run(); });
+  }
+  ~ChunkPipe() {
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      cancel_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  // Next filled chunk, or false at the end (rethrows a reader error).
+  bool Pop(SampleChunk& out) {
+    std::unique_lock<std::mutex> lk(m_);
+    cv_.wait(lk, [&] { return !ready_.empty() || done_; });
+    if (!ready_.empty()) {
+      out = std::move(ready_.front());
+      ready_.pop_front();
+      return true;
+    }
+    if (error_) std::rethrow_exception(error_);
+    return false;
+  }
+  void Recycle(SampleChunk&& c) {
+    std::lock_guard<std::mutex> lk(m_);
+    free_.push_back(std::move(c));
+    cv_.notify_all();
+  }
+  double ReadSeconds() const { return readSeconds_; }
+
+ private:
+  void Run() {
+    try {
+      for (;;) {
+        SampleChunk c;
+        {
+          std::unique_lock<std::mutex> lk(m_);
+          cv_.wait(lk, [&] { return !free_.empty() || cancel_; });
+          if (cancel_) break;
+          c = std::move(free_.front());
+          free_.pop_front();
+        }
+        auto t0 = Clock::now();
+        bool more = src_.Next(c);
+        readSeconds_ += Seconds(t0, Clock::now());
+        if (!more) break;
+        std::lock_guard<std::mutex> lk(m_);
+        ready_.push_back(std::move(c));
+        cv_.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lk(m_);
+      error_ = std::current_exception();
+    }
+    std::lock_guard<std::mutex> lk(m_);
+    done_ = true;
+    cv_.notify_all();
+  }
+
+  SampleSource& src_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<SampleChunk> free_, ready_;
+  bool done_ = false, cancel_ = false;
+  std::exception_ptr error_;
+  double readSeconds_ = 0;
+  std::thread thread_;
+};
+
+std::string FormatBytes(uint64_t b) {
+  std::ostringstream s;
+  s.precision(3);
+  s << double(b) / double(1 << 20) << " MiB";
+  return s.str();
+}
+
+}  // namespace
+
+ReconstructResult Reconstruct(const ReconstructOptions& opts) {
+  const auto t0 = Clock::now();
+  ReconstructResult res;
+  res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
+  // Per record in flight: 2 chunks of 24 B, a 16 B tile range and ~1.2 4 B indices.
+  const uint64_t perRecord = 2 * sizeof(Record) + 16 + 6;
+  res.chunkRecords = opts.chunkRecords ? opts.chunkRecords
+                                       : size_t(std::max<uint64_t>(4096, std::min<uint64_t>(opts.memoryBytes / perRecord, 1u << 30)));
+  ReaderOptions ro;
+  ro.chunkRecords = res.chunkRecords;
+  ro.allowTruncated = opts.allowTruncated;
+  auto src = OpenDumps(opts.inputs, ro);
+
+  res.header = src->GetHeader();
+  FilmSettings& fs = res.settings;
+  fs.header = res.header;
+  fs.crop = opts.crop ? *opts.crop : res.header.cropWindow;
+  if (opts.crop) {
+    Header h = res.header;
+    h.cropWindow = fs.crop;
+    try {
+      ValidateHeader(h, "--crop", true);
+    } catch (const InputError& e) {
+      throw UsageError(e.what());
+    }
+  }
+  fs.filter = opts.filter;
+  fs.tableSize = opts.tableSize;
+  fs.maxSampleLuminance = opts.maxSampleLuminance;
+  fs.invalid = opts.invalid;
+  ValidateFilterParams(fs.filter);
+  if (!(opts.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0");
+
+  res.croppedPixelBounds = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
+  const uint64_t need = Film::RequiredBytes(res.croppedPixelBounds), have = PhysicalMemory();
+  if (have && need > have)
+    throw InputError(src->Name() + ": the film for " + std::to_string(res.croppedPixelBounds.Width()) + " x " +
+                     std::to_string(res.croppedPixelBounds.Height()) + " pixels needs " + FormatBytes(need) +
+                     ", more than this machine's " + FormatBytes(have));
+  Film film(fs);
+  res.sampleBounds = film.GetSampleBounds();
+  res.kernel = KernelIsaName(ActiveKernel());
+  TileScheduler sched(film, res.threads);
+
+  const auto t1 = Clock::now();
+  double readSeconds = 0;
+  {
+    ChunkPipe pipe(*src, 2);
+    SampleChunk chunk;
+    uint64_t nSamples = 0, nSplats = 0;
+    while (pipe.Pop(chunk)) {
+      chunk.firstSample = nSamples;
+      chunk.firstSplat = nSplats;
+      nSamples += chunk.samples.size();
+      nSplats += chunk.splats.size();
+      sched.AddChunk(chunk);
+      pipe.Recycle(std::move(chunk));
+      chunk = SampleChunk{};
+    }
+    readSeconds = pipe.ReadSeconds();
+  }
+  const auto t2 = Clock::now();
+  res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale}, &res.develop);
+  const auto t3 = Clock::now();
+  res.stats = sched.Stats();
+  res.read = src->Stats();
+  res.timings.read = readSeconds;
+  res.timings.splat = Seconds(t1, t2);
+  res.timings.develop = Seconds(t2, t3);
+  res.timings.total = Seconds(t0, t3);
+  return res;
+}
+
+static bool SameFile(const std::string& a, const std::string& b) {
+  struct stat sa {}, sb {};
+  if (stat(a.c_str(), &sa) != 0 || stat(b.c_str(), &sb) != 0) return false;
+  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
+  if (opts.output.empty()) throw UsageError("no output given (-o OUT)");
+  FormatFromPath(opts.output);
+  if (opts.half && FormatFromPath(opts.output) != ImageFormat::EXR)
+    throw UsageError("--half applies to EXR output only, not " + opts.output);
+  for (auto& in : opts.inputs)
+    if (in != "-" && SameFile(in, opts.output))
+      throw UsageError("output " + opts.output + " is also an input; refusing to overwrite it");
+  CheckOutputPath(opts.output);
+  const auto t0 = Clock::now();
+  ReconstructResult res = Reconstruct(opts);
+  const auto t1 = Clock::now();
+  WriteOptions wo;
+  wo.half = opts.half;
+  res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts));
+  res.timings.write = Seconds(t1, Clock::now());
+  res.timings.total += res.timings.write;
+  (void)t0;
+  res.peakRssBytes = PeakRssBytes();
+  return res;
+}
+
+static std::string InvalidSummary(const char* what, const InvalidStats& s) {
+  std::ostringstream o;
+  o << s.Total() << " invalid " << what << ":";
+  for (int c = 0; c < kInvalidClasses; ++c) {
+    if (!s.count[c]) continue;
+    o << " " << InvalidClassName(c) << " " << s.count[c] << " (first at";
+    for (uint64_t i : s.first[c]) o << " " << i;
+    o << ")";
+  }
+  return o.str();
+}
+
+std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o) {
+  std::vector<std::string> lines;
+  for (auto& w : r.read.warnings) lines.push_back("warning: " + w);
+  if (r.stats.sampleInvalid.Total())
+    lines.push_back("warning: " + InvalidSummary("camera samples", r.stats.sampleInvalid) + "; policy " +
+                    InvalidPolicyName(o.invalid) +
+                    (o.invalid == InvalidPolicy::Zero ? " (placed ones kept with L = 0)" : " (dropped)"));
+  if (r.stats.splatInvalid.Total())
+    lines.push_back("warning: " + InvalidSummary("splats", r.stats.splatInvalid) + " (dropped, as pbrt-v3 does)");
+  if (r.write.halfOverflow)
+    lines.push_back("warning: " + std::to_string(r.write.halfOverflow) + " values above 65504 clamped for half output");
+  if (r.write.nanWritten)
+    lines.push_back("warning: " + std::to_string(r.write.nanWritten) + " NaN values written as 0");
+  std::ostringstream s;
+  s << r.stats.samples << " camera samples, " << r.stats.splats << " splats -> " << o.output << " ("
+    << r.image.Width() << " x " << r.image.Height() << " of " << r.header.fullResolution.x << " x "
+    << r.header.fullResolution.y << ", " << FilterName(o.filter.kind) << ", " << r.threads << " threads, "
+    << r.timings.total << " s)";
+  lines.push_back(s.str());
+  return lines;
+}
+
+Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
+  Metadata md;
+  const FilterParams& f = o.filter;
+  md.strings.push_back({"version", PBRTFILM_VERSION});
+  md.strings.push_back({"filter", FilterName(f.kind)});
+  md.floats.push_back({"filter_xradius", f.radius.x});
+  md.floats.push_back({"filter_yradius", f.radius.y});
+  if (f.kind == FilterKind::Gaussian) md.floats.push_back({"filter_alpha", f.alpha});
+  if (f.kind == FilterKind::Mitchell) {
+    md.floats.push_back({"filter_B", f.B});
+    md.floats.push_back({"filter_C", f.C});
+  }
+  if (f.kind == FilterKind::Sinc) md.floats.push_back({"filter_tau", f.tau});
+  md.strings.push_back({"filter_table", o.tableSize == 0 ? std::string("exact") : std::to_string(o.tableSize)});
+  md.strings.push_back({"color", ColorSpaceName(r.header.color)});
+  md.floats.push_back({"max_sample_luminance", o.maxSampleLuminance});
+  md.floats.push_back({"splat_scale", o.splatScale});
+  md.floats.push_back({"scale", o.scale});
+  md.strings.push_back({"invalid_policy", InvalidPolicyName(o.invalid)});
+  md.strings.push_back({"samples", std::to_string(r.stats.samples)});
+  md.strings.push_back({"splats", std::to_string(r.stats.splats)});
+  md.strings.push_back({"rejected_samples", std::to_string(r.stats.sampleInvalid.Total())});
+  md.strings.push_back({"rejected_splats", std::to_string(r.stats.splatInvalid.Total())});
+  for (int c = 0; c < kInvalidClasses; ++c)
+    md.strings.push_back({std::string("invalid_") + InvalidClassName(c),
+                          std::to_string(r.stats.sampleInvalid.count[c] + r.stats.splatInvalid.count[c])});
+  md.strings.push_back({"zero_weight_pixels", std::to_string(r.develop.zeroWeightPixels)});
+  md.strings.push_back({"negative_weight_pixels", std::to_string(r.develop.negativeWeightPixels)});
+  std::ostringstream crop;
+  crop << r.settings.crop[0] << " " << r.settings.crop[1] << " " << r.settings.crop[2] << " " << r.settings.crop[3];
+  md.strings.push_back({"crop_window", crop.str()});
+  return md;
+}
+
+}  // namespace pbrtfilm

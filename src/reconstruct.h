@@ -1,0 +1,72 @@
+// The pipeline, in the order pbrt-v3's SamplerIntegrator::Render runs it:
+// read chunks -> bin to tiles -> AddSample per tile -> splats -> develop -> write.
+#pragma once
+#include <array>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "film.h"
+#include "image_writer.h"
+#include "sample_reader.h"
+#include "tile_scheduler.h"
+
+namespace pbrtfilm {
+
+struct ReconstructOptions {
+  std::vector<std::string> inputs;  // "-" is stdin
+  std::string output;
+  FilterParams filter;                        // default: pbrt-v3's box, radius 0.5
+  int tableSize = 16;                         // 0 = exact evaluation
+  std::optional<std::array<float, 4>> crop;   // overrides the dump's crop window
+  float maxSampleLuminance = std::numeric_limits<float>::infinity();
+  float splatScale = 1.f;
+  float scale = 1.f;
+  int threads = 0;                            // 0 = all cores
+  uint64_t memoryBytes = 64ull << 20;         // budget for chunks in flight
+  size_t chunkRecords = 0;                    // 0 = from memoryBytes (tests set it)
+  InvalidPolicy invalid = InvalidPolicy::Drop;
+  bool half = false;
+  bool allowTruncated = false;
+  bool quiet = false;
+};
+
+struct Timings {
+  double read = 0;     // seconds the reader thread spent (overlaps splatting)
+  double splat = 0;    // binning + splatting
+  double develop = 0;
+  double write = 0;
+  double total = 0;
+};
+
+struct ReconstructResult {
+  Header header;
+  FilmSettings settings;
+  Bounds2i croppedPixelBounds, sampleBounds;
+  Image image;
+  SchedulerStats stats;
+  DevelopStats develop;
+  ReadStats read;
+  WriteStats write;
+  Timings timings;
+  int threads = 1;
+  size_t chunkRecords = 0;
+  uint64_t peakRssBytes = 0;
+  std::string kernel;
+};
+
+// Reads, accumulates and develops; writes nothing.
+ReconstructResult Reconstruct(const ReconstructOptions& opts);
+// The whole command: checks the output first, reconstructs, writes atomically.
+ReconstructResult RunReconstruct(const ReconstructOptions& opts);
+
+// Human-readable report lines (counts, invalid samples) for stderr.
+std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
+// The metadata stored in the output image.
+Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
+
+int HardwareThreads();
+uint64_t PeakRssBytes();
+
+}  // namespace pbrtfilm

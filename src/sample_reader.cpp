@@ -1,0 +1,438 @@
+#include "sample_reader.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "errors.h"
+
+namespace pbrtfilm {
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+              "the binary dump reader assumes a little-endian host");
+
+// ---------------------------------------------------------------- ByteInput
+
+static constexpr size_t kBufferBytes = 1 << 20;
+
+std::unique_ptr<ByteInput> ByteInput::Open(const std::string& path) {
+  std::unique_ptr<ByteInput> in(new ByteInput);
+  in->name_ = path == "-" ? std::string("<stdin>") : path;
+  if (path == "-") {
+    in->fd_ = 0;
+  } else {
+    in->fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (in->fd_ < 0) throw InputError(path + ": cannot open: " + std::strerror(errno));
+    in->ownsFd_ = true;
+  }
+  struct stat st {};
+  if (fstat(in->fd_, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) throw InputError(in->name_ + ": is a directory, expected a sample dump");
+    if (S_ISREG(st.st_mode)) in->size_ = uint64_t(st.st_size);
+  }
+  in->buf_.resize(kBufferBytes);
+  return in;
+}
+
+ByteInput::~ByteInput() {
+  if (ownsFd_ && fd_ >= 0) ::close(fd_);
+}
+
+size_t ByteInput::RawRead(void* dst, size_t n) {
+  size_t got = 0;
+  auto* p = static_cast<unsigned char*>(dst);
+  while (got < n) {
+    ssize_t r = ::read(fd_, p + got, n - got);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      throw InputError::AtOffset(name_, offset_ + (len_ - pos_) + got,
+                                 std::string("read failed: ") + std::strerror(errno));
+    }
+    if (r == 0) break;
+    got += size_t(r);
+  }
+  return got;
+}
+
+bool ByteInput::Fill() {
+  if (pos_ > 0 && pos_ < len_) std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
+  len_ -= pos_;
+  pos_ = 0;
+  size_t got = RawRead(buf_.data() + len_, buf_.size() - len_);
+  len_ += got;
+  return got > 0;
+}
+
+size_t ByteInput::Read(void* dst, size_t n) {
+  auto* p = static_cast<unsigned char*>(dst);
+  size_t done = 0;
+  while (done < n) {
+    if (pos_ < len_) {
+      size_t k = std::min(n - done, len_ - pos_);
+      std::memcpy(p + done, buf_.data() + pos_, k);
+      pos_ += k;
+      done += k;
+      offset_ += k;
+      continue;
+    }
+    size_t want = n - done;
+    if (want >= buf_.size() / 4) {  // large: straight into the caller's memory
+      size_t got = RawRead(p + done, want);
+      done += got;
+      offset_ += got;
+      break;
+    }
+    pos_ = len_ = 0;
+    if (!Fill()) break;
+  }
+  return done;
+}
+
+size_t ByteInput::Peek(void* dst, size_t n) {
+  while (len_ - pos_ < n) {
+    if (!Fill()) break;
+  }
+  size_t k = std::min(n, len_ - pos_);
+  std::memcpy(dst, buf_.data() + pos_, k);
+  return k;
+}
+
+// ----------------------------------------------------------- header checks
+
+namespace {
+
+// Which field is wrong; the readers turn it into an offset or a JSON key.
+enum class Field { Version, Resolution, Crop, Color };
+
+struct HeaderProblem {
+  bool ok = true;
+  Field field = Field::Version;
+  std::string message;
+};
+
+constexpr int kMaxResolution = 1 << 20;  // per axis: keeps tile indices and sizes in range
+
+std::string HumanBytes(double b) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB", "ZiB"};
+  int u = 0;
+  while (b >= 1024 && u < 7) {
+    b /= 1024;
+    ++u;
+  }
+  std::ostringstream s;
+  s.precision(3);
+  s << b << " " << units[u];
+  return s.str();
+}
+
+HeaderProblem FindHeaderProblem(const Header& h) {
+  HeaderProblem p;
+  auto bad = [&](Field f, std::string m) {
+    p.ok = false;
+    p.field = f;
+    p.message = std::move(m);
+    return p;
+  };
+  if (h.version != 1)
+    return bad(Field::Version, "unknown version " + std::to_string(h.version) + ", expected 1");
+  const int W = h.fullResolution.x, H = h.fullResolution.y;
+  if (W <= 0 || H <= 0)
+    return bad(Field::Resolution, "resolution " + std::to_string(W) + " x " + std::to_string(H) +
+                                      ", expected both > 0");
+  if (W > kMaxResolution || H > kMaxResolution) {
+    double need = double(W) * double(H) * 32.0;  // double RGB + weight per pixel
+    return bad(Field::Resolution, "resolution " + std::to_string(W) + " x " + std::to_string(H) +
+                                      " is absurd (the film would need " + HumanBytes(need) +
+                                      "); at most " + std::to_string(kMaxResolution) + " per axis");
+  }
+  const auto& c = h.cropWindow;
+  for (float v : c)
+    if (!(v >= 0.f && v <= 1.f)) {
+      std::ostringstream s;
+      s << "crop window [" << c[0] << " " << c[1] << " " << c[2] << " " << c[3]
+        << "] is outside [0, 1]";
+      return bad(Field::Crop, s.str());
+    }
+  if (!(c[0] < c[1]) || !(c[2] < c[3])) {
+    std::ostringstream s;
+    s << "crop window [" << c[0] << " " << c[1] << " " << c[2] << " " << c[3]
+      << "] is inverted or empty, expected x_min < x_max and y_min < y_max";
+    return bad(Field::Crop, s.str());
+  }
+  // croppedPixelBounds as pbrt-v3 computes it (float product, ceil).
+  int x0 = int(std::ceil(W * c[0])), x1 = int(std::ceil(W * c[1]));
+  int y0 = int(std::ceil(H * c[2])), y1 = int(std::ceil(H * c[3]));
+  if (x1 <= x0 || y1 <= y0) {
+    std::ostringstream s;
+    s << "crop window [" << c[0] << " " << c[1] << " " << c[2] << " " << c[3]
+      << "] covers no pixel of the " << W << " x " << H << " image";
+    return bad(Field::Crop, s.str());
+  }
+  if (h.color != ColorSpace::RGB && h.color != ColorSpace::XYZ)
+    return bad(Field::Color, "unknown colour code " + std::to_string(uint32_t(h.color)) +
+                                 ", expected 0 (rgb) or 1 (xyz)");
+  return p;
+}
+
+}  // namespace
+
+void ValidateHeader(const Header& h, const std::string& file, bool json) {
+  HeaderProblem p = FindHeaderProblem(h);
+  if (p.ok) return;
+  if (json) {
+    const char* key = p.field == Field::Version      ? "version"
+                      : p.field == Field::Resolution ? "resolution"
+                      : p.field == Field::Crop       ? "crop_window"
+                                                     : "color";
+    throw InputError::AtPath(file, key, p.message);
+  }
+  uint64_t off = p.field == Field::Version ? 8 : p.field == Field::Resolution ? 16 : p.field == Field::Crop ? 24 : 40;
+  throw InputError::AtOffset(file, off, p.message);
+}
+
+// ------------------------------------------------------------ binary reader
+
+namespace {
+
+uint32_t U32(const unsigned char* p) {
+  uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+
+class BinaryReader final : public SampleSource {
+ public:
+  BinaryReader(std::unique_ptr<ByteInput> in, const ReaderOptions& opts)
+      : in_(std::move(in)), opts_(opts) {
+    ReadHeader();
+  }
+  const Header& GetHeader() const override { return header_; }
+  const ReadStats& Stats() const override { return stats_; }
+  std::string Name() const override { return in_->Name(); }
+  uint64_t TotalBytes() const override { return in_->Size(); }
+  uint64_t BytesRead() const override { return in_->Offset(); }
+
+  bool Next(SampleChunk& chunk) override {
+    chunk.Clear();
+    while (!done_ && chunk.Size() < opts_.chunkRecords) {
+      if (left_ == 0 && !ReadBlockHeader()) break;
+      std::vector<Record>& dst = kind_ == 1 ? chunk.samples : chunk.splats;
+      size_t n = size_t(std::min<uint64_t>(left_, opts_.chunkRecords - chunk.Size()));
+      size_t old = dst.size();
+      dst.resize(old + n);
+      size_t got = in_->Read(dst.data() + old, n * sizeof(Record));
+      if (got < n * sizeof(Record)) {
+        size_t whole = got / sizeof(Record);
+        dst.resize(old + whole);
+        Truncated(left_ - whole, in_->Offset());
+        break;
+      }
+      left_ -= n;
+    }
+    stats_.bytes = in_->Offset();
+    return chunk.Size() > 0 || !done_;
+  }
+
+ private:
+  void ReadHeader() {
+    unsigned char h[48];
+    const std::string& f = in_->Name();
+    size_t got = in_->Read(h, 48);
+    if (got == 0) throw InputError::AtOffset(f, 0, "empty file, expected a sample dump header");
+    if (got < 8 || std::memcmp(h, "PBRTSMP\0", 8) != 0)
+      throw InputError::AtOffset(f, 0, "wrong magic, expected \"PBRTSMP\\0\" (not a pbrt sample dump)");
+    if (got < 48)
+      throw InputError::AtOffset(f, got, "header cut off after " + std::to_string(got) +
+                                             " bytes, expected 48");
+    header_.version = U32(h + 8);
+    if (header_.version != 1)
+      throw InputError::AtOffset(f, 8, "unknown version " + std::to_string(header_.version) +
+                                           ", expected 1");
+    uint32_t headerBytes = U32(h + 12);
+    if (headerBytes < 48)
+      throw InputError::AtOffset(f, 12, "header_bytes " + std::to_string(headerBytes) +
+                                            " is smaller than the 48-byte version-1 header");
+    if (in_->Size() && headerBytes > in_->Size())
+      throw InputError::AtOffset(f, 12, "header_bytes " + std::to_string(headerBytes) +
+                                            " runs past the end of the file (" +
+                                            std::to_string(in_->Size()) + " bytes)");
+    std::memcpy(&header_.fullResolution.x, h + 16, 4);
+    std::memcpy(&header_.fullResolution.y, h + 20, 4);
+    std::memcpy(header_.cropWindow.data(), h + 24, 16);
+    header_.color = ColorSpace(U32(h + 40));
+    ValidateHeader(header_, f, false);
+    // Skip a grown header of a later minor revision.
+    for (uint64_t skip = headerBytes - 48; skip > 0;) {
+      unsigned char tmp[4096];
+      size_t k = size_t(std::min<uint64_t>(skip, sizeof tmp));
+      if (in_->Read(tmp, k) < k)
+        throw InputError::AtOffset(f, in_->Offset(), "header_bytes " + std::to_string(headerBytes) +
+                                                         " runs past the end of the input");
+      skip -= k;
+    }
+    stats_.bytes = in_->Offset();
+  }
+
+  bool ReadBlockHeader() {
+    const std::string& f = in_->Name();
+    unsigned char b[8];
+    uint64_t at = in_->Offset();
+    size_t got = in_->Read(b, 8);
+    if (got == 0) {
+      done_ = true;
+      return false;
+    }
+    if (got < 8) {
+      if (opts_.allowTruncated) {
+        stats_.warnings.push_back(f + ":" + std::to_string(at) + ": " + std::to_string(got) +
+                                  " trailing bytes after the last block ignored");
+        done_ = true;
+        return false;
+      }
+      throw InputError::AtOffset(f, at, "trailing garbage: " + std::to_string(got) +
+                                            " bytes after the last block, too short for a block header");
+    }
+    ++block_;
+    kind_ = U32(b);
+    uint64_t count = U32(b + 4);
+    if (kind_ != 1 && kind_ != 2)
+      throw InputError::AtOffset(f, at, "block " + std::to_string(block_) + ": unknown kind " +
+                                            std::to_string(kind_) + ", expected 1 (samples) or 2 (splats)");
+    ++stats_.blocks;
+    left_ = count;
+    blockAt_ = at;
+    if (in_->Size()) {
+      uint64_t need = count * sizeof(Record), have = in_->Size() - in_->Offset();
+      if (need > have && !opts_.allowTruncated)
+        throw InputError::AtOffset(
+            f, at, "block " + std::to_string(block_) + ": count " + std::to_string(count) + " needs " +
+                       std::to_string(need) + " bytes but only " + std::to_string(have) +
+                       " remain (truncated dump; --allow-truncated keeps the complete records)");
+    }
+    return true;
+  }
+
+  void Truncated(uint64_t lost, uint64_t at) {
+    const std::string& f = in_->Name();
+    if (!opts_.allowTruncated)
+      throw InputError::AtOffset(f, at, "block " + std::to_string(block_) + ": input ends inside the block, " +
+                                            std::to_string(lost) +
+                                            " records missing (truncated dump; --allow-truncated keeps the "
+                                            "complete records)");
+    stats_.truncatedRecordsLost += lost;
+    stats_.warnings.push_back(f + ":" + std::to_string(blockAt_) + ": block " + std::to_string(block_) +
+                              " is truncated: " + std::to_string(lost) + " records lost");
+    left_ = 0;
+    done_ = true;
+  }
+
+  std::unique_ptr<ByteInput> in_;
+  ReaderOptions opts_;
+  Header header_;
+  ReadStats stats_;
+  uint64_t left_ = 0, blockAt_ = 0, block_ = 0;
+  uint32_t kind_ = 0;
+  bool done_ = false;
+};
+
+// Several inputs as one stream. All headers are read up front so that a
+// mismatch is refused before any work is done.
+class MultiSource final : public SampleSource {
+ public:
+  explicit MultiSource(std::vector<std::unique_ptr<SampleSource>> parts) : parts_(std::move(parts)) {
+    const Header& a = parts_[0]->GetHeader();
+    for (size_t i = 1; i < parts_.size(); ++i) {
+      const Header& b = parts_[i]->GetHeader();
+      std::string what;
+      std::ostringstream s;
+      if (a.fullResolution.x != b.fullResolution.x || a.fullResolution.y != b.fullResolution.y)
+        s << "resolution " << b.fullResolution.x << " x " << b.fullResolution.y << ", but "
+          << parts_[0]->Name() << " has " << a.fullResolution.x << " x " << a.fullResolution.y;
+      else if (a.cropWindow != b.cropWindow)
+        s << "crop window [" << b.cropWindow[0] << " " << b.cropWindow[1] << " " << b.cropWindow[2] << " "
+          << b.cropWindow[3] << "], but " << parts_[0]->Name() << " has [" << a.cropWindow[0] << " "
+          << a.cropWindow[1] << " " << a.cropWindow[2] << " " << a.cropWindow[3] << "]";
+      else if (a.color != b.color)
+        s << "colour " << ColorSpaceName(b.color) << ", but " << parts_[0]->Name() << " has "
+          << ColorSpaceName(a.color);
+      if (!s.str().empty())
+        throw InputError(parts_[i]->Name() + ": header does not agree with the first input: " + s.str());
+    }
+  }
+  const Header& GetHeader() const override { return parts_[0]->GetHeader(); }
+  const ReadStats& Stats() const override {
+    stats_ = ReadStats{};
+    for (auto& p : parts_) {
+      const ReadStats& s = p->Stats();
+      stats_.bytes += s.bytes;
+      stats_.blocks += s.blocks;
+      stats_.truncatedRecordsLost += s.truncatedRecordsLost;
+      stats_.warnings.insert(stats_.warnings.end(), s.warnings.begin(), s.warnings.end());
+    }
+    return stats_;
+  }
+  std::string Name() const override { return parts_[cur_ < parts_.size() ? cur_ : 0]->Name(); }
+  uint64_t TotalBytes() const override {
+    uint64_t t = 0;
+    for (auto& p : parts_) {
+      if (!p->TotalBytes()) return 0;
+      t += p->TotalBytes();
+    }
+    return t;
+  }
+  uint64_t BytesRead() const override {
+    uint64_t t = 0;
+    for (auto& p : parts_) t += p->BytesRead();
+    return t;
+  }
+  bool Next(SampleChunk& chunk) override {
+    while (cur_ < parts_.size()) {
+      if (parts_[cur_]->Next(chunk) && chunk.Size() > 0) return true;
+      if (chunk.Size() == 0) {
+        ++cur_;
+        continue;
+      }
+    }
+    chunk.Clear();
+    return false;
+  }
+
+ private:
+  std::vector<std::unique_ptr<SampleSource>> parts_;
+  size_t cur_ = 0;
+  mutable ReadStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<SampleSource> OpenBinaryDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts) {
+  return std::make_unique<BinaryReader>(std::move(in), opts);
+}
+
+std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOptions& opts) {
+  auto in = ByteInput::Open(path);
+  unsigned char head[64];
+  size_t n = in->Peek(head, sizeof head);
+  size_t i = 0;
+  while (i < n && (head[i] == ' ' || head[i] == '\t' || head[i] == '\n' || head[i] == '\r')) ++i;
+  if (i < n && head[i] == '{') return OpenJsonDump(std::move(in), opts);
+  return OpenBinaryDump(std::move(in), opts);
+}
+
+std::unique_ptr<SampleSource> OpenDumps(const std::vector<std::string>& paths, const ReaderOptions& opts) {
+  if (paths.empty()) throw UsageError("no input dump given");
+  int stdinCount = 0;
+  for (auto& p : paths) stdinCount += p == "-";
+  if (stdinCount > 1) throw UsageError("stdin (-) can be given only once");
+  if (paths.size() == 1) return OpenDump(paths[0], opts);
+  std::vector<std::unique_ptr<SampleSource>> parts;
+  for (auto& p : paths) parts.push_back(OpenDump(p, opts));
+  return std::make_unique<MultiSource>(std::move(parts));
+}
+
+}  // namespace pbrtfilm

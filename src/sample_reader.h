@@ -1,0 +1,83 @@
+// Streaming readers for sample dumps: binary v1 and JSON, from files or stdin
+// ("-"). A reader hands out chunks of at most `chunkRecords` records, so
+// memory stays bounded whatever the size of the dump. The encoding is detected
+// from the content ('{' -> JSON, "PBRTSMP\0" -> binary), not the file name.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "samples.h"
+
+namespace pbrtfilm {
+
+struct ReaderOptions {
+  size_t chunkRecords = 1 << 18;
+  bool allowTruncated = false;  // keep the complete records of a cut-off dump
+};
+
+// Counts a reader keeps about what it read (for reports and metadata).
+struct ReadStats {
+  uint64_t bytes = 0;
+  uint64_t blocks = 0;
+  uint64_t truncatedRecordsLost = 0;  // only with allowTruncated
+  std::vector<std::string> warnings;
+};
+
+class SampleSource {
+ public:
+  virtual ~SampleSource() = default;
+  virtual const Header& GetHeader() const = 0;
+  // Fills `chunk` (cleared first) with the next records; false at the end.
+  // Throws InputError naming the file and offset / JSON path on bad data.
+  virtual bool Next(SampleChunk& chunk) = 0;
+  virtual const ReadStats& Stats() const = 0;
+  virtual std::string Name() const = 0;
+  // Total bytes of input, when known (regular files); 0 otherwise.
+  virtual uint64_t TotalBytes() const { return 0; }
+  virtual uint64_t BytesRead() const { return Stats().bytes; }
+};
+
+// Opens one dump (path or "-" for stdin) and reads and validates its header.
+std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOptions& opts);
+
+// Several dumps read as one stream; their headers must agree.
+std::unique_ptr<SampleSource> OpenDumps(const std::vector<std::string>& paths, const ReaderOptions& opts);
+
+// Checks a header's fields; `where` prefixes the error ("file:16" or "file: resolution").
+void ValidateHeader(const Header& h, const std::string& file, bool json);
+
+// Implementation detail shared by the two readers.
+class ByteInput;
+std::unique_ptr<SampleSource> OpenBinaryDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts);
+std::unique_ptr<SampleSource> OpenJsonDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts);
+
+// A file or stdin, read with large buffered reads; knows its name and offset.
+class ByteInput {
+ public:
+  static std::unique_ptr<ByteInput> Open(const std::string& path);
+  ~ByteInput();
+  ByteInput(const ByteInput&) = delete;
+  ByteInput& operator=(const ByteInput&) = delete;
+  // Reads up to n bytes; returns the count (short only at end of input).
+  size_t Read(void* dst, size_t n);
+  // Looks at the next bytes without consuming them (n <= 4096).
+  size_t Peek(void* dst, size_t n);
+  uint64_t Offset() const { return offset_; }
+  uint64_t Size() const { return size_; }  // 0 if unknown (pipe)
+  const std::string& Name() const { return name_; }
+
+ private:
+  ByteInput() = default;
+  int fd_ = -1;
+  bool ownsFd_ = false;
+  std::string name_;
+  uint64_t offset_ = 0, size_ = 0;
+  std::vector<unsigned char> buf_;
+  size_t pos_ = 0, len_ = 0;
+  size_t RawRead(void* dst, size_t n);
+  bool Fill();
+};
+
+}  // namespace pbrtfilm

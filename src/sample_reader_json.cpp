@@ -1,0 +1,402 @@
+// JSON dumps, read as a stream with nlohmann::json's SAX interface: records
+// are handed out in chunks while the file is still being parsed, so a large
+// JSON dump needs no more memory than a binary one. Strict: wrong types,
+// missing keys and unknown keys are errors naming the JSON path.
+//
+// The header keys (format, version, resolution, crop_window, color) should
+// come before "samples"/"splats", as in SAMPLE_FORMAT.md; if a writer puts them
+// after, the records before them are buffered until the header is known.
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <streambuf>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "errors.h"
+#include "sample_reader.h"
+
+namespace pbrtfilm {
+namespace {
+
+// std::streambuf over ByteInput, so nlohmann reads our buffered fd.
+class InputBuf final : public std::streambuf {
+ public:
+  explicit InputBuf(ByteInput& in) : in_(in), buf_(1 << 16) {}
+  uint64_t Consumed() const { return in_.Offset() - uint64_t(egptr() - gptr()); }
+
+ protected:
+  int_type underflow() override {
+    size_t n = in_.Read(buf_.data(), buf_.size());
+    if (n == 0) return traits_type::eof();
+    setg(buf_.data(), buf_.data(), buf_.data() + n);
+    return traits_type::to_int_type(*gptr());
+  }
+
+ private:
+  ByteInput& in_;
+  std::vector<char> buf_;
+};
+
+struct Shared {
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<SampleChunk> ready;
+  bool headerReady = false, finished = false, cancel = false;
+  std::exception_ptr error;
+  Header header;
+  ReadStats stats;
+  size_t capacity = 2;
+};
+
+using json = nlohmann::json;
+
+class Handler final : public json::json_sax_t {
+ public:
+  Handler(Shared& s, const std::string& file, size_t chunkRecords, InputBuf& buf)
+      : s_(s), file_(file), chunkRecords_(chunkRecords), buf_(buf) {}
+
+  bool null() override { return Scalar("null"); }
+  bool boolean(bool) override { return Scalar("boolean"); }
+  bool number_integer(number_integer_t v) override { return Number(double(v), true); }
+  bool number_unsigned(number_unsigned_t v) override { return Number(double(v), true); }
+  bool number_float(number_float_t v, const string_t&) override { return Number(v, false); }
+  bool binary(binary_t&) override { return Scalar("binary"); }
+  bool string(string_t& v) override {
+    if (depth_ == 1 && topKey_ == "format") {
+      if (v != "pbrt-samples") Fail(topKey_, "expected \"pbrt-samples\", found \"" + v + "\"");
+      return true;
+    }
+    if (depth_ == 1 && topKey_ == "color") {
+      if (v == "rgb")
+        header_.color = ColorSpace::RGB;
+      else if (v == "xyz")
+        header_.color = ColorSpace::XYZ;
+      else
+        Fail(topKey_, "unknown colour \"" + v + "\", expected \"rgb\" or \"xyz\"");
+      return true;
+    }
+    return Scalar("string");
+  }
+
+  bool start_object(std::size_t) override {
+    if (depth_ == 0) {
+      depth_ = 1;
+      return true;
+    }
+    if (depth_ == 2 && (topKey_ == "samples" || topKey_ == "splats")) {
+      depth_ = 3;
+      rec_ = Record{};
+      recSeen_ = 0;
+      return true;
+    }
+    return Scalar("object");
+  }
+  bool key(string_t& k) override {
+    if (depth_ == 1) {
+      static const char* known[] = {"format", "version", "resolution", "crop_window", "color", "samples", "splats"};
+      int id = -1;
+      for (int i = 0; i < 7; ++i)
+        if (k == known[i]) id = i;
+      if (id < 0)
+        Fail(k, "unknown key, expected one of format, version, resolution, crop_window, color, samples, splats");
+      if (topSeen_ & (1u << id)) Fail(k, "duplicate key");
+      topSeen_ |= 1u << id;
+      topKey_ = k;
+      return true;
+    }
+    if (depth_ == 3) {
+      bool splat = topKey_ == "splats";
+      int id = k == "pFilm" ? 0 : k == "L" ? 1 : k == "weight" ? 2 : -1;
+      if (id < 0)
+        Fail(RecPath() + "." + k, std::string("unknown key, expected pFilm, L") + (splat ? " or weight" : " or weight"));
+      if (recSeen_ & (1u << id)) Fail(RecPath() + "." + k, "duplicate key");
+      recSeen_ |= 1u << id;
+      recKey_ = k;
+      return true;
+    }
+    return true;
+  }
+  bool end_object() override {
+    if (depth_ == 3) {
+      if (!(recSeen_ & 1)) Fail(RecPath(), "missing key pFilm");
+      if (!(recSeen_ & 2)) Fail(RecPath(), "missing key L");
+      depth_ = 2;
+      return Push();
+    }
+    if (depth_ == 1) {
+      depth_ = 0;
+      if (!(topSeen_ & 1)) Fail("", "missing key \"format\"");
+      if (!(topSeen_ & 2)) Fail("", "missing key \"version\"");
+      if (!(topSeen_ & 4)) Fail("", "missing key \"resolution\"");
+      return true;
+    }
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    if (depth_ == 1) {
+      if (topKey_ == "resolution" || topKey_ == "crop_window") {
+        nums_.clear();
+        depth_ = 2;
+        inHeaderArray_ = true;
+        return true;
+      }
+      if (topKey_ == "samples" || topKey_ == "splats") {
+        depth_ = 2;
+        index_ = 0;
+        return true;
+      }
+      return Scalar("array");
+    }
+    if (depth_ == 3 && (recKey_ == "pFilm" || recKey_ == "L")) {
+      depth_ = 4;
+      nums_.clear();
+      return true;
+    }
+    return Scalar("array");
+  }
+  bool end_array() override {
+    if (depth_ == 4) {
+      size_t want = recKey_ == "pFilm" ? 2 : 3;
+      if (nums_.size() != want)
+        Fail(RecPath() + "." + recKey_, "expected " + std::to_string(want) + " numbers, found " +
+                                            std::to_string(nums_.size()));
+      if (want == 2) {
+        rec_.px = float(nums_[0]);
+        rec_.py = float(nums_[1]);
+      } else {
+        for (int c = 0; c < 3; ++c) rec_.L[c] = float(nums_[c]);
+      }
+      depth_ = 3;
+      return true;
+    }
+    if (depth_ == 2 && inHeaderArray_) {
+      inHeaderArray_ = false;
+      depth_ = 1;
+      if (topKey_ == "resolution") {
+        if (nums_.size() != 2 || !allInts_)
+          Fail(topKey_, "expected an array of 2 integers, found " + std::to_string(nums_.size()) +
+                            (allInts_ ? " values" : " values, not all integers"));
+        header_.fullResolution = {Clamp(nums_[0]), Clamp(nums_[1])};
+      } else {
+        if (nums_.size() != 4) Fail(topKey_, "expected an array of 4 numbers, found " + std::to_string(nums_.size()));
+        for (int i = 0; i < 4; ++i) header_.cropWindow[i] = float(nums_[i]);
+      }
+      allInts_ = true;
+      return true;
+    }
+    if (depth_ == 2) {
+      depth_ = 1;
+      return true;
+    }
+    return true;
+  }
+  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& ex) override {
+    std::string w = ex.what();
+    auto p = w.find("] ");
+    if (p != std::string::npos) w = w.substr(p + 2);
+    throw InputError::AtOffset(file_, position > 0 ? position - 1 : 0, "malformed JSON: " + w);
+  }
+
+  // After the whole document: flush what is left.
+  void Finish() {
+    FlushHeader(true);
+    if (!cur_.samples.empty() || !cur_.splats.empty()) Emit();
+  }
+  bool HeaderKnown() const { return headerPublished_; }
+
+ private:
+  static int Clamp(double v) { return v > 2e9 ? 2000000000 : v < -2e9 ? -2000000000 : int(v); }
+
+  std::string RecPath() const { return topKey_ + "[" + std::to_string(index_) + "]"; }
+
+  [[noreturn]] void Fail(const std::string& path, const std::string& msg) {
+    throw InputError::AtPath(file_, path, msg);
+  }
+
+  bool Scalar(const char* type) {
+    std::string path;
+    std::string expect;
+    if (depth_ == 0) {
+      path = "";
+      expect = "an object";
+    } else if (depth_ == 1) {
+      path = topKey_;
+      expect = topKey_ == "format" || topKey_ == "color" ? "a string"
+               : topKey_ == "version"                    ? "an integer"
+                                                         : "an array";
+    } else if (depth_ == 2) {
+      path = inHeaderArray_ ? topKey_ + "[" + std::to_string(nums_.size()) + "]" : RecPath();
+      expect = inHeaderArray_ ? "a number" : "an object";
+    } else if (depth_ == 3) {
+      path = RecPath() + "." + recKey_;
+      expect = recKey_ == "weight" ? "a number" : "an array of numbers";
+    } else {
+      path = RecPath() + "." + recKey_ + "[" + std::to_string(nums_.size()) + "]";
+      expect = "a number";
+    }
+    Fail(path, "expected " + expect + ", found " + type);
+  }
+
+  bool Number(double v, bool integer) {
+    if (depth_ == 1 && topKey_ == "version") {
+      if (!integer) Fail(topKey_, "expected an integer, found a fraction");
+      header_.version = v < 0 || v > 4e9 ? 0xffffffffu : uint32_t(v);
+      if (header_.version != 1) ValidateHeader(header_, file_, true);
+      return true;
+    }
+    if (depth_ == 2 && inHeaderArray_) {
+      nums_.push_back(v);
+      allInts_ = allInts_ && integer;
+      return true;
+    }
+    if (depth_ == 4) {
+      nums_.push_back(v);
+      return true;
+    }
+    if (depth_ == 3 && recKey_ == "weight") {
+      rec_.weight = float(v);
+      return true;
+    }
+    return Scalar("number");
+  }
+
+  bool Push() {
+    (topKey_ == "samples" ? cur_.samples : cur_.splats).push_back(rec_);
+    ++index_;
+    FlushHeader(false);
+    if (cur_.Size() >= chunkRecords_) return Emit();
+    return true;
+  }
+
+  // The header is final once every header key was seen (or the document ended).
+  void FlushHeader(bool atEnd) {
+    if (headerPublished_) return;
+    if (!atEnd && (topSeen_ & 0x1f) != 0x1f) return;
+    ValidateHeader(header_, file_, true);
+    std::lock_guard<std::mutex> lk(s_.m);
+    s_.header = header_;
+    s_.headerReady = true;
+    headerPublished_ = true;
+    s_.cv.notify_all();
+  }
+
+  bool Emit() {
+    std::unique_lock<std::mutex> lk(s_.m);
+    if (headerPublished_)
+      s_.cv.wait(lk, [&] { return s_.cancel || s_.ready.size() < s_.capacity; });
+    if (s_.cancel) return false;
+    s_.ready.push_back(std::move(cur_));
+    s_.stats.bytes = buf_.Consumed();
+    cur_ = SampleChunk{};
+    cur_.samples.reserve(chunkRecords_ / 2);
+    s_.cv.notify_all();
+    return true;
+  }
+
+  Shared& s_;
+  std::string file_;
+  size_t chunkRecords_;
+  InputBuf& buf_;
+  Header header_;
+  int depth_ = 0;
+  std::string topKey_, recKey_;
+  unsigned topSeen_ = 0, recSeen_ = 0;
+  bool inHeaderArray_ = false, allInts_ = true, headerPublished_ = false;
+  std::vector<double> nums_;
+  uint64_t index_ = 0;
+  Record rec_;
+  SampleChunk cur_;
+};
+
+class JsonReader final : public SampleSource {
+ public:
+  JsonReader(std::unique_ptr<ByteInput> in, const ReaderOptions& opts) : s_(std::make_shared<Shared>()) {
+    name_ = in->Name();
+    total_ = in->Size();
+    std::shared_ptr<Shared> s = s_;
+    size_t chunk = opts.chunkRecords;
+    std::shared_ptr<ByteInput> input(std::move(in));
+    thread_ = std::thread([s, input, chunk] {
+      try {
+        InputBuf buf(*input);
+        std::istream is(&buf);
+        Handler h(*s, input->Name(), chunk, buf);
+        bool ok = json::sax_parse(is, &h, json::input_format_t::json, true);
+        if (ok) {
+          h.Finish();
+          std::lock_guard<std::mutex> lk(s->m);
+          s->stats.bytes = input->Offset();
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lk(s->m);
+        s->error = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lk(s->m);
+      s->finished = true;
+      s->cv.notify_all();
+    });
+    std::unique_lock<std::mutex> lk(s_->m);
+    s_->cv.wait(lk, [&] { return s_->headerReady || s_->finished; });
+    if (!s_->headerReady) {
+      lk.unlock();
+      thread_.join();
+      if (s_->error) std::rethrow_exception(s_->error);
+      throw InputError(name_ + ": no JSON document found");
+    }
+    header_ = s_->header;
+  }
+  ~JsonReader() override {
+    {
+      std::lock_guard<std::mutex> lk(s_->m);
+      s_->cancel = true;
+      s_->cv.notify_all();
+    }
+    // A parser blocked reading a pipe cannot be interrupted; it owns its state.
+    if (thread_.joinable()) {
+      if (s_->finished)
+        thread_.join();
+      else
+        thread_.detach();
+    }
+  }
+  const Header& GetHeader() const override { return header_; }
+  const ReadStats& Stats() const override {
+    std::lock_guard<std::mutex> lk(s_->m);
+    stats_ = s_->stats;
+    return stats_;
+  }
+  std::string Name() const override { return name_; }
+  uint64_t TotalBytes() const override { return total_; }
+  bool Next(SampleChunk& chunk) override {
+    std::unique_lock<std::mutex> lk(s_->m);
+    s_->cv.wait(lk, [&] { return !s_->ready.empty() || s_->finished; });
+    if (!s_->ready.empty()) {
+      chunk = std::move(s_->ready.front());
+      s_->ready.pop_front();
+      s_->cv.notify_all();
+      return true;
+    }
+    if (s_->error) std::rethrow_exception(s_->error);
+    chunk.Clear();
+    return false;
+  }
+
+ private:
+  std::shared_ptr<Shared> s_;
+  std::thread thread_;
+  Header header_;
+  std::string name_;
+  uint64_t total_ = 0;
+  mutable ReadStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<SampleSource> OpenJsonDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts) {
+  return std::make_unique<JsonReader>(std::move(in), opts);
+}
+
+}  // namespace pbrtfilm

@@ -1,0 +1,35 @@
+// The hot loop: FilmTile::AddSample (pbrt-v3 film.h 121-161) for a list of
+// records into one 16x16 tile of double accumulators. Two builds of the same
+// source: portable (the compiler's baseline ISA) and AVX2 (x86-64 only,
+// chosen at run time when the CPU has it). No FMA contraction anywhere, so
+// both give the same bits; PBRTFILM_KERNEL=portable|avx2 forces a choice.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+
+#include "filter_table.h"
+#include "samples.h"
+
+namespace pbrtfilm {
+
+struct TileJob {
+  const FilterTable* table = nullptr;
+  Bounds2i tile;                // pixels this job may write
+  double* pixels = nullptr;     // tile-major block: 16x16 pixels, 4 doubles each
+  bool clampLuminance = false;  // maxSampleLuminance finite
+  float maxSampleLuminance = 0;
+  ColorSpace color = ColorSpace::RGB;
+};
+
+enum class KernelIsa { Portable, AVX2 };
+const char* KernelIsaName(KernelIsa k);
+bool KernelIsaAvailable(KernelIsa k);
+// The kernel in use (first call: PBRTFILM_KERNEL, else the best the CPU has).
+KernelIsa ActiveKernel();
+// Overrides the choice (tests); throws UsageError if unavailable.
+void SetActiveKernel(KernelIsa k);
+
+// Adds records recs[idx[0..n)] to the job's tile, in that order.
+void AddSamplesToTile(const TileJob& job, const Record* recs, const uint32_t* idx, size_t n);
+
+}  // namespace pbrtfilm

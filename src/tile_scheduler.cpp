@@ -1,0 +1,160 @@
+#include "tile_scheduler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "errors.h"
+#include "parallel.h"
+#include "splat_kernel.h"
+
+namespace pbrtfilm {
+
+TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(std::max(1, threads)) {
+  const FilmSettings& s = film.Settings();
+  jobTemplate_.table = &film.Table();
+  jobTemplate_.clampLuminance = std::isfinite(s.maxSampleLuminance);
+  jobTemplate_.maxSampleLuminance = s.maxSampleLuminance;
+  jobTemplate_.color = s.header.color;
+}
+
+static std::string InvalidMessage(const char* what, int cls, uint64_t index) {
+  return std::string(what) + " " + std::to_string(index) + " is invalid (" + InvalidClassName(cls) +
+         ") and --invalid error is set";
+}
+
+void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
+  const size_t n = chunk.samples.size();
+  const int nTiles = film_.TileCount();
+  const Bounds2i cpb = film_.GetCroppedPixelBounds();
+  const Bounds2i sb = film_.GetSampleBounds();
+  const Point2f r = film_.Settings().filter.radius;
+  const InvalidPolicy policy = film_.Settings().invalid;
+  ranges_.resize(n);
+  counts_.assign(size_t(nTiles) * segments, 0);
+  segInvalid_.assign(segments, InvalidStats{});
+  segZeroed_.assign(segments, 0);
+
+  ParallelFor(threads_, segments, [&](size_t s) {
+    const size_t b = n * s / segments, e = n * (s + 1) / segments;
+    uint32_t* counts = counts_.data();
+    for (size_t i = b; i < e; ++i) {
+      Record& rec = chunk.samples[i];
+      Range& rg = ranges_[i];
+      rg = {0, 0, 0, 0};
+      const int cls = ClassifySample(rec, sb);
+      if (cls >= 0) {
+        const uint64_t index = chunk.firstSample + i;
+        segInvalid_[s].Add(cls, index);
+        if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("camera sample", cls, index));
+        // Only a well-placed sample can be kept, and only under "zero".
+        const bool placed = std::isfinite(rec.px) && std::isfinite(rec.py) && cls != kInvalidOutside;
+        if (policy == InvalidPolicy::Drop || !placed) continue;
+        rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
+        rec.weight = 0.f;
+        ++segZeroed_[s];
+      }
+      const float dx = rec.px - 0.5f, dy = rec.py - 0.5f;
+      const int x0 = std::max(int(std::ceil(dx - r.x)), cpb.pMin.x);
+      const int x1 = std::min(int(std::floor(dx + r.x)) + 1, cpb.pMax.x);
+      const int y0 = std::max(int(std::ceil(dy - r.y)), cpb.pMin.y);
+      const int y1 = std::min(int(std::floor(dy + r.y)) + 1, cpb.pMax.y);
+      if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
+      rg.tx0 = (x0 - cpb.pMin.x) / kTileSize;
+      rg.tx1 = (x1 - 1 - cpb.pMin.x) / kTileSize + 1;
+      rg.ty0 = (y0 - cpb.pMin.y) / kTileSize;
+      rg.ty1 = (y1 - 1 - cpb.pMin.y) / kTileSize + 1;
+      const int tilesX = film_.TilesX();
+      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx) ++counts[size_t(ty * tilesX + tx) * segments + s];
+    }
+  });
+
+  // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
+  tileStart_.resize(size_t(nTiles) + 1);
+  activeTiles_.clear();
+  uint32_t total = 0;
+  for (int t = 0; t < nTiles; ++t) {
+    tileStart_[size_t(t)] = total;
+    for (size_t s = 0; s < segments; ++s) {
+      uint32_t c = counts_[size_t(t) * segments + s];
+      counts_[size_t(t) * segments + s] = total;  // becomes the cursor
+      total += c;
+    }
+    if (total != tileStart_[size_t(t)]) activeTiles_.push_back(t);
+  }
+  tileStart_[size_t(nTiles)] = total;
+  indices_.resize(total);
+  stats_.tileRecordEntries += total;
+
+  ParallelFor(threads_, segments, [&](size_t s) {
+    const size_t b = n * s / segments, e = n * (s + 1) / segments;
+    const int tilesX = film_.TilesX();
+    uint32_t* cursor = counts_.data();
+    for (size_t i = b; i < e; ++i) {
+      const Range& rg = ranges_[i];
+      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx)
+          indices_[cursor[size_t(ty * tilesX + tx) * segments + s]++] = uint32_t(i);
+    }
+  });
+
+  for (size_t s = 0; s < segments; ++s) {
+    stats_.sampleInvalid.Merge(segInvalid_[s]);
+    stats_.samplesZeroed += segZeroed_[s];
+  }
+}
+
+void TileScheduler::AddSplats(const SampleChunk& chunk) {
+  const Bounds2i cpb = film_.GetCroppedPixelBounds();
+  const FilmSettings& s = film_.Settings();
+  const bool clamp = std::isfinite(s.maxSampleLuminance);
+  for (size_t i = 0; i < chunk.splats.size(); ++i) {
+    const Record& rec = chunk.splats[i];
+    float v[3];
+    const int cls = ClassifySplat(rec, v, s.header.color);
+    if (cls >= 0) {
+      const uint64_t index = chunk.firstSplat + i;
+      stats_.splatInvalid.Add(cls, index);
+      if (s.invalid == InvalidPolicy::Error) throw InputError(InvalidMessage("splat", cls, index));
+      continue;  // pbrt-v3 drops these (film.cpp 145-156); "zero" would add nothing either
+    }
+    // pbrt-v3 film.cpp 159-160: Floor(p), no half-pixel shift; ignored outside the crop.
+    const float fx = std::floor(rec.px), fy = std::floor(rec.py);
+    if (!(fx >= float(cpb.pMin.x) && fx < float(cpb.pMax.x) && fy >= float(cpb.pMin.y) &&
+          fy < float(cpb.pMax.y))) {
+      ++stats_.splatsOutside;
+      continue;
+    }
+    if (clamp) {
+      const float y = Luminance(v, s.header.color);
+      if (y > s.maxSampleLuminance) {
+        const float k = s.maxSampleLuminance / y;
+        for (float& c : v) c *= k;
+      }
+    }
+    film_.AddSplat({int(fx), int(fy)}, v);
+  }
+}
+
+void TileScheduler::AddChunk(SampleChunk& chunk) {
+  stats_.samples += chunk.samples.size();
+  stats_.splats += chunk.splats.size();
+  if (!chunk.samples.empty()) {
+    // Enough records per segment that binning is worth a thread.
+    const size_t segments = std::max<size_t>(1, std::min<size_t>(size_t(threads_), chunk.samples.size() / 4096));
+    Bin(chunk, segments);
+    const Record* recs = chunk.samples.data();
+    ParallelFor(threads_, activeTiles_.size(), [&](size_t k) {
+      const int t = activeTiles_[k];
+      TileJob job = jobTemplate_;
+      job.tile = film_.TileBounds(t);
+      job.pixels = film_.TilePixels(t);
+      AddSamplesToTile(job, recs, indices_.data() + tileStart_[size_t(t)],
+                       tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
+    });
+  }
+  AddSplats(chunk);
+}
+
+}  // namespace pbrtfilm

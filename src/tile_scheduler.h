@@ -1,0 +1,58 @@
+// Bins each chunk's camera samples to the 16x16 film tiles their filter
+// footprint touches, then splats tile by tile on the worker threads.
+//
+//   1. classify + bin (parallel over segments of the chunk): validity policy,
+//      footprint, per-(tile, segment) counts;
+//   2. fill (parallel over segments): record indices, tile-major then
+//      segment-major, so each tile's list is in dump order;
+//   3. splat (parallel over the touched tiles, dynamic): each tile is written
+//      by exactly one worker, records in dump order.
+// The result is therefore the same for every thread count and chunk size.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "film.h"
+#include "samples.h"
+#include "splat_kernel.h"
+
+namespace pbrtfilm {
+
+struct SchedulerStats {
+  uint64_t samples = 0;          // camera samples seen
+  uint64_t splats = 0;           // splats seen
+  uint64_t samplesZeroed = 0;    // invalid, kept with L = 0 (--invalid zero)
+  uint64_t splatsOutside = 0;    // splats outside croppedPixelBounds (pbrt ignores them)
+  uint64_t tileRecordEntries = 0;
+  InvalidStats sampleInvalid, splatInvalid;
+};
+
+class TileScheduler {
+ public:
+  TileScheduler(Film& film, int threads);
+  // Adds one chunk. Camera samples may be modified in place (--invalid zero).
+  // chunk.firstSample / firstSplat give the records' stream indices.
+  void AddChunk(SampleChunk& chunk);
+  const SchedulerStats& Stats() const { return stats_; }
+
+ private:
+  struct Range {
+    int tx0, tx1, ty0, ty1;
+  };
+  void Bin(SampleChunk& chunk, size_t segments);
+  void AddSplats(const SampleChunk& chunk);
+
+  Film& film_;
+  int threads_;
+  TileJob jobTemplate_;
+  std::vector<Range> ranges_;
+  std::vector<uint32_t> counts_;  // [tile * segments + segment]
+  std::vector<uint32_t> indices_;
+  std::vector<uint32_t> tileStart_;
+  std::vector<int> activeTiles_;
+  std::vector<InvalidStats> segInvalid_;
+  std::vector<uint64_t> segZeroed_;
+  SchedulerStats stats_;
+};
+
+}  // namespace pbrtfilm
