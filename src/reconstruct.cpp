@@ -201,12 +201,11 @@ static bool SameFile(const std::string& a, const std::string& b) {
 
 ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   if (opts.output.empty()) throw UsageError("no output given (-o OUT)");
-  FormatFromPath(opts.output);
-  if (opts.half && FormatFromPath(opts.output) != ImageFormat::EXR)
-    throw UsageError("--half applies to EXR output only, not " + opts.output);
   for (auto& in : opts.inputs)
     if (in != "-" && SameFile(in, opts.output))
       throw UsageError("output " + opts.output + " is also an input; refusing to overwrite it");
+  if (opts.half && FormatFromPath(opts.output) != ImageFormat::EXR)
+    throw UsageError("--half applies to EXR output only, not " + opts.output);
   CheckOutputPath(opts.output);
   const auto t0 = Clock::now();
   ReconstructResult res = Reconstruct(opts);

@@ -420,7 +420,7 @@ std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOpti
   size_t n = in->Peek(head, sizeof head);
   size_t i = 0;
   while (i < n && (head[i] == ' ' || head[i] == '\t' || head[i] == '\n' || head[i] == '\r')) ++i;
-  if (i < n && head[i] == '{') return OpenJsonDump(std::move(in), opts);
+  if (i < n && (head[i] == '{' || head[i] == '[')) return OpenJsonDump(std::move(in), opts);
   return OpenBinaryDump(std::move(in), opts);
 }
 

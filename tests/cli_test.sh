@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# CLI tests: exit codes and messages, as a regression script would see them.
+#   cli_test.sh PBRTFILM SOURCE_DIR
+set -u
+BIN=$1; SRC=$2
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+fails=0; n=0
+# expect RC REGEX -- command...   (REGEX is matched against stdout+stderr)
+expect() {
+  local rc=$1 re=$2; shift 3
+  n=$((n+1))
+  local out; out=$("$@" 2>&1); local got=$?
+  if [ "$got" != "$rc" ] || ! grep -Eq -- "$re" <<<"$out"; then
+    echo "FAIL: $* -> rc $got (want $rc), output:"; echo "$out" | head -5; echo "  wanted /$re/"
+    fails=$((fails+1))
+  fi
+}
+EX=$SRC/data/example.bin
+expect 0 'Exit codes: 0 success, 1 bad input' -- "$BIN" --help
+expect 0 'reconstruct IN|inputs' -- "$BIN" reconstruct --help
+expect 0 '^pbrtfilm [0-9]+\.[0-9]+\.[0-9]+' -- "$BIN" --version
+expect 2 'subcommand' -- "$BIN"
+expect 2 'unknown|extras|not expected|following argument' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --frobnicate
+expect 2 'inputs is required|required' -- "$BIN" reconstruct -o "$T/a.exr"
+expect 2 'output is required|required' -- "$BIN" reconstruct "$EX"
+expect 2 'unknown filter "lanczos"' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --filter lanczos
+expect 2 '--alpha applies to the gaussian filter, not box' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --alpha 3
+expect 2 'excludes' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --radius 1 --xradius 2
+expect 2 'filter radius 0' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --filter gaussian --radius 0
+expect 2 'filter-table' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --filter-table 0
+expect 2 'unknown image extension "jpq"' -- "$BIN" reconstruct "$EX" -o "$T/a.jpq"
+expect 2 '--half applies to EXR output only' -- "$BIN" reconstruct "$EX" -o "$T/a.png" --half
+expect 2 'crop window' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --crop 0.5 0.2 0 1
+cp "$EX" "$T/in.bin"
+expect 2 'is also an input; refusing to overwrite it' -- "$BIN" reconstruct "$T/in.bin" -o "$T/in.bin" --quiet
+ln -s "$T/in.bin" "$T/link.exr"
+expect 2 'is also an input' -- "$BIN" reconstruct "$T/in.bin" -o "$T/link.exr"
+cmp -s "$EX" "$T/in.bin" || { echo "FAIL: input was modified"; fails=$((fails+1)); }
+expect 1 "$T/missing.bin: cannot open: No such file" -- "$BIN" reconstruct "$T/missing.bin" -o "$T/a.exr"
+expect 1 "$T: is a directory" -- "$BIN" reconstruct "$T" -o "$T/a.exr"
+expect 1 'folder .*/nodir does not exist' -- "$BIN" reconstruct "$EX" -o "$T/nodir/a.exr"
+mkdir "$T/ro"; chmod 555 "$T/ro"
+if [ "$(id -u)" != 0 ]; then expect 1 'not writable' -- "$BIN" reconstruct "$EX" -o "$T/ro/a.exr"; fi
+# A truncated dump fails naming the offset; nothing is written.
+head -c 100000 "$EX" > "$T/cut.bin"
+expect 1 "cut.bin:[0-9]+: block [0-9]+: count [0-9]+ needs [0-9]+ bytes but only [0-9]+ remain" -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr"
+[ ! -e "$T/cut.exr" ] || { echo "FAIL: partial output left behind"; fails=$((fails+1)); }
+expect 0 'records lost' -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr" --allow-truncated
+printf 'PBRTSMP\0\2\0\0\0' > "$T/v2.bin"; head -c 40 /dev/zero >> "$T/v2.bin"
+expect 1 'v2.bin:8: unknown version 2, expected 1' -- "$BIN" reconstruct "$T/v2.bin" -o "$T/a.exr"
+printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1,1],"L":[1,2]}]}' > "$T/bad.json"
+expect 1 'bad.json: samples\[0\]\.L: expected 3 numbers, found 2' -- "$BIN" reconstruct "$T/bad.json" -o "$T/a.exr"
+# stdin, and every thread count giving the same bits
+expect 0 'camera samples' -- sh -c "cat '$EX' | '$BIN' reconstruct - -o '$T/stdin.pfm' --filter gaussian"
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/t1.pfm" --filter sinc --threads 1 -q
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/t2.pfm" --filter sinc --threads 2 -q --chunk-records 5000
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/t3.pfm" --filter sinc --threads 3 -q --kernel portable
+cmp -s "$T/t1.pfm" "$T/t2.pfm" || { echo "FAIL: --threads 1 and 2 differ"; fails=$((fails+1)); }
+cmp -s "$T/t1.pfm" "$T/t3.pfm" || { echo "FAIL: portable kernel / 3 threads differ"; fails=$((fails+1)); }
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/g.pfm" --filter gaussian -q
+cmp -s "$T/g.pfm" "$T/stdin.pfm" || { echo "FAIL: stdin and file differ"; fails=$((fails+1)); }
+# no temporary files left beside outputs
+ls -a "$T" | grep -q '\.tmp' && { echo "FAIL: temporary file left"; fails=$((fails+1)); }
+echo "$((n - fails))/$n CLI checks passed"
+[ "$fails" = 0 ]

@@ -1,0 +1,106 @@
+// Parity with pbrt-v3: every case of shared/data/pbrt-v3/manifest.json,
+// reconstructed with the manifest's film and filter settings, must match the
+// .pfm pbrt-v3 wrote to 2e-5 relative per channel (1e-6 absolute where the
+// value is below 1e-3), and our EXR's windows must match pbrt-v3's EXR.
+#define CATCH_CONFIG_RUNNER
+#include <catch2/catch.hpp>
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sys/stat.h>
+
+#include <nlohmann/json.hpp>
+
+#include "reconstruct.h"
+#include "test_util.h"
+
+using namespace pbrtfilm;
+static const std::string kData = std::string(PBRTFILM_SHARED_DATA) + "/pbrt-v3";
+
+static float JsonFloat(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>() == "Infinity" ? std::numeric_limits<float>::infinity() : NAN;
+  return v.get<float>();
+}
+
+TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
+  std::ifstream mf(kData + "/manifest.json");
+  REQUIRE(mf.good());
+  nlohmann::json m = nlohmann::json::parse(mf);
+  REQUIRE(m["cases"].size() >= 3);
+  for (const auto& c : m["cases"]) {
+    const std::string name = c["case"];
+    CAPTURE(name);
+    const auto& f = c["filter"];
+    ReconstructOptions o;
+    o.inputs = {kData + "/" + c["files"]["bin"]["path"].get<std::string>()};
+    o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
+    if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
+    if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
+    if (f.contains("B")) o.filter.B = f["B"].get<float>();
+    if (f.contains("C")) o.filter.C = f["C"].get<float>();
+    if (f.contains("tau")) o.filter.tau = f["tau"].get<float>();
+    o.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
+    o.scale = JsonFloat(c["film"]["scale"]);
+    o.splatScale = JsonFloat(c["write_image_splat_scale"]);
+    o.threads = 2;
+    o.quiet = true;
+    o.output = test::TempPath(name + ".pfm");
+    ReconstructResult r = RunReconstruct(o);
+    CHECK(r.stats.samples == c["camera_samples"]["count"].get<uint64_t>());
+    CHECK(r.stats.splats == c["splats"]["count"].get<uint64_t>());
+    CHECK(r.croppedPixelBounds.pMin.x == c["cropped_pixel_bounds"]["x"][0].get<int>());
+    CHECK(r.croppedPixelBounds.pMax.y == c["cropped_pixel_bounds"]["y"][1].get<int>());
+    CHECK(r.sampleBounds.pMin.x == c["sample_bounds"]["x"][0].get<int>());
+    CHECK(r.sampleBounds.pMax.y == c["sample_bounds"]["y"][1].get<int>());
+
+    OIIO::ImageBuf ours(o.output), ref(kData + "/" + c["files"]["pfm"]["path"].get<std::string>());
+    REQUIRE(ours.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+    REQUIRE(ref.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+    REQUIRE(ours.spec().width == ref.spec().width);
+    REQUIRE(ours.spec().height == ref.spec().height);
+    const size_t n = size_t(ref.spec().width) * size_t(ref.spec().height) * 3;
+    const float* a = static_cast<const float*>(ours.localpixels());
+    const float* b = static_cast<const float*>(ref.localpixels());
+    size_t bad = 0;
+    double maxRel = 0, maxAbs = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double d = std::abs(double(a[i]) - double(b[i])), v = std::abs(double(b[i]));
+      maxAbs = std::max(maxAbs, d);
+      if (v >= 1e-3) maxRel = std::max(maxRel, d / v);
+      bad += v >= 1e-3 ? d > 2e-5 * v : d > 1e-6;
+    }
+    std::printf("parity %s: %zu values, max rel diff %.3g (values >= 1e-3), max abs diff %.3g, %zu out of tolerance\n",
+                name.c_str(), n, maxRel, maxAbs, bad);
+    CHECK(bad == 0);
+
+    // The EXR's data window = croppedPixelBounds, display window = full resolution.
+    o.output = test::TempPath(name + ".exr");
+    RunReconstruct(o);
+    OIIO::ImageBuf oe(o.output), re(kData + "/" + c["files"]["exr"]["path"].get<std::string>());
+    REQUIRE(oe.init_spec(o.output, 0, 0));
+    const OIIO::ImageSpec &s1 = oe.spec(), &s2 = re.spec();
+    CHECK(s1.x == s2.x);
+    CHECK(s1.y == s2.y);
+    CHECK(s1.width == s2.width);
+    CHECK(s1.height == s2.height);
+    CHECK(s1.full_x == s2.full_x);
+    CHECK(s1.full_y == s2.full_y);
+    CHECK(s1.full_width == s2.full_width);
+    CHECK(s1.full_height == s2.full_height);
+    CHECK(s1.x == c["cropped_pixel_bounds"]["x"][0].get<int>());
+    CHECK(s1.full_width == c["resolution"][0].get<int>());
+  }
+}
+
+int main(int argc, char** argv) {
+  struct stat st {};
+  if (stat((kData + "/manifest.json").c_str(), &st) != 0) {
+    std::fprintf(stderr, "SKIPPED: no pbrt-v3 reference data at %s (set -DPBRTFILM_SHARED_DATA)\n", kData.c_str());
+    return 4;
+  }
+  return Catch::Session().run(argc, argv);
+}

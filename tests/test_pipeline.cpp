@@ -1,0 +1,149 @@
+#include <catch2/catch.hpp>
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <cstring>
+#include <fstream>
+#include <sys/stat.h>
+
+#include "color.h"
+#include "errors.h"
+#include "reconstruct.h"
+#include "test_util.h"
+
+using namespace pbrtfilm;
+using namespace pbrtfilm::test;
+
+namespace {
+
+bool Exists(const std::string& p) {
+  struct stat st {};
+  return stat(p.c_str(), &st) == 0;
+}
+
+std::string Slurp(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+ReconstructOptions Opts(const std::string& in, const std::string& out, FilterKind k = FilterKind::Gaussian) {
+  ReconstructOptions o;
+  o.inputs = {in};
+  o.output = out;
+  o.filter = DefaultFilterParams(k);
+  o.quiet = true;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("binary and JSON encodings give identical images; threads and chunks do not matter",
+          "[pipeline]") {
+  Header h;
+  h.fullResolution = {41, 29};
+  h.cropWindow = {0.1f, 0.95f, 0.f, 0.8f};
+  auto s = RandomSamples({{-3, -3}, {44, 32}}, 9000, 21);
+  auto sp = RandomSamples({{0, 0}, {41, 29}}, 200, 22);
+  WriteFile(TempPath("e.bin"), BinaryDump(h, s, sp, 517));
+  WriteFile(TempPath("e.json"), JsonDump(h, s, sp));
+  auto o = Opts(TempPath("e.bin"), "", FilterKind::Mitchell);
+  o.threads = 1;
+  Image a = Reconstruct(o).image;
+  o.inputs = {TempPath("e.json")};
+  o.threads = 2;
+  o.chunkRecords = 1000;
+  ReconstructResult rj = Reconstruct(o);
+  REQUIRE(a.rgb.size() == rj.image.rgb.size());
+  CHECK(std::memcmp(a.rgb.data(), rj.image.rgb.data(), a.rgb.size() * 4) == 0);
+  CHECK(rj.stats.samples == 9000);
+  CHECK(rj.stats.splats == 200);
+  o.inputs = {TempPath("e.bin")};
+  o.threads = 3;
+  o.chunkRecords = 77;
+  Image c = Reconstruct(o).image;
+  CHECK(std::memcmp(a.rgb.data(), c.rgb.data(), a.rgb.size() * 4) == 0);
+}
+
+TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump", "[output]") {
+  Header h;
+  h.fullResolution = {50, 40};
+  auto s = RandomSamples({{-2, -2}, {52, 42}}, 5000, 1);
+  WriteFile(TempPath("w.bin"), BinaryDump(h, s));
+  auto o = Opts(TempPath("w.bin"), TempPath("w.exr"));
+  o.crop = std::array<float, 4>{0.2f, 0.7f, 0.3f, 0.9f};
+  RunReconstruct(o);
+  OIIO::ImageBuf b(TempPath("w.exr"));
+  REQUIRE(b.init_spec(TempPath("w.exr"), 0, 0));
+  const OIIO::ImageSpec& sp = b.spec();
+  CHECK(sp.x == 10);
+  CHECK(sp.y == 12);
+  CHECK(sp.width == 25);
+  CHECK(sp.height == 24);
+  CHECK(sp.full_width == 50);
+  CHECK(sp.full_height == 40);
+  CHECK(sp.format == OIIO::TypeDesc::FLOAT);
+  CHECK(sp.get_string_attribute("pbrtfilm:filter") == "gaussian");
+  CHECK(sp.get_float_attribute("pbrtfilm:filter_alpha") == 2.f);
+  CHECK(sp.get_string_attribute("pbrtfilm:filter_table") == "16");
+  CHECK(sp.get_string_attribute("pbrtfilm:samples") == "5000");
+  CHECK(sp.get_string_attribute("pbrtfilm:version") != "");
+  o.half = true;
+  o.output = TempPath("wh.exr");
+  RunReconstruct(o);
+  OIIO::ImageBuf bh(o.output);
+  REQUIRE(bh.init_spec(o.output, 0, 0));
+  CHECK(bh.spec().format == OIIO::TypeDesc::HALF);
+}
+
+TEST_CASE("PFM is pbrt-v3's layout and PNG is pbrt-v3's 8-bit sRGB", "[output]") {
+  Image img;
+  img.fullResolution = {2, 2};
+  img.dataWindow = {{0, 0}, {2, 2}};
+  img.rgb = {0.f, 0.001f, 0.5f, 1.f, 2.f, NAN, 0.25f, 0.75f, 0.0031308f, 0.9f, 0.1f, -1.f};
+  WriteImage(TempPath("l.pfm"), img, {}, {});
+  std::string pfm = Slurp(TempPath("l.pfm"));
+  const std::string head = "PF\n2 2\n-1.000000\n";
+  REQUIRE(pfm.size() == head.size() + 12 * 4);
+  CHECK(pfm.substr(0, head.size()) == head);
+  float first[3];
+  std::memcpy(first, pfm.data() + head.size(), 12);
+  CHECK(first[0] == 0.25f);  // bottom row first
+  WriteStats ws = WriteImage(TempPath("l.png"), img, {}, {});
+  CHECK(ws.nanWritten == 1);
+  OIIO::ImageBuf png(TempPath("l.png"));
+  REQUIRE(png.read(0, 0, true, OIIO::TypeDesc::UINT8));
+  const uint8_t* px = static_cast<const uint8_t*>(png.localpixels());
+  for (size_t i = 0; i < 12; ++i) {
+    CAPTURE(i);
+    CHECK(px[i] == ToSRGB8(img.rgb[i]));
+  }
+  CHECK(px[0] == 0);
+  CHECK(px[2] == 188);  // 255 * (1.055 * 0.5^(1/2.4) - 0.055) + 0.5 = 188.4
+  CHECK(px[3] == 255);
+  CHECK(px[5] == 0);    // NaN
+}
+
+TEST_CASE("a failed run leaves no partial image and never touches an existing one", "[output]") {
+  Header h;
+  h.fullResolution = {8, 8};
+  auto s = RandomSamples({{0, 0}, {8, 8}}, 100, 1);
+  std::string bytes = BinaryDump(h, s);
+  bytes.resize(bytes.size() - 5);
+  WriteFile(TempPath("bad.bin"), bytes);
+  auto o = Opts(TempPath("bad.bin"), TempPath("keep.exr"));
+  WriteFile(TempPath("keep.exr"), "precious");
+  CHECK_THROWS_AS(RunReconstruct(o), InputError);
+  CHECK(Slurp(TempPath("keep.exr")) == "precious");
+  o.output = TempPath("never.exr");
+  CHECK_THROWS_AS(RunReconstruct(o), InputError);
+  CHECK_FALSE(Exists(o.output));
+  WriteFile(TempPath("good.bin"), BinaryDump(h, s));
+  o.output = TempPath("nodir/x.exr");
+  o.inputs = {TempPath("good.bin")};
+  CHECK_THROWS_AS(RunReconstruct(o), InputError);
+  o.output = TempPath("x.jpg2");
+  CHECK_THROWS_AS(RunReconstruct(o), UsageError);
+  o.output = TempPath("bad.bin");
+  o.inputs = {TempPath("bad.bin")};
+  CHECK_THROWS_AS(RunReconstruct(o), UsageError);
+}

@@ -1,0 +1,232 @@
+#include <catch2/catch.hpp>
+
+#include <cstring>
+
+#include "errors.h"
+#include "sample_reader.h"
+#include "test_util.h"
+
+using namespace pbrtfilm;
+using namespace pbrtfilm::test;
+
+namespace {
+
+Header H(int w = 64, int h = 48) {
+  Header hd;
+  hd.fullResolution = {w, h};
+  return hd;
+}
+
+std::vector<Record> ReadAll(const std::string& path, size_t chunk, std::vector<Record>* splats = nullptr,
+                            bool allowTruncated = false, ReadStats* stats = nullptr) {
+  ReaderOptions o;
+  o.chunkRecords = chunk;
+  o.allowTruncated = allowTruncated;
+  auto src = OpenDump(path, o);
+  std::vector<Record> out;
+  SampleChunk c;
+  while (src->Next(c)) {
+    REQUIRE(c.Size() <= chunk);
+    out.insert(out.end(), c.samples.begin(), c.samples.end());
+    if (splats) splats->insert(splats->end(), c.splats.begin(), c.splats.end());
+  }
+  if (stats) *stats = src->Stats();
+  return out;
+}
+
+bool Same(const std::vector<Record>& a, const std::vector<Record>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Record)) == 0);
+}
+
+// The error message of opening and reading `bytes` as a dump.
+std::string ErrorOf(const std::string& name, const std::string& bytes) {
+  const std::string p = TempPath(name);
+  WriteFile(p, bytes);
+  try {
+    ReadAll(p, 100);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("binary dumps round-trip in any chunk size", "[reader]") {
+  Header h = H();
+  h.cropWindow = {0.25f, 0.75f, 0.f, 0.5f};
+  h.color = ColorSpace::XYZ;
+  auto s = RandomSamples({{0, 0}, {64, 48}}, 2500, 1);
+  auto sp = RandomSamples({{0, 0}, {64, 48}}, 300, 2);
+  const std::string p = TempPath("rt.bin");
+  WriteFile(p, BinaryDump(h, s, sp, 333));
+  for (size_t chunk : {size_t(1), size_t(100), size_t(4096)}) {
+    std::vector<Record> splats;
+    CHECK(Same(ReadAll(p, chunk, &splats), s));
+    CHECK(Same(splats, sp));
+  }
+  auto src = OpenDump(p, {});
+  CHECK(src->GetHeader().color == ColorSpace::XYZ);
+  CHECK(src->GetHeader().cropWindow[0] == 0.25f);
+  CHECK(src->GetHeader().fullResolution.y == 48);
+}
+
+TEST_CASE("a grown header is skipped (header_bytes > 48)", "[reader]") {
+  auto s = RandomSamples({{0, 0}, {64, 48}}, 10, 1);
+  std::string bytes = BinaryHeader(H(), 64) + BinaryBlock(1, s);
+  const std::string p = TempPath("grown.bin");
+  WriteFile(p, bytes);
+  CHECK(Same(ReadAll(p, 100), s));
+}
+
+TEST_CASE("JSON and binary encodings read the same records", "[reader][json]") {
+  Header h = H(33, 20);
+  h.cropWindow = {0.1f, 0.9f, 0.2f, 1.f};
+  auto s = RandomSamples({{-2, -2}, {35, 22}}, 700, 5);
+  auto sp = RandomSamples({{0, 0}, {33, 20}}, 50, 6);
+  WriteFile(TempPath("same.bin"), BinaryDump(h, s, sp));
+  WriteFile(TempPath("same.json"), JsonDump(h, s, sp));
+  std::vector<Record> spb, spj;
+  auto a = ReadAll(TempPath("same.bin"), 64, &spb);
+  auto b = ReadAll(TempPath("same.json"), 64, &spj);
+  CHECK(Same(a, b));
+  CHECK(Same(spb, spj));
+  auto src = OpenDump(TempPath("same.json"), {});
+  CHECK(src->GetHeader().cropWindow[2] == 0.2f);
+}
+
+TEST_CASE("JSON defaults: crop, colour, weight, splats optional", "[reader][json]") {
+  WriteFile(TempPath("min.json"),
+            R"({"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1.5,2],"L":[1,2,3]}]})");
+  auto src = OpenDump(TempPath("min.json"), {});
+  CHECK(src->GetHeader().cropWindow[1] == 1.f);
+  CHECK(src->GetHeader().color == ColorSpace::RGB);
+  auto r = ReadAll(TempPath("min.json"), 10);
+  REQUIRE(r.size() == 1);
+  CHECK(r[0].weight == 1.f);
+  CHECK(r[0].L[2] == 3.f);
+}
+
+TEST_CASE("JSON header keys after the samples are still honoured", "[reader][json]") {
+  WriteFile(TempPath("late.json"),
+            R"({"samples":[{"pFilm":[1.5,2],"L":[1,2,3]}],"format":"pbrt-samples","version":1,"resolution":[4,3],"color":"xyz"})");
+  auto src = OpenDump(TempPath("late.json"), {});
+  CHECK(src->GetHeader().color == ColorSpace::XYZ);
+  CHECK(src->GetHeader().fullResolution.x == 4);
+  CHECK(ReadAll(TempPath("late.json"), 10).size() == 1);
+}
+
+TEST_CASE("bad binary dumps are refused naming the file and offset", "[reader][errors]") {
+  const std::string ok = BinaryHeader(H());
+  auto s = RandomSamples({{0, 0}, {64, 48}}, 4, 1);
+  auto with = [&](size_t off, uint32_t v) {
+    std::string b = ok;
+    std::memcpy(&b[off], &v, 4);
+    return b;
+  };
+  auto withF = [&](size_t off, float v) {
+    std::string b = ok;
+    std::memcpy(&b[off], &v, 4);
+    return b;
+  };
+  CHECK_THAT(ErrorOf("empty.bin", ""), Catch::Contains("empty.bin:0: empty file"));
+  CHECK_THAT(ErrorOf("magic.bin", "PBRTSMQ" + ok.substr(7)), Catch::Contains("magic.bin:0: wrong magic"));
+  CHECK_THAT(ErrorOf("short.bin", ok.substr(0, 20)), Catch::Contains("short.bin:20: header cut off"));
+  CHECK_THAT(ErrorOf("ver.bin", with(8, 2)), Catch::Contains("ver.bin:8: unknown version 2, expected 1"));
+  CHECK_THAT(ErrorOf("hb.bin", with(12, 40)), Catch::Contains("hb.bin:12: header_bytes 40"));
+  CHECK_THAT(ErrorOf("hb2.bin", with(12, 4000)), Catch::Contains("hb2.bin:12: header_bytes 4000 runs past"));
+  CHECK_THAT(ErrorOf("res0.bin", with(16, 0)), Catch::Contains("res0.bin:16: resolution 0 x 48"));
+  CHECK_THAT(ErrorOf("resneg.bin", with(20, uint32_t(-5))), Catch::Contains("resneg.bin:16: resolution 64 x -5"));
+  {
+    std::string b = with(16, 1000000000);
+    std::memcpy(&b[20], &b[16], 4);
+    CHECK_THAT(ErrorOf("absurd.bin", b), Catch::Contains("absurd.bin:16: resolution 1000000000 x 1000000000 is absurd") &&
+                                             Catch::Contains("EiB"));
+  }
+  CHECK_THAT(ErrorOf("crop1.bin", withF(28, 1.5f)), Catch::Contains("crop1.bin:24: crop window") && Catch::Contains("outside [0, 1]"));
+  std::string inv = withF(24, 0.9f);
+  std::memcpy(&inv[28], &ok[24], 4);  // x_max = 0 < x_min
+  CHECK_THAT(ErrorOf("crop2.bin", inv), Catch::Contains("crop2.bin:24:") && Catch::Contains("inverted or empty"));
+  CHECK_THAT(ErrorOf("crop3.bin", withF(24, NAN)), Catch::Contains("crop3.bin:24:"));
+  {
+    std::string b = withF(24, 0.501f);
+    float v = 0.51f;  // 64 * x: ceil(32.06) == ceil(32.64)
+    std::memcpy(&b[28], &v, 4);
+    CHECK_THAT(ErrorOf("crop4.bin", b), Catch::Contains("covers no pixel"));
+  }
+  CHECK_THAT(ErrorOf("color.bin", with(40, 7)), Catch::Contains("color.bin:40: unknown colour code 7"));
+  {
+    std::string b = ok + BinaryBlock(1, s);
+    std::string blk = BinaryBlock(1, s);
+    uint32_t k = 7;
+    std::memcpy(&blk[0], &k, 4);
+    b += blk;
+    const size_t at = ok.size() + 8 + 4 * 24;
+    CHECK_THAT(ErrorOf("kind.bin", b),
+               Catch::Contains("kind.bin:" + std::to_string(at) + ": block 2: unknown kind 7"));
+  }
+  {
+    std::string b = ok + BinaryBlock(1, s);
+    b.resize(b.size() - 10);
+    CHECK_THAT(ErrorOf("trunc.bin", b), Catch::Contains("trunc.bin:48: block 1: count 4 needs 96 bytes but only 86 remain"));
+  }
+  CHECK_THAT(ErrorOf("trail.bin", ok + BinaryBlock(1, s) + "xyz"),
+             Catch::Contains("trail.bin:" + std::to_string(48 + 8 + 96) + ": trailing garbage: 3 bytes"));
+}
+
+TEST_CASE("--allow-truncated keeps the complete records and counts the lost ones", "[reader][errors]") {
+  auto s = RandomSamples({{0, 0}, {64, 48}}, 10, 1);
+  std::string b = BinaryHeader(H()) + BinaryBlock(1, s);
+  b.resize(b.size() - 30);  // cuts record 8 (and all of record 9)
+  WriteFile(TempPath("cut.bin"), b);
+  ReadStats st;
+  auto got = ReadAll(TempPath("cut.bin"), 3, nullptr, true, &st);
+  CHECK(got.size() == 8);
+  CHECK(Same(got, std::vector<Record>(s.begin(), s.begin() + 8)));
+  CHECK(st.truncatedRecordsLost == 2);
+  REQUIRE(st.warnings.size() == 1);
+  CHECK_THAT(st.warnings[0], Catch::Contains("2 records lost"));
+}
+
+TEST_CASE("bad JSON dumps are refused naming the JSON path or offset", "[reader][json][errors]") {
+  const std::string head = R"({"format":"pbrt-samples","version":1,"resolution":[4,3],)";
+  auto err = [&](const char* name, const std::string& body) { return ErrorOf(name, body); };
+  CHECK_THAT(err("m.json", head + R"("samples":[{"pFilm":[1,2],"L":[1,2,3]},)"), Catch::Contains("m.json:") && Catch::Contains("malformed JSON"));
+  CHECK_THAT(err("t.json", head + R"("samples":[{"pFilm":[1,2],"L":"red"}]})"),
+             Catch::Contains("t.json: samples[0].L: expected an array of numbers, found string"));
+  CHECK_THAT(err("n.json", head + R"("samples":[{"pFilm":[1,2],"L":[1,2,3]},{"pFilm":[1,2,3],"L":[1,2,3]}]})"),
+             Catch::Contains("n.json: samples[1].pFilm: expected 2 numbers, found 3"));
+  CHECK_THAT(err("k.json", head + R"("samples":[{"pFilm":[1,2]}]})"), Catch::Contains("k.json: samples[0]: missing key L"));
+  CHECK_THAT(err("x.json", head + R"("samples":[],"extra":1})"), Catch::Contains("x.json: extra: unknown key"));
+  CHECK_THAT(err("y.json", head + R"("samples":[{"pFilm":[1,2],"L":[1,2,3],"w":1}]})"),
+             Catch::Contains("y.json: samples[0].w: unknown key"));
+  CHECK_THAT(err("f.json", R"({"format":"pbrt","version":1,"resolution":[4,3]})"), Catch::Contains("f.json: format: expected \"pbrt-samples\""));
+  CHECK_THAT(err("v.json", R"({"format":"pbrt-samples","version":2,"resolution":[4,3]})"), Catch::Contains("v.json: version: unknown version 2"));
+  CHECK_THAT(err("r.json", R"({"format":"pbrt-samples","version":1,"resolution":[4.5,3]})"), Catch::Contains("r.json: resolution: expected an array of 2 integers"));
+  CHECK_THAT(err("r2.json", R"({"format":"pbrt-samples","version":1})"), Catch::Contains("r2.json: (top level): missing key \"resolution\""));
+  CHECK_THAT(err("c.json", head + R"("color":"srgb"})"), Catch::Contains("c.json: color: unknown colour \"srgb\""));
+  CHECK_THAT(err("cw.json", head + R"("crop_window":[0,1,1,0]})"), Catch::Contains("cw.json: crop_window: crop window"));
+  CHECK_THAT(err("a.json", "[1,2]"), Catch::Contains("a.json:"));
+  CHECK_THAT(err("d.json", head + R"("samples":[],"samples":[]})"), Catch::Contains("d.json: samples: duplicate key"));
+}
+
+TEST_CASE("missing files and directories are input errors", "[reader][errors]") {
+  CHECK_THROWS_WITH(OpenDump("/nonexistent/x.bin", {}), Catch::Contains("/nonexistent/x.bin: cannot open"));
+  CHECK_THROWS_WITH(OpenDump("/tmp", {}), Catch::Contains("/tmp: is a directory"));
+}
+
+TEST_CASE("several inputs are one stream; their headers must agree", "[reader]") {
+  auto s1 = RandomSamples({{0, 0}, {64, 48}}, 20, 1), s2 = RandomSamples({{0, 0}, {64, 48}}, 30, 2);
+  WriteFile(TempPath("p1.bin"), BinaryDump(H(), s1));
+  WriteFile(TempPath("p2.json"), JsonDump(H(), s2));
+  WriteFile(TempPath("p3.bin"), BinaryDump(H(65, 48), s2));
+  auto src = OpenDumps({TempPath("p1.bin"), TempPath("p2.json")}, {});
+  std::vector<Record> all;
+  SampleChunk c;
+  while (src->Next(c)) all.insert(all.end(), c.samples.begin(), c.samples.end());
+  std::vector<Record> want = s1;
+  want.insert(want.end(), s2.begin(), s2.end());
+  CHECK(Same(all, want));
+  CHECK_THROWS_WITH(OpenDumps({TempPath("p1.bin"), TempPath("p3.bin")}, {}),
+                    Catch::Contains("p3.bin: header does not agree with the first input: resolution 65 x 48"));
+}
