@@ -54,8 +54,16 @@ add_library(pbrtfilm_core STATIC
 )
 target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
-target_link_libraries(pbrtfilm_core PUBLIC PkgConfig::OIIO OpenEXR::OpenEXR
-  nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(pbrtfilm_core PUBLIC OpenEXR::OpenEXR
+  nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+
+# OpenImageIO, loaded with dlopen only for PNG/TIFF/HDR output (src/oiio_module.h).
+add_library(pbrtfilm_oiio MODULE src/oiio_module.cpp)
+target_include_directories(pbrtfilm_oiio PRIVATE src)
+target_compile_options(pbrtfilm_oiio PRIVATE ${PBRTFILM_WARNINGS})
+target_link_libraries(pbrtfilm_oiio PRIVATE PkgConfig::OIIO)
+set_target_properties(pbrtfilm_oiio PROPERTIES PREFIX "lib" OUTPUT_NAME pbrtfilm_oiio
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 if(PBRTFILM_NATIVE_KERNELS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_compile_definitions(pbrtfilm_core PRIVATE PBRTFILM_HAVE_AVX2_KERNEL=1)
 endif()
@@ -63,6 +71,7 @@ endif()
 add_executable(pbrtfilm apps/pbrtfilm.cpp)
 target_compile_options(pbrtfilm PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm PRIVATE pbrtfilm_core CLI11::CLI11)
+add_dependencies(pbrtfilm pbrtfilm_oiio)
 
 include(CTest)
 if(BUILD_TESTING)

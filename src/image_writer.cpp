@@ -3,21 +3,31 @@
 #include <unistd.h>
 #include <sys/stat.h>
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <cstdlib>
 #include <memory>
+#include <mutex>
 
 #include "color.h"
 #include "errors.h"
+#include "oiio_module.h"
 
 namespace pbrtfilm {
-
-namespace OIIO = OIIO_NAMESPACE;
 
 ImageFormat FormatFromPath(const std::string& path) {
   auto dot = path.find_last_of('.');
@@ -98,6 +108,72 @@ void WritePFM(const std::string& file, const std::string& target, const Image& i
 
 }  // namespace
 
+std::string OiioModulePath() {
+  if (const char* e = std::getenv("PBRTFILM_OIIO_MODULE")) return e;
+  char exe[4096];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n > 0) {
+    exe[n] = 0;
+    std::string dir = DirOf(exe);
+    std::string p = dir + "/libpbrtfilm_oiio.so";
+    struct stat st {};
+    if (stat(p.c_str(), &st) == 0) return p;
+    p = dir + "/../libpbrtfilm_oiio.so";  // tests live one folder down
+    if (stat(p.c_str(), &st) == 0) return p;
+    p = dir + "/../lib/pbrtfilm/libpbrtfilm_oiio.so";  // installed layout
+    if (stat(p.c_str(), &st) == 0) return p;
+  }
+  return "libpbrtfilm_oiio.so";
+}
+
+namespace {
+
+PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
+  static std::mutex m;
+  static PbrtfilmOiioWriteFn fn = nullptr;
+  std::lock_guard<std::mutex> lk(m);
+  if (fn) return fn;
+  const std::string path = OiioModulePath();
+  void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!h) throw InputError("output " + target + ": cannot load the OpenImageIO module " + path + ": " + dlerror());
+  fn = reinterpret_cast<PbrtfilmOiioWriteFn>(dlsym(h, "pbrtfilm_oiio_write"));
+  if (!fn) throw InputError("output " + target + ": " + path + " has no pbrtfilm_oiio_write");
+  return fn;
+}
+
+void WriteEXR(const std::string& file, const std::string& target, const Image& img, bool half, const Metadata& md,
+              const std::vector<std::string>& names, const std::vector<float>& buf, int nch) {
+  const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(img.fullResolution.x - 1, img.fullResolution.y - 1));
+  const Imath::Box2i data(Imath::V2i(img.dataWindow.pMin.x, img.dataWindow.pMin.y),
+                          Imath::V2i(img.dataWindow.pMax.x - 1, img.dataWindow.pMax.y - 1));
+  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, Imf::ZIP_COMPRESSION);
+  for (auto& n : names) header.channels().insert(n, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
+  for (auto& kv : md.strings) header.insert("pbrtfilm:" + kv.first, Imf::StringAttribute(kv.second));
+  for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
+  const size_t w = size_t(img.Width());
+  std::vector<Imath::half> hbuf;
+  if (half) hbuf.assign(buf.begin(), buf.end());
+  const size_t es = half ? sizeof(Imath::half) : sizeof(float);
+  const size_t xs = es * size_t(nch), ys = xs * w;
+  // The frame buffer is addressed by absolute pixel coordinates of the data window.
+  const char* data0 = half ? reinterpret_cast<const char*>(hbuf.data()) : reinterpret_cast<const char*>(buf.data());
+  const char* base = data0 - ptrdiff_t(img.dataWindow.pMin.x) * ptrdiff_t(xs) -
+                     ptrdiff_t(img.dataWindow.pMin.y) * ptrdiff_t(ys);
+  Imf::FrameBuffer fb;
+  for (int c = 0; c < nch; ++c)
+    fb.insert(names[size_t(c)],
+              Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
+  try {
+    Imf::OutputFile out(file.c_str(), header, Imf::globalThreadCount());
+    out.setFrameBuffer(fb);
+    out.writePixels(img.Height());
+  } catch (const std::exception& e) {
+    throw InputError("output " + target + ": " + e.what());
+  }
+}
+
+}  // namespace
+
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
                       const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
   const ImageFormat fmt = FormatFromPath(path);
@@ -112,24 +188,9 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
   const bool eightBit = fmt == ImageFormat::PNG;
   const bool extraOk = fmt == ImageFormat::EXR || fmt == ImageFormat::TIFF;
   const int nch = 3 + (extraOk ? int(extra.size()) : 0);
-  OIIO::TypeDesc type = eightBit ? OIIO::TypeDesc::UINT8
-                        : (fmt == ImageFormat::EXR && opts.half) ? OIIO::TypeDesc::HALF
-                                                                  : OIIO::TypeDesc::FLOAT;
-  OIIO::ImageSpec spec(w, h, nch, type);
-  spec.x = img.dataWindow.pMin.x;
-  spec.y = img.dataWindow.pMin.y;
-  spec.full_x = 0;
-  spec.full_y = 0;
-  spec.full_width = img.fullResolution.x;
-  spec.full_height = img.fullResolution.y;
   std::vector<std::string> names = {"R", "G", "B"};
   if (extraOk)
     for (auto& e : extra) names.push_back(e.first);
-  spec.channelnames = names;
-  for (auto& kv : md.strings) spec.attribute("pbrtfilm:" + kv.first, kv.second);
-  for (auto& kv : md.floats) spec.attribute("pbrtfilm:" + kv.first, kv.second);
-  for (auto& kv : md.ints) spec.attribute("pbrtfilm:" + kv.first, kv.second);
-  if (fmt == ImageFormat::EXR) spec.attribute("compression", "zip");
 
   const size_t npix = size_t(w) * size_t(h);
   std::vector<float> fbuf;
@@ -146,24 +207,54 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
       for (int c = 0; c < 3; ++c) fbuf[p * size_t(nch) + size_t(c)] = img.rgb[p * 3 + size_t(c)];
       for (int e = 3; e < nch; ++e) fbuf[p * size_t(nch) + size_t(e)] = extra[size_t(e - 3)].second[p];
     }
-    if (type == OIIO::TypeDesc::HALF)
+    if (fmt == ImageFormat::EXR && opts.half)
       for (float& v : fbuf)
-        if (std::abs(v) > 65504.f) {  // inf stays inf; finite overflow is clamped
-          if (std::isfinite(v)) {
-            v = std::copysign(65504.f, v);
-            ++st.halfOverflow;
-          }
+        if (std::isfinite(v) && std::abs(v) > 65504.f) {  // inf stays inf; finite overflow is clamped
+          v = std::copysign(65504.f, v);
+          ++st.halfOverflow;
         }
   }
 
-  auto out = OIIO::ImageOutput::create(FormatName(fmt));
-  if (!out) throw InputError("output " + path + ": OpenImageIO has no " + FormatName(fmt) + " writer");
-  if (!out->open(tmp.path, spec))
-    throw InputError("output " + path + ": cannot create: " + out->geterror());
-  bool ok = eightBit ? out->write_image(OIIO::TypeDesc::UINT8, bbuf.data())
-                     : out->write_image(OIIO::TypeDesc::FLOAT, fbuf.data());
-  ok = out->close() && ok;
-  if (!ok) throw InputError("output " + path + ": write failed: " + out->geterror());
+  if (fmt == ImageFormat::EXR) {
+    WriteEXR(tmp.path, path, img, opts.half, md, names, fbuf, nch);
+    tmp.Commit(path);
+    return st;
+  }
+
+  std::vector<std::string> keys;
+  std::vector<const char*> names_c, skeys, svals, fkeys;
+  std::vector<float> fvals;
+  for (auto& n : names) names_c.push_back(n.c_str());
+  for (auto& kv : md.strings) keys.push_back("pbrtfilm:" + kv.first);
+  for (auto& kv : md.floats) keys.push_back("pbrtfilm:" + kv.first);
+  for (size_t i = 0; i < md.strings.size(); ++i) {
+    skeys.push_back(keys[i].c_str());
+    svals.push_back(md.strings[i].second.c_str());
+  }
+  for (size_t i = 0; i < md.floats.size(); ++i) {
+    fkeys.push_back(keys[md.strings.size() + i].c_str());
+    fvals.push_back(md.floats[i].second);
+  }
+  PbrtfilmOiioImage oi{};
+  oi.width = w;
+  oi.height = h;
+  oi.x = img.dataWindow.pMin.x;
+  oi.y = img.dataWindow.pMin.y;
+  oi.fullWidth = img.fullResolution.x;
+  oi.fullHeight = img.fullResolution.y;
+  oi.channels = eightBit ? 3 : nch;
+  oi.channelNames = names_c.data();
+  oi.isUint8 = eightBit;
+  oi.data = eightBit ? static_cast<const void*>(bbuf.data()) : static_cast<const void*>(fbuf.data());
+  oi.nStrings = int(skeys.size());
+  oi.stringKeys = skeys.data();
+  oi.stringValues = svals.data();
+  oi.nFloats = int(fkeys.size());
+  oi.floatKeys = fkeys.data();
+  oi.floatValues = fvals.data();
+  char err[1024] = "";
+  if (LoadOiioWriter(path)(FormatName(fmt), tmp.path.c_str(), &oi, err, sizeof err) != 0)
+    throw InputError("output " + path + ": " + err);
   tmp.Commit(path);
   return st;
 }

@@ -1,6 +1,7 @@
-// Image output through OpenImageIO (format by extension), plus the project's
-// own PFM writer in pbrt-v3's layout. Every file is written to a temporary
-// name beside the target and renamed, so a failure leaves no partial image.
+// Image output, format by extension: EXR through OpenEXR, PFM in pbrt-v3's
+// layout by our own writer, PNG/TIFF/HDR through OpenImageIO (loaded on
+// demand, see oiio_module.h). Every file is written to a temporary name
+// beside the target and renamed, so a failure leaves no partial image.
 #pragma once
 #include <string>
 #include <utility>
@@ -23,7 +24,6 @@ struct WriteOptions {
 struct Metadata {
   std::vector<std::pair<std::string, std::string>> strings;
   std::vector<std::pair<std::string, float>> floats;
-  std::vector<std::pair<std::string, int>> ints;
 };
 
 struct WriteStats {
@@ -39,5 +39,9 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
 // Throws UsageError/InputError now if `path` cannot be written later
 // (unknown extension, missing or unwritable folder, a directory).
 void CheckOutputPath(const std::string& path);
+
+// Where the OpenImageIO module is looked for: $PBRTFILM_OIIO_MODULE, else
+// libpbrtfilm_oiio.so beside the executable, else the loader's search path.
+std::string OiioModulePath();
 
 }  // namespace pbrtfilm

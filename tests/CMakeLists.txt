@@ -1,5 +1,6 @@
 add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp)
-target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core)
+target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO)
+add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_tests PRIVATE
   PBRTFILM_SHARED_DATA="${PBRTFILM_SHARED_DATA}"
@@ -13,7 +14,7 @@ endforeach()
 # Parity with the images pbrt-v3 itself wrote (shared/data/pbrt-v3). Exits 4
 # (reported as skipped, loudly) only when that folder is absent.
 add_executable(pbrtfilm_parity test_parity.cpp)
-target_link_libraries(pbrtfilm_parity PRIVATE pbrtfilm_core)
+target_link_libraries(pbrtfilm_parity PRIVATE pbrtfilm_core PkgConfig::OIIO)
 target_compile_definitions(pbrtfilm_parity PRIVATE PBRTFILM_SHARED_DATA="${PBRTFILM_SHARED_DATA}")
 add_test(NAME parity.pbrt_v3 COMMAND pbrtfilm_parity)
 set_tests_properties(parity.pbrt_v3 PROPERTIES SKIP_RETURN_CODE 4)

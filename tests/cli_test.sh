@@ -2,7 +2,7 @@
 # CLI tests: exit codes and messages, as a regression script would see them.
 #   cli_test.sh PBRTFILM SOURCE_DIR
 set -u
-BIN=$1; SRC=$2
+BIN=$1; SRC=$(cd "$2" && pwd)
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 fails=0; n=0
 # expect RC REGEX -- command...   (REGEX is matched against stdout+stderr)

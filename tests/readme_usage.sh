@@ -3,7 +3,7 @@
 # with "pbrtfilm " or pipe into it, with pbrtfilm replaced by the built binary,
 # in a scratch folder that sees the repository's data/. Each must exit 0.
 set -u
-BIN=$1; SRC=$2
+BIN=$1; SRC=$(cd "$2" && pwd)
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 ln -s "$SRC/data" "$T/data"
 mkdir -p "$T/bin"; ln -s "$(readlink -f "$BIN")" "$T/bin/pbrtfilm"
