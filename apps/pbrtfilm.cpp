@@ -30,6 +30,7 @@ struct ReconstructArgs {
   std::string table = "16";
   std::vector<float> crop;
   std::string invalid = "drop";
+  std::string negative = "keep";
   std::string kernel = "auto";
   double memoryMiB = 64;
 };
@@ -62,8 +63,11 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_option("--chunk-records", a.o.chunkRecords, "Records per chunk (overrides --memory; for testing)")
       ->check(CLI::Range(1, 1 << 30));
   r->add_option("--invalid", a.invalid,
-                "NaN/Inf/negative/outside samples: drop (default), zero (pbrt-v3: L = 0, weight kept) or error")
+                "NaN/Inf samples and samples outside the sample bounds: drop (default), zero (pbrt-v3's integrator: L = 0, weight kept) or error")
       ->check(CLI::IsMember({"drop", "zero", "error"}));
+  r->add_option("--negative", a.negative,
+                "Samples with a negative L channel or weight: keep (default, as pbrt-v3's film), drop, zero or error")
+      ->check(CLI::IsMember({"keep", "drop", "zero", "error"}));
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
   r->add_flag("-q,--quiet", a.o.quiet, "No report on stderr");
@@ -100,7 +104,11 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
     a.o.tableSize = int(n);
   }
   if (!a.crop.empty()) a.o.crop = std::array<float, 4>{a.crop[0], a.crop[1], a.crop[2], a.crop[3]};
-  a.o.invalid = a.invalid == "zero" ? InvalidPolicy::Zero : a.invalid == "error" ? InvalidPolicy::Error : InvalidPolicy::Drop;
+  auto policy = [](const std::string& p) {
+    return p == "zero" ? InvalidPolicy::Zero : p == "error" ? InvalidPolicy::Error : p == "keep" ? InvalidPolicy::Keep : InvalidPolicy::Drop;
+  };
+  a.o.invalid = policy(a.invalid);
+  a.o.negative = policy(a.negative);
   a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
   if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
   if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);

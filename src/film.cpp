@@ -25,7 +25,13 @@ Bounds2i SampleBounds(const Bounds2i& cpb, Point2f r) {
 }
 
 const char* InvalidPolicyName(InvalidPolicy p) {
-  return p == InvalidPolicy::Drop ? "drop" : p == InvalidPolicy::Zero ? "zero" : "error";
+  switch (p) {
+    case InvalidPolicy::Drop: return "drop";
+    case InvalidPolicy::Zero: return "zero";
+    case InvalidPolicy::Error: return "error";
+    case InvalidPolicy::Keep: return "keep";
+  }
+  return "?";
 }
 
 const char* InvalidClassName(int c) {

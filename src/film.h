@@ -24,7 +24,9 @@ constexpr int kTileSize = 16;
 Bounds2i CroppedPixelBounds(Point2i fullResolution, const std::array<float, 4>& crop);
 Bounds2i SampleBounds(const Bounds2i& croppedPixelBounds, Point2f radius);
 
-enum class InvalidPolicy { Drop, Zero, Error };
+// What happens to a bad record. Keep applies to negative L/weight only (pbrt-v3
+// adds them like any other sample; they are still counted).
+enum class InvalidPolicy { Drop, Zero, Error, Keep };
 const char* InvalidPolicyName(InvalidPolicy p);
 
 // Classes of bad records, counted separately.
@@ -55,7 +57,8 @@ struct FilmSettings {
   FilterParams filter;
   int tableSize = 16;                   // 0 = exact
   float maxSampleLuminance = std::numeric_limits<float>::infinity();
-  InvalidPolicy invalid = InvalidPolicy::Drop;
+  InvalidPolicy invalid = InvalidPolicy::Drop;   // NaN, Inf, outside the sample bounds
+  InvalidPolicy negative = InvalidPolicy::Keep;  // negative L channel or weight
 };
 
 // Classifies one camera sample; returns -1 if it is valid.

@@ -150,6 +150,8 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   fs.tableSize = opts.tableSize;
   fs.maxSampleLuminance = opts.maxSampleLuminance;
   fs.invalid = opts.invalid;
+  fs.negative = opts.negative;
+  if (fs.invalid == InvalidPolicy::Keep) throw UsageError("--invalid keep is not a policy; NaN/Inf cannot be kept");
   ValidateFilterParams(fs.filter);
   if (!(opts.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0");
 
@@ -236,9 +238,9 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
   std::vector<std::string> lines;
   for (auto& w : r.read.warnings) lines.push_back("warning: " + w);
   if (r.stats.sampleInvalid.Total())
-    lines.push_back("warning: " + InvalidSummary("camera samples", r.stats.sampleInvalid) + "; policy " +
-                    InvalidPolicyName(o.invalid) +
-                    (o.invalid == InvalidPolicy::Zero ? " (placed ones kept with L = 0)" : " (dropped)"));
+    lines.push_back("warning: " + InvalidSummary("camera samples", r.stats.sampleInvalid) + "; --invalid " +
+                    InvalidPolicyName(o.invalid) + ", --negative " + InvalidPolicyName(o.negative) + " (" +
+                    std::to_string(r.stats.samplesZeroed) + " kept with L = 0)");
   if (r.stats.splatInvalid.Total())
     lines.push_back("warning: " + InvalidSummary("splats", r.stats.splatInvalid) + " (dropped, as pbrt-v3 does)");
   if (r.write.halfOverflow)
@@ -273,6 +275,7 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.floats.push_back({"splat_scale", o.splatScale});
   md.floats.push_back({"scale", o.scale});
   md.strings.push_back({"invalid_policy", InvalidPolicyName(o.invalid)});
+  md.strings.push_back({"negative_policy", InvalidPolicyName(o.negative)});
   md.strings.push_back({"samples", std::to_string(r.stats.samples)});
   md.strings.push_back({"splats", std::to_string(r.stats.splats)});
   md.strings.push_back({"rejected_samples", std::to_string(r.stats.sampleInvalid.Total())});

@@ -27,6 +27,7 @@ struct ReconstructOptions {
   uint64_t memoryBytes = 64ull << 20;         // budget for chunks in flight
   size_t chunkRecords = 0;                    // 0 = from memoryBytes (tests set it)
   InvalidPolicy invalid = InvalidPolicy::Drop;
+  InvalidPolicy negative = InvalidPolicy::Keep;
   bool half = false;
   bool allowTruncated = false;
   bool quiet = false;

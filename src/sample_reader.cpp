@@ -221,7 +221,7 @@ class BinaryReader final : public SampleSource {
     chunk.Clear();
     while (!done_ && chunk.Size() < opts_.chunkRecords) {
       if (left_ == 0 && !ReadBlockHeader()) break;
-      std::vector<Record>& dst = kind_ == 1 ? chunk.samples : chunk.splats;
+      RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;
       size_t n = size_t(std::min<uint64_t>(left_, opts_.chunkRecords - chunk.Size()));
       size_t old = dst.size();
       dst.resize(old + n);

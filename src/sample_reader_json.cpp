@@ -89,6 +89,7 @@ class Handler final : public json::json_sax_t {
     if (depth_ == 2 && (topKey_ == "samples" || topKey_ == "splats")) {
       depth_ = 3;
       rec_ = Record{};
+      rec_.weight = 1.f;
       recSeen_ = 0;
       return true;
     }

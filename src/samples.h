@@ -2,7 +2,10 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "color.h"
@@ -19,18 +22,43 @@ struct Header {
 
 // One record, exactly the 24-byte binary layout: f32 px, py, L0, L1, L2, weight.
 // A camera sample goes through the filter; a splat goes to the pixel Floor(p).
+// Plain data (no initialisers), so a reader can grow a chunk without first
+// zeroing memory it is about to overwrite.
 struct Record {
-  float px = 0, py = 0;
-  float L[3] = {0, 0, 0};
-  float weight = 1;
+  float px, py;
+  float L[3];
+  float weight;
 };
 static_assert(sizeof(Record) == 24, "Record must match the dump layout");
+static_assert(std::is_trivial<Record>::value, "Record must stay trivial");
+
+// An allocator that default-initialises (leaves trivial types uninitialised)
+// on resize, instead of value-initialising (zeroing) them.
+template <typename T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  DefaultInitAllocator() = default;
+  template <typename U>
+  DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using RecordVector = std::vector<Record, DefaultInitAllocator<Record>>;
 
 // A bounded batch of records in dump order. Indices are 0-based positions of
 // the first record of each kind in the whole input stream (all inputs together).
 struct SampleChunk {
-  std::vector<Record> samples;
-  std::vector<Record> splats;
+  RecordVector samples;
+  RecordVector splats;
   uint64_t firstSample = 0;
   uint64_t firstSplat = 0;
   void Clear() {

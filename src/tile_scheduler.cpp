@@ -29,7 +29,8 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
   const Bounds2i sb = film_.GetSampleBounds();
   const Point2f r = film_.Settings().filter.radius;
-  const InvalidPolicy policy = film_.Settings().invalid;
+  const InvalidPolicy invalidPolicy = film_.Settings().invalid;
+  const InvalidPolicy negativePolicy = film_.Settings().negative;
   ranges_.resize(n);
   counts_.assign(size_t(nTiles) * segments, 0);
   segInvalid_.assign(segments, InvalidStats{});
@@ -46,13 +47,16 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
       if (cls >= 0) {
         const uint64_t index = chunk.firstSample + i;
         segInvalid_[s].Add(cls, index);
+        const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
         if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("camera sample", cls, index));
-        // Only a well-placed sample can be kept, and only under "zero".
-        const bool placed = std::isfinite(rec.px) && std::isfinite(rec.py) && cls != kInvalidOutside;
-        if (policy == InvalidPolicy::Drop || !placed) continue;
-        rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
-        rec.weight = 0.f;
-        ++segZeroed_[s];
+        if (policy != InvalidPolicy::Keep) {
+          // Only a well-placed sample can be kept, and only under "zero".
+          const bool placed = cls == kInvalidNegative || (std::isfinite(rec.px) && std::isfinite(rec.py));
+          if (policy == InvalidPolicy::Drop || !placed || cls == kInvalidOutside) continue;
+          rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
+          rec.weight = 0.f;
+          ++segZeroed_[s];
+        }
       }
       const float dx = rec.px - 0.5f, dy = rec.py - 0.5f;
       const int x0 = std::max(int(std::ceil(dx - r.x)), cpb.pMin.x);
@@ -116,7 +120,11 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
     if (cls >= 0) {
       const uint64_t index = chunk.firstSplat + i;
       stats_.splatInvalid.Add(cls, index);
-      if (s.invalid == InvalidPolicy::Error) throw InputError(InvalidMessage("splat", cls, index));
+      // Negative-luminance splats are dropped as pbrt-v3 does, unless --negative error.
+      const InvalidPolicy policy = cls != kInvalidNegative ? s.invalid
+                                   : s.negative == InvalidPolicy::Error ? InvalidPolicy::Error
+                                                                        : InvalidPolicy::Drop;
+      if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("splat", cls, index));
       continue;  // pbrt-v3 drops these (film.cpp 145-156); "zero" would add nothing either
     }
     // pbrt-v3 film.cpp 159-160: Floor(p), no half-pixel shift; ignored outside the crop.

@@ -32,7 +32,7 @@ void Run(Film& film, std::vector<Record> samples, int threads, size_t chunk, std
     c.samples.assign(samples.begin() + long(std::min(i, samples.size())),
                      samples.begin() + long(std::min(samples.size(), i + chunk)));
     c.firstSample = i;
-    if (i == 0) c.splats = splats;
+    if (i == 0) c.splats.assign(splats.begin(), splats.end());
     sched.AddChunk(c);
   }
   if (stats) *stats = sched.Stats();
@@ -197,6 +197,7 @@ TEST_CASE("invalid samples are counted exactly and clean pixels are unchanged", 
   insert(2000, far);
   insert(3000, nanP);
   Run(clean, samples, 2, 1000);
+  s.negative = InvalidPolicy::Drop;
   Film f(s);
   SchedulerStats st;
   Run(f, dirty, 2, 1000, {}, &st);
@@ -204,6 +205,7 @@ TEST_CASE("invalid samples are counted exactly and clean pixels are unchanged", 
   CHECK(st.sampleInvalid.count[kInvalidInf] == 1);
   CHECK(st.sampleInvalid.count[kInvalidNegative] == 1);
   CHECK(st.sampleInvalid.count[kInvalidOutside] == 1);
+  CHECK(st.samplesZeroed == 0);
   CHECK(st.sampleInvalid.first[kInvalidNaN] == std::vector<uint64_t>{10, 3000});
   CHECK(st.sampleInvalid.first[kInvalidOutside] == std::vector<uint64_t>{2000});
   Image a = Develop(clean, {}), b = Develop(f, {});
@@ -218,5 +220,12 @@ TEST_CASE("invalid samples are counted exactly and clean pixels are unchanged", 
 
   s.invalid = InvalidPolicy::Error;
   Film e(s);
-  CHECK_THROWS_AS(Run(e, dirty, 2, 1000), InputError);
+  CHECK_THROWS_WITH(Run(e, dirty, 2, 1000), Catch::Contains("camera sample 10 is invalid (nan)"));
+
+  // Negative L is kept by default (pbrt-v3's film adds it) but counted.
+  FilmSettings k = Settings(32, 32, FilterKind::Box);
+  Film kf(k);
+  Run(kf, {Rec(3.5f, 3.5f, -2.f)}, 1, 10, {}, &st);
+  CHECK(st.sampleInvalid.count[kInvalidNegative] == 1);
+  CHECK(kf.PixelSums({3, 3})[0] == -2.0);
 }
