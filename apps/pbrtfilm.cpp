@@ -69,8 +69,10 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
                 "Samples with a negative L channel or weight: keep (default, as pbrt-v3's film), drop, zero or error")
       ->check(CLI::IsMember({"keep", "drop", "zero", "error"}));
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
+  r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
   r->add_flag("-q,--quiet", a.o.quiet, "No report on stderr");
+  r->add_option("--stats-json", a.o.statsJson, "Write counts, timings per phase, throughput, memory and settings as JSON");
   r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }

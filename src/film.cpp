@@ -89,7 +89,7 @@ Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.fil
   sampleBounds_ = SampleBounds(croppedPixelBounds_, s.filter.radius);
   tilesX_ = (croppedPixelBounds_.Width() + kTileSize - 1) / kTileSize;
   tilesY_ = (croppedPixelBounds_.Height() + kTileSize - 1) / kTileSize;
-  acc_.assign(RequiredBytes(croppedPixelBounds_) / sizeof(double), 0.0);
+  acc_ = HugeBuffer<double>(RequiredBytes(croppedPixelBounds_) / sizeof(double));
 }
 
 Bounds2i Film::TileBounds(int tile) const {
@@ -108,7 +108,7 @@ const double* Film::PixelSums(Point2i p) const {
 }
 
 void Film::AddSplat(Point2i p, const float v[3]) {
-  if (splat_.empty()) splat_.assign(size_t(croppedPixelBounds_.Area()) * 3, 0.0);
+  if (splat_.empty()) splat_ = HugeBuffer<double>(size_t(croppedPixelBounds_.Area()) * 3);
   const size_t i = size_t(p.y - croppedPixelBounds_.pMin.y) * size_t(croppedPixelBounds_.Width()) +
                    size_t(p.x - croppedPixelBounds_.pMin.x);
   for (int c = 0; c < 3; ++c) splat_[i * 3 + c] += double(v[c]);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "filter_table.h"
+#include "huge_buffer.h"
 #include "samples.h"
 
 namespace pbrtfilm {
@@ -99,8 +100,8 @@ class Film {
   FilterTable table_;
   Bounds2i croppedPixelBounds_, sampleBounds_;
   int tilesX_ = 0, tilesY_ = 0;
-  std::vector<double> acc_;    // tile-major, 4 doubles per pixel
-  std::vector<double> splat_;  // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
+  HugeBuffer<double> acc_;     // tile-major, 4 doubles per pixel, zeroed, 64-byte aligned
+  HugeBuffer<double> splat_;   // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
 };
 
 struct DevelopOptions {

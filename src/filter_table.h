@@ -31,7 +31,7 @@ struct FilterTable {
     if (size == 0) return Evaluate1D(filter, axis, delta);
     const float inv = axis == 0 ? invRadius.x : invRadius.y;
     const float f = std::abs(delta * inv * float(size));
-    int i = int(std::floor(f));
+    int i = int(f);  // f >= 0: truncation is floor
     if (i > size - 1) i = size - 1;
     return (axis == 0 ? tx : ty)[size_t(i)];
   }

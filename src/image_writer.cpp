@@ -141,12 +141,25 @@ PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
   return fn;
 }
 
-void WriteEXR(const std::string& file, const std::string& target, const Image& img, bool half, const Metadata& md,
-              const std::vector<std::string>& names, const std::vector<float>& buf, int nch) {
+Imf::Compression ParseCompression(const std::string& c) {
+  static const std::pair<const char*, Imf::Compression> kinds[] = {
+      {"none", Imf::NO_COMPRESSION}, {"rle", Imf::RLE_COMPRESSION},     {"zips", Imf::ZIPS_COMPRESSION},
+      {"zip", Imf::ZIP_COMPRESSION}, {"piz", Imf::PIZ_COMPRESSION},     {"pxr24", Imf::PXR24_COMPRESSION},
+      {"b44", Imf::B44_COMPRESSION}, {"b44a", Imf::B44A_COMPRESSION},   {"dwaa", Imf::DWAA_COMPRESSION},
+      {"dwab", Imf::DWAB_COMPRESSION}};
+  for (auto& k : kinds)
+    if (c == k.first) return k.second;
+  throw UsageError("unknown EXR compression \"" + c + "\", expected none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa or dwab");
+}
+
+void WriteEXR(const std::string& file, const std::string& target, const Image& img, const WriteOptions& opts,
+              const Metadata& md, const std::vector<std::string>& names, const std::vector<float>& buf, int nch) {
+  const bool half = opts.half;
   const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(img.fullResolution.x - 1, img.fullResolution.y - 1));
   const Imath::Box2i data(Imath::V2i(img.dataWindow.pMin.x, img.dataWindow.pMin.y),
                           Imath::V2i(img.dataWindow.pMax.x - 1, img.dataWindow.pMax.y - 1));
-  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, Imf::ZIP_COMPRESSION);
+  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y,
+                     ParseCompression(opts.exrCompression));
   for (auto& n : names) header.channels().insert(n, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
   for (auto& kv : md.strings) header.insert("pbrtfilm:" + kv.first, Imf::StringAttribute(kv.second));
   for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
@@ -164,7 +177,8 @@ void WriteEXR(const std::string& file, const std::string& target, const Image& i
     fb.insert(names[size_t(c)],
               Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
   try {
-    Imf::OutputFile out(file.c_str(), header, Imf::globalThreadCount());
+    if (opts.threads > 1 && Imf::globalThreadCount() < opts.threads) Imf::setGlobalThreadCount(opts.threads);
+    Imf::OutputFile out(file.c_str(), header, std::max(1, opts.threads));
     out.setFrameBuffer(fb);
     out.writePixels(img.Height());
   } catch (const std::exception& e) {
@@ -177,6 +191,7 @@ void WriteEXR(const std::string& file, const std::string& target, const Image& i
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
                       const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
   const ImageFormat fmt = FormatFromPath(path);
+  if (fmt == ImageFormat::EXR) ParseCompression(opts.exrCompression);
   WriteStats st;
   TempFile tmp(path);
   if (fmt == ImageFormat::PFM) {
@@ -216,7 +231,7 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
   }
 
   if (fmt == ImageFormat::EXR) {
-    WriteEXR(tmp.path, path, img, opts.half, md, names, fbuf, nch);
+    WriteEXR(tmp.path, path, img, opts, md, names, fbuf, nch);
     tmp.Commit(path);
     return st;
   }

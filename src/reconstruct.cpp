@@ -11,6 +11,12 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
 #include "errors.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
@@ -162,6 +168,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
                      std::to_string(res.croppedPixelBounds.Height()) + " pixels needs " + FormatBytes(need) +
                      ", more than this machine's " + FormatBytes(have));
   Film film(fs);
+  res.filmBytes = need;
   res.sampleBounds = film.GetSampleBounds();
   res.kernel = KernelIsaName(ActiveKernel());
   TileScheduler sched(film, res.threads);
@@ -188,6 +195,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   const auto t3 = Clock::now();
   res.stats = sched.Stats();
   res.read = src->Stats();
+  res.timings.setup = Seconds(t0, t1);
   res.timings.read = readSeconds;
   res.timings.splat = Seconds(t1, t2);
   res.timings.develop = Seconds(t2, t3);
@@ -214,12 +222,107 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   const auto t1 = Clock::now();
   WriteOptions wo;
   wo.half = opts.half;
+  wo.threads = res.threads;
+  wo.exrCompression = opts.exrCompression;
   res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts));
   res.timings.write = Seconds(t1, Clock::now());
   res.timings.total += res.timings.write;
   (void)t0;
   res.peakRssBytes = PeakRssBytes();
+  if (!opts.statsJson.empty()) {
+    const std::string tmp = opts.statsJson + ".tmp" + std::to_string(getpid());
+    FILE* f = std::fopen(tmp.c_str(), "wb");
+    const std::string doc = StatsJson(res, opts);
+    bool ok = f && std::fwrite(doc.data(), 1, doc.size(), f) == doc.size();
+    ok = f && std::fclose(f) == 0 && ok;
+    if (!ok || std::rename(tmp.c_str(), opts.statsJson.c_str()) != 0) {
+      std::remove(tmp.c_str());
+      throw InputError("--stats-json " + opts.statsJson + ": cannot write: " + std::strerror(errno));
+    }
+  }
   return res;
+}
+
+static nlohmann::json Num(float v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+static nlohmann::json InvalidJson(const InvalidStats& s) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int c = 0; c < kInvalidClasses; ++c)
+    j[InvalidClassName(c)] = {{"count", s.count[c]}, {"first", s.first[c]}};
+  return j;
+}
+
+std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
+  using nlohmann::json;
+  const FilterParams& f = o.filter;
+  json filter = {{"name", FilterName(f.kind)}, {"xradius", f.radius.x}, {"yradius", f.radius.y}};
+  if (f.kind == FilterKind::Gaussian) filter["alpha"] = f.alpha;
+  if (f.kind == FilterKind::Mitchell) {
+    filter["B"] = f.B;
+    filter["C"] = f.C;
+  }
+  if (f.kind == FilterKind::Sinc) filter["tau"] = f.tau;
+  auto bounds = [](const Bounds2i& b) {
+    return json{{"x", {b.pMin.x, b.pMax.x}}, {"y", {b.pMin.y, b.pMax.y}}};
+  };
+  const double busy = r.timings.total > 0 ? r.timings.total : 1;
+  json j = {
+      {"schema", "pbrtfilm-stats/1"},
+      {"version", PBRTFILM_VERSION},
+      {"inputs", o.inputs},
+      {"output", o.output},
+      {"settings",
+       {{"filter", filter},
+        {"filter_table", o.tableSize == 0 ? json("exact") : json(o.tableSize)},
+        {"crop_window", r.settings.crop},
+        {"max_sample_luminance", Num(o.maxSampleLuminance)},
+        {"splat_scale", o.splatScale},
+        {"scale", o.scale},
+        {"invalid", InvalidPolicyName(o.invalid)},
+        {"negative", InvalidPolicyName(o.negative)},
+        {"threads", r.threads},
+        {"chunk_records", r.chunkRecords},
+        {"kernel", r.kernel},
+        {"half", o.half},
+        {"exr_compression", o.exrCompression}}},
+      {"image",
+       {{"full_resolution", {r.header.fullResolution.x, r.header.fullResolution.y}},
+        {"color", ColorSpaceName(r.header.color)},
+        {"cropped_pixel_bounds", bounds(r.croppedPixelBounds)},
+        {"sample_bounds", bounds(r.sampleBounds)}}},
+      {"counts",
+       {{"samples", r.stats.samples},
+        {"splats", r.stats.splats},
+        {"samples_invalid", InvalidJson(r.stats.sampleInvalid)},
+        {"splats_invalid", InvalidJson(r.stats.splatInvalid)},
+        {"samples_zeroed", r.stats.samplesZeroed},
+        {"splats_outside_crop", r.stats.splatsOutside},
+        {"zero_weight_pixels", r.develop.zeroWeightPixels},
+        {"negative_weight_pixels", r.develop.negativeWeightPixels},
+        {"truncated_records_lost", r.read.truncatedRecordsLost},
+        {"blocks", r.read.blocks},
+        {"half_overflow", r.write.halfOverflow},
+        {"nan_written_as_zero", r.write.nanWritten}}},
+      {"timings_s",
+       {{"setup", r.timings.setup},
+        {"read", r.timings.read},
+        {"bin", r.stats.binSeconds},
+        {"splat", r.stats.splatSeconds},
+        {"splats", r.stats.splatsSeconds},
+        {"develop", r.timings.develop},
+        {"write", r.timings.write},
+        {"total", r.timings.total}}},
+      {"throughput",
+       {{"bytes_read", r.read.bytes},
+        {"records_per_second", double(r.stats.samples + r.stats.splats) / busy},
+        {"megabytes_per_second", double(r.read.bytes) / 1e6 / busy}}},
+      {"memory", {{"peak_rss_bytes", r.peakRssBytes}, {"film_bytes", r.filmBytes},
+                  {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)}}},
+      {"warnings", r.read.warnings}};
+  return j.dump(2) + "\n";
 }
 
 static std::string InvalidSummary(const char* what, const InvalidStats& s) {

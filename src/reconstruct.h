@@ -29,11 +29,14 @@ struct ReconstructOptions {
   InvalidPolicy invalid = InvalidPolicy::Drop;
   InvalidPolicy negative = InvalidPolicy::Keep;
   bool half = false;
+  std::string exrCompression = "zip";
   bool allowTruncated = false;
   bool quiet = false;
+  std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1)
 };
 
 struct Timings {
+  double setup = 0;    // open inputs, read headers, allocate the film
   double read = 0;     // seconds the reader thread spent (overlaps splatting)
   double splat = 0;    // binning + splatting
   double develop = 0;
@@ -54,6 +57,7 @@ struct ReconstructResult {
   int threads = 1;
   size_t chunkRecords = 0;
   uint64_t peakRssBytes = 0;
+  uint64_t filmBytes = 0;
   std::string kernel;
 };
 
@@ -64,6 +68,8 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts);
 
 // Human-readable report lines (counts, invalid samples) for stderr.
 std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
+// The --stats-json document (schema "pbrtfilm-stats/1", documented in docs/STATS.md).
+std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
 // The metadata stored in the output image.
 Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
 

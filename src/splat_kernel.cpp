@@ -7,26 +7,53 @@
 
 #include "color.h"
 #include "errors.h"
+#include "fast_math.h"
 #include "film.h"
 
 namespace pbrtfilm {
 namespace {
 
-// One record's footprint within the job's tile; false if it misses the tile.
+// Four doubles (r, g, b, weight sum) of one accumulator pixel, as a GCC
+// vector: two SSE2 operations on the portable build, one AVX operation on
+// the AVX2 build, the same IEEE additions either way. may_alias: the film
+// stores plain doubles.
+typedef double v4d __attribute__((vector_size(32), may_alias));
+
+// The 1D factors for pixels p0 .. p0+n-1 at discrete position d
+// (pbrt-v3 film.h 137-148, generalised to N bins; exact: evaluate).
+inline __attribute__((always_inline)) void Weights1D(const FilterTable& t, int axis, int p0, int n, float d,
+                                                     float* w) {
+  if (t.size == 0) {
+    for (int i = 0; i < n; ++i) w[i] = Evaluate1D(t.filter, axis, float(p0 + i) - d);
+    return;
+  }
+  const float inv = axis == 0 ? t.invRadius.x : t.invRadius.y;
+  const float bins = float(t.size);
+  const int last = t.size - 1;
+  const float* tab = axis == 0 ? t.tx.data() : t.ty.data();
+  for (int i = 0; i < n; ++i) {
+    const float f = std::abs((float(p0 + i) - d) * inv * bins);
+    const int k = int(f);  // f >= 0: truncation is floor
+    w[i] = tab[k < last ? k : last];
+  }
+}
+
+// FilmTile::AddSample for each record, clipped to the job's tile.
 // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1.
 inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, const Record* recs,
                                                           const uint32_t* idx, size_t n) {
   const FilterTable& table = *job.table;
   const float rx = table.filter.radius.x, ry = table.filter.radius.y;
   const Bounds2i tb = job.tile;
+  v4d* const pixels = static_cast<v4d*>(__builtin_assume_aligned(static_cast<void*>(job.pixels), 32));
   float wx[kTileSize], wy[kTileSize];
   for (size_t k = 0; k < n; ++k) {
     const Record& r = recs[idx[k]];
     const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-    const int x0 = std::max(int(std::ceil(dx - rx)), tb.pMin.x);
-    const int x1 = std::min(int(std::floor(dx + rx)) + 1, tb.pMax.x);
-    const int y0 = std::max(int(std::ceil(dy - ry)), tb.pMin.y);
-    const int y1 = std::min(int(std::floor(dy + ry)) + 1, tb.pMax.y);
+    const int x0 = std::max(CeilToInt(dx - rx), tb.pMin.x);
+    const int x1 = std::min(FloorToInt(dx + rx) + 1, tb.pMax.x);
+    const int y0 = std::max(CeilToInt(dy - ry), tb.pMin.y);
+    const int y1 = std::min(FloorToInt(dy + ry) + 1, tb.pMax.y);
     if (x0 >= x1 || y0 >= y1) continue;
     float L[3] = {r.L[0], r.L[1], r.L[2]};
     if (job.clampLuminance) {
@@ -37,21 +64,14 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
       }
     }
     const double sw = double(r.weight);
-    const double v0 = double(L[0]) * sw, v1 = double(L[1]) * sw, v2 = double(L[2]) * sw;
+    const v4d v = {double(L[0]) * sw, double(L[1]) * sw, double(L[2]) * sw, 1.0};
     const int nx = x1 - x0, ny = y1 - y0;
-    for (int i = 0; i < nx; ++i) wx[i] = table.Weight(0, x0 + i, dx);
-    for (int j = 0; j < ny; ++j) wy[j] = table.Weight(1, y0 + j, dy);
-    double* row = job.pixels + (size_t((y0 - tb.pMin.y) * kTileSize + (x0 - tb.pMin.x)) * 4);
-    for (int j = 0; j < ny; ++j, row += kTileSize * 4) {
+    Weights1D(table, 0, x0, nx, dx, wx);
+    Weights1D(table, 1, y0, ny, dy, wy);
+    v4d* row = pixels + (y0 - tb.pMin.y) * kTileSize + (x0 - tb.pMin.x);
+    for (int j = 0; j < ny; ++j, row += kTileSize) {
       const float fy = wy[j];
-      double* p = row;
-      for (int i = 0; i < nx; ++i, p += 4) {
-        const double w = double(wx[i] * fy);  // the pbrt table entry, a float product
-        p[0] += v0 * w;
-        p[1] += v1 * w;
-        p[2] += v2 * w;
-        p[3] += w;
-      }
+      for (int i = 0; i < nx; ++i) row[i] += v * double(wx[i] * fy);  // the pbrt table entry, a float product
     }
   }
 }

@@ -1,6 +1,7 @@
 #include "tile_scheduler.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -38,7 +39,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
 
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
-    uint32_t* counts = counts_.data();
+    uint32_t* counts = counts_.data() + s * size_t(nTiles);  // one row per segment: no false sharing
     for (size_t i = b; i < e; ++i) {
       Record& rec = chunk.samples[i];
       Range& rg = ranges_[i];
@@ -70,7 +71,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
       rg.ty1 = (y1 - 1 - cpb.pMin.y) / kTileSize + 1;
       const int tilesX = film_.TilesX();
       for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-        for (int tx = rg.tx0; tx < rg.tx1; ++tx) ++counts[size_t(ty * tilesX + tx) * segments + s];
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx) ++counts[size_t(ty * tilesX + tx)];
     }
   });
 
@@ -81,8 +82,9 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   for (int t = 0; t < nTiles; ++t) {
     tileStart_[size_t(t)] = total;
     for (size_t s = 0; s < segments; ++s) {
-      uint32_t c = counts_[size_t(t) * segments + s];
-      counts_[size_t(t) * segments + s] = total;  // becomes the cursor
+      uint32_t& slot = counts_[s * size_t(nTiles) + size_t(t)];
+      const uint32_t c = slot;
+      slot = total;  // becomes the cursor
       total += c;
     }
     if (total != tileStart_[size_t(t)]) activeTiles_.push_back(t);
@@ -94,12 +96,11 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     const int tilesX = film_.TilesX();
-    uint32_t* cursor = counts_.data();
+    uint32_t* cursor = counts_.data() + s * size_t(nTiles);
     for (size_t i = b; i < e; ++i) {
       const Range& rg = ranges_[i];
       for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-        for (int tx = rg.tx0; tx < rg.tx1; ++tx)
-          indices_[cursor[size_t(ty * tilesX + tx) * segments + s]++] = uint32_t(i);
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx) indices_[cursor[size_t(ty * tilesX + tx)]++] = uint32_t(i);
     }
   });
 
@@ -151,7 +152,10 @@ void TileScheduler::AddChunk(SampleChunk& chunk) {
   if (!chunk.samples.empty()) {
     // Enough records per segment that binning is worth a thread.
     const size_t segments = std::max<size_t>(1, std::min<size_t>(size_t(threads_), chunk.samples.size() / 4096));
+    auto t0 = std::chrono::steady_clock::now();
     Bin(chunk, segments);
+    auto t1 = std::chrono::steady_clock::now();
+    stats_.binSeconds += std::chrono::duration<double>(t1 - t0).count();
     const Record* recs = chunk.samples.data();
     ParallelFor(threads_, activeTiles_.size(), [&](size_t k) {
       const int t = activeTiles_[k];
@@ -161,8 +165,13 @@ void TileScheduler::AddChunk(SampleChunk& chunk) {
       AddSamplesToTile(job, recs, indices_.data() + tileStart_[size_t(t)],
                        tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
     });
+    stats_.splatSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   }
-  AddSplats(chunk);
+  if (!chunk.splats.empty()) {
+    auto t2 = std::chrono::steady_clock::now();
+    AddSplats(chunk);
+    stats_.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
+  }
 }
 
 }  // namespace pbrtfilm

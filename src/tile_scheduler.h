@@ -25,6 +25,7 @@ struct SchedulerStats {
   uint64_t splatsOutside = 0;    // splats outside croppedPixelBounds (pbrt ignores them)
   uint64_t tileRecordEntries = 0;
   InvalidStats sampleInvalid, splatInvalid;
+  double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;  // wall time per phase
 };
 
 class TileScheduler {
@@ -46,7 +47,7 @@ class TileScheduler {
   int threads_;
   TileJob jobTemplate_;
   std::vector<Range> ranges_;
-  std::vector<uint32_t> counts_;  // [tile * segments + segment]
+  std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
   std::vector<uint32_t> indices_;
   std::vector<uint32_t> tileStart_;
   std::vector<int> activeTiles_;
