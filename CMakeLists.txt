@@ -77,3 +77,6 @@ include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+
+add_executable(kernel_bench bench/kernel_bench.cpp)
+target_link_libraries(kernel_bench PRIVATE pbrtfilm_core)

@@ -5,6 +5,7 @@
 
 #include "color.h"
 #include "errors.h"
+#include "parallel.h"
 
 namespace pbrtfilm {
 
@@ -80,7 +81,7 @@ int ClassifySplat(const Record& r, float v[3], ColorSpace color) {
 uint64_t Film::RequiredBytes(const Bounds2i& cpb) {
   uint64_t tx = (uint64_t(cpb.Width()) + kTileSize - 1) / kTileSize;
   uint64_t ty = (uint64_t(cpb.Height()) + kTileSize - 1) / kTileSize;
-  return tx * ty * kTileSize * kTileSize * 4 * sizeof(double);
+  return tx * ty * kTileDoubles * sizeof(double);
 }
 
 Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.filter, s.tableSize)) {
@@ -101,10 +102,11 @@ Bounds2i Film::TileBounds(int tile) const {
   return b;
 }
 
-const double* Film::PixelSums(Point2i p) const {
+std::array<double, 4> Film::PixelSums(Point2i p) const {
   const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
   const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
-  return TilePixels(tile) + ((ly % kTileSize) * kTileSize + lx % kTileSize) * 4;
+  const double* t = TilePixels(tile) + (ly % kTileSize) * kTileRowStride + lx % kTileSize;
+  return {t[0], t[kTilePlane], t[2 * kTilePlane], t[3 * kTilePlane]};
 }
 
 void Film::AddSplat(Point2i p, const float v[3]) {
@@ -140,13 +142,16 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
   img.fullResolution = film.FullResolution();
   img.dataWindow = b;
   img.rgb.resize(size_t(b.Area()) * 3);
-  DevelopStats st;
-  size_t o = 0;
-  for (int y = b.pMin.y; y < b.pMax.y; ++y)
+  const size_t rows = size_t(b.Height());
+  std::vector<DevelopStats> rowStats(rows);
+  ParallelFor(opts.threads, rows, [&](size_t r) {
+    const int y = b.pMin.y + int(r);
+    DevelopStats& st = rowStats[r];
+    size_t o = r * size_t(b.Width()) * 3;
     for (int x = b.pMin.x; x < b.pMax.x; ++x, o += 3) {
-      const double* s = film.PixelSums({x, y});
+      const std::array<double, 4> s = film.PixelSums({x, y});
       double rgb[3];
-      ToOutputRGB(s, color, rgb);
+      ToOutputRGB(s.data(), color, rgb);
       const double wsum = s[3];
       if (wsum != 0) {
         for (double& c : rgb) c = std::max(0.0, c / wsum);
@@ -161,7 +166,14 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
       }
       for (int c = 0; c < 3; ++c) img.rgb[o + size_t(c)] = float(rgb[c] * double(opts.scale));
     }
-  if (stats) *stats = st;
+  });
+  if (stats) {
+    *stats = DevelopStats{};
+    for (auto& st : rowStats) {
+      stats->zeroWeightPixels += st.zeroWeightPixels;
+      stats->negativeWeightPixels += st.negativeWeightPixels;
+    }
+  }
   return img;
 }
 

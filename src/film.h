@@ -1,11 +1,13 @@
 // The film: pbrt-v3's Film and FilmTile, rebuilt for determinism and precision.
 //
 // Conventions: bounds half-open; pixel centres at +0.5; y down; all sums in
-// double. Accumulators live in 16x16 tiles over croppedPixelBounds (tile-major,
-// 4 doubles per pixel: r, g, b, weight sum, in the dump's colour space), so a
-// worker that owns a tile touches one contiguous 8 KiB block and no other
-// worker writes it: no locks and no merge step, and each pixel sums its
-// samples in dump order, whatever the thread count or chunk size.
+// double. Accumulators live in 16x16 tiles over croppedPixelBounds, one
+// contiguous 10 KiB block per tile: four planes (r, g, b in the dump's colour
+// space, then the weight sum), each 16 rows of kTileRowStride doubles (16
+// pixels + 4 of padding, so the splat loop can add four pixels of a row at a
+// time without a tail). A worker that owns a tile touches only that block and
+// no other worker writes it: no locks and no merge step, and each pixel sums
+// its samples in dump order, whatever the thread count or chunk size.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -20,6 +22,9 @@
 namespace pbrtfilm {
 
 constexpr int kTileSize = 16;
+constexpr int kTileRowStride = 20;                                  // doubles per plane row
+constexpr int kTilePlane = kTileSize * kTileRowStride;              // doubles per plane
+constexpr size_t kTileDoubles = size_t(4) * size_t(kTilePlane);     // per tile
 
 // Film::Film (film.cpp 55-59) and Film::GetSampleBounds (film.cpp 80-86).
 Bounds2i CroppedPixelBounds(Point2i fullResolution, const std::array<float, 4>& crop);
@@ -81,11 +86,11 @@ class Film {
   int TilesY() const { return tilesY_; }
   int TileCount() const { return tilesX_ * tilesY_; }
   Bounds2i TileBounds(int tile) const;
-  double* TilePixels(int tile) { return acc_.data() + size_t(tile) * kTileSize * kTileSize * 4; }
-  const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * kTileSize * kTileSize * 4; }
+  double* TilePixels(int tile) { return acc_.data() + size_t(tile) * kTileDoubles; }
+  const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * kTileDoubles; }
 
-  // Accumulator access for pixel p of croppedPixelBounds: r, g, b, weight sum.
-  const double* PixelSums(Point2i p) const;
+  // Accumulators of pixel p of croppedPixelBounds: r, g, b, weight sum.
+  std::array<double, 4> PixelSums(Point2i p) const;
 
   // pbrt-v3 Film::AddSplat, serial, in dump order. v is L * weight.
   void AddSplat(Point2i pixel, const float v[3]);
@@ -107,6 +112,7 @@ class Film {
 struct DevelopOptions {
   float splatScale = 1.f;
   float scale = 1.f;
+  int threads = 1;  // rows are developed in parallel; the result does not depend on it
 };
 
 // The developed image: croppedPixelBounds, row-major, RGB float.

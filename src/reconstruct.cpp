@@ -132,8 +132,11 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
   // Per record in flight: 2 chunks of 24 B, a 16 B tile range and ~1.2 4 B indices.
   const uint64_t perRecord = 2 * sizeof(Record) + 16 + 6;
+  // Chunks of ~256K records (6 MiB) keep a chunk's records, ranges and
+  // indices in the last-level cache between binning and splatting (measured
+  // in bench/: 1M-record chunks were slower); --memory only lowers this.
   res.chunkRecords = opts.chunkRecords ? opts.chunkRecords
-                                       : size_t(std::max<uint64_t>(4096, std::min<uint64_t>(opts.memoryBytes / perRecord, 1u << 30)));
+                                       : size_t(std::max<uint64_t>(4096, std::min<uint64_t>(opts.memoryBytes / perRecord, 1u << 18)));
   ReaderOptions ro;
   ro.chunkRecords = res.chunkRecords;
   ro.allowTruncated = opts.allowTruncated;
@@ -191,7 +194,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
     readSeconds = pipe.ReadSeconds();
   }
   const auto t2 = Clock::now();
-  res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale}, &res.develop);
+  res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);
   const auto t3 = Clock::now();
   res.stats = sched.Stats();
   res.read = src->Stats();

@@ -13,24 +13,28 @@
 namespace pbrtfilm {
 namespace {
 
-// Four doubles (r, g, b, weight sum) of one accumulator pixel, as a GCC
-// vector: two SSE2 operations on the portable build, one AVX operation on
-// the AVX2 build, the same IEEE additions either way. may_alias: the film
-// stores plain doubles.
-typedef double v4d __attribute__((vector_size(32), may_alias));
+// Four lanes of one plane row (four neighbouring pixels of one channel), as
+// GCC vectors: two SSE2 operations on the portable build, one AVX operation
+// on the AVX2 build, the same IEEE operations lane by lane either way.
+// may_alias + aligned(8): the film stores plain doubles at any pixel offset.
+typedef double v4d __attribute__((vector_size(32), may_alias, aligned(8)));
+typedef float v4f __attribute__((vector_size(16)));
+
+// Everything the loop reads, copied into locals: the accumulator stores may
+// alias anything, so fields read through pointers would be reloaded per record.
+struct KernelConsts {
+  float rx, ry, invRx, invRy, bins, maxLum;
+  int last;
+  const float* tx;
+  const float* ty;
+  Bounds2i tb;
+  ColorSpace color;
+};
 
 // The 1D factors for pixels p0 .. p0+n-1 at discrete position d
-// (pbrt-v3 film.h 137-148, generalised to N bins; exact: evaluate).
-inline __attribute__((always_inline)) void Weights1D(const FilterTable& t, int axis, int p0, int n, float d,
-                                                     float* w) {
-  if (t.size == 0) {
-    for (int i = 0; i < n; ++i) w[i] = Evaluate1D(t.filter, axis, float(p0 + i) - d);
-    return;
-  }
-  const float inv = axis == 0 ? t.invRadius.x : t.invRadius.y;
-  const float bins = float(t.size);
-  const int last = t.size - 1;
-  const float* tab = axis == 0 ? t.tx.data() : t.ty.data();
+// (pbrt-v3 film.h 137-148, generalised to N bins).
+inline __attribute__((always_inline)) void TableWeights(const float* tab, float inv, float bins, int last, int p0,
+                                                        int n, float d, float* w) {
   for (int i = 0; i < n; ++i) {
     const float f = std::abs((float(p0 + i) - d) * inv * bins);
     const int k = int(f);  // f >= 0: truncation is floor
@@ -40,50 +44,92 @@ inline __attribute__((always_inline)) void Weights1D(const FilterTable& t, int a
 
 // FilmTile::AddSample for each record, clipped to the job's tile.
 // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1.
+// Each row of the footprint is added four pixels at a time; lanes past the
+// footprint carry weight 0 (and land in the row padding at the tile's edge).
+template <bool kExact, bool kClamp>
 inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, const Record* recs,
                                                           const uint32_t* idx, size_t n) {
   const FilterTable& table = *job.table;
-  const float rx = table.filter.radius.x, ry = table.filter.radius.y;
-  const Bounds2i tb = job.tile;
-  v4d* const pixels = static_cast<v4d*>(__builtin_assume_aligned(static_cast<void*>(job.pixels), 32));
-  float wx[kTileSize], wy[kTileSize];
+  const FilterParams filter = table.filter;
+  const KernelConsts c{table.filter.radius.x, table.filter.radius.y, table.invRadius.x, table.invRadius.y,
+                       float(table.size), job.maxSampleLuminance, table.size - 1,
+                       table.tx.data(), table.ty.data(), job.tile, job.color};
+  double* const planeR = job.pixels;
+  float wx[kTileSize + 3], wy[kTileSize];
   for (size_t k = 0; k < n; ++k) {
     const Record& r = recs[idx[k]];
     const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-    const int x0 = std::max(CeilToInt(dx - rx), tb.pMin.x);
-    const int x1 = std::min(FloorToInt(dx + rx) + 1, tb.pMax.x);
-    const int y0 = std::max(CeilToInt(dy - ry), tb.pMin.y);
-    const int y1 = std::min(FloorToInt(dy + ry) + 1, tb.pMax.y);
+    const int x0 = std::max(CeilToInt(dx - c.rx), c.tb.pMin.x);
+    const int x1 = std::min(FloorToInt(dx + c.rx) + 1, c.tb.pMax.x);
+    const int y0 = std::max(CeilToInt(dy - c.ry), c.tb.pMin.y);
+    const int y1 = std::min(FloorToInt(dy + c.ry) + 1, c.tb.pMax.y);
     if (x0 >= x1 || y0 >= y1) continue;
     float L[3] = {r.L[0], r.L[1], r.L[2]};
-    if (job.clampLuminance) {
-      const float y = Luminance(L, job.color);
-      if (y > job.maxSampleLuminance) {
-        const float s = job.maxSampleLuminance / y;
-        for (float& c : L) c *= s;
+    if (kClamp) {
+      const float y = Luminance(L, c.color);
+      if (y > c.maxLum) {
+        const float s = c.maxLum / y;
+        for (float& ch : L) ch *= s;
       }
     }
     const double sw = double(r.weight);
-    const v4d v = {double(L[0]) * sw, double(L[1]) * sw, double(L[2]) * sw, 1.0};
+    const double v0 = double(L[0]) * sw, v1 = double(L[1]) * sw, v2 = double(L[2]) * sw;
     const int nx = x1 - x0, ny = y1 - y0;
-    Weights1D(table, 0, x0, nx, dx, wx);
-    Weights1D(table, 1, y0, ny, dy, wy);
-    v4d* row = pixels + (y0 - tb.pMin.y) * kTileSize + (x0 - tb.pMin.x);
-    for (int j = 0; j < ny; ++j, row += kTileSize) {
+    const int groups = (nx + 3) >> 2;
+    // x factors as scalars, then four lanes per group assembled from scalar
+    // loads (a vector load of freshly stored scalars would stall on store
+    // forwarding); lanes past the footprint get 0.
+    if (kExact) {
+      for (int i = 0; i < nx; ++i) wx[i] = Evaluate1D(filter, 0, float(x0 + i) - dx);
+    } else {
+      TableWeights(c.tx, c.invRx, c.bins, c.last, x0, nx, dx, wx);
+    }
+    wx[nx] = wx[nx + 1] = wx[nx + 2] = 0.f;
+    v4f wxg[kTileSize / 4];
+    for (int g = 0; g < groups; ++g) wxg[g] = v4f{wx[4 * g], wx[4 * g + 1], wx[4 * g + 2], wx[4 * g + 3]};
+    if (kExact) {
+      for (int j = 0; j < ny; ++j) wy[j] = Evaluate1D(filter, 1, float(y0 + j) - dy);
+    } else {
+      TableWeights(c.ty, c.invRy, c.bins, c.last, y0, ny, dy, wy);
+    }
+    double* row = planeR + (y0 - c.tb.pMin.y) * kTileRowStride + (x0 - c.tb.pMin.x);
+    for (int j = 0; j < ny; ++j, row += kTileRowStride) {
       const float fy = wy[j];
-      for (int i = 0; i < nx; ++i) row[i] += v * double(wx[i] * fy);  // the pbrt table entry, a float product
+      for (int g = 0; g < groups; ++g) {
+        const v4f wf = wxg[g] * fy;  // the pbrt table entries, float products
+        const v4d w = __builtin_convertvector(wf, v4d);
+        v4d* pr = reinterpret_cast<v4d*>(row + 4 * g);
+        v4d* pg = reinterpret_cast<v4d*>(row + 4 * g + kTilePlane);
+        v4d* pb = reinterpret_cast<v4d*>(row + 4 * g + 2 * kTilePlane);
+        v4d* pw = reinterpret_cast<v4d*>(row + 4 * g + 3 * kTilePlane);
+        *pr += v0 * w;
+        *pg += v1 * w;
+        *pb += v2 * w;
+        *pw += w;
+      }
     }
   }
 }
 
-void AddSamplesPortable(const TileJob& job, const Record* recs, const uint32_t* idx, size_t n) {
-  AddSamplesBody(job, recs, idx, n);
+inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, const uint32_t* idx,
+                                                    size_t n) {
+  const bool exact = job.table->size == 0;
+  if (job.clampLuminance) {
+    if (exact) return AddSamplesBody<true, true>(job, recs, idx, n);
+    return AddSamplesBody<false, true>(job, recs, idx, n);
+  }
+  if (exact) return AddSamplesBody<true, false>(job, recs, idx, n);
+  AddSamplesBody<false, false>(job, recs, idx, n);
+}
+
+__attribute__((optimize("no-tree-vectorize"))) void AddSamplesPortable(const TileJob& job, const Record* recs, const uint32_t* idx, size_t n) {
+  Dispatch(job, recs, idx, n);
 }
 
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-__attribute__((target("avx2"))) void AddSamplesAVX2(const TileJob& job, const Record* recs,
+__attribute__((target("avx2"), optimize("no-tree-vectorize"))) void AddSamplesAVX2(const TileJob& job, const Record* recs,
                                                     const uint32_t* idx, size_t n) {
-  AddSamplesBody(job, recs, idx, n);
+  Dispatch(job, recs, idx, n);
 }
 #endif
 

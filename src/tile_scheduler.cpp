@@ -6,6 +6,7 @@
 #include <string>
 
 #include "errors.h"
+#include "fast_math.h"
 #include "parallel.h"
 #include "splat_kernel.h"
 
@@ -37,15 +38,25 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   segInvalid_.assign(segments, InvalidStats{});
   segZeroed_.assign(segments, 0);
 
+  static_assert(kTileSize == 16, "tile index math uses >> 4");
+  const float rx = r.x, ry = r.y;
+  const int cx0 = cpb.pMin.x, cx1 = cpb.pMax.x, cy0 = cpb.pMin.y, cy1 = cpb.pMax.y;
+  const int tilesX = film_.TilesX();
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* counts = counts_.data() + s * size_t(nTiles);  // one row per segment: no false sharing
+    const float sx0 = float(sb.pMin.x), sx1 = float(sb.pMax.x), sy0 = float(sb.pMin.y), sy1 = float(sb.pMax.y);
     for (size_t i = b; i < e; ++i) {
       Record& rec = chunk.samples[i];
       Range& rg = ranges_[i];
       rg = {0, 0, 0, 0};
-      const int cls = ClassifySample(rec, sb);
-      if (cls >= 0) {
+      // Fast test for the ordinary record: finite, non-negative, inside the (closed) sample bounds.
+      const bool ordinary = !(NonFinite(rec.px) | NonFinite(rec.py) | NonFinite(rec.L[0]) | NonFinite(rec.L[1]) |
+                              NonFinite(rec.L[2]) | NonFinite(rec.weight)) &
+                            (rec.L[0] >= 0.f) & (rec.L[1] >= 0.f) & (rec.L[2] >= 0.f) & (rec.weight >= 0.f) &
+                            (rec.px >= sx0) & (rec.px <= sx1) & (rec.py >= sy0) & (rec.py <= sy1);
+      if (!ordinary) {
+        const int cls = ClassifySample(rec, sb);
         const uint64_t index = chunk.firstSample + i;
         segInvalid_[s].Add(cls, index);
         const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
@@ -60,18 +71,18 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
         }
       }
       const float dx = rec.px - 0.5f, dy = rec.py - 0.5f;
-      const int x0 = std::max(int(std::ceil(dx - r.x)), cpb.pMin.x);
-      const int x1 = std::min(int(std::floor(dx + r.x)) + 1, cpb.pMax.x);
-      const int y0 = std::max(int(std::ceil(dy - r.y)), cpb.pMin.y);
-      const int y1 = std::min(int(std::floor(dy + r.y)) + 1, cpb.pMax.y);
+      const int x0 = std::max(CeilToInt(dx - rx), cx0), x1 = std::min(FloorToInt(dx + rx) + 1, cx1);
+      const int y0 = std::max(CeilToInt(dy - ry), cy0), y1 = std::min(FloorToInt(dy + ry) + 1, cy1);
       if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
-      rg.tx0 = (x0 - cpb.pMin.x) / kTileSize;
-      rg.tx1 = (x1 - 1 - cpb.pMin.x) / kTileSize + 1;
-      rg.ty0 = (y0 - cpb.pMin.y) / kTileSize;
-      rg.ty1 = (y1 - 1 - cpb.pMin.y) / kTileSize + 1;
-      const int tilesX = film_.TilesX();
-      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-        for (int tx = rg.tx0; tx < rg.tx1; ++tx) ++counts[size_t(ty * tilesX + tx)];
+      const int tx0 = (x0 - cx0) >> 4, tx1 = ((x1 - 1 - cx0) >> 4) + 1;
+      const int ty0 = (y0 - cy0) >> 4, ty1 = ((y1 - 1 - cy0) >> 4) + 1;
+      rg = {tx0, tx1, ty0, ty1};
+      if (tx1 - tx0 == 1 && ty1 - ty0 == 1) {
+        ++counts[size_t(ty0 * tilesX + tx0)];
+        continue;
+      }
+      for (int ty = ty0; ty < ty1; ++ty)
+        for (int tx = tx0; tx < tx1; ++tx) ++counts[size_t(ty * tilesX + tx)];
     }
   });
 
@@ -95,10 +106,13 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
 
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
-    const int tilesX = film_.TilesX();
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
     for (size_t i = b; i < e; ++i) {
       const Range& rg = ranges_[i];
+      if (rg.tx1 - rg.tx0 == 1 && rg.ty1 - rg.ty0 == 1) {
+        indices_[cursor[size_t(rg.ty0 * tilesX + rg.tx0)]++] = uint32_t(i);
+        continue;
+      }
       for (int ty = rg.ty0; ty < rg.ty1; ++ty)
         for (int tx = rg.tx0; tx < rg.tx1; ++tx) indices_[cursor[size_t(ty * tilesX + tx)]++] = uint32_t(i);
     }

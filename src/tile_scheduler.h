@@ -46,9 +46,9 @@ class TileScheduler {
   Film& film_;
   int threads_;
   TileJob jobTemplate_;
-  std::vector<Range> ranges_;
+  std::vector<Range, DefaultInitAllocator<Range>> ranges_;
   std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
-  std::vector<uint32_t> indices_;
+  std::vector<uint32_t, DefaultInitAllocator<uint32_t>> indices_;
   std::vector<uint32_t> tileStart_;
   std::vector<int> activeTiles_;
   std::vector<InvalidStats> segInvalid_;
