@@ -20,7 +20,47 @@ namespace {
 
 const char* kExitCodes =
     "\nExit codes: 0 success, 1 bad input or I/O error (the message names the file and the byte\n"
-    "offset or JSON path), 2 usage error (bad or contradictory options).\n";
+    "offset or JSON path), 2 usage error (bad or contradictory options), 3 (compare) the images\n"
+    "differ beyond a --fail threshold.\n";
+
+constexpr int kExitDiffer = 3;
+
+struct CompareArgs {
+  std::string a, b;
+  double failRmse = -1, failRelMse = -1, failMax = -1, failPsnr = -1;
+  double eps = 1e-2;
+  bool json = false;
+};
+
+void AddCompare(CLI::App& app, CompareArgs& c) {
+  CLI::App* s = app.add_subcommand("compare", "Error metrics between two images (B is the reference)");
+  s->footer(kExitCodes);
+  s->add_option("A", c.a, "Image to test")->required();
+  s->add_option("B", c.b, "Reference image")->required();
+  s->add_option("--fail-rmse", c.failRmse, "Exit 3 if RMSE exceeds this");
+  s->add_option("--fail-relmse", c.failRelMse, "Exit 3 if relative MSE exceeds this");
+  s->add_option("--fail-max", c.failMax, "Exit 3 if the largest absolute difference exceeds this");
+  s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, peak 1) is below this");
+  s->add_option("--rel-eps", c.eps, "epsilon in relMSE = mean((A-B)^2 / (B^2 + eps)) (default 1e-2)");
+  s->add_flag("--json", c.json, "Print the metrics as JSON");
+}
+
+int RunCompare(const CompareArgs& c) {
+  CompareResult r = CompareImages(c.a, c.b, c.eps);
+  bool fail = (c.failRmse >= 0 && r.rmse > c.failRmse) || (c.failRelMse >= 0 && r.relMse > c.failRelMse) ||
+              (c.failMax >= 0 && r.maxAbs > c.failMax) || (c.failPsnr >= 0 && r.psnr < c.failPsnr);
+  if (c.json)
+    std::printf("{\"rmse\": %.9g, \"relmse\": %.9g, \"max_abs\": %.9g, \"max_at\": [%d, %d, %d], \"mean_abs\": %.9g, "
+                "\"psnr\": %.6g, \"values\": %llu, \"same_data_window\": %s, \"pass\": %s}\n",
+                r.rmse, r.relMse, r.maxAbs, r.maxX, r.maxY, r.maxC, r.meanAbs, r.psnr, (unsigned long long)r.values,
+                r.sameDataWindow ? "true" : "false", fail ? "false" : "true");
+  else
+    std::printf("RMSE %.6g  relMSE %.6g  max abs %.6g at (%d, %d) channel %d  mean abs %.6g  PSNR %.4g dB  "
+                "(%llu values%s)  %s\n",
+                r.rmse, r.relMse, r.maxAbs, r.maxX, r.maxY, r.maxC, r.meanAbs, r.psnr, (unsigned long long)r.values,
+                r.sameDataWindow ? "" : ", data windows differ", fail ? "FAIL" : "PASS");
+  return fail ? kExitDiffer : kExitOk;
+}
 
 struct ReconstructArgs {
   ReconstructOptions o;
@@ -127,6 +167,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   ReconstructArgs rec;
   AddReconstruct(app, rec);
+  CompareArgs cmp;
+  AddCompare(app, cmp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -146,6 +188,7 @@ int main(int argc, char** argv) {
       if (!rec.o.quiet)
         for (auto& line : ReportLines(r, rec.o)) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
     }
+    if (app.get_subcommand("compare")->parsed()) return RunCompare(cmp);
     return kExitOk;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());

@@ -26,16 +26,14 @@ int main(int argc, char** argv) {
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 16; ++x)
       for (int s = 0; s < 8; ++s) recs.push_back(Record{x + u(rng), y + u(rng), {u(rng), u(rng), u(rng)}, 1.f});
-  std::vector<uint32_t> idx(recs.size());
-  for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
-  if (argc > 3 && std::string(argv[3]) == "shuffled") std::shuffle(idx.begin(), idx.end(), rng);
+  if (argc > 3 && std::string(argv[3]) == "shuffled") std::shuffle(recs.begin(), recs.end(), rng);
   TileJob job;
   job.table = &table;
   job.tile = {{0, 0}, {16, 16}};
   job.pixels = px;
   const int reps = argc > 4 ? std::atoi(argv[4]) : 4000;
   auto t0 = std::chrono::steady_clock::now();
-  for (int r = 0; r < reps; ++r) AddSamplesToTile(job, recs.data(), idx.data(), idx.size());
+  for (int r = 0; r < reps; ++r) AddSamplesToTile(job, recs.data(), recs.size());
   double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("%-9s %-8s %.2f ns/record (checksum %g)\n", name.c_str(), KernelIsaName(ActiveKernel()),
               s * 1e9 / (double(reps) * double(recs.size())), px[0]);

@@ -128,17 +128,23 @@ std::string OiioModulePath() {
 
 namespace {
 
-PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
+// Loads libpbrtfilm_oiio.so once and returns one of its functions.
+void* OiioSymbol(const char* name, const std::string& what) {
   static std::mutex m;
-  static PbrtfilmOiioWriteFn fn = nullptr;
+  static void* handle = nullptr;
   std::lock_guard<std::mutex> lk(m);
-  if (fn) return fn;
-  const std::string path = OiioModulePath();
-  void* h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!h) throw InputError("output " + target + ": cannot load the OpenImageIO module " + path + ": " + dlerror());
-  fn = reinterpret_cast<PbrtfilmOiioWriteFn>(dlsym(h, "pbrtfilm_oiio_write"));
-  if (!fn) throw InputError("output " + target + ": " + path + " has no pbrtfilm_oiio_write");
-  return fn;
+  if (!handle) {
+    const std::string path = OiioModulePath();
+    handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) throw InputError(what + ": cannot load the OpenImageIO module " + path + ": " + dlerror());
+  }
+  void* f = dlsym(handle, name);
+  if (!f) throw InputError(what + ": the OpenImageIO module has no " + name);
+  return f;
+}
+
+PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
+  return reinterpret_cast<PbrtfilmOiioWriteFn>(OiioSymbol("pbrtfilm_oiio_write", "output " + target));
 }
 
 Imf::Compression ParseCompression(const std::string& c) {
@@ -272,6 +278,25 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
     throw InputError("output " + path + ": " + err);
   tmp.Commit(path);
   return st;
+}
+
+CompareResult CompareImages(const std::string& a, const std::string& b, double relEps) {
+  auto fn = reinterpret_cast<PbrtfilmOiioCompareFn>(OiioSymbol("pbrtfilm_oiio_compare", "compare"));
+  PbrtfilmOiioCompare r{};
+  char err[1024] = "";
+  if (fn(a.c_str(), b.c_str(), relEps, &r, err, sizeof err) != 0) throw InputError(std::string("compare: ") + err);
+  CompareResult c;
+  c.meanAbs = r.meanAbs;
+  c.rmse = r.rmse;
+  c.psnr = r.psnr;
+  c.maxAbs = r.maxAbs;
+  c.relMse = r.relMse;
+  c.maxX = r.maxX;
+  c.maxY = r.maxY;
+  c.maxC = r.maxC;
+  c.values = uint64_t(r.values);
+  c.sameDataWindow = r.sameDataWindow != 0;
+  return c;
 }
 
 }  // namespace pbrtfilm

@@ -42,6 +42,16 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
 // (unknown extension, missing or unwritable folder, a directory).
 void CheckOutputPath(const std::string& path);
 
+// Image comparison through OpenImageIO (ImageBufAlgo::compare), over the union
+// of the data windows; the display windows must agree.
+struct CompareResult {
+  double meanAbs = 0, rmse = 0, psnr = 0, maxAbs = 0, relMse = 0;
+  int maxX = 0, maxY = 0, maxC = 0;
+  uint64_t values = 0;
+  bool sameDataWindow = true;
+};
+CompareResult CompareImages(const std::string& a, const std::string& b, double relEps = 1e-2);
+
 // Where the OpenImageIO module is looked for: $PBRTFILM_OIIO_MODULE, else
 // libpbrtfilm_oiio.so beside the executable, else the loader's search path.
 std::string OiioModulePath();

@@ -28,4 +28,18 @@ struct PbrtfilmOiioImage {
 typedef int (*PbrtfilmOiioWriteFn)(const char* format, const char* path, const PbrtfilmOiioImage* img, char* err,
                                    size_t errLen);
 int pbrtfilm_oiio_write(const char* format, const char* path, const PbrtfilmOiioImage* img, char* err, size_t errLen);
+
+// Error metrics between two images over the union of their data windows
+// (pixels outside a data window count as 0), first three channels.
+struct PbrtfilmOiioCompare {
+  double meanAbs, rmse, psnr, maxAbs, relMse;
+  int maxX, maxY, maxC;
+  long long values;
+  int fullWidth, fullHeight, channels;
+  int sameDataWindow;
+};
+typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, double relEps, PbrtfilmOiioCompare* out, char* err,
+                                     size_t errLen);
+int pbrtfilm_oiio_compare(const char* a, const char* b, double relEps, PbrtfilmOiioCompare* out, char* err,
+                          size_t errLen);
 }

@@ -48,7 +48,7 @@ inline __attribute__((always_inline)) void TableWeights(const float* tab, float 
 // footprint carry weight 0 (and land in the row padding at the tile's edge).
 template <bool kExact, bool kClamp>
 inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, const Record* recs,
-                                                          const uint32_t* idx, size_t n) {
+                                                          size_t n) {
   const FilterTable& table = *job.table;
   const FilterParams filter = table.filter;
   const KernelConsts c{table.filter.radius.x, table.filter.radius.y, table.invRadius.x, table.invRadius.y,
@@ -57,7 +57,7 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
   double* const planeR = job.pixels;
   float wx[kTileSize + 3], wy[kTileSize];
   for (size_t k = 0; k < n; ++k) {
-    const Record& r = recs[idx[k]];
+    const Record& r = recs[k];
     const float dx = r.px - 0.5f, dy = r.py - 0.5f;
     const int x0 = std::max(CeilToInt(dx - c.rx), c.tb.pMin.x);
     const int x1 = std::min(FloorToInt(dx + c.rx) + 1, c.tb.pMax.x);
@@ -111,25 +111,24 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
   }
 }
 
-inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, const uint32_t* idx,
-                                                    size_t n) {
+inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, size_t n) {
   const bool exact = job.table->size == 0;
   if (job.clampLuminance) {
-    if (exact) return AddSamplesBody<true, true>(job, recs, idx, n);
-    return AddSamplesBody<false, true>(job, recs, idx, n);
+    if (exact) return AddSamplesBody<true, true>(job, recs, n);
+    return AddSamplesBody<false, true>(job, recs, n);
   }
-  if (exact) return AddSamplesBody<true, false>(job, recs, idx, n);
-  AddSamplesBody<false, false>(job, recs, idx, n);
+  if (exact) return AddSamplesBody<true, false>(job, recs, n);
+  AddSamplesBody<false, false>(job, recs, n);
 }
 
-__attribute__((optimize("no-tree-vectorize"))) void AddSamplesPortable(const TileJob& job, const Record* recs, const uint32_t* idx, size_t n) {
-  Dispatch(job, recs, idx, n);
+__attribute__((optimize("no-tree-vectorize"))) void AddSamplesPortable(const TileJob& job, const Record* recs, size_t n) {
+  Dispatch(job, recs, n);
 }
 
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 __attribute__((target("avx2"), optimize("no-tree-vectorize"))) void AddSamplesAVX2(const TileJob& job, const Record* recs,
-                                                    const uint32_t* idx, size_t n) {
-  Dispatch(job, recs, idx, n);
+                                                    size_t n) {
+  Dispatch(job, recs, n);
 }
 #endif
 
@@ -170,11 +169,11 @@ void SetActiveKernel(KernelIsa k) {
   gKernel.store(int(k), std::memory_order_relaxed);
 }
 
-void AddSamplesToTile(const TileJob& job, const Record* recs, const uint32_t* idx, size_t n) {
+void AddSamplesToTile(const TileJob& job, const Record* recs, size_t n) {
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  if (ActiveKernel() == KernelIsa::AVX2) return AddSamplesAVX2(job, recs, idx, n);
+  if (ActiveKernel() == KernelIsa::AVX2) return AddSamplesAVX2(job, recs, n);
 #endif
-  AddSamplesPortable(job, recs, idx, n);
+  AddSamplesPortable(job, recs, n);
 }
 
 }  // namespace pbrtfilm

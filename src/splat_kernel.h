@@ -29,7 +29,7 @@ KernelIsa ActiveKernel();
 // Overrides the choice (tests); throws UsageError if unavailable.
 void SetActiveKernel(KernelIsa k);
 
-// Adds records recs[idx[0..n)] to the job's tile, in that order.
-void AddSamplesToTile(const TileJob& job, const Record* recs, const uint32_t* idx, size_t n);
+// Adds records recs[0..n) to the job's tile, in that order.
+void AddSamplesToTile(const TileJob& job, const Record* recs, size_t n);
 
 }  // namespace pbrtfilm

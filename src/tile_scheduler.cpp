@@ -101,7 +101,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
     if (total != tileStart_[size_t(t)]) activeTiles_.push_back(t);
   }
   tileStart_[size_t(nTiles)] = total;
-  indices_.resize(total);
+  sorted_.resize(total);
   stats_.tileRecordEntries += total;
 
   ParallelFor(threads_, segments, [&](size_t s) {
@@ -110,11 +110,11 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
     for (size_t i = b; i < e; ++i) {
       const Range& rg = ranges_[i];
       if (rg.tx1 - rg.tx0 == 1 && rg.ty1 - rg.ty0 == 1) {
-        indices_[cursor[size_t(rg.ty0 * tilesX + rg.tx0)]++] = uint32_t(i);
+        sorted_[cursor[size_t(rg.ty0 * tilesX + rg.tx0)]++] = chunk.samples[i];
         continue;
       }
       for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-        for (int tx = rg.tx0; tx < rg.tx1; ++tx) indices_[cursor[size_t(ty * tilesX + tx)]++] = uint32_t(i);
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx) sorted_[cursor[size_t(ty * tilesX + tx)]++] = chunk.samples[i];
     }
   });
 
@@ -170,14 +170,13 @@ void TileScheduler::AddChunk(SampleChunk& chunk) {
     Bin(chunk, segments);
     auto t1 = std::chrono::steady_clock::now();
     stats_.binSeconds += std::chrono::duration<double>(t1 - t0).count();
-    const Record* recs = chunk.samples.data();
+    const Record* recs = sorted_.data();
     ParallelFor(threads_, activeTiles_.size(), [&](size_t k) {
       const int t = activeTiles_[k];
       TileJob job = jobTemplate_;
       job.tile = film_.TileBounds(t);
       job.pixels = film_.TilePixels(t);
-      AddSamplesToTile(job, recs, indices_.data() + tileStart_[size_t(t)],
-                       tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
+      AddSamplesToTile(job, recs + tileStart_[size_t(t)], tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
     });
     stats_.splatSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   }

@@ -3,8 +3,11 @@
 //
 //   1. classify + bin (parallel over segments of the chunk): validity policy,
 //      footprint, per-(tile, segment) counts;
-//   2. fill (parallel over segments): record indices, tile-major then
-//      segment-major, so each tile's list is in dump order;
+//   2. fill (parallel over segments): the records are copied into one
+//      array, tile-major then segment-major, so each tile's run is in dump
+//      order and the splat loop reads memory sequentially whatever the
+//      order of the dump (scattered writes here are cheaper than scattered
+//      reads in the splat loop);
 //   3. splat (parallel over the touched tiles, dynamic): each tile is written
 //      by exactly one worker, records in dump order.
 // The result is therefore the same for every thread count and chunk size.
@@ -48,7 +51,7 @@ class TileScheduler {
   TileJob jobTemplate_;
   std::vector<Range, DefaultInitAllocator<Range>> ranges_;
   std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
-  std::vector<uint32_t, DefaultInitAllocator<uint32_t>> indices_;
+  RecordVector sorted_;  // the chunk's records copied tile by tile (a record per tile it touches)
   std::vector<uint32_t> tileStart_;
   std::vector<int> activeTiles_;
   std::vector<InvalidStats> segInvalid_;

@@ -1,0 +1,96 @@
+#!/usr/bin/env bash
+# Speed benchmark (not a test): pbrtfilm against the plain pbrt-v3 film peer
+# (shared/bench/baseline.cpp) and the read floor (baseline --read), measured in
+# the same run on the same dumps. Prints one table and writes it to bench/results.md.
+#   scripts/bench.sh            (BENCH_DIR=/tmp/pbrtfilm-bench, REPS=3, SHARED=../shared)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+SHARED=${SHARED:-$ROOT/../shared}
+B=${BENCH_DIR:-/tmp/pbrtfilm-bench}
+REPS=${REPS:-3}
+mkdir -p "$B"
+scripts/build.sh >/dev/null
+PF=$ROOT/build/pbrtfilm
+g++ -O2 -std=c++17 -pthread "$SHARED/bench/baseline.cpp" -o "$B/baseline"
+g++ -O2 -std=c++17 "$SHARED/bench/mkdump.cpp" -o "$B/mkdump"
+[ -f "$B/hd.bin" ] || "$B/mkdump" "$B/hd.bin" 1920 1080 8 tile
+[ -f "$B/hd-random.bin" ] || "$B/mkdump" "$B/hd-random.bin" 1920 1080 8 random
+[ -f "$B/hd4x.bin" ] || "$B/mkdump" "$B/hd4x.bin" 1920 1080 32 tile
+[ -f "$B/m1.bin" ] || "$B/mkdump" "$B/m1.bin" 350 354 8 tile      # ~1.0M samples
+[ -f "$B/m1.json" ] || python3 scripts/dump2json.py "$B/m1.bin" "$B/m1.json"
+
+# median wall seconds and max RSS (MiB) over REPS runs of a command
+measure() {
+  local t; t=$(mktemp)
+  for _ in $(seq "$REPS"); do /usr/bin/time -f "%e %M" -a -o "$t" "$@" >/dev/null 2>&1; done
+  sort -n "$t" | awk '{w[NR]=$1; m[NR]=$2} END {printf "%s %.1f\n", w[int((NR+1)/2)], m[NR]/1024}'
+  rm -f "$t"
+}
+run_pf() { measure "$PF" reconstruct "$@" -q; }
+
+floor=$(measure "$B/baseline" --read "$B/hd.bin"); floor=${floor% *}
+declare -A W M
+read -r W[g] M[g] < <(run_pf "$B/hd.bin" -o "$B/g.exr" --filter gaussian --threads 2)
+read -r W[gb] M[gb] < <(measure "$B/baseline" "$B/hd.bin" "$B/gb.pfm" gaussian 2)
+read -r W[x] M[x] < <(run_pf "$B/hd.bin" -o "$B/x.exr" --filter box --threads 2)
+read -r W[xb] M[xb] < <(measure "$B/baseline" "$B/hd.bin" "$B/xb.pfm" box 2)
+read -r W[s] M[s] < <(run_pf "$B/hd.bin" -o "$B/s.exr" --filter sinc --threads 2)
+read -r W[sb] M[sb] < <(measure "$B/baseline" "$B/hd.bin" "$B/sb.pfm" sinc 2)
+read -r W[s1] M[s1] < <(run_pf "$B/hd.bin" -o "$B/s1.exr" --filter sinc --threads 1)
+read -r W[r] M[r] < <(run_pf "$B/hd-random.bin" -o "$B/r.exr" --filter gaussian --threads 2)
+read -r W[rb] M[rb] < <(measure "$B/baseline" "$B/hd-random.bin" "$B/rb.pfm" gaussian 2)
+read -r W[g4] M[g4] < <(run_pf "$B/hd4x.bin" -o "$B/g4.exr" --filter gaussian --threads 2)
+read -r W[j] M[j] < <(run_pf "$B/m1.json" -o "$B/j.exr" --filter gaussian --threads 2)
+read -r W[jb] M[jb] < <(run_pf "$B/m1.bin" -o "$B/jb.exr" --filter gaussian --threads 2)
+
+# correctness against the peer (same filter, default table): pbrtfilm writes PFM too
+"$PF" reconstruct "$B/hd.bin" -o "$B/g.pfm" --filter gaussian -q
+cmpg=$("$PF" compare "$B/g.pfm" "$B/gb.pfm" --json)
+"$PF" compare "$B/j.exr" "$B/jb.exr" --fail-max 0 >/dev/null || { echo "JSON and binary images differ"; exit 1; }
+
+n=$(python3 -c "import struct;d=open('$B/hd.bin','rb');d.seek(48);n=0
+while True:
+  h=d.read(8)
+  if len(h)<8: break
+  k,c=struct.unpack('<II',h); n+=c; d.seek(24*c,1)
+print(n)")
+jsonmb=$(python3 -c "import os;print(os.path.getsize('$B/m1.json')/1e6)")
+python3 - "$floor" "$n" "$jsonmb" "$cmpg" <<PY | tee bench/results.md
+import json, sys, os, platform, datetime, subprocess
+floor, n, jmb, cmpg = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), json.loads(sys.argv[4])
+W = {k: float(v) for k, v in dict(g="${W[g]}", gb="${W[gb]}", x="${W[x]}", xb="${W[xb]}", s="${W[s]}", sb="${W[sb]}",
+     s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}").items()}
+M = {k: float(v) for k, v in dict(g="${M[g]}", gb="${M[gb]}", g4="${M[g4]}", x="${M[x]}", s="${M[s]}", r="${M[r]}").items()}
+rows = []
+def row(case, pf, base, target, ok, note=""):
+    rows.append((case, pf, base, target, "yes" if ok else "**no**", note))
+f = lambda v: "%.3f s" % v
+row("gaussian r=2, tile order", f(W['g']), f(W['gb']), "<= 0.25 x baseline, <= 6 x floor",
+    W['g'] <= 0.25 * W['gb'] and W['g'] <= 6 * floor,
+    "%.2f x baseline, %.1f x floor, %.1f M samples/s, %.0f MiB" % (W['g']/W['gb'], W['g']/floor, n/W['g']/1e6, M['g']))
+row("box r=0.5, tile order", f(W['x']), f(W['xb']), "<= 3 x floor", W['x'] <= 3 * floor,
+    "%.2f x baseline, %.1f x floor, %.1f M samples/s" % (W['x']/W['xb'], W['x']/floor, n/W['x']/1e6))
+row("sinc r=4, tile order", f(W['s']), f(W['sb']), "<= 0.35 x baseline", W['s'] <= 0.35 * W['sb'],
+    "%.2f x baseline, %.1f M samples/s" % (W['s']/W['sb'], n/W['s']/1e6))
+row("gaussian, random order", f(W['r']), f(W['rb']), "<= 1.5 x tile order", W['r'] <= 1.5 * W['g'],
+    "%.2f x tile order, %.2f x baseline (random)" % (W['r']/W['g'], W['r']/W['rb']))
+row("sinc, 1 vs 2 threads", "%s / %s" % (f(W['s1']), f(W['s'])), "", ">= 1.8 x", W['s1'] >= 1.8 * W['s'],
+    "%.2f x" % (W['s1']/W['s']))
+row("peak memory, gaussian", "%.0f MiB (4x dump: %.0f MiB)" % (M['g'], M['g4']), "%.0f MiB" % M['gb'],
+    "<= 192 MiB, 4x dump within 10%", M['g'] <= 192 and abs(M['g4'] - M['g']) <= 0.1 * M['g'],
+    "%+.1f%% for the 4x dump" % (100 * (M['g4'] - M['g']) / M['g']))
+row("JSON input, 1M samples", f(W['j']), "", ">= 40 MB/s", jmb / W['j'] >= 40,
+    "%.1f MB/s (%.0f MB file); binary of the same: %s" % (jmb / W['j'], jmb, f(W['jb'])))
+cpu = subprocess.run("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2", shell=True, capture_output=True, text=True).stdout.strip()
+print("# pbrtfilm benchmark\n")
+print("Run %s on %s (%d cores), median of ${REPS} runs, whole-process wall time, output EXR (zip), dumps from "
+      "shared/bench/mkdump (1920x1080, 8 spp, %d samples). Read floor (baseline --read): %.3f s.\n"
+      % (datetime.datetime.now().strftime("%Y-%m-%d %H:%M"), cpu, os.cpu_count(), n, floor))
+print("| case | pbrtfilm | baseline | target | met | figures |")
+print("|---|---|---|---|---|---|")
+for r in rows: print("| " + " | ".join(r) + " |")
+print("\nCorrectness against the peer (gaussian, PFM): max abs diff %.3g, RMSE %.3g, relMSE %.3g (double vs float"
+      " accumulation and summation order); JSON and binary inputs gave identical images."
+      % (cmpg['max_abs'], cmpg['rmse'], cmpg['relmse']))
+PY
