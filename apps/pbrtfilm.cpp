@@ -71,6 +71,8 @@ struct ReconstructArgs {
   std::vector<float> crop;
   std::string invalid = "drop";
   std::string negative = "keep";
+  std::string lobes = "pbrt";
+  std::vector<std::string> aovs;
   std::string kernel = "auto";
   double memoryMiB = 64;
 };
@@ -108,6 +110,15 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_option("--negative", a.negative,
                 "Samples with a negative L channel or weight: keep (default, as pbrt-v3's film), drop, zero or error")
       ->check(CLI::IsMember({"keep", "drop", "zero", "error"}));
+  r->add_option("--negative-lobes", a.lobes,
+                "Pixels whose weight sum is near zero or negative (Mitchell, sinc): pbrt (default, keep pbrt-v3's "
+                "result) or positive (develop them from the positive part of the filter)")
+      ->check(CLI::IsMember({"pbrt", "positive"}));
+  r->add_option("--lobe-threshold", a.o.lobeThreshold,
+                "A pixel is fragile if sum w <= 0 or |sum w| < T * sum |w| (default 0.01)");
+  r->add_option("--aov", a.aovs, "Extra EXR/TIFF channels, comma-separated: weight (the filter weight sum)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"weight"}));
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
   r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
@@ -151,6 +162,8 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   };
   a.o.invalid = policy(a.invalid);
   a.o.negative = policy(a.negative);
+  a.o.lobes = a.lobes == "positive" ? LobePolicy::Positive : LobePolicy::Pbrt;
+  a.o.aovs = a.aovs;
   a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
   if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
   if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);

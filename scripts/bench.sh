@@ -19,6 +19,19 @@ g++ -O2 -std=c++17 "$SHARED/bench/mkdump.cpp" -o "$B/mkdump"
 [ -f "$B/hd4x.bin" ] || "$B/mkdump" "$B/hd4x.bin" 1920 1080 32 tile
 [ -f "$B/m1.bin" ] || "$B/mkdump" "$B/m1.bin" 350 354 8 tile      # ~1.0M samples
 [ -f "$B/m1.json" ] || python3 scripts/dump2json.py "$B/m1.bin" "$B/m1.json"
+# the same records with every L scaled into float denormals (x 1e-40)
+[ -f "$B/m1-denormal.bin" ] || python3 - "$B/m1.bin" "$B/m1-denormal.bin" <<'PY'
+import struct, sys
+d = bytearray(open(sys.argv[1], "rb").read()); off = struct.unpack_from("<I", d, 12)[0]
+while off + 8 <= len(d):
+    k, n = struct.unpack_from("<II", d, off); off += 8
+    for i in range(n):
+        p = off + 24 * i
+        px, py, r, g, b, w = struct.unpack_from("<6f", d, p)
+        struct.pack_into("<6f", d, p, px, py, r * 1e-40, g * 1e-40, b * 1e-40, w)
+    off += 24 * n
+open(sys.argv[2], "wb").write(d)
+PY
 
 # median wall seconds and max RSS (MiB) over REPS runs of a command
 measure() {
@@ -43,6 +56,7 @@ read -r W[rb] M[rb] < <(measure "$B/baseline" "$B/hd-random.bin" "$B/rb.pfm" gau
 read -r W[g4] M[g4] < <(run_pf "$B/hd4x.bin" -o "$B/g4.exr" --filter gaussian --threads 2)
 read -r W[j] M[j] < <(run_pf "$B/m1.json" -o "$B/j.exr" --filter gaussian --threads 2)
 read -r W[jb] M[jb] < <(run_pf "$B/m1.bin" -o "$B/jb.exr" --filter gaussian --threads 2)
+read -r W[dn] M[dn] < <(run_pf "$B/m1-denormal.bin" -o "$B/dn.exr" --filter gaussian --threads 2)
 
 # correctness against the peer (same filter, default table): pbrtfilm writes PFM too
 "$PF" reconstruct "$B/hd.bin" -o "$B/g.pfm" --filter gaussian -q
@@ -60,7 +74,7 @@ python3 - "$floor" "$n" "$jsonmb" "$cmpg" <<PY | tee bench/results.md
 import json, sys, os, platform, datetime, subprocess
 floor, n, jmb, cmpg = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), json.loads(sys.argv[4])
 W = {k: float(v) for k, v in dict(g="${W[g]}", gb="${W[gb]}", x="${W[x]}", xb="${W[xb]}", s="${W[s]}", sb="${W[sb]}",
-     s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}").items()}
+     s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}", dn="${W[dn]}").items()}
 M = {k: float(v) for k, v in dict(g="${M[g]}", gb="${M[gb]}", g4="${M[g4]}", x="${M[x]}", s="${M[s]}", r="${M[r]}").items()}
 rows = []
 def row(case, pf, base, target, ok, note=""):
@@ -82,6 +96,8 @@ row("peak memory, gaussian", "%.0f MiB (4x dump: %.0f MiB)" % (M['g'], M['g4']),
     "%+.1f%% for the 4x dump" % (100 * (M['g4'] - M['g']) / M['g']))
 row("JSON input, 1M samples", f(W['j']), "", ">= 40 MB/s", jmb / W['j'] >= 40,
     "%.1f MB/s (%.0f MB file); binary of the same: %s" % (jmb / W['j'], jmb, f(W['jb'])))
+row("denormal L, 1M samples", f(W['dn']), "", "<= 1.2 x normal L", W['dn'] <= 1.2 * W['jb'],
+    "%.2f x the same dump with normal L (%s)" % (W['dn'] / W['jb'], f(W['jb'])))
 cpu = subprocess.run("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2", shell=True, capture_output=True, text=True).stdout.strip()
 print("# pbrtfilm benchmark\n")
 print("Run %s on %s (%d cores), median of ${REPS} runs, whole-process wall time, output EXR (zip), dumps from "

@@ -78,10 +78,12 @@ int ClassifySplat(const Record& r, float v[3], ColorSpace color) {
   return -1;
 }
 
-uint64_t Film::RequiredBytes(const Bounds2i& cpb) {
+const char* LobePolicyName(LobePolicy p) { return p == LobePolicy::Positive ? "positive" : "pbrt"; }
+
+uint64_t Film::RequiredBytes(const Bounds2i& cpb, int planes) {
   uint64_t tx = (uint64_t(cpb.Width()) + kTileSize - 1) / kTileSize;
   uint64_t ty = (uint64_t(cpb.Height()) + kTileSize - 1) / kTileSize;
-  return tx * ty * kTileDoubles * sizeof(double);
+  return tx * ty * uint64_t(planes) * uint64_t(kTilePlane) * sizeof(double);
 }
 
 Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.filter, s.tableSize)) {
@@ -90,7 +92,15 @@ Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.fil
   sampleBounds_ = SampleBounds(croppedPixelBounds_, s.filter.radius);
   tilesX_ = (croppedPixelBounds_.Width() + kTileSize - 1) / kTileSize;
   tilesY_ = (croppedPixelBounds_.Height() + kTileSize - 1) / kTileSize;
-  acc_ = HugeBuffer<double>(RequiredBytes(croppedPixelBounds_) / sizeof(double));
+  bool negative = false;
+  if (s.tableSize > 0) {
+    for (float v : table_.tx) negative |= v < 0;
+    for (float v : table_.ty) negative |= v < 0;
+  } else {
+    negative = s.filter.kind == FilterKind::Mitchell || s.filter.kind == FilterKind::Sinc;
+  }
+  planes_ = !negative ? 4 : s.lobes == LobePolicy::Positive ? 8 : 5;
+  acc_ = HugeBuffer<double>(RequiredBytes(croppedPixelBounds_, planes_) / sizeof(double));
 }
 
 Bounds2i Film::TileBounds(int tile) const {
@@ -107,6 +117,21 @@ std::array<double, 4> Film::PixelSums(Point2i p) const {
   const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
   const double* t = TilePixels(tile) + (ly % kTileSize) * kTileRowStride + lx % kTileSize;
   return {t[0], t[kTilePlane], t[2 * kTilePlane], t[3 * kTilePlane]};
+}
+
+double Film::PlaneValue(Point2i p, int k) const {
+  const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
+  const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
+  return TilePixels(tile)[size_t(k) * kTilePlane + size_t((ly % kTileSize) * kTileRowStride + lx % kTileSize)];
+}
+
+std::vector<float> WeightChannel(const Film& film) {
+  const Bounds2i& b = film.GetCroppedPixelBounds();
+  std::vector<float> w(size_t(b.Area()));
+  size_t o = 0;
+  for (int y = b.pMin.y; y < b.pMax.y; ++y)
+    for (int x = b.pMin.x; x < b.pMax.x; ++x) w[o++] = float(film.PixelSums({x, y})[3]);
+  return w;
 }
 
 void Film::AddSplat(Point2i p, const float v[3]) {
@@ -144,6 +169,9 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
   img.rgb.resize(size_t(b.Area()) * 3);
   const size_t rows = size_t(b.Height());
   std::vector<DevelopStats> rowStats(rows);
+  const bool lobes = film.HasNegativeLobes();
+  const bool positive = film.Planes() >= 8;
+  const double threshold = film.Settings().lobeThreshold;
   ParallelFor(opts.threads, rows, [&](size_t r) {
     const int y = b.pMin.y + int(r);
     DevelopStats& st = rowStats[r];
@@ -153,7 +181,29 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
       double rgb[3];
       ToOutputRGB(s.data(), color, rgb);
       const double wsum = s[3];
-      if (wsum != 0) {
+      bool repaired = false;
+      if (lobes) {
+        // sum |w| = 2 sum max(w, 0) - sum w
+        const double wpos = film.PlaneValue({x, y}, 4), wabs = 2 * wpos - wsum;
+        const bool fragile = wabs > 0 && (wsum <= 0 || std::abs(wsum) < threshold * wabs);
+        if (fragile) {
+          ++st.fragilePixels;
+          if (positive) {
+            repaired = true;
+            if (wpos > 0) {
+              const double p[3] = {film.PlaneValue({x, y}, 5), film.PlaneValue({x, y}, 6), film.PlaneValue({x, y}, 7)};
+              ToOutputRGB(p, color, rgb);
+              for (double& c : rgb) c = std::max(0.0, c / wpos);
+              ++st.fragileRepaired;
+            } else {
+              rgb[0] = rgb[1] = rgb[2] = 0;
+              ++st.fragileUnresolved;
+            }
+          }
+        }
+      }
+      if (repaired) {
+      } else if (wsum != 0) {
         for (double& c : rgb) c = std::max(0.0, c / wsum);
         if (wsum < 0) ++st.negativeWeightPixels;
       } else {
@@ -172,6 +222,9 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
     for (auto& st : rowStats) {
       stats->zeroWeightPixels += st.zeroWeightPixels;
       stats->negativeWeightPixels += st.negativeWeightPixels;
+      stats->fragilePixels += st.fragilePixels;
+      stats->fragileRepaired += st.fragileRepaired;
+      stats->fragileUnresolved += st.fragileUnresolved;
     }
   }
   return img;

@@ -24,7 +24,12 @@ namespace pbrtfilm {
 constexpr int kTileSize = 16;
 constexpr int kTileRowStride = 20;                                  // doubles per plane row
 constexpr int kTilePlane = kTileSize * kTileRowStride;              // doubles per plane
-constexpr size_t kTileDoubles = size_t(4) * size_t(kTilePlane);     // per tile
+constexpr size_t kTileDoubles = size_t(4) * size_t(kTilePlane);     // per tile, 4 planes
+// Filters with negative lobes get extra planes: 4 = sum of max(w, 0) (to
+// detect fragile pixels), and with --negative-lobes positive 5..7 = the
+// r, g, b sums through the positive part of the filter.
+enum class LobePolicy { Pbrt, Positive };
+const char* LobePolicyName(LobePolicy p);
 
 // Film::Film (film.cpp 55-59) and Film::GetSampleBounds (film.cpp 80-86).
 Bounds2i CroppedPixelBounds(Point2i fullResolution, const std::array<float, 4>& crop);
@@ -65,6 +70,8 @@ struct FilmSettings {
   float maxSampleLuminance = std::numeric_limits<float>::infinity();
   InvalidPolicy invalid = InvalidPolicy::Drop;   // NaN, Inf, outside the sample bounds
   InvalidPolicy negative = InvalidPolicy::Keep;  // negative L channel or weight
+  LobePolicy lobes = LobePolicy::Pbrt;           // pixels whose weight sum is near zero or negative
+  double lobeThreshold = 1e-2;                   // fragile: sum w <= 0 or |sum w| < t * sum |w|
 };
 
 // Classifies one camera sample; returns -1 if it is valid.
@@ -86,11 +93,18 @@ class Film {
   int TilesY() const { return tilesY_; }
   int TileCount() const { return tilesX_ * tilesY_; }
   Bounds2i TileBounds(int tile) const;
-  double* TilePixels(int tile) { return acc_.data() + size_t(tile) * kTileDoubles; }
-  const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * kTileDoubles; }
+  double* TilePixels(int tile) { return acc_.data() + size_t(tile) * TileDoubles(); }
+  const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * TileDoubles(); }
+  // Planes per tile: 4 (r, g, b, w), 5 (+ sum of max(w,0)) or 8 (+ positive-part r, g, b).
+  int Planes() const { return planes_; }
+  size_t TileDoubles() const { return size_t(planes_) * size_t(kTilePlane); }
+  // True if some filter weight is negative (Mitchell, sinc): fragile pixels are possible.
+  bool HasNegativeLobes() const { return planes_ > 4; }
 
   // Accumulators of pixel p of croppedPixelBounds: r, g, b, weight sum.
   std::array<double, 4> PixelSums(Point2i p) const;
+  // Plane `k` of pixel p (k < Planes()).
+  double PlaneValue(Point2i p, int k) const;
 
   // pbrt-v3 Film::AddSplat, serial, in dump order. v is L * weight.
   void AddSplat(Point2i pixel, const float v[3]);
@@ -98,13 +112,14 @@ class Film {
   const double* SplatSums(Point2i p) const;
 
   // Bytes the accumulators need for these settings (checked before allocating).
-  static uint64_t RequiredBytes(const Bounds2i& cropped);
+  static uint64_t RequiredBytes(const Bounds2i& cropped, int planes = 4);
 
  private:
   FilmSettings settings_;
   FilterTable table_;
   Bounds2i croppedPixelBounds_, sampleBounds_;
   int tilesX_ = 0, tilesY_ = 0;
+  int planes_ = 4;
   HugeBuffer<double> acc_;     // tile-major, 4 doubles per pixel, zeroed, 64-byte aligned
   HugeBuffer<double> splat_;   // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
 };
@@ -127,11 +142,17 @@ struct Image {
 struct DevelopStats {
   uint64_t zeroWeightPixels = 0;      // no sample reached them
   uint64_t negativeWeightPixels = 0;  // negative weight sum (negative lobes)
+  uint64_t fragilePixels = 0;         // weight sum <= 0 or small against the sum of |w|
+  uint64_t fragileRepaired = 0;       // --negative-lobes positive: developed from the positive part
+  uint64_t fragileUnresolved = 0;     // ... but no positive weight reached them (written as 0)
 };
 
 // pbrt-v3 Film::WriteImage (film.cpp 169-211) per pixel:
 //   out = scale * (max(0, M_xyz2rgb * M_rgb2xyz * sum / wsum) + splatScale * splats)
 // with the division and clamp only when wsum != 0.
 Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats = nullptr);
+
+// The weight sum of every pixel of croppedPixelBounds, row-major (for --aov weight).
+std::vector<float> WeightChannel(const Film& film);
 
 }  // namespace pbrtfilm

@@ -160,18 +160,22 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   fs.maxSampleLuminance = opts.maxSampleLuminance;
   fs.invalid = opts.invalid;
   fs.negative = opts.negative;
+  fs.lobes = opts.lobes;
+  fs.lobeThreshold = opts.lobeThreshold;
+  if (!(opts.lobeThreshold >= 0 && opts.lobeThreshold < 1)) throw UsageError("--lobe-threshold must be in [0, 1)");
   if (fs.invalid == InvalidPolicy::Keep) throw UsageError("--invalid keep is not a policy; NaN/Inf cannot be kept");
   ValidateFilterParams(fs.filter);
   if (!(opts.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0");
 
   res.croppedPixelBounds = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
-  const uint64_t need = Film::RequiredBytes(res.croppedPixelBounds), have = PhysicalMemory();
+  const uint64_t need = Film::RequiredBytes(res.croppedPixelBounds, opts.lobes == LobePolicy::Positive ? 8 : 5),
+                 have = PhysicalMemory();
   if (have && need > have)
     throw InputError(src->Name() + ": the film for " + std::to_string(res.croppedPixelBounds.Width()) + " x " +
                      std::to_string(res.croppedPixelBounds.Height()) + " pixels needs " + FormatBytes(need) +
                      ", more than this machine's " + FormatBytes(have));
   Film film(fs);
-  res.filmBytes = need;
+  res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
   res.sampleBounds = film.GetSampleBounds();
   res.kernel = KernelIsaName(ActiveKernel());
   TileScheduler sched(film, res.threads);
@@ -195,6 +199,9 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   }
   const auto t2 = Clock::now();
   res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);
+  for (const std::string& a : opts.aovs) {
+    if (a == "weight") res.aovs.push_back({"weight", WeightChannel(film)});
+  }
   const auto t3 = Clock::now();
   res.stats = sched.Stats();
   res.read = src->Stats();
@@ -227,7 +234,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   wo.half = opts.half;
   wo.threads = res.threads;
   wo.exrCompression = opts.exrCompression;
-  res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts));
+  res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts), res.aovs);
   res.timings.write = Seconds(t1, Clock::now());
   res.timings.total += res.timings.write;
   (void)t0;
@@ -286,6 +293,9 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"scale", o.scale},
         {"invalid", InvalidPolicyName(o.invalid)},
         {"negative", InvalidPolicyName(o.negative)},
+        {"negative_lobes", LobePolicyName(o.lobes)},
+        {"lobe_threshold", o.lobeThreshold},
+        {"aov", o.aovs},
         {"threads", r.threads},
         {"chunk_records", r.chunkRecords},
         {"kernel", r.kernel},
@@ -305,6 +315,9 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"splats_outside_crop", r.stats.splatsOutside},
         {"zero_weight_pixels", r.develop.zeroWeightPixels},
         {"negative_weight_pixels", r.develop.negativeWeightPixels},
+        {"fragile_pixels", r.develop.fragilePixels},
+        {"fragile_repaired", r.develop.fragileRepaired},
+        {"fragile_unresolved", r.develop.fragileUnresolved},
         {"truncated_records_lost", r.read.truncatedRecordsLost},
         {"blocks", r.read.blocks},
         {"half_overflow", r.write.halfOverflow},
@@ -349,6 +362,13 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
                     std::to_string(r.stats.samplesZeroed) + " kept with L = 0)");
   if (r.stats.splatInvalid.Total())
     lines.push_back("warning: " + InvalidSummary("splats", r.stats.splatInvalid) + " (dropped, as pbrt-v3 does)");
+  if (r.develop.fragilePixels)
+    lines.push_back("warning: " + std::to_string(r.develop.fragilePixels) +
+                    " pixels have a weight sum near zero or negative (negative filter lobes); " +
+                    (o.lobes == LobePolicy::Positive
+                         ? std::to_string(r.develop.fragileRepaired) + " developed from the positive part of the filter, " +
+                               std::to_string(r.develop.fragileUnresolved) + " had no positive weight (written as 0)"
+                         : std::string("kept as pbrt-v3 does (--negative-lobes positive repairs them)")));
   if (r.write.halfOverflow)
     lines.push_back("warning: " + std::to_string(r.write.halfOverflow) + " values above 65504 clamped for half output");
   if (r.write.nanWritten)
@@ -391,6 +411,8 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
                           std::to_string(r.stats.sampleInvalid.count[c] + r.stats.splatInvalid.count[c])});
   md.strings.push_back({"zero_weight_pixels", std::to_string(r.develop.zeroWeightPixels)});
   md.strings.push_back({"negative_weight_pixels", std::to_string(r.develop.negativeWeightPixels)});
+  md.strings.push_back({"fragile_pixels", std::to_string(r.develop.fragilePixels)});
+  md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.lobes)});
   std::ostringstream crop;
   crop << r.settings.crop[0] << " " << r.settings.crop[1] << " " << r.settings.crop[2] << " " << r.settings.crop[3];
   md.strings.push_back({"crop_window", crop.str()});

@@ -28,6 +28,9 @@ struct ReconstructOptions {
   size_t chunkRecords = 0;                    // 0 = from memoryBytes (tests set it)
   InvalidPolicy invalid = InvalidPolicy::Drop;
   InvalidPolicy negative = InvalidPolicy::Keep;
+  LobePolicy lobes = LobePolicy::Pbrt;
+  double lobeThreshold = 1e-2;
+  std::vector<std::string> aovs;              // extra channels: "weight"
   bool half = false;
   std::string exrCompression = "zip";
   bool allowTruncated = false;
@@ -59,6 +62,7 @@ struct ReconstructResult {
   uint64_t peakRssBytes = 0;
   uint64_t filmBytes = 0;
   std::string kernel;
+  std::vector<std::pair<std::string, std::vector<float>>> aovs;
 };
 
 // Reads, accumulates and develops; writes nothing.

@@ -46,7 +46,7 @@ inline __attribute__((always_inline)) void TableWeights(const float* tab, float 
 // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1.
 // Each row of the footprint is added four pixels at a time; lanes past the
 // footprint carry weight 0 (and land in the row padding at the tile's edge).
-template <bool kExact, bool kClamp>
+template <bool kExact, bool kClamp, int kPlanes>
 inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, const Record* recs,
                                                           size_t n) {
   const FilterTable& table = *job.table;
@@ -106,19 +106,36 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
         *pg += v1 * w;
         *pb += v2 * w;
         *pw += w;
+        if (kPlanes > 4) {
+          const v4d zero = {0, 0, 0, 0};
+          const v4d wp = w > zero ? w : zero;  // the positive part of the filter
+          *reinterpret_cast<v4d*>(row + 4 * g + 4 * kTilePlane) += wp;
+          if (kPlanes > 5) {
+            *reinterpret_cast<v4d*>(row + 4 * g + 5 * kTilePlane) += v0 * wp;
+            *reinterpret_cast<v4d*>(row + 4 * g + 6 * kTilePlane) += v1 * wp;
+            *reinterpret_cast<v4d*>(row + 4 * g + 7 * kTilePlane) += v2 * wp;
+          }
+        }
       }
     }
   }
 }
 
-inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, size_t n) {
+template <int kPlanes>
+inline __attribute__((always_inline)) void DispatchPlanes(const TileJob& job, const Record* recs, size_t n) {
   const bool exact = job.table->size == 0;
   if (job.clampLuminance) {
-    if (exact) return AddSamplesBody<true, true>(job, recs, n);
-    return AddSamplesBody<false, true>(job, recs, n);
+    if (exact) return AddSamplesBody<true, true, kPlanes>(job, recs, n);
+    return AddSamplesBody<false, true, kPlanes>(job, recs, n);
   }
-  if (exact) return AddSamplesBody<true, false>(job, recs, n);
-  AddSamplesBody<false, false>(job, recs, n);
+  if (exact) return AddSamplesBody<true, false, kPlanes>(job, recs, n);
+  AddSamplesBody<false, false, kPlanes>(job, recs, n);
+}
+
+inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, size_t n) {
+  if (job.planes == 4) return DispatchPlanes<4>(job, recs, n);
+  if (job.planes == 5) return DispatchPlanes<5>(job, recs, n);
+  DispatchPlanes<8>(job, recs, n);
 }
 
 __attribute__((optimize("no-tree-vectorize"))) void AddSamplesPortable(const TileJob& job, const Record* recs, size_t n) {

@@ -19,6 +19,7 @@ struct TileJob {
   bool clampLuminance = false;  // maxSampleLuminance finite
   float maxSampleLuminance = 0;
   ColorSpace color = ColorSpace::RGB;
+  int planes = 4;               // 4, 5 (+ sum of max(w,0)) or 8 (+ positive-part r, g, b)
 };
 
 enum class KernelIsa { Portable, AVX2 };

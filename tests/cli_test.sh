@@ -50,6 +50,19 @@ printf 'PBRTSMP\0\2\0\0\0' > "$T/v2.bin"; head -c 40 /dev/zero >> "$T/v2.bin"
 expect 1 'v2.bin:8: unknown version 2, expected 1' -- "$BIN" reconstruct "$T/v2.bin" -o "$T/a.exr"
 printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1,1],"L":[1,2]}]}' > "$T/bad.json"
 expect 1 'bad.json: samples\[0\]\.L: expected 3 numbers, found 2' -- "$BIN" reconstruct "$T/bad.json" -o "$T/a.exr"
+# validity policies
+printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1.5,1.5],"L":[1,1,1]},{"pFilm":[1e30,1],"L":[1,2,3]},{"pFilm":[2.5,1.5],"L":[-1,2,3]}]}' > "$T/dirty.json"
+expect 0 '2 invalid camera samples: negative 1 \(first at 2\) outside 1 \(first at 1\)' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr"
+expect 1 'camera sample 1 is invalid \(outside\) and --invalid error is set' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid error
+expect 1 'camera sample 2 is invalid \(negative\)' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --negative error
+expect 2 'invalid' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid keep
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/lobes.exr" --filter sinc --negative-lobes positive --aov weight -q
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/a.hdr" --filter mitchell -q
+expect 0 'PASS' -- "$BIN" compare "$T/a.hdr" "$T/a.hdr"
+expect 3 'FAIL' -- "$BIN" compare "$T/lobes.exr" "$T/a.hdr" --fail-rmse 0
+expect 0 '' -- "$BIN" reconstruct "$SRC/data/tiny.json" -o "$T/tiny.exr" -q
+expect 1 'display windows differ' -- "$BIN" compare "$T/lobes.exr" "$T/tiny.exr"
+expect 1 'compare: .*missing.exr' -- "$BIN" compare "$T/lobes.exr" "$T/missing.exr"
 # stdin, and every thread count giving the same bits
 expect 0 'camera samples' -- sh -c "cat '$EX' | '$BIN' reconstruct - -o '$T/stdin.pfm' --filter gaussian"
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/t1.pfm" --filter sinc --threads 1 -q
