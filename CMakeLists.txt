@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(PBRTFILM_WERROR "Treat warnings as errors" OFF)
-option(PBRTFILM_SANITIZE "Build with -fsanitize=<value> (e.g. address,undefined or thread)" "")
+set(PBRTFILM_SANITIZE "" CACHE STRING "Build with -fsanitize=<value> (e.g. address,undefined or thread)")
 option(PBRTFILM_NATIVE_KERNELS "Compile the AVX2 splat kernel (chosen at run time by CPU dispatch)" ON)
 option(PBRTFILM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 set(PBRTFILM_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
@@ -51,6 +51,7 @@ add_library(pbrtfilm_core STATIC
   src/tile_scheduler.cpp
   src/image_writer.cpp
   src/reconstruct.cpp
+  src/info.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
@@ -80,3 +81,18 @@ endif()
 
 add_executable(kernel_bench bench/kernel_bench.cpp)
 target_link_libraries(kernel_bench PRIVATE pbrtfilm_core)
+
+# libFuzzer targets (clang): CXX=clang++ cmake -B build-fuzz -DPBRTFILM_FUZZ=ON
+if(PBRTFILM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PBRTFILM_FUZZ needs clang (CXX=clang++)")
+  endif()
+  target_compile_options(pbrtfilm_core PRIVATE -fsanitize=fuzzer-no-link,address,undefined -g)
+  foreach(kind binary json)
+    add_executable(fuzz_${kind} tests/fuzz/fuzz_reader.cpp)
+    target_compile_options(fuzz_${kind} PRIVATE -fsanitize=fuzzer,address,undefined -g)
+    target_link_libraries(fuzz_${kind} PRIVATE pbrtfilm_core)
+    target_link_options(fuzz_${kind} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endforeach()
+  target_compile_definitions(fuzz_json PRIVATE PBRTFILM_FUZZ_JSON=1)
+endif()

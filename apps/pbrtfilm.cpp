@@ -3,6 +3,7 @@
 // library; every error path returns a documented exit code:
 //   0 success, 1 bad input or I/O error, 2 usage error.
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <limits>
 
 #include "errors.h"
+#include "info.h"
 #include "reconstruct.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
@@ -43,6 +45,30 @@ void AddCompare(CLI::App& app, CompareArgs& c) {
   s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, peak 1) is below this");
   s->add_option("--rel-eps", c.eps, "epsilon in relMSE = mean((A-B)^2 / (B^2 + eps)) (default 1e-2)");
   s->add_flag("--json", c.json, "Print the metrics as JSON");
+}
+
+struct InfoArgs {
+  std::vector<std::string> inputs;
+  float radius = 0.5f;
+  bool json = false, allowTruncated = false;
+};
+
+void AddInfo(CLI::App& app, InfoArgs& a) {
+  CLI::App* s = app.add_subcommand("info", "Describe a dump: header, counts, ranges, invalid records, coverage");
+  s->footer(kExitCodes);
+  s->add_option("inputs", a.inputs, "Sample dumps (binary or JSON; - reads stdin)")->required();
+  s->add_option("--radius", a.radius, "Filter radius for the sample bounds (default 0.5, pbrt-v3's box)");
+  s->add_flag("--json", a.json, "Print JSON (schema pbrtfilm-info/1) instead of text");
+  s->add_flag("--allow-truncated", a.allowTruncated, "Accept a dump cut off inside a block");
+}
+
+int RunInfo(const InfoArgs& a) {
+  if (!(a.radius > 0) || !std::isfinite(a.radius)) throw UsageError("--radius must be > 0");
+  ReaderOptions ro;
+  ro.allowTruncated = a.allowTruncated;
+  DumpInfo d = ComputeInfo(a.inputs, ro, {a.radius, a.radius});
+  std::fputs((a.json ? InfoJson(d) : InfoText(d)).c_str(), stdout);
+  return kExitOk;
 }
 
 int RunCompare(const CompareArgs& c) {
@@ -122,7 +148,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
   r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
-  r->add_flag("-q,--quiet", a.o.quiet, "No report on stderr");
+  r->add_flag("-q,--quiet", a.o.quiet, "No report and no progress bar on stderr (the bar shows only on a terminal)");
   r->add_option("--stats-json", a.o.statsJson, "Write counts, timings per phase, throughput, memory and settings as JSON");
   r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
@@ -182,6 +208,8 @@ int main(int argc, char** argv) {
   AddReconstruct(app, rec);
   CompareArgs cmp;
   AddCompare(app, cmp);
+  InfoArgs info;
+  AddInfo(app, info);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -197,11 +225,13 @@ int main(int argc, char** argv) {
   try {
     if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
       FinishReconstructArgs(rec, *sub);
+      rec.o.progress = !rec.o.quiet && isatty(2);
       ReconstructResult r = RunReconstruct(rec.o);
       if (!rec.o.quiet)
         for (auto& line : ReportLines(r, rec.o)) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
     }
     if (app.get_subcommand("compare")->parsed()) return RunCompare(cmp);
+    if (app.get_subcommand("info")->parsed()) return RunInfo(info);
     return kExitOk;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());

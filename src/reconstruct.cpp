@@ -117,6 +117,43 @@ class ChunkPipe {
   std::thread thread_;
 };
 
+// A one-line progress bar on stderr: records, rate, and (when the input size
+// is known) percentage and ETA. Redrawn at most 5 times a second.
+class Progress {
+ public:
+  Progress(bool on, uint64_t totalBytes) : on_(on), total_(totalBytes), t0_(Clock::now()), last_(t0_) {}
+  void Update(uint64_t records, uint64_t bytes) {
+    if (!on_) return;
+    const auto now = Clock::now();
+    if (Seconds(last_, now) < 0.2) return;
+    last_ = now;
+    const double t = Seconds(t0_, now), rate = t > 0 ? double(records) / t : 0;
+    char line[160];
+    if (total_ > 0) {
+      const double f = std::min(1.0, double(bytes) / double(total_));
+      const int w = 24, filled = int(f * w);
+      std::string bar(size_t(filled), '=');
+      bar += std::string(size_t(w - filled), ' ');
+      const double eta = f > 0 ? t * (1 - f) / f : 0;
+      std::snprintf(line, sizeof line, "\rpbrtfilm: [%s] %3.0f%%  %.1fM records  %.1fM/s  ETA %.0fs ", bar.c_str(),
+                    100 * f, double(records) / 1e6, rate / 1e6, eta);
+    } else {
+      std::snprintf(line, sizeof line, "\rpbrtfilm: %.1fM records  %.1fM/s ", double(records) / 1e6, rate / 1e6);
+    }
+    std::fputs(line, stderr);
+    drawn_ = true;
+  }
+  void Done() {
+    if (drawn_) std::fputs("\r\033[K", stderr);
+  }
+
+ private:
+  bool on_;
+  uint64_t total_;
+  Clock::time_point t0_, last_;
+  bool drawn_ = false;
+};
+
 std::string FormatBytes(uint64_t b) {
   std::ostringstream s;
   s.precision(3);
@@ -186,7 +223,9 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
     ChunkPipe pipe(*src, 2);
     SampleChunk chunk;
     uint64_t nSamples = 0, nSplats = 0;
+    Progress progress(opts.progress, src->TotalBytes());
     while (pipe.Pop(chunk)) {
+      progress.Update(nSamples + nSplats, src->BytesRead());
       chunk.firstSample = nSamples;
       chunk.firstSplat = nSplats;
       nSamples += chunk.samples.size();
@@ -196,6 +235,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       chunk = SampleChunk{};
     }
     readSeconds = pipe.ReadSeconds();
+    progress.Done();
   }
   const auto t2 = Clock::now();
   res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);

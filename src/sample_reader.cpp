@@ -39,11 +39,27 @@ std::unique_ptr<ByteInput> ByteInput::Open(const std::string& path) {
   return in;
 }
 
+std::unique_ptr<ByteInput> ByteInput::FromMemory(const std::string& name, const void* data, size_t size) {
+  std::unique_ptr<ByteInput> in(new ByteInput);
+  in->name_ = name;
+  in->mem_ = static_cast<const unsigned char*>(data);
+  in->memSize_ = size;
+  in->size_ = size;
+  in->buf_.resize(std::min<size_t>(kBufferBytes, size + 4096));
+  return in;
+}
+
 ByteInput::~ByteInput() {
   if (ownsFd_ && fd_ >= 0) ::close(fd_);
 }
 
 size_t ByteInput::RawRead(void* dst, size_t n) {
+  if (mem_) {
+    const size_t k = std::min(n, memSize_ - memPos_);
+    std::memcpy(dst, mem_ + memPos_, k);
+    memPos_ += k;
+    return k;
+  }
   size_t got = 0;
   auto* p = static_cast<unsigned char*>(dst);
   while (got < n) {
@@ -415,7 +431,10 @@ std::unique_ptr<SampleSource> OpenBinaryDump(std::unique_ptr<ByteInput> in, cons
 }
 
 std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOptions& opts) {
-  auto in = ByteInput::Open(path);
+  return OpenDump(ByteInput::Open(path), opts);
+}
+
+std::unique_ptr<SampleSource> OpenDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts) {
   unsigned char head[64];
   size_t n = in->Peek(head, sizeof head);
   size_t i = 0;

@@ -42,6 +42,10 @@ class SampleSource {
 // Opens one dump (path or "-" for stdin) and reads and validates its header.
 std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOptions& opts);
 
+class ByteInput;
+// The same from an opened input (a file, stdin or memory, see ByteInput).
+std::unique_ptr<SampleSource> OpenDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts);
+
 // Several dumps read as one stream; their headers must agree.
 std::unique_ptr<SampleSource> OpenDumps(const std::vector<std::string>& paths, const ReaderOptions& opts);
 
@@ -57,6 +61,8 @@ std::unique_ptr<SampleSource> OpenJsonDump(std::unique_ptr<ByteInput> in, const 
 class ByteInput {
  public:
   static std::unique_ptr<ByteInput> Open(const std::string& path);
+  // Reads from memory that outlives the input (fuzzers, tests).
+  static std::unique_ptr<ByteInput> FromMemory(const std::string& name, const void* data, size_t size);
   ~ByteInput();
   ByteInput(const ByteInput&) = delete;
   ByteInput& operator=(const ByteInput&) = delete;
@@ -75,6 +81,8 @@ class ByteInput {
   std::string name_;
   uint64_t offset_ = 0, size_ = 0;
   std::vector<unsigned char> buf_;
+  const unsigned char* mem_ = nullptr;
+  size_t memSize_ = 0, memPos_ = 0;
   size_t pos_ = 0, len_ = 0;
   size_t RawRead(void* dst, size_t n);
   bool Fill();

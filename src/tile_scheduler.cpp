@@ -52,10 +52,13 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
       Range& rg = ranges_[i];
       rg = {0, 0, 0, 0};
       // Fast test for the ordinary record: finite, non-negative, inside the (closed) sample bounds.
-      const bool ordinary = !(NonFinite(rec.px) | NonFinite(rec.py) | NonFinite(rec.L[0]) | NonFinite(rec.L[1]) |
-                              NonFinite(rec.L[2]) | NonFinite(rec.weight)) &
-                            (rec.L[0] >= 0.f) & (rec.L[1] >= 0.f) & (rec.L[2] >= 0.f) & (rec.weight >= 0.f) &
-                            (rec.px >= sx0) & (rec.px <= sx1) & (rec.py >= sy0) & (rec.py <= sy1);
+      // (int arithmetic on purpose: no short-circuit branches)
+      const int nonFinite = int(NonFinite(rec.px)) | int(NonFinite(rec.py)) | int(NonFinite(rec.L[0])) |
+                            int(NonFinite(rec.L[1])) | int(NonFinite(rec.L[2])) | int(NonFinite(rec.weight));
+      const int inRange = int(rec.L[0] >= 0.f) & int(rec.L[1] >= 0.f) & int(rec.L[2] >= 0.f) &
+                          int(rec.weight >= 0.f) & int(rec.px >= sx0) & int(rec.px <= sx1) & int(rec.py >= sy0) &
+                          int(rec.py <= sy1);
+      const bool ordinary = !nonFinite && inRange;
       if (!ordinary) {
         const int cls = ClassifySample(rec, sb);
         const uint64_t index = chunk.firstSample + i;

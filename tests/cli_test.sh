@@ -63,6 +63,25 @@ expect 3 'FAIL' -- "$BIN" compare "$T/lobes.exr" "$T/a.hdr" --fail-rmse 0
 expect 0 '' -- "$BIN" reconstruct "$SRC/data/tiny.json" -o "$T/tiny.exr" -q
 expect 1 'display windows differ' -- "$BIN" compare "$T/lobes.exr" "$T/tiny.exr"
 expect 1 'compare: .*missing.exr' -- "$BIN" compare "$T/lobes.exr" "$T/missing.exr"
+# info
+expect 0 'camera samples: +116032' -- "$BIN" info "$EX" --radius 2
+expect 0 'coverage: +27648 of 27648 cropped pixels' -- "$BIN" info "$EX" --radius 2
+expect 0 '"schema": "pbrtfilm-info/1"' -- "$BIN" info "$SRC/data/tiny.json" --json
+expect 0 '"outside": \{' -- "$BIN" info "$T/dirty.json" --json
+expect 1 'cut.bin:[0-9]+: block' -- "$BIN" info "$T/cut.bin"
+expect 0 'records lost' -- "$BIN" info "$T/cut.bin" --allow-truncated
+# --stats-json: a stable schema with counts, timings, throughput, memory
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/st.exr" --filter gaussian -q --stats-json "$T/st.json"
+expect 0 'ok' -- python3 -c "import json,sys; d=json.load(open('$T/st.json')); assert d['schema']=='pbrtfilm-stats/1'; assert d['counts']['samples']==116032; assert d['timings_s']['total']>0; assert d['memory']['peak_rss_bytes']>0; assert d['settings']['filter']['name']=='gaussian'; print('ok')"
+# progress bar: on a terminal only, never with --quiet or into a pipe
+if command -v script >/dev/null; then
+  many=$(for i in $(seq 40); do printf "'%s' " "$EX"; done)
+  expect 0 '%.*records.*ETA' -- script -qec "'$BIN' reconstruct $many -o '$T/pr.exr' --filter sinc --threads 1 --kernel portable --chunk-records 4096" /dev/null
+  out=$(script -qec "'$BIN' reconstruct '$EX' -o '$T/pr.exr' --chunk-records 4096 -q" /dev/null)
+  [ -z "$out" ] || { echo "FAIL: --quiet printed on a terminal: $out"; fails=$((fails+1)); }
+fi
+out=$("$BIN" reconstruct "$EX" -o "$T/pr.exr" --chunk-records 4096 2>&1 >/dev/null)
+grep -q $'\r' <<<"$out" && { echo "FAIL: progress bar drawn into a pipe"; fails=$((fails+1)); }
 # stdin, and every thread count giving the same bits
 expect 0 'camera samples' -- sh -c "cat '$EX' | '$BIN' reconstruct - -o '$T/stdin.pfm' --filter gaussian"
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/t1.pfm" --filter sinc --threads 1 -q

@@ -1,0 +1,170 @@
+#include "info.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "fast_math.h"
+
+namespace pbrtfilm {
+
+DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions& ro, Point2f radius) {
+  DumpInfo d;
+  d.inputs = inputs;
+  d.radius = radius;
+  auto src = OpenDumps(inputs, ro);
+  d.header = src->GetHeader();
+  d.croppedPixelBounds = CroppedPixelBounds(d.header.fullResolution, d.header.cropWindow);
+  d.sampleBounds = SampleBounds(d.croppedPixelBounds, radius);
+  const Bounds2i& sb = d.sampleBounds;
+  const Bounds2i& cb = d.croppedPixelBounds;
+  d.tilesX = (sb.Width() + 15) / 16;
+  d.tilesY = (sb.Height() + 15) / 16;
+  d.tileCounts.assign(size_t(d.tilesX) * size_t(d.tilesY), 0);
+  d.pixels = uint64_t(cb.Area());
+  std::vector<uint8_t> covered(size_t(cb.Area()), 0);
+  SampleChunk c;
+  auto track = [&](const Record& r) {
+    if (!std::isfinite(r.px) || !std::isfinite(r.py)) return;
+    if (!d.any) {
+      d.pMin[0] = d.pMax[0] = r.px;
+      d.pMin[1] = d.pMax[1] = r.py;
+      for (int k = 0; k < 3; ++k) d.LMin[k] = d.LMax[k] = std::isfinite(r.L[k]) ? r.L[k] : 0.f;
+      d.wMin = d.wMax = std::isfinite(r.weight) ? r.weight : 1.f;
+      d.any = true;
+    }
+    d.pMin[0] = std::min(d.pMin[0], r.px);
+    d.pMax[0] = std::max(d.pMax[0], r.px);
+    d.pMin[1] = std::min(d.pMin[1], r.py);
+    d.pMax[1] = std::max(d.pMax[1], r.py);
+    for (int k = 0; k < 3; ++k)
+      if (std::isfinite(r.L[k])) {
+        d.LMin[k] = std::min(d.LMin[k], r.L[k]);
+        d.LMax[k] = std::max(d.LMax[k], r.L[k]);
+      }
+    if (std::isfinite(r.weight)) {
+      d.wMin = std::min(d.wMin, r.weight);
+      d.wMax = std::max(d.wMax, r.weight);
+    }
+  };
+  while (src->Next(c)) {
+    for (size_t i = 0; i < c.samples.size(); ++i) {
+      const Record& r = c.samples[i];
+      const int cls = ClassifySample(r, sb);
+      if (cls >= 0) d.sampleInvalid.Add(cls, d.samples + i);
+      track(r);
+      d.allZeroL += r.L[0] == 0 && r.L[1] == 0 && r.L[2] == 0;
+      if (cls < 0 || cls == kInvalidNegative) {
+        const int x = FloorToInt(r.px), y = FloorToInt(r.py);
+        if (cb.InsideExclusive({x, y})) {
+          uint8_t& cv = covered[size_t(y - cb.pMin.y) * size_t(cb.Width()) + size_t(x - cb.pMin.x)];
+          d.coveredPixels += cv == 0;
+          cv = 1;
+        }
+        const int tx = (x - sb.pMin.x) / 16, ty = (y - sb.pMin.y) / 16;
+        if (x >= sb.pMin.x && y >= sb.pMin.y && tx < d.tilesX && ty < d.tilesY)
+          ++d.tileCounts[size_t(ty) * size_t(d.tilesX) + size_t(tx)];
+      }
+    }
+    for (size_t i = 0; i < c.splats.size(); ++i) {
+      float v[3];
+      const int cls = ClassifySplat(c.splats[i], v, d.header.color);
+      if (cls >= 0) d.splatInvalid.Add(cls, d.splats + i);
+    }
+    d.samples += c.samples.size();
+    d.splats += c.splats.size();
+  }
+  const ReadStats& rs = src->Stats();
+  d.bytes = rs.bytes;
+  d.blocks = rs.blocks;
+  d.truncatedRecordsLost = rs.truncatedRecordsLost;
+  d.warnings = rs.warnings;
+  return d;
+}
+
+static std::string Bounds(const Bounds2i& b) {
+  std::ostringstream s;
+  s << "x [" << b.pMin.x << ", " << b.pMax.x << ") y [" << b.pMin.y << ", " << b.pMax.y << ")";
+  return s.str();
+}
+
+std::string InfoText(const DumpInfo& d) {
+  std::ostringstream s;
+  const Header& h = d.header;
+  s << "inputs:            ";
+  for (auto& i : d.inputs) s << i << " ";
+  s << "\nformat:            pbrt sample dump v" << h.version << ", " << d.bytes << " bytes, " << d.blocks
+    << " blocks\nresolution:        " << h.fullResolution.x << " x " << h.fullResolution.y << "\ncrop window:       "
+    << h.cropWindow[0] << " " << h.cropWindow[1] << " " << h.cropWindow[2] << " " << h.cropWindow[3]
+    << " -> croppedPixelBounds " << Bounds(d.croppedPixelBounds) << "\ncolour:            " << ColorSpaceName(h.color)
+    << "\nsample bounds:     " << Bounds(d.sampleBounds) << " (filter radius " << d.radius.x << " x " << d.radius.y
+    << ")\ncamera samples:    " << d.samples << " (" << d.allZeroL << " with L = 0)";
+  if (d.pixels)
+    s << ", " << double(d.samples) / double(std::max<int64_t>(1, d.sampleBounds.Area())) << " per sample-bounds pixel";
+  s << "\nsplats:            " << d.splats << "\n";
+  if (d.any)
+    s << "pFilm range:       x [" << d.pMin[0] << ", " << d.pMax[0] << "] y [" << d.pMin[1] << ", " << d.pMax[1]
+      << "]\nL range:           [" << d.LMin[0] << ", " << d.LMax[0] << "] [" << d.LMin[1] << ", " << d.LMax[1]
+      << "] [" << d.LMin[2] << ", " << d.LMax[2] << "] (finite values)\nweight range:      [" << d.wMin << ", "
+      << d.wMax << "]\n";
+  for (const auto* st : {&d.sampleInvalid, &d.splatInvalid}) {
+    s << (st == &d.sampleInvalid ? "invalid samples:  " : "invalid splats:   ");
+    for (int c = 0; c < kInvalidClasses; ++c) s << " " << InvalidClassName(c) << " " << st->count[c];
+    s << "\n";
+  }
+  uint64_t emptyTiles = 0;
+  for (uint64_t t : d.tileCounts) emptyTiles += t == 0;
+  s << "coverage:          " << d.coveredPixels << " of " << d.pixels << " cropped pixels hold a sample; "
+    << d.tileCounts.size() - emptyTiles << " of " << d.tileCounts.size() << " 16x16 tiles of the sample bounds\n";
+  if (d.truncatedRecordsLost) s << "truncated:         " << d.truncatedRecordsLost << " records lost\n";
+  for (auto& w : d.warnings) s << "warning:           " << w << "\n";
+  return s.str();
+}
+
+std::string InfoJson(const DumpInfo& d) {
+  using nlohmann::json;
+  auto bounds = [](const Bounds2i& b) { return json{{"x", {b.pMin.x, b.pMax.x}}, {"y", {b.pMin.y, b.pMax.y}}}; };
+  auto inv = [](const InvalidStats& s) {
+    json j = json::object();
+    for (int c = 0; c < kInvalidClasses; ++c) j[InvalidClassName(c)] = {{"count", s.count[c]}, {"first", s.first[c]}};
+    return j;
+  };
+  json tiles = json::array();
+  for (int y = 0; y < d.tilesY; ++y) {
+    json row = json::array();
+    for (int x = 0; x < d.tilesX; ++x) row.push_back(d.tileCounts[size_t(y) * size_t(d.tilesX) + size_t(x)]);
+    tiles.push_back(row);
+  }
+  json j = {{"schema", "pbrtfilm-info/1"},
+            {"inputs", d.inputs},
+            {"version", d.header.version},
+            {"bytes", d.bytes},
+            {"blocks", d.blocks},
+            {"resolution", {d.header.fullResolution.x, d.header.fullResolution.y}},
+            {"crop_window", d.header.cropWindow},
+            {"color", ColorSpaceName(d.header.color)},
+            {"cropped_pixel_bounds", bounds(d.croppedPixelBounds)},
+            {"sample_bounds", bounds(d.sampleBounds)},
+            {"filter_radius", {d.radius.x, d.radius.y}},
+            {"samples", d.samples},
+            {"splats", d.splats},
+            {"samples_all_zero_L", d.allZeroL},
+            {"samples_invalid", inv(d.sampleInvalid)},
+            {"splats_invalid", inv(d.splatInvalid)},
+            {"truncated_records_lost", d.truncatedRecordsLost},
+            {"covered_pixels", d.coveredPixels},
+            {"pixels", d.pixels},
+            {"tile_origin", {d.sampleBounds.pMin.x, d.sampleBounds.pMin.y}},
+            {"tile_sample_counts", tiles},
+            {"warnings", d.warnings}};
+  if (d.any) {
+    j["pFilm_range"] = {{"x", {d.pMin[0], d.pMax[0]}}, {"y", {d.pMin[1], d.pMax[1]}}};
+    j["L_range"] = {{d.LMin[0], d.LMax[0]}, {d.LMin[1], d.LMax[1]}, {d.LMin[2], d.LMax[2]}};
+    j["weight_range"] = {d.wMin, d.wMax};
+  }
+  return j.dump(2) + "\n";
+}
+
+}  // namespace pbrtfilm

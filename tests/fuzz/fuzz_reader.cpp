@@ -1,0 +1,53 @@
+// libFuzzer targets for the dump readers (fuzz_binary, fuzz_json: this file
+// built with and without PBRTFILM_FUZZ_JSON) and, for small films, the whole
+// accumulation pipeline behind them. Every input must either be read or be refused
+// with an InputError; anything else (a crash, a sanitizer report, another
+// exception type, a hang) is a finding.
+//   build: CXX=clang++ cmake -B build-fuzz -DPBRTFILM_FUZZ=ON && cmake --build build-fuzz
+//   run:   scripts/fuzz.sh [seconds]
+#include <cstdint>
+#include <cstring>
+
+#include "errors.h"
+#include "film.h"
+#include "sample_reader.h"
+#include "tile_scheduler.h"
+
+using namespace pbrtfilm;
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  try {
+    ReaderOptions ro;
+    ro.chunkRecords = 7;  // many chunk boundaries
+    ro.allowTruncated = size > 0 && (data[size - 1] & 1);
+#if defined(PBRTFILM_FUZZ_JSON)
+    auto src = OpenJsonDump(ByteInput::FromMemory("fuzz.json", data, size), ro);
+#else
+    auto src = OpenBinaryDump(ByteInput::FromMemory("fuzz.bin", data, size), ro);
+#endif
+    const Header& h = src->GetHeader();
+    const bool small = int64_t(h.fullResolution.x) * h.fullResolution.y <= 4096;
+    FilmSettings fs;
+    fs.header = h;
+    fs.crop = h.cropWindow;
+    fs.filter = DefaultFilterParams(size % 2 ? FilterKind::Mitchell : FilterKind::Gaussian);
+    fs.lobes = size % 3 ? LobePolicy::Pbrt : LobePolicy::Positive;
+    std::unique_ptr<Film> film;
+    std::unique_ptr<TileScheduler> sched;
+    if (small) {
+      film = std::make_unique<Film>(fs);
+      sched = std::make_unique<TileScheduler>(*film, 1);
+    }
+    SampleChunk c;
+    uint64_t n = 0;
+    while (src->Next(c)) {
+      c.firstSample = n;
+      n += c.samples.size();
+      if (sched) sched->AddChunk(c);
+    }
+    if (film) Develop(*film, {});
+  } catch (const InputError&) {
+  } catch (const UsageError&) {
+  }
+  return 0;
+}
