@@ -52,6 +52,8 @@ add_library(pbrtfilm_core STATIC
   src/image_writer.cpp
   src/reconstruct.cpp
   src/info.cpp
+  src/partial.cpp
+  src/dump_writer.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})

@@ -11,7 +11,10 @@
 #include <limits>
 
 #include "errors.h"
+#include "dump_writer.h"
 #include "info.h"
+#include "partial.h"
+#include <sys/stat.h>
 #include "reconstruct.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
@@ -45,6 +48,105 @@ void AddCompare(CLI::App& app, CompareArgs& c) {
   s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, peak 1) is below this");
   s->add_option("--rel-eps", c.eps, "epsilon in relMSE = mean((A-B)^2 / (B^2 + eps)) (default 1e-2)");
   s->add_flag("--json", c.json, "Print the metrics as JSON");
+}
+
+struct MergeArgs {
+  std::vector<std::string> parts;
+  std::string output;
+  bool partial = false, half = false, quiet = false;
+  std::vector<std::string> aovs;
+  int threads = 0;
+  std::string exrCompression = "zip";
+};
+
+void AddMerge(CLI::App& app, MergeArgs& m) {
+  CLI::App* s = app.add_subcommand("merge", "Sum partial films (reconstruct --partial) exactly and develop them");
+  s->footer(kExitCodes);
+  s->add_option("parts", m.parts, "Partial films (EXR written by reconstruct --partial or merge --partial)")->required();
+  s->add_option("-o,--output", m.output, "Output image, or a merged partial film with --partial")->required();
+  s->add_flag("--partial", m.partial, "Write the merged accumulators instead of the image");
+  s->add_option("--aov", m.aovs, "Extra channels: weight, count, variance")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"weight", "count", "variance"}));
+  s->add_flag("--half", m.half, "Half-float EXR output");
+  s->add_option("--threads", m.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
+  s->add_option("--exr-compression", m.exrCompression, "EXR compression (default zip)");
+  s->add_flag("-q,--quiet", m.quiet, "No report on stderr");
+}
+
+int RunMerge(const MergeArgs& m) {
+  for (auto& p : m.parts) {
+    struct stat sa {}, sb {};
+    if (stat(p.c_str(), &sa) == 0 && stat(m.output.c_str(), &sb) == 0 && sa.st_ino == sb.st_ino && sa.st_dev == sb.st_dev)
+      throw UsageError("output " + m.output + " is also an input; refusing to overwrite it");
+  }
+  if (FormatFromPath(m.output) != ImageFormat::EXR && (m.partial || m.half))
+    throw UsageError("--partial and --half write EXR, not " + m.output);
+  CheckOutputPath(m.output);
+  const int threads = m.threads > 0 ? m.threads : HardwareThreads();
+  MergeResult r = MergePartials(m.parts, threads);
+  WriteOptions wo;
+  wo.half = m.half;
+  wo.threads = threads;
+  wo.exrCompression = m.exrCompression;
+  if (m.partial) {
+    WritePartial(m.output, *r.film, r.metadata, wo);
+  } else {
+    DevelopStats st;
+    Image img = Develop(*r.film, DevelopOptions{r.splatScale, r.scale, threads}, &st);
+    std::vector<std::pair<std::string, std::vector<float>>> aovs;
+    for (auto& a : m.aovs) aovs.push_back({a, AovChannel(*r.film, a)});
+    r.metadata.strings.push_back({"fragile_pixels", std::to_string(st.fragilePixels)});
+    WriteImage(m.output, img, wo, r.metadata, aovs);
+  }
+  if (!m.quiet) {
+    const Bounds2i b = r.film->GetCroppedPixelBounds();
+    std::fprintf(stderr, "pbrtfilm: merged %d partial films (%llu camera samples, %llu splats) -> %s (x [%d, %d) y [%d, %d))\n",
+                 r.parts, (unsigned long long)r.samples, (unsigned long long)r.splats, m.output.c_str(), b.pMin.x,
+                 b.pMax.x, b.pMin.y, b.pMax.y);
+  }
+  return kExitOk;
+}
+
+struct SplitArgs {
+  std::vector<std::string> inputs;
+  std::string prefix;
+  int n = 2;
+  size_t chunk = 1 << 16;
+};
+
+void AddSplit(CLI::App& app, SplitArgs& a) {
+  CLI::App* s = app.add_subcommand("split", "Split dumps into N binary shards (chunks dealt round-robin), for merge");
+  s->footer(kExitCodes);
+  s->add_option("inputs", a.inputs, "Sample dumps (binary or JSON; - reads stdin)")->required();
+  s->add_option("-n,--shards", a.n, "Number of shards (default 2)")->check(CLI::Range(1, 100000));
+  s->add_option("-o,--output", a.prefix, "Shards are written as PREFIX-0.bin, PREFIX-1.bin, ...")->required();
+  s->add_option("--chunk-records", a.chunk, "Records per chunk dealt to a shard (default 65536)")->check(CLI::Range(1, 1 << 30));
+}
+
+int RunSplit(const SplitArgs& a) {
+  ReaderOptions ro;
+  ro.chunkRecords = a.chunk;
+  auto src = OpenDumps(a.inputs, ro);
+  std::vector<std::unique_ptr<DumpWriter>> out;
+  for (int i = 0; i < a.n; ++i) {
+    const std::string path = a.prefix + "-" + std::to_string(i) + ".bin";
+    for (auto& in : a.inputs) {
+      struct stat sa {}, sb {};
+      if (stat(in.c_str(), &sa) == 0 && stat(path.c_str(), &sb) == 0 && sa.st_ino == sb.st_ino)
+        throw UsageError("shard " + path + " is also an input; refusing to overwrite it");
+    }
+    out.push_back(std::make_unique<DumpWriter>(path, src->GetHeader()));
+  }
+  SampleChunk c;
+  size_t k = 0;
+  while (src->Next(c)) {
+    DumpWriter& w = *out[k++ % out.size()];
+    w.WriteBlock(1, c.samples.data(), c.samples.size());
+    w.WriteBlock(2, c.splats.data(), c.splats.size());
+  }
+  for (auto& w : out) w->Close();
+  return kExitOk;
 }
 
 struct InfoArgs {
@@ -142,9 +244,13 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
       ->check(CLI::IsMember({"pbrt", "positive"}));
   r->add_option("--lobe-threshold", a.o.lobeThreshold,
                 "A pixel is fragile if sum w <= 0 or |sum w| < T * sum |w| (default 0.01)");
-  r->add_option("--aov", a.aovs, "Extra EXR/TIFF channels, comma-separated: weight (the filter weight sum)")
+  r->add_option("--aov", a.aovs,
+                "Extra EXR/TIFF channels, comma-separated: weight (filter weight sum), count (samples whose "
+                "footprint reached the pixel), variance (of the pixel's luminance estimate)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"weight"}));
+      ->check(CLI::IsMember({"weight", "count", "variance"}));
+  r->add_flag("--partial", a.o.partial,
+              "Write the raw accumulators (a partial film, EXR) for pbrtfilm merge instead of the image");
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
   r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
@@ -210,6 +316,10 @@ int main(int argc, char** argv) {
   AddCompare(app, cmp);
   InfoArgs info;
   AddInfo(app, info);
+  MergeArgs merge;
+  AddMerge(app, merge);
+  SplitArgs split;
+  AddSplit(app, split);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -232,6 +342,8 @@ int main(int argc, char** argv) {
     }
     if (app.get_subcommand("compare")->parsed()) return RunCompare(cmp);
     if (app.get_subcommand("info")->parsed()) return RunInfo(info);
+    if (app.get_subcommand("merge")->parsed()) return RunMerge(merge);
+    if (app.get_subcommand("split")->parsed()) return RunSplit(split);
     return kExitOk;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());

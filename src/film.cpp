@@ -87,7 +87,7 @@ uint64_t Film::RequiredBytes(const Bounds2i& cpb, int planes) {
 }
 
 Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.filter, s.tableSize)) {
-  croppedPixelBounds_ = CroppedPixelBounds(s.header.fullResolution, s.crop);
+  croppedPixelBounds_ = s.cropPixels.Empty() ? CroppedPixelBounds(s.header.fullResolution, s.crop) : s.cropPixels;
   if (croppedPixelBounds_.Empty()) throw UsageError("the crop window covers no pixel");
   sampleBounds_ = SampleBounds(croppedPixelBounds_, s.filter.radius);
   tilesX_ = (croppedPixelBounds_.Width() + kTileSize - 1) / kTileSize;
@@ -99,7 +99,8 @@ Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.fil
   } else {
     negative = s.filter.kind == FilterKind::Mitchell || s.filter.kind == FilterKind::Sinc;
   }
-  planes_ = !negative ? 4 : s.lobes == LobePolicy::Positive ? 8 : 5;
+  lobePlanes_ = !negative ? 0 : s.lobes == LobePolicy::Positive ? 4 : 1;
+  planes_ = 4 + lobePlanes_ + (s.stats ? 4 : 0);
   acc_ = HugeBuffer<double>(RequiredBytes(croppedPixelBounds_, planes_) / sizeof(double));
 }
 
@@ -125,13 +126,51 @@ double Film::PlaneValue(Point2i p, int k) const {
   return TilePixels(tile)[size_t(k) * kTilePlane + size_t((ly % kTileSize) * kTileRowStride + lx % kTileSize)];
 }
 
-std::vector<float> WeightChannel(const Film& film) {
+void Film::AddToPlane(Point2i p, int k, double v) {
+  const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
+  const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
+  TilePixels(tile)[size_t(k) * kTilePlane + size_t((ly % kTileSize) * kTileRowStride + lx % kTileSize)] += v;
+}
+
+void Film::AddToSplat(Point2i p, int c, double v) {
+  if (splat_.empty()) splat_ = HugeBuffer<double>(size_t(croppedPixelBounds_.Area()) * 3);
+  const size_t i = size_t(p.y - croppedPixelBounds_.pMin.y) * size_t(croppedPixelBounds_.Width()) +
+                   size_t(p.x - croppedPixelBounds_.pMin.x);
+  splat_[i * 3 + size_t(c)] += v;
+}
+
+std::vector<float> AovChannel(const Film& film, const std::string& name) {
   const Bounds2i& b = film.GetCroppedPixelBounds();
-  std::vector<float> w(size_t(b.Area()));
+  if (name != "weight" && !film.HasStats()) throw UsageError("--aov " + name + " needs the statistics planes");
+  const ColorSpace color = film.Settings().header.color;
+  const int sp = film.StatsPlane();
+  std::vector<float> out(size_t(b.Area()));
   size_t o = 0;
   for (int y = b.pMin.y; y < b.pMax.y; ++y)
-    for (int x = b.pMin.x; x < b.pMax.x; ++x) w[o++] = float(film.PixelSums({x, y})[3]);
-  return w;
+    for (int x = b.pMin.x; x < b.pMax.x; ++x) {
+      const std::array<double, 4> s = film.PixelSums({x, y});
+      double v = 0;
+      if (name == "weight") {
+        v = s[3];
+      } else if (name == "count") {
+        v = film.PlaneValue({x, y}, sp);
+      } else {
+        // Var(mu) ~ sum w^2 (Y - mu)^2 / (sum w)^2, mu = sum w Y / sum w (delta method
+        // for a ratio estimator with independent samples; = s^2 / n for equal weights)
+        const double W = s[3];
+        if (W != 0) {
+          const double Ysum = color == ColorSpace::XYZ ? s[1]
+                                                       : double(0.212671f) * s[0] + double(0.715160f) * s[1] +
+                                                             double(0.072169f) * s[2];
+          const double mu = Ysum / W;
+          const double w2 = film.PlaneValue({x, y}, sp + 1), w2y = film.PlaneValue({x, y}, sp + 2),
+                       w2yy = film.PlaneValue({x, y}, sp + 3);
+          v = std::max(0.0, (w2yy - 2 * mu * w2y + mu * mu * w2) / (W * W));
+        }
+      }
+      out[o++] = float(v);
+    }
+  return out;
 }
 
 void Film::AddSplat(Point2i p, const float v[3]) {
@@ -170,7 +209,7 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
   const size_t rows = size_t(b.Height());
   std::vector<DevelopStats> rowStats(rows);
   const bool lobes = film.HasNegativeLobes();
-  const bool positive = film.Planes() >= 8;
+  const bool positive = film.LobePlanes() == 4;
   const double threshold = film.Settings().lobeThreshold;
   ParallelFor(opts.threads, rows, [&](size_t r) {
     const int y = b.pMin.y + int(r);

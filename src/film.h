@@ -27,7 +27,10 @@ constexpr int kTilePlane = kTileSize * kTileRowStride;              // doubles p
 constexpr size_t kTileDoubles = size_t(4) * size_t(kTilePlane);     // per tile, 4 planes
 // Filters with negative lobes get extra planes: 4 = sum of max(w, 0) (to
 // detect fragile pixels), and with --negative-lobes positive 5..7 = the
-// r, g, b sums through the positive part of the filter.
+// r, g, b sums through the positive part of the filter. Statistics (--aov
+// count/variance, --partial) add four more at StatsPlane(): the number of
+// samples whose footprint reached the pixel, sum w^2, sum w^2 Y, sum w^2 Y^2
+// (Y the luminance of L * weight).
 enum class LobePolicy { Pbrt, Positive };
 const char* LobePolicyName(LobePolicy p);
 
@@ -72,6 +75,9 @@ struct FilmSettings {
   InvalidPolicy negative = InvalidPolicy::Keep;  // negative L channel or weight
   LobePolicy lobes = LobePolicy::Pbrt;           // pixels whose weight sum is near zero or negative
   double lobeThreshold = 1e-2;                   // fragile: sum w <= 0 or |sum w| < t * sum |w|
+  bool stats = false;                            // keep the statistics planes
+  // Pixel bounds given directly (merging partial films); empty: from `crop`.
+  Bounds2i cropPixels;
 };
 
 // Classifies one camera sample; returns -1 if it is valid.
@@ -99,7 +105,13 @@ class Film {
   int Planes() const { return planes_; }
   size_t TileDoubles() const { return size_t(planes_) * size_t(kTilePlane); }
   // True if some filter weight is negative (Mitchell, sinc): fragile pixels are possible.
-  bool HasNegativeLobes() const { return planes_ > 4; }
+  bool HasNegativeLobes() const { return lobePlanes_ > 0; }
+  int LobePlanes() const { return lobePlanes_; }  // 0, 1 or 4
+  bool HasStats() const { return settings_.stats; }
+  int StatsPlane() const { return 4 + lobePlanes_; }  // first of the four statistics planes
+  // Adds `v` to plane k of pixel p (merging partial films).
+  void AddToPlane(Point2i p, int k, double v);
+  void AddToSplat(Point2i p, int c, double v);
 
   // Accumulators of pixel p of croppedPixelBounds: r, g, b, weight sum.
   std::array<double, 4> PixelSums(Point2i p) const;
@@ -119,7 +131,7 @@ class Film {
   FilterTable table_;
   Bounds2i croppedPixelBounds_, sampleBounds_;
   int tilesX_ = 0, tilesY_ = 0;
-  int planes_ = 4;
+  int planes_ = 4, lobePlanes_ = 0;
   HugeBuffer<double> acc_;     // tile-major, 4 doubles per pixel, zeroed, 64-byte aligned
   HugeBuffer<double> splat_;   // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
 };
@@ -152,7 +164,10 @@ struct DevelopStats {
 // with the division and clamp only when wsum != 0.
 Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats = nullptr);
 
-// The weight sum of every pixel of croppedPixelBounds, row-major (for --aov weight).
-std::vector<float> WeightChannel(const Film& film);
+// Extra channels over croppedPixelBounds, row-major: "weight" (the filter
+// weight sum), "count" (samples whose footprint reached the pixel), "variance"
+// (of the pixel's luminance estimate, see docs/MERGING.md); the last two need
+// the statistics planes.
+std::vector<float> AovChannel(const Film& film, const std::string& name);
 
 }  // namespace pbrtfilm

@@ -18,6 +18,7 @@
 #include <cstring>
 
 #include "errors.h"
+#include "partial.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
 
@@ -211,7 +212,10 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
     throw InputError(src->Name() + ": the film for " + std::to_string(res.croppedPixelBounds.Width()) + " x " +
                      std::to_string(res.croppedPixelBounds.Height()) + " pixels needs " + FormatBytes(need) +
                      ", more than this machine's " + FormatBytes(have));
-  Film film(fs);
+  for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
+  fs.stats |= opts.partial;
+  res.film = std::make_shared<Film>(fs);
+  Film& film = *res.film;
   res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
   res.sampleBounds = film.GetSampleBounds();
   res.kernel = KernelIsaName(ActiveKernel());
@@ -238,9 +242,9 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
     progress.Done();
   }
   const auto t2 = Clock::now();
-  res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);
-  for (const std::string& a : opts.aovs) {
-    if (a == "weight") res.aovs.push_back({"weight", WeightChannel(film)});
+  if (!opts.partial) {
+    res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);
+    for (const std::string& a : opts.aovs) res.aovs.push_back({a, AovChannel(film, a)});
   }
   const auto t3 = Clock::now();
   res.stats = sched.Stats();
@@ -264,6 +268,10 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   for (auto& in : opts.inputs)
     if (in != "-" && SameFile(in, opts.output))
       throw UsageError("output " + opts.output + " is also an input; refusing to overwrite it");
+  if (opts.partial && FormatFromPath(opts.output) != ImageFormat::EXR)
+    throw UsageError("--partial writes an EXR, not " + opts.output);
+  if (opts.partial && (opts.half || !opts.aovs.empty()))
+    throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
   if (opts.half && FormatFromPath(opts.output) != ImageFormat::EXR)
     throw UsageError("--half applies to EXR output only, not " + opts.output);
   CheckOutputPath(opts.output);
@@ -274,7 +282,10 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   wo.half = opts.half;
   wo.threads = res.threads;
   wo.exrCompression = opts.exrCompression;
-  res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts), res.aovs);
+  if (opts.partial)
+    WritePartial(opts.output, *res.film, MakeMetadata(res, opts), wo);
+  else
+    res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts), res.aovs);
   res.timings.write = Seconds(t1, Clock::now());
   res.timings.total += res.timings.write;
   (void)t0;

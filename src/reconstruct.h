@@ -2,6 +2,7 @@
 // read chunks -> bin to tiles -> AddSample per tile -> splats -> develop -> write.
 #pragma once
 #include <array>
+#include <memory>
 #include <limits>
 #include <optional>
 #include <string>
@@ -35,6 +36,7 @@ struct ReconstructOptions {
   std::string exrCompression = "zip";
   bool allowTruncated = false;
   bool quiet = false;
+  bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
   bool progress = false;                      // progress bar on stderr (the CLI sets it on a terminal)
   std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1)
 };
@@ -64,6 +66,7 @@ struct ReconstructResult {
   uint64_t filmBytes = 0;
   std::string kernel;
   std::vector<std::pair<std::string, std::vector<float>>> aovs;
+  std::shared_ptr<Film> film;  // the accumulators, kept for --partial
 };
 
 // Reads, accumulates and develops; writes nothing.

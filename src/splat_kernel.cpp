@@ -46,7 +46,7 @@ inline __attribute__((always_inline)) void TableWeights(const float* tab, float 
 // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1.
 // Each row of the footprint is added four pixels at a time; lanes past the
 // footprint carry weight 0 (and land in the row padding at the tile's edge).
-template <bool kExact, bool kClamp, int kPlanes>
+template <bool kExact, bool kClamp, int kLobes, bool kStats>
 inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, const Record* recs,
                                                           size_t n) {
   const FilterTable& table = *job.table;
@@ -87,6 +87,13 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
     wx[nx] = wx[nx + 1] = wx[nx + 2] = 0.f;
     v4f wxg[kTileSize / 4];
     for (int g = 0; g < groups; ++g) wxg[g] = v4f{wx[4 * g], wx[4 * g + 1], wx[4 * g + 2], wx[4 * g + 3]};
+    v4d countg[kTileSize / 4];  // 1 for the lanes inside the footprint
+    double vy = 0;              // luminance of L * weight
+    if (kStats) {
+      for (int g = 0; g < groups; ++g)
+        for (int l = 0; l < 4; ++l) countg[g][l] = 4 * g + l < nx ? 1.0 : 0.0;
+      vy = c.color == ColorSpace::XYZ ? v1 : double(0.212671f) * v0 + double(0.715160f) * v1 + double(0.072169f) * v2;
+    }
     if (kExact) {
       for (int j = 0; j < ny; ++j) wy[j] = Evaluate1D(filter, 1, float(y0 + j) - dy);
     } else {
@@ -106,36 +113,50 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
         *pg += v1 * w;
         *pb += v2 * w;
         *pw += w;
-        if (kPlanes > 4) {
+        if (kLobes > 0) {
           const v4d zero = {0, 0, 0, 0};
           const v4d wp = w > zero ? w : zero;  // the positive part of the filter
           *reinterpret_cast<v4d*>(row + 4 * g + 4 * kTilePlane) += wp;
-          if (kPlanes > 5) {
+          if (kLobes > 1) {
             *reinterpret_cast<v4d*>(row + 4 * g + 5 * kTilePlane) += v0 * wp;
             *reinterpret_cast<v4d*>(row + 4 * g + 6 * kTilePlane) += v1 * wp;
             *reinterpret_cast<v4d*>(row + 4 * g + 7 * kTilePlane) += v2 * wp;
           }
+        }
+        if (kStats) {
+          double* st = row + 4 * g + (4 + kLobes) * kTilePlane;
+          const v4d w2 = w * w;
+          *reinterpret_cast<v4d*>(st) += countg[g];
+          *reinterpret_cast<v4d*>(st + kTilePlane) += w2;
+          *reinterpret_cast<v4d*>(st + 2 * kTilePlane) += w2 * vy;
+          *reinterpret_cast<v4d*>(st + 3 * kTilePlane) += w2 * (vy * vy);
         }
       }
     }
   }
 }
 
-template <int kPlanes>
+template <int kLobes, bool kStats>
 inline __attribute__((always_inline)) void DispatchPlanes(const TileJob& job, const Record* recs, size_t n) {
   const bool exact = job.table->size == 0;
   if (job.clampLuminance) {
-    if (exact) return AddSamplesBody<true, true, kPlanes>(job, recs, n);
-    return AddSamplesBody<false, true, kPlanes>(job, recs, n);
+    if (exact) return AddSamplesBody<true, true, kLobes, kStats>(job, recs, n);
+    return AddSamplesBody<false, true, kLobes, kStats>(job, recs, n);
   }
-  if (exact) return AddSamplesBody<true, false, kPlanes>(job, recs, n);
-  AddSamplesBody<false, false, kPlanes>(job, recs, n);
+  if (exact) return AddSamplesBody<true, false, kLobes, kStats>(job, recs, n);
+  AddSamplesBody<false, false, kLobes, kStats>(job, recs, n);
+}
+
+template <bool kStats>
+inline __attribute__((always_inline)) void DispatchLobes(const TileJob& job, const Record* recs, size_t n) {
+  if (job.lobePlanes == 0) return DispatchPlanes<0, kStats>(job, recs, n);
+  if (job.lobePlanes == 1) return DispatchPlanes<1, kStats>(job, recs, n);
+  DispatchPlanes<4, kStats>(job, recs, n);
 }
 
 inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, size_t n) {
-  if (job.planes == 4) return DispatchPlanes<4>(job, recs, n);
-  if (job.planes == 5) return DispatchPlanes<5>(job, recs, n);
-  DispatchPlanes<8>(job, recs, n);
+  if (job.stats) return DispatchLobes<true>(job, recs, n);
+  DispatchLobes<false>(job, recs, n);
 }
 
 __attribute__((optimize("no-tree-vectorize"))) void AddSamplesPortable(const TileJob& job, const Record* recs, size_t n) {

@@ -19,7 +19,8 @@ struct TileJob {
   bool clampLuminance = false;  // maxSampleLuminance finite
   float maxSampleLuminance = 0;
   ColorSpace color = ColorSpace::RGB;
-  int planes = 4;               // 4, 5 (+ sum of max(w,0)) or 8 (+ positive-part r, g, b)
+  int lobePlanes = 0;           // 0, 1 (+ sum of max(w,0)) or 4 (+ positive-part r, g, b)
+  bool stats = false;           // + count, sum w^2, sum w^2 Y, sum w^2 Y^2 after the lobe planes
 };
 
 enum class KernelIsa { Portable, AVX2 };

@@ -18,7 +18,8 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
   jobTemplate_.clampLuminance = std::isfinite(s.maxSampleLuminance);
   jobTemplate_.maxSampleLuminance = s.maxSampleLuminance;
   jobTemplate_.color = s.header.color;
-  jobTemplate_.planes = film.Planes();
+  jobTemplate_.lobePlanes = film.LobePlanes();
+  jobTemplate_.stats = film.HasStats();
 }
 
 static std::string InvalidMessage(const char* what, int cls, uint64_t index) {

@@ -1,0 +1,284 @@
+#include "partial.h"
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFloatAttribute.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <sstream>
+#include <unistd.h>
+
+#include "errors.h"
+
+namespace pbrtfilm {
+
+static const char* kSchema = "pbrtfilm-partial/1";
+
+// Names of the accumulator planes of a film, in plane order.
+static std::vector<std::string> PlaneNames(const Film& f) {
+  std::vector<std::string> n = {"sum.R", "sum.G", "sum.B", "sum.W"};
+  if (f.LobePlanes() >= 1) n.push_back("pos.W");
+  if (f.LobePlanes() == 4)
+    for (const char* c : {"pos.R", "pos.G", "pos.B"}) n.push_back(c);
+  if (f.HasStats())
+    for (const char* c : {"stat.N", "stat.W2", "stat.W2Y", "stat.W2YY"}) n.push_back(c);
+  return n;
+}
+
+void WritePartial(const std::string& path, const Film& film, const Metadata& md, const WriteOptions& opts) {
+  const Bounds2i b = film.GetCroppedPixelBounds();
+  const Point2i res = film.FullResolution();
+  std::vector<std::string> planes = PlaneNames(film);
+  const bool splats = film.HasSplats();
+  const int np = int(planes.size()) + (splats ? 3 : 0);
+  const size_t w = size_t(b.Width()), h = size_t(b.Height()), npix = w * h;
+  // hi and lo interleaved per pixel: 2 * np floats
+  std::vector<float> buf(npix * size_t(2 * np));
+  for (int y = b.pMin.y; y < b.pMax.y; ++y)
+    for (int x = b.pMin.x; x < b.pMax.x; ++x) {
+      float* o = &buf[(size_t(y - b.pMin.y) * w + size_t(x - b.pMin.x)) * size_t(2 * np)];
+      auto put = [&](int k, double v) {
+        const float hi = float(v);
+        o[2 * k] = hi;
+        o[2 * k + 1] = float(v - double(hi));
+      };
+      for (int k = 0; k < int(planes.size()); ++k) put(k, film.PlaneValue({x, y}, k));
+      if (splats) {
+        const double* s = film.SplatSums({x, y});
+        for (int c = 0; c < 3; ++c) put(int(planes.size()) + c, s[c]);
+      }
+    }
+  if (splats)
+    for (const char* c : {"splat.R", "splat.G", "splat.B"}) planes.push_back(c);
+
+  const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(res.x - 1, res.y - 1));
+  const Imath::Box2i data(Imath::V2i(b.pMin.x, b.pMin.y), Imath::V2i(b.pMax.x - 1, b.pMax.y - 1));
+  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, Imf::ZIP_COMPRESSION);
+  for (auto& n : planes) {
+    header.channels().insert(n + ".hi", Imf::Channel(Imf::FLOAT));
+    header.channels().insert(n + ".lo", Imf::Channel(Imf::FLOAT));
+  }
+  header.insert("pbrtfilm:partial", Imf::StringAttribute(kSchema));
+  std::ostringstream pixels;
+  pixels << b.pMin.x << " " << b.pMax.x << " " << b.pMin.y << " " << b.pMax.y;
+  header.insert("pbrtfilm:cropped_pixel_bounds", Imf::StringAttribute(pixels.str()));
+  for (auto& kv : md.strings) header.insert("pbrtfilm:" + kv.first, Imf::StringAttribute(kv.second));
+  for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
+  const size_t xs = sizeof(float) * size_t(2 * np), ys = xs * w;
+  char* base = reinterpret_cast<char*>(buf.data()) - ptrdiff_t(b.pMin.x) * ptrdiff_t(xs) -
+               ptrdiff_t(b.pMin.y) * ptrdiff_t(ys);
+  Imf::FrameBuffer fb;
+  for (int k = 0; k < np; ++k) {
+    fb.insert(planes[size_t(k)] + ".hi", Imf::Slice(Imf::FLOAT, base + size_t(2 * k) * sizeof(float), xs, ys));
+    fb.insert(planes[size_t(k)] + ".lo", Imf::Slice(Imf::FLOAT, base + size_t(2 * k + 1) * sizeof(float), xs, ys));
+  }
+  const std::string tmp = path + ".tmp" + std::to_string(getpid());
+  try {
+    if (opts.threads > 1 && Imf::globalThreadCount() < opts.threads) Imf::setGlobalThreadCount(opts.threads);
+    Imf::OutputFile out(tmp.c_str(), header, std::max(1, opts.threads));
+    out.setFrameBuffer(fb);
+    out.writePixels(int(h));
+  } catch (const std::exception& e) {
+    std::remove(tmp.c_str());
+    throw InputError("output " + path + ": " + e.what());
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw InputError("output " + path + ": cannot rename into place: " + std::strerror(errno));
+  }
+}
+
+namespace {
+
+struct Part {
+  std::string path;
+  std::map<std::string, std::string> strings;
+  std::map<std::string, float> floats;
+  Point2i res;
+  Bounds2i window;
+  std::vector<std::string> channels;  // plane names (without .hi/.lo)
+};
+
+Part ReadHeader(const std::string& path) {
+  Part p;
+  p.path = path;
+  try {
+    Imf::InputFile in(path.c_str());
+    const Imf::Header& h = in.header();
+    const auto* mark = h.findTypedAttribute<Imf::StringAttribute>("pbrtfilm:partial");
+    if (!mark) throw InputError(path + ": not a pbrtfilm partial film (no pbrtfilm:partial attribute)");
+    if (mark->value() != kSchema)
+      throw InputError(path + ": partial film schema " + mark->value() + ", expected " + kSchema);
+    for (auto it = h.begin(); it != h.end(); ++it) {
+      const std::string name = it.name();
+      if (name.rfind("pbrtfilm:", 0) != 0) continue;
+      if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) p.strings[name.substr(9)] = s->value();
+      if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&it.attribute())) p.floats[name.substr(9)] = f->value();
+    }
+    const Imath::Box2i d = h.displayWindow(), dw = h.dataWindow();
+    p.res = {d.max.x - d.min.x + 1, d.max.y - d.min.y + 1};
+    p.window = {{dw.min.x, dw.min.y}, {dw.max.x + 1, dw.max.y + 1}};
+    for (auto c = h.channels().begin(); c != h.channels().end(); ++c) {
+      std::string n = c.name();
+      if (n.size() > 3 && n.compare(n.size() - 3, 3, ".hi") == 0) p.channels.push_back(n.substr(0, n.size() - 3));
+    }
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path + ": cannot read as a partial film: " + e.what());
+  }
+  return p;
+}
+
+// Settings that must agree for a sum of parts to mean anything.
+const char* kMustAgreeStrings[] = {"filter", "filter_table", "color", "invalid_policy", "negative_policy",
+                                   "negative_lobes_policy"};
+const char* kMustAgreeFloats[] = {"filter_xradius", "filter_yradius", "filter_alpha", "filter_B", "filter_C",
+                                  "filter_tau", "max_sample_luminance", "splat_scale", "scale"};
+
+}  // namespace
+
+MergeResult MergePartials(const std::vector<std::string>& paths, int threads) {
+  if (paths.empty()) throw UsageError("merge: no partial films given");
+  std::vector<Part> parts;
+  for (auto& p : paths) parts.push_back(ReadHeader(p));
+  const Part& a = parts[0];
+  Bounds2i all = a.window;
+  for (size_t i = 1; i < parts.size(); ++i) {
+    const Part& b = parts[i];
+    auto refuse = [&](const std::string& what) {
+      throw InputError(b.path + ": cannot be merged with " + a.path + ": " + what);
+    };
+    if (b.res.x != a.res.x || b.res.y != a.res.y)
+      refuse("resolution " + std::to_string(b.res.x) + " x " + std::to_string(b.res.y) + " vs " +
+             std::to_string(a.res.x) + " x " + std::to_string(a.res.y));
+    for (const char* k : kMustAgreeStrings) {
+      auto x = a.strings.find(k), y = b.strings.find(k);
+      const std::string xa = x == a.strings.end() ? "(none)" : x->second, yb = y == b.strings.end() ? "(none)" : y->second;
+      if (xa != yb) refuse(std::string(k) + " " + yb + " vs " + xa);
+    }
+    for (const char* k : kMustAgreeFloats) {
+      auto x = a.floats.find(k), y = b.floats.find(k);
+      const bool hx = x != a.floats.end(), hy = y != b.floats.end();
+      if (hx != hy || (hx && !(x->second == y->second) && !(std::isnan(x->second) && std::isnan(y->second))))
+        refuse(std::string(k) + " " + (hy ? std::to_string(y->second) : "(none)") + " vs " +
+               (hx ? std::to_string(x->second) : "(none)"));
+    }
+    std::vector<std::string> ca = a.channels, cb = b.channels;
+    auto strip = [](std::vector<std::string>& v) {
+      std::vector<std::string> o;
+      for (auto& n : v)
+        if (n.rfind("splat.", 0) != 0) o.push_back(n);
+      std::sort(o.begin(), o.end());
+      return o;
+    };
+    if (strip(ca) != strip(cb)) refuse("different accumulator planes");
+    all.pMin = {std::min(all.pMin.x, b.window.pMin.x), std::min(all.pMin.y, b.window.pMin.y)};
+    all.pMax = {std::max(all.pMax.x, b.window.pMax.x), std::max(all.pMax.y, b.window.pMax.y)};
+  }
+
+  FilmSettings fs;
+  fs.header.fullResolution = a.res;
+  fs.header.color = a.strings.count("color") && a.strings.at("color") == "xyz" ? ColorSpace::XYZ : ColorSpace::RGB;
+  fs.filter = DefaultFilterParams(ParseFilterKind(a.strings.count("filter") ? a.strings.at("filter") : "box"));
+  auto fl = [&](const char* k, float& dst) {
+    if (a.floats.count(k)) dst = a.floats.at(k);
+  };
+  fl("filter_xradius", fs.filter.radius.x);
+  fl("filter_yradius", fs.filter.radius.y);
+  fl("filter_alpha", fs.filter.alpha);
+  fl("filter_B", fs.filter.B);
+  fl("filter_C", fs.filter.C);
+  fl("filter_tau", fs.filter.tau);
+  fl("max_sample_luminance", fs.maxSampleLuminance);
+  const std::string table = a.strings.count("filter_table") ? a.strings.at("filter_table") : "16";
+  fs.tableSize = table == "exact" ? 0 : std::atoi(table.c_str());
+  fs.lobes = a.strings.count("negative_lobes_policy") && a.strings.at("negative_lobes_policy") == "positive"
+                 ? LobePolicy::Positive
+                 : LobePolicy::Pbrt;
+  fs.stats = std::find(a.channels.begin(), a.channels.end(), "stat.N") != a.channels.end();
+  fs.cropPixels = all;
+  fs.crop = {float(all.pMin.x) / float(a.res.x), float(all.pMax.x) / float(a.res.x), float(all.pMin.y) / float(a.res.y),
+             float(all.pMax.y) / float(a.res.y)};
+  MergeResult m;
+  m.film = std::make_shared<Film>(fs);
+  Film& film = *m.film;
+  std::vector<std::string> names = PlaneNames(film);
+  if (int(names.size()) != film.Planes()) throw InputError(a.path + ": plane layout does not match its settings");
+  for (const Part& p : parts) {
+    for (auto& n : names)
+      if (std::find(p.channels.begin(), p.channels.end(), n) == p.channels.end())
+        throw InputError(p.path + ": missing accumulator plane " + n);
+  }
+  (void)threads;
+  for (const Part& p : parts) {
+    const size_t w = size_t(p.window.Width()), h = size_t(p.window.Height());
+    const int np = int(p.channels.size());
+    std::vector<float> buf(w * h * size_t(2 * np));
+    try {
+      Imf::InputFile in(p.path.c_str());
+      const size_t xs = sizeof(float) * size_t(2 * np), ys = xs * w;
+      char* base = reinterpret_cast<char*>(buf.data()) - ptrdiff_t(p.window.pMin.x) * ptrdiff_t(xs) -
+                   ptrdiff_t(p.window.pMin.y) * ptrdiff_t(ys);
+      Imf::FrameBuffer fb;
+      for (int k = 0; k < np; ++k) {
+        fb.insert(p.channels[size_t(k)] + ".hi", Imf::Slice(Imf::FLOAT, base + size_t(2 * k) * sizeof(float), xs, ys));
+        fb.insert(p.channels[size_t(k)] + ".lo",
+                  Imf::Slice(Imf::FLOAT, base + size_t(2 * k + 1) * sizeof(float), xs, ys));
+      }
+      in.setFrameBuffer(fb);
+      in.readPixels(p.window.pMin.y, p.window.pMax.y - 1);
+    } catch (const std::exception& e) {
+      throw InputError(p.path + ": cannot read pixels: " + e.what());
+    }
+    std::vector<int> planeOf(size_t(np), -1);
+    for (int k = 0; k < np; ++k) {
+      const std::string& n = p.channels[size_t(k)];
+      for (int q = 0; q < int(names.size()); ++q)
+        if (names[size_t(q)] == n) planeOf[size_t(k)] = q;
+      if (n == "splat.R") planeOf[size_t(k)] = 100;
+      if (n == "splat.G") planeOf[size_t(k)] = 101;
+      if (n == "splat.B") planeOf[size_t(k)] = 102;
+    }
+    for (int y = p.window.pMin.y; y < p.window.pMax.y; ++y)
+      for (int x = p.window.pMin.x; x < p.window.pMax.x; ++x) {
+        const float* v = &buf[(size_t(y - p.window.pMin.y) * w + size_t(x - p.window.pMin.x)) * size_t(2 * np)];
+        for (int k = 0; k < np; ++k) {
+          const double val = double(v[2 * k]) + double(v[2 * k + 1]);
+          const int q = planeOf[size_t(k)];
+          if (q >= 100)
+            film.AddToSplat({x, y}, q - 100, val);
+          else if (q >= 0)
+            film.AddToPlane({x, y}, q, val);
+        }
+      }
+    m.samples += p.strings.count("samples") ? std::stoull(p.strings.at("samples")) : 0;
+    m.splats += p.strings.count("splats") ? std::stoull(p.strings.at("splats")) : 0;
+  }
+  m.parts = int(parts.size());
+  m.splatScale = a.floats.count("splat_scale") ? a.floats.at("splat_scale") : 1.f;
+  m.scale = a.floats.count("scale") ? a.floats.at("scale") : 1.f;
+  for (auto& kv : a.strings)
+    if (kv.first != "samples" && kv.first != "splats" && kv.first != "crop_window" && kv.first != "cropped_pixel_bounds" &&
+        kv.first != "partial")
+      m.metadata.strings.push_back(kv);
+  for (auto& kv : a.floats) m.metadata.floats.push_back(kv);
+  m.metadata.strings.push_back({"samples", std::to_string(m.samples)});
+  m.metadata.strings.push_back({"splats", std::to_string(m.splats)});
+  m.metadata.strings.push_back({"merged_parts", std::to_string(m.parts)});
+  std::ostringstream crop;
+  crop << fs.crop[0] << " " << fs.crop[1] << " " << fs.crop[2] << " " << fs.crop[3];
+  m.metadata.strings.push_back({"crop_window", crop.str()});
+  return m;
+}
+
+}  // namespace pbrtfilm
