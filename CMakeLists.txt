@@ -54,6 +54,7 @@ add_library(pbrtfilm_core STATIC
   src/info.cpp
   src/partial.cpp
   src/dump_writer.cpp
+  src/synth.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})

@@ -13,6 +13,7 @@
 #include "errors.h"
 #include "dump_writer.h"
 #include "info.h"
+#include "synth.h"
 #include "partial.h"
 #include <sys/stat.h>
 #include "reconstruct.h"
@@ -29,6 +30,48 @@ const char* kExitCodes =
     "differ beyond a --fail threshold.\n";
 
 constexpr int kExitDiffer = 3;
+
+// The filter options, shared by reconstruct and synth.
+struct FilterArgs {
+  std::string filter = "box";
+  float radius = 0, xradius = 0, yradius = 0;
+  float alpha = NAN, B = NAN, C = NAN, tau = NAN;
+};
+
+void AddFilterOptions(CLI::App* r, FilterArgs& a) {
+  r->add_option("--filter", a.filter, "box | triangle | gaussian | mitchell | sinc (default box, as pbrt-v3)");
+  auto* rad = r->add_option("--radius", a.radius, "Filter radius in pixels, both axes (pbrt xwidth/ywidth)");
+  auto* xr = r->add_option("--xradius", a.xradius, "Filter radius along x");
+  auto* yr = r->add_option("--yradius", a.yradius, "Filter radius along y");
+  xr->excludes(rad);
+  yr->excludes(rad);
+  r->add_option("--alpha", a.alpha, "Gaussian falloff (default 2)");
+  r->add_option("--B", a.B, "Mitchell B (default 1/3)");
+  r->add_option("--C", a.C, "Mitchell C (default 1/3)");
+  r->add_option("--tau", a.tau, "Lanczos sinc window tau (default 3)");
+}
+
+FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub) {
+  FilterParams f = DefaultFilterParams(ParseFilterKind(a.filter));
+  if (sub.count("--radius")) f.radius = {a.radius, a.radius};
+  if (sub.count("--xradius")) f.radius.x = a.xradius;
+  if (sub.count("--yradius")) f.radius.y = a.yradius;
+  auto only = [&](const char* opt, FilterKind k) {
+    if (sub.count(opt) && f.kind != k)
+      throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
+  };
+  only("--alpha", FilterKind::Gaussian);
+  only("--B", FilterKind::Mitchell);
+  only("--C", FilterKind::Mitchell);
+  only("--tau", FilterKind::Sinc);
+  if (sub.count("--alpha")) f.alpha = a.alpha;
+  if (sub.count("--B")) f.B = a.B;
+  if (sub.count("--C")) f.C = a.C;
+  if (sub.count("--tau")) f.tau = a.tau;
+  ValidateFilterParams(f);
+  return f;
+}
+
 
 struct CompareArgs {
   std::string a, b;
@@ -149,6 +192,69 @@ int RunSplit(const SplitArgs& a) {
   return kExitOk;
 }
 
+struct SynthArgs {
+  std::string scene, output, reference;
+  std::vector<int> resolution = {128, 128};
+  int spp = 16, order = 12, pad = 4;
+  std::string sampling = "stratified", sampleOrder = "tile";
+  uint32_t seed = 1;
+  FilterArgs filter;
+  bool checkQuadrature = false;
+};
+
+void AddSynth(CLI::App& app, SynthArgs& a) {
+  CLI::App* s = app.add_subcommand("synth", "Write a dump of an analytic scene and/or its exactly filtered reference image");
+  s->footer(kExitCodes);
+  s->add_option("scene", a.scene, "constant | zoneplate | edge | hdrdisc")->required()
+      ->check(CLI::IsMember({"constant", "zoneplate", "edge", "hdrdisc"}));
+  s->add_option("-o,--output", a.output, "The sample dump to write (binary)");
+  s->add_option("--reference", a.reference, "Also write the reference image for the --filter options");
+  s->add_option("--resolution", a.resolution, "W H (default 128 128)")->expected(2);
+  s->add_option("--spp", a.spp, "Samples per pixel (default 16)")->check(CLI::Range(1, 1 << 20));
+  s->add_option("--sampling", a.sampling, "stratified (jittered, default) or random")
+      ->check(CLI::IsMember({"stratified", "random"}));
+  s->add_option("--order", a.sampleOrder, "tile (default), scanline or random")
+      ->check(CLI::IsMember({"tile", "scanline", "random"}));
+  s->add_option("--seed", a.seed, "Random seed (default 1)");
+  s->add_option("--pad", a.pad, "Sample pixels this far outside the image (default 4)")->check(CLI::Range(0, 64));
+  s->add_option("--quadrature-order", a.order, "Gauss-Legendre points per smooth piece (default 12)")
+      ->check(CLI::Range(2, 64));
+  s->add_flag("--check-quadrature", a.checkQuadrature, "Print the reference's own error (vs twice the points)");
+  AddFilterOptions(s, a.filter);
+}
+
+int RunSynth(SynthArgs& a, CLI::App& sub) {
+  if (a.output.empty() && a.reference.empty()) throw UsageError("synth: give -o DUMP and/or --reference IMAGE");
+  SynthOptions o;
+  o.scene.kind = ParseScene(a.scene);
+  o.scene.resolution = {a.resolution[0], a.resolution[1]};
+  o.spp = a.spp;
+  o.stratified = a.sampling == "stratified";
+  o.order = a.sampleOrder == "random" ? SampleOrder::Random : a.sampleOrder == "scanline" ? SampleOrder::Scanline : SampleOrder::Tile;
+  o.seed = a.seed;
+  o.pad = a.pad;
+  const FilterParams f = FinishFilterArgs(a.filter, sub);
+  if (!a.reference.empty()) CheckOutputPath(a.reference);
+  if (!a.output.empty()) {
+    const uint64_t n = WriteSyntheticDump(a.output, o);
+    std::fprintf(stderr, "pbrtfilm: %llu samples of %s -> %s\n", (unsigned long long)n, a.scene.c_str(), a.output.c_str());
+  }
+  if (!a.reference.empty()) {
+    Image ref = ReferenceImage(o.scene, f, a.order, HardwareThreads());
+    Metadata md;
+    md.strings.push_back({"reference_scene", a.scene});
+    md.strings.push_back({"filter", FilterName(f.kind)});
+    md.floats.push_back({"filter_xradius", f.radius.x});
+    md.floats.push_back({"filter_yradius", f.radius.y});
+    md.strings.push_back({"quadrature", "piecewise Gauss-Legendre, " + std::to_string(a.order) + " points per smooth piece"});
+    WriteImage(a.reference, ref, {}, md);
+    if (a.checkQuadrature)
+      std::printf("quadrature error (max |ref(%d) - ref(%d)|): %.3g\n", a.order, 2 * a.order,
+                  ReferenceError(o.scene, f, a.order, HardwareThreads()));
+  }
+  return kExitOk;
+}
+
 struct InfoArgs {
   std::vector<std::string> inputs;
   float radius = 0.5f;
@@ -192,9 +298,7 @@ int RunCompare(const CompareArgs& c) {
 
 struct ReconstructArgs {
   ReconstructOptions o;
-  std::string filter = "box";
-  float radius = 0, xradius = 0, yradius = 0;
-  float alpha = NAN, B = NAN, C = NAN, tau = NAN;
+  FilterArgs filter;
   std::string table = "16";
   std::vector<float> crop;
   std::string invalid = "drop";
@@ -211,16 +315,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_option("inputs", a.o.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
       ->required();
   r->add_option("-o,--output", a.o.output, "Output image: .exr, .png, .pfm, .tif/.tiff, .hdr")->required();
-  r->add_option("--filter", a.filter, "box | triangle | gaussian | mitchell | sinc (default box, as pbrt-v3)");
-  auto* rad = r->add_option("--radius", a.radius, "Filter radius in pixels, both axes (pbrt xwidth/ywidth)");
-  auto* xr = r->add_option("--xradius", a.xradius, "Filter radius along x");
-  auto* yr = r->add_option("--yradius", a.yradius, "Filter radius along y");
-  xr->excludes(rad);
-  yr->excludes(rad);
-  r->add_option("--alpha", a.alpha, "Gaussian falloff (default 2)");
-  r->add_option("--B", a.B, "Mitchell B (default 1/3)");
-  r->add_option("--C", a.C, "Mitchell C (default 1/3)");
-  r->add_option("--tau", a.tau, "Lanczos sinc window tau (default 3)");
+  AddFilterOptions(r, a.filter);
   r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
   r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
   r->add_option("--max-sample-luminance", a.o.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
@@ -261,24 +356,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
 }
 
 void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
-  FilterParams f = DefaultFilterParams(ParseFilterKind(a.filter));
-  if (sub.count("--radius")) f.radius = {a.radius, a.radius};
-  if (sub.count("--xradius")) f.radius.x = a.xradius;
-  if (sub.count("--yradius")) f.radius.y = a.yradius;
-  auto only = [&](const char* opt, FilterKind k) {
-    if (sub.count(opt) && f.kind != k)
-      throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
-  };
-  only("--alpha", FilterKind::Gaussian);
-  only("--B", FilterKind::Mitchell);
-  only("--C", FilterKind::Mitchell);
-  only("--tau", FilterKind::Sinc);
-  if (sub.count("--alpha")) f.alpha = a.alpha;
-  if (sub.count("--B")) f.B = a.B;
-  if (sub.count("--C")) f.C = a.C;
-  if (sub.count("--tau")) f.tau = a.tau;
-  ValidateFilterParams(f);
-  a.o.filter = f;
+  a.o.filter = FinishFilterArgs(a.filter, sub);
   if (a.table == "exact") {
     a.o.tableSize = 0;
   } else {
@@ -320,6 +398,8 @@ int main(int argc, char** argv) {
   AddMerge(app, merge);
   SplitArgs split;
   AddSplit(app, split);
+  SynthArgs synth;
+  AddSynth(app, synth);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -344,6 +424,7 @@ int main(int argc, char** argv) {
     if (app.get_subcommand("info")->parsed()) return RunInfo(info);
     if (app.get_subcommand("merge")->parsed()) return RunMerge(merge);
     if (app.get_subcommand("split")->parsed()) return RunSplit(split);
+    if (auto* sub = app.get_subcommand("synth"); sub->parsed()) return RunSynth(synth, *sub);
     return kExitOk;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());

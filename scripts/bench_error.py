@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""Run time against error: for a grid of scene x filter x table x spp, reconstruct
+a synthetic dump (pbrtfilm synth), time it, and measure the error against the
+scene's exactly filtered reference (pbrtfilm compare: RMSE, relMSE, max abs).
+Writes bench/error.csv, bench/error.json, bench/error.md and bench/error.png.
+   scripts/bench_error.py [--quick]   (run through scripts/bench-error.sh)"""
+import csv, json, os, subprocess, sys, tempfile, time
+
+root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+pf = os.path.join(root, "build", "pbrtfilm")
+quick = "--quick" in sys.argv
+scenes = ["zoneplate", "edge", "hdrdisc", "constant"]
+filters = ["box", "triangle", "gaussian", "mitchell", "sinc"]
+tables = ["16", "64", "256", "exact"]
+spps = [4, 16, 64] if quick else [4, 16, 64, 256]
+res = ["64", "64"] if quick else ["128", "128"]
+work = tempfile.mkdtemp(prefix="pbrtfilm-err-")
+out_dir = os.path.join(root, "bench")
+
+def run(args):
+    p = subprocess.run(args, capture_output=True, text=True)
+    if p.returncode not in (0, 3):
+        sys.exit("failed: %s\n%s" % (" ".join(args), p.stderr))
+    return p.stdout
+
+rows = []
+qerr = {}
+for scene in scenes:
+    for f in filters:
+        ref = os.path.join(work, "ref-%s-%s.exr" % (scene, f))
+        o = run([pf, "synth", scene, "--resolution", *res, "--reference", ref, "--filter", f, "--check-quadrature"])
+        qerr[(scene, f)] = float(o.strip().split()[-1])
+    for spp in spps:
+        dump = os.path.join(work, "%s-%d.bin" % (scene, spp))
+        run([pf, "synth", scene, "-o", dump, "--resolution", *res, "--spp", str(spp), "--seed", "7"])
+        for f in filters:
+            ref = os.path.join(work, "ref-%s-%s.exr" % (scene, f))
+            for t in tables:
+                img = os.path.join(work, "out.exr")
+                best = None
+                for _ in range(1 if quick else 2):
+                    t0 = time.perf_counter()
+                    run([pf, "reconstruct", dump, "-o", img, "--filter", f, "--filter-table", t, "-q", "--threads", "2"])
+                    dt = time.perf_counter() - t0
+                    best = dt if best is None else min(best, dt)
+                m = json.loads(run([pf, "compare", img, ref, "--json"]))
+                rows.append(dict(scene=scene, filter=f, table=t, spp=spp, seconds=round(best, 4), rmse=m["rmse"],
+                                 relmse=m["relmse"], max_abs=m["max_abs"], quadrature_error=qerr[(scene, f)]))
+                print("%-9s %-8s %-5s %4d spp  %.3f s  RMSE %.3e  relMSE %.3e  max %.3e" %
+                      (scene, f, t, spp, best, m["rmse"], m["relmse"], m["max_abs"]), flush=True)
+
+os.makedirs(out_dir, exist_ok=True)
+with open(os.path.join(out_dir, "error.csv"), "w", newline="") as fh:
+    w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+    w.writeheader()
+    w.writerows(rows)
+json.dump(rows, open(os.path.join(out_dir, "error.json"), "w"), indent=1)
+
+def get(scene, f, t, spp):
+    for r in rows:
+        if (r["scene"], r["filter"], r["table"], r["spp"]) == (scene, f, t, spp):
+            return r
+
+top = spps[-1]
+with open(os.path.join(out_dir, "error.md"), "w") as md:
+    md.write("# Run time against error\n\n`scripts/bench-error.sh` on %s x %s synthetic scenes (`pbrtfilm synth`, stratified "
+             "samples, seed 7), 2 threads, best of %d runs (whole process). Error against the exactly filtered reference "
+             "(continuous filter, piecewise Gauss-Legendre; its own error, max |ref(12) - ref(24)|, is in the last column). "
+             "Full grid: `bench/error.csv`.\n\n" % (res[0], res[1], 1 if quick else 2))
+    md.write("## RMSE against spp (exact filter evaluation)\n\n| scene | filter | " +
+             " | ".join("%d spp" % s for s in spps) + " | quadrature error |\n|---|---|" + "---|" * (len(spps) + 1) + "\n")
+    for scene in scenes:
+        for f in filters:
+            md.write("| %s | %s | " % (scene, f) + " | ".join("%.3e" % get(scene, f, "exact", s)["rmse"] for s in spps) +
+                     " | %.1e |\n" % qerr[(scene, f)])
+    md.write("\n## How much of the error at %d spp is the filter table\n\n| scene | filter | RMSE 16x16 | 64 | 256 | exact | "
+             "16x16 excess over exact | time 16x16 | time exact |\n|---|---|---|---|---|---|---|---|---|\n" % top)
+    for scene in scenes:
+        for f in filters:
+            r = {t: get(scene, f, t, top) for t in tables}
+            ex = r["exact"]["rmse"]
+            md.write("| %s | %s | %.3e | %.3e | %.3e | %.3e | %s | %.3f s | %.3f s |\n" % (
+                scene, f, r["16"]["rmse"], r["64"]["rmse"], r["256"]["rmse"], ex,
+                ("%+.0f%%" % (100 * (r["16"]["rmse"] - ex) / ex)) if ex > 0 else "n/a",
+                r["16"]["seconds"], r["exact"]["seconds"]))
+
+# plot: RMSE against time, log-log, one series per filter/table, a panel per scene
+dat = os.path.join(work, "plot.dat")
+series = []
+with open(dat, "w") as fh:
+    for scene in scenes[:3]:
+        for f in filters:
+            for t in ["16", "exact"]:
+                fh.write("# %s %s %s\n" % (scene, f, t))
+                for s in spps:
+                    r = get(scene, f, t, s)
+                    fh.write("%g %g %d\n" % (r["seconds"], max(r["rmse"], 1e-12), s))
+                fh.write("\n\n")
+                series.append((scene, f, t))
+gp = ["set terminal pngcairo size 1500,520 font 'sans,9'", "set output '%s'" % os.path.join(out_dir, "error.png"),
+      "set multiplot layout 1,3 title 'pbrtfilm: RMSE against run time (4..%d spp; solid = 16x16 table, dashed = exact)'" % top,
+      "set logscale xy", "set xlabel 'wall time (s)'", "set ylabel 'RMSE vs exact reference'", "set key left bottom font ',8'",
+      "set grid"]
+colors = {"box": "#1b9e77", "triangle": "#d95f02", "gaussian": "#7570b3", "mitchell": "#e7298a", "sinc": "#66a61e"}
+idx = 0
+for scene in scenes[:3]:
+    parts = []
+    for f in filters:
+        for t in ["16", "exact"]:
+            parts.append("'%s' index %d using 1:2 with linespoints lc rgb '%s' dt %d pt 7 ps 0.6 title '%s %s'" %
+                         (dat, idx, colors[f], 1 if t == "16" else 2, f, "16x16" if t == "16" else "exact"))
+            idx += 1
+    gp.append("set title '%s'" % scene)
+    gp.append("plot " + ", ".join(parts))
+gp.append("unset multiplot")
+subprocess.run(["gnuplot"], input="\n".join(gp), text=True, check=True)
+print("wrote bench/error.csv, bench/error.json, bench/error.md, bench/error.png")
