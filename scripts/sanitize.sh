@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# (-Werror is off here: GCC 12 reports false maybe-uninitialized warnings in
+# libstdc++ under the sanitizers; the release build in scripts/test.sh keeps it.)
 # The test suite under AddressSanitizer + UndefinedBehaviorSanitizer, and the
 # threaded tests under ThreadSanitizer (each in its own build folder).
 #   scripts/sanitize.sh [asan|tsan|both]
@@ -8,14 +10,14 @@ WHICH=${1:-both}
 scripts/setup.sh
 if [ "$WHICH" != tsan ]; then
   BUILD_DIR=build-asan scripts/build.sh -DBUILD_TESTING=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DPBRTFILM_SANITIZE=address,undefined
+    -DPBRTFILM_SANITIZE=address,undefined -DPBRTFILM_WERROR=OFF
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp \
     ctest --test-dir build-asan --output-on-failure -j"$(nproc)"
 fi
 if [ "$WHICH" != asan ]; then
   BUILD_DIR=build-tsan scripts/build.sh -DBUILD_TESTING=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DPBRTFILM_SANITIZE=thread
+    -DPBRTFILM_SANITIZE=thread -DPBRTFILM_WERROR=OFF
   # the tests that run several threads: the tile workers, the reader thread, the JSON parser thread
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
     ctest --test-dir build-tsan --output-on-failure -R 'unit\.(film|pipeline|invalid|reader|stress)'

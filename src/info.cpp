@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fast_math.h"
+#include "json_util.h"
 
 namespace pbrtfilm {
 
@@ -125,12 +126,6 @@ std::string InfoText(const DumpInfo& d) {
 
 std::string InfoJson(const DumpInfo& d) {
   using nlohmann::json;
-  auto bounds = [](const Bounds2i& b) { return json{{"x", {b.pMin.x, b.pMax.x}}, {"y", {b.pMin.y, b.pMax.y}}}; };
-  auto inv = [](const InvalidStats& s) {
-    json j = json::object();
-    for (int c = 0; c < kInvalidClasses; ++c) j[InvalidClassName(c)] = {{"count", s.count[c]}, {"first", s.first[c]}};
-    return j;
-  };
   json tiles = json::array();
   for (int y = 0; y < d.tilesY; ++y) {
     json row = json::array();
@@ -145,14 +140,14 @@ std::string InfoJson(const DumpInfo& d) {
             {"resolution", {d.header.fullResolution.x, d.header.fullResolution.y}},
             {"crop_window", d.header.cropWindow},
             {"color", ColorSpaceName(d.header.color)},
-            {"cropped_pixel_bounds", bounds(d.croppedPixelBounds)},
-            {"sample_bounds", bounds(d.sampleBounds)},
+            {"cropped_pixel_bounds", BoundsJson(d.croppedPixelBounds)},
+            {"sample_bounds", BoundsJson(d.sampleBounds)},
             {"filter_radius", {d.radius.x, d.radius.y}},
             {"samples", d.samples},
             {"splats", d.splats},
             {"samples_all_zero_L", d.allZeroL},
-            {"samples_invalid", inv(d.sampleInvalid)},
-            {"splats_invalid", inv(d.splatInvalid)},
+            {"samples_invalid", InvalidJson(d.sampleInvalid)},
+            {"splats_invalid", InvalidJson(d.splatInvalid)},
             {"truncated_records_lost", d.truncatedRecordsLost},
             {"covered_pixels", d.coveredPixels},
             {"pixels", d.pixels},

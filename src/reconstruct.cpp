@@ -18,6 +18,7 @@
 #include <cstring>
 
 #include "errors.h"
+#include "json_util.h"
 #include "partial.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
@@ -78,6 +79,10 @@ class ChunkPipe {
     cv_.notify_all();
   }
   double ReadSeconds() const { return readSeconds_; }
+  uint64_t BytesRead() {
+    std::lock_guard<std::mutex> lk(m_);
+    return bytesRead_;
+  }
 
  private:
   void Run() {
@@ -96,6 +101,7 @@ class ChunkPipe {
         readSeconds_ += Seconds(t0, Clock::now());
         if (!more) break;
         std::lock_guard<std::mutex> lk(m_);
+        bytesRead_ = src_.BytesRead();  // read here, on the reader's own thread
         ready_.push_back(std::move(c));
         cv_.notify_all();
       }
@@ -115,6 +121,7 @@ class ChunkPipe {
   bool done_ = false, cancel_ = false;
   std::exception_ptr error_;
   double readSeconds_ = 0;
+  uint64_t bytesRead_ = 0;
   std::thread thread_;
 };
 
@@ -229,7 +236,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
     uint64_t nSamples = 0, nSplats = 0;
     Progress progress(opts.progress, src->TotalBytes());
     while (pipe.Pop(chunk)) {
-      progress.Update(nSamples + nSplats, src->BytesRead());
+      progress.Update(nSamples + nSplats, pipe.BytesRead());
       chunk.firstSample = nSamples;
       chunk.firstSplat = nSplats;
       nSamples += chunk.samples.size();
@@ -309,12 +316,6 @@ static nlohmann::json Num(float v) {
   return v;
 }
 
-static nlohmann::json InvalidJson(const InvalidStats& s) {
-  nlohmann::json j = nlohmann::json::object();
-  for (int c = 0; c < kInvalidClasses; ++c)
-    j[InvalidClassName(c)] = {{"count", s.count[c]}, {"first", s.first[c]}};
-  return j;
-}
 
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
   using nlohmann::json;
@@ -326,9 +327,6 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
     filter["C"] = f.C;
   }
   if (f.kind == FilterKind::Sinc) filter["tau"] = f.tau;
-  auto bounds = [](const Bounds2i& b) {
-    return json{{"x", {b.pMin.x, b.pMax.x}}, {"y", {b.pMin.y, b.pMax.y}}};
-  };
   const double busy = r.timings.total > 0 ? r.timings.total : 1;
   json j = {
       {"schema", "pbrtfilm-stats/1"},
@@ -355,8 +353,8 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
       {"image",
        {{"full_resolution", {r.header.fullResolution.x, r.header.fullResolution.y}},
         {"color", ColorSpaceName(r.header.color)},
-        {"cropped_pixel_bounds", bounds(r.croppedPixelBounds)},
-        {"sample_bounds", bounds(r.sampleBounds)}}},
+        {"cropped_pixel_bounds", BoundsJson(r.croppedPixelBounds)},
+        {"sample_bounds", BoundsJson(r.sampleBounds)}}},
       {"counts",
        {{"samples", r.stats.samples},
         {"splats", r.stats.splats},

@@ -38,14 +38,7 @@ void Run(Film& film, std::vector<Record> samples, int threads, size_t chunk, std
   if (stats) *stats = sched.Stats();
 }
 
-Record Rec(float x, float y, float L = 1.f, float w = 1.f) {
-  Record r;
-  r.px = x;
-  r.py = y;
-  r.L[0] = r.L[1] = r.L[2] = L;
-  r.weight = w;
-  return r;
-}
+Record Rec(float x, float y, float L = 1.f, float w = 1.f) { return MakeRecord(x, y, L, w); }
 
 }  // namespace
 

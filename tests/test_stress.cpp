@@ -42,14 +42,7 @@ double Developed(double c) {
   return rgb[0];
 }
 
-Record R(float x, float y, float L, float w = 1.f) {
-  Record r;
-  r.px = x;
-  r.py = y;
-  r.L[0] = r.L[1] = r.L[2] = L;
-  r.weight = w;
-  return r;
-}
+Record R(float x, float y, float L, float w = 1.f) { return MakeRecord(x, y, L, w); }
 
 }  // namespace
 

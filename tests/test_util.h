@@ -98,6 +98,16 @@ inline std::string JsonDump(const Header& h, const std::vector<Record>& samples,
   return o.str();
 }
 
+// One record with grey L.
+inline Record MakeRecord(float x, float y, float L = 1.f, float w = 1.f) {
+  Record r;
+  r.px = x;
+  r.py = y;
+  r.L[0] = r.L[1] = r.L[2] = L;
+  r.weight = w;
+  return r;
+}
+
 // Random samples over the sample bounds of a film (pixel + uniform offset, as pbrt).
 inline std::vector<Record> RandomSamples(const Bounds2i& sb, size_t n, unsigned seed, float lmax = 4.f) {
   std::mt19937 rng(seed);
