@@ -304,6 +304,7 @@ struct ReconstructArgs {
   std::string invalid = "drop";
   std::string negative = "keep";
   std::string lobes = "pbrt";
+  std::string precision = "double";
   std::vector<std::string> aovs;
   std::string kernel = "auto";
   double memoryMiB = 64;
@@ -344,6 +345,9 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
                 "footprint reached the pixel), variance (of the pixel's luminance estimate)")
       ->delimiter(',')
       ->check(CLI::IsMember({"weight", "count", "variance"}));
+  r->add_option("--precision", a.precision,
+                "Accumulation: double (default) or float (pbrt-v3's float sums, to measure what they cost)")
+      ->check(CLI::IsMember({"double", "float"}));
   r->add_flag("--partial", a.o.partial,
               "Write the raw accumulators (a partial film, EXR) for pbrtfilm merge instead of the image");
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
@@ -374,6 +378,7 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   a.o.negative = policy(a.negative);
   a.o.lobes = a.lobes == "positive" ? LobePolicy::Positive : LobePolicy::Pbrt;
   a.o.aovs = a.aovs;
+  a.o.floatAccumulation = a.precision == "float";
   a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
   if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
   if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);

@@ -46,6 +46,8 @@ floor=$(measure "$B/baseline" --read "$B/hd.bin"); floor=${floor% *}
 declare -A W M
 read -r W[g] M[g] < <(run_pf "$B/hd.bin" -o "$B/g.exr" --filter gaussian --threads 2)
 read -r W[gb] M[gb] < <(measure "$B/baseline" "$B/hd.bin" "$B/gb.pfm" gaussian 2)
+read -r W[gp] M[gp] < <(run_pf "$B/hd.bin" -o "$B/gp.pfm" --filter gaussian --threads 2)
+read -r W[sp] M[sp] < <(run_pf "$B/hd.bin" -o "$B/sp.pfm" --filter sinc --threads 2)
 read -r W[x] M[x] < <(run_pf "$B/hd.bin" -o "$B/x.exr" --filter box --threads 2)
 read -r W[xb] M[xb] < <(measure "$B/baseline" "$B/hd.bin" "$B/xb.pfm" box 2)
 read -r W[s] M[s] < <(run_pf "$B/hd.bin" -o "$B/s.exr" --filter sinc --threads 2)
@@ -74,7 +76,8 @@ python3 - "$floor" "$n" "$jsonmb" "$cmpg" <<PY | tee bench/results.md
 import json, sys, os, platform, datetime, subprocess
 floor, n, jmb, cmpg = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), json.loads(sys.argv[4])
 W = {k: float(v) for k, v in dict(g="${W[g]}", gb="${W[gb]}", x="${W[x]}", xb="${W[xb]}", s="${W[s]}", sb="${W[sb]}",
-     s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}", dn="${W[dn]}").items()}
+     s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}", dn="${W[dn]}",
+     gp="${W[gp]}", sp="${W[sp]}").items()}
 M = {k: float(v) for k, v in dict(g="${M[g]}", gb="${M[gb]}", g4="${M[g4]}", x="${M[x]}", s="${M[s]}", r="${M[r]}").items()}
 rows = []
 def row(case, pf, base, target, ok, note=""):
@@ -83,10 +86,14 @@ f = lambda v: "%.3f s" % v
 row("gaussian r=2, tile order", f(W['g']), f(W['gb']), "<= 0.25 x baseline, <= 6 x floor",
     W['g'] <= 0.25 * W['gb'] and W['g'] <= 6 * floor,
     "%.2f x baseline, %.1f x floor, %.1f M samples/s, %.0f MiB" % (W['g']/W['gb'], W['g']/floor, n/W['g']/1e6, M['g']))
+row("gaussian r=2, tile order, PFM out (as the baseline)", f(W['gp']), f(W['gb']), "<= 0.25 x baseline",
+    W['gp'] <= 0.25 * W['gb'], "%.2f x baseline, %.1f x floor" % (W['gp']/W['gb'], W['gp']/floor))
 row("box r=0.5, tile order", f(W['x']), f(W['xb']), "<= 3 x floor", W['x'] <= 3 * floor,
     "%.2f x baseline, %.1f x floor, %.1f M samples/s" % (W['x']/W['xb'], W['x']/floor, n/W['x']/1e6))
 row("sinc r=4, tile order", f(W['s']), f(W['sb']), "<= 0.35 x baseline", W['s'] <= 0.35 * W['sb'],
     "%.2f x baseline, %.1f M samples/s" % (W['s']/W['sb'], n/W['s']/1e6))
+row("sinc r=4, tile order, PFM out", f(W['sp']), f(W['sb']), "<= 0.35 x baseline", W['sp'] <= 0.35 * W['sb'],
+    "%.2f x baseline" % (W['sp']/W['sb']))
 row("gaussian, random order", f(W['r']), f(W['rb']), "<= 1.5 x tile order", W['r'] <= 1.5 * W['g'],
     "%.2f x tile order, %.2f x baseline (random)" % (W['r']/W['g'], W['r']/W['rb']))
 row("sinc, 1 vs 2 threads", "%s / %s" % (f(W['s1']), f(W['s'])), "", ">= 1.8 x", W['s1'] >= 1.8 * W['s'],

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Run time against error: for a grid of scene x filter x table x spp, reconstruct
+"""Run time against error: for a grid of scene x filter x table x precision x spp, reconstruct
 a synthetic dump (pbrtfilm synth), time it, and measure the error against the
 scene's exactly filtered reference (pbrtfilm compare: RMSE, relMSE, max abs).
 Writes bench/error.csv, bench/error.json, bench/error.md and bench/error.png.
@@ -36,18 +36,21 @@ for scene in scenes:
         for f in filters:
             ref = os.path.join(work, "ref-%s-%s.exr" % (scene, f))
             for t in tables:
+              for prec in (["double", "float"] if t in ("16", "exact") else ["double"]):
                 img = os.path.join(work, "out.exr")
                 best = None
                 for _ in range(1 if quick else 2):
                     t0 = time.perf_counter()
-                    run([pf, "reconstruct", dump, "-o", img, "--filter", f, "--filter-table", t, "-q", "--threads", "2"])
+                    run([pf, "reconstruct", dump, "-o", img, "--filter", f, "--filter-table", t, "-q", "--threads", "2",
+                         "--precision", prec])
                     dt = time.perf_counter() - t0
                     best = dt if best is None else min(best, dt)
                 m = json.loads(run([pf, "compare", img, ref, "--json"]))
-                rows.append(dict(scene=scene, filter=f, table=t, spp=spp, seconds=round(best, 4), rmse=m["rmse"],
-                                 relmse=m["relmse"], max_abs=m["max_abs"], quadrature_error=qerr[(scene, f)]))
-                print("%-9s %-8s %-5s %4d spp  %.3f s  RMSE %.3e  relMSE %.3e  max %.3e" %
-                      (scene, f, t, spp, best, m["rmse"], m["relmse"], m["max_abs"]), flush=True)
+                rows.append(dict(scene=scene, filter=f, table=t, precision=prec, spp=spp, seconds=round(best, 4),
+                                 rmse=m["rmse"], relmse=m["relmse"], max_abs=m["max_abs"],
+                                 quadrature_error=qerr[(scene, f)]))
+                print("%-9s %-8s %-5s %-6s %4d spp  %.3f s  RMSE %.3e  relMSE %.3e  max %.3e" %
+                      (scene, f, t, prec, spp, best, m["rmse"], m["relmse"], m["max_abs"]), flush=True)
 
 os.makedirs(out_dir, exist_ok=True)
 with open(os.path.join(out_dir, "error.csv"), "w", newline="") as fh:
@@ -56,9 +59,9 @@ with open(os.path.join(out_dir, "error.csv"), "w", newline="") as fh:
     w.writerows(rows)
 json.dump(rows, open(os.path.join(out_dir, "error.json"), "w"), indent=1)
 
-def get(scene, f, t, spp):
+def get(scene, f, t, spp, prec="double"):
     for r in rows:
-        if (r["scene"], r["filter"], r["table"], r["spp"]) == (scene, f, t, spp):
+        if (r["scene"], r["filter"], r["table"], r["spp"], r["precision"]) == (scene, f, t, spp, prec):
             return r
 
 top = spps[-1]
@@ -83,6 +86,14 @@ with open(os.path.join(out_dir, "error.md"), "w") as md:
                 scene, f, r["16"]["rmse"], r["64"]["rmse"], r["256"]["rmse"], ex,
                 ("%+.0f%%" % (100 * (r["16"]["rmse"] - ex) / ex)) if ex > 0 else "n/a",
                 r["16"]["seconds"], r["exact"]["seconds"]))
+
+with open(os.path.join(out_dir, "error.md"), "a") as md:
+    md.write("\n## Accumulation precision at %d spp (exact filter): pbrt-v3's float sums against double\n\n"
+             "| scene | filter | RMSE double | RMSE float | relMSE double | relMSE float |\n|---|---|---|---|---|---|\n" % top)
+    for scene in scenes:
+        for f in filters:
+            d, fl = get(scene, f, "exact", top, "double"), get(scene, f, "exact", top, "float")
+            md.write("| %s | %s | %.3e | %.3e | %.3e | %.3e |\n" % (scene, f, d["rmse"], fl["rmse"], d["relmse"], fl["relmse"]))
 
 # plot: RMSE against time, log-log, one series per filter/table, a panel per scene
 dat = os.path.join(work, "plot.dat")

@@ -76,6 +76,7 @@ struct FilmSettings {
   LobePolicy lobes = LobePolicy::Pbrt;           // pixels whose weight sum is near zero or negative
   double lobeThreshold = 1e-2;                   // fragile: sum w <= 0 or |sum w| < t * sum |w|
   bool stats = false;                            // keep the statistics planes
+  bool floatAccumulation = false;                // --precision float: sums rounded to float, as pbrt-v3
   // Pixel bounds given directly (merging partial films); empty: from `crop`.
   Bounds2i cropPixels;
 };

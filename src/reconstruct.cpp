@@ -221,6 +221,9 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
                      ", more than this machine's " + FormatBytes(have));
   for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
   fs.stats |= opts.partial;
+  fs.floatAccumulation = opts.floatAccumulation;
+  if (fs.floatAccumulation && fs.stats)
+    throw UsageError("--precision float is for comparisons with pbrt-v3; it does not combine with --partial or --aov count/variance");
   res.film = std::make_shared<Film>(fs);
   Film& film = *res.film;
   res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
@@ -343,6 +346,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"invalid", InvalidPolicyName(o.invalid)},
         {"negative", InvalidPolicyName(o.negative)},
         {"negative_lobes", LobePolicyName(o.lobes)},
+        {"precision", o.floatAccumulation ? "float" : "double"},
         {"lobe_threshold", o.lobeThreshold},
         {"aov", o.aovs},
         {"threads", r.threads},
@@ -449,6 +453,7 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.floats.push_back({"max_sample_luminance", o.maxSampleLuminance});
   md.floats.push_back({"splat_scale", o.splatScale});
   md.floats.push_back({"scale", o.scale});
+  md.strings.push_back({"precision", o.floatAccumulation ? "float" : "double"});
   md.strings.push_back({"invalid_policy", InvalidPolicyName(o.invalid)});
   md.strings.push_back({"negative_policy", InvalidPolicyName(o.negative)});
   md.strings.push_back({"samples", std::to_string(r.stats.samples)});

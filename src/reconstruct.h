@@ -36,6 +36,7 @@ struct ReconstructOptions {
   std::string exrCompression = "zip";
   bool allowTruncated = false;
   bool quiet = false;
+  bool floatAccumulation = false;             // --precision float
   bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
   bool progress = false;                      // progress bar on stderr (the CLI sets it on a terminal)
   std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1)

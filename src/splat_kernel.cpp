@@ -46,7 +46,9 @@ inline __attribute__((always_inline)) void TableWeights(const float* tab, float 
 // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1.
 // Each row of the footprint is added four pixels at a time; lanes past the
 // footprint carry weight 0 (and land in the row padding at the tile's edge).
-template <bool kExact, bool kClamp, int kLobes, bool kStats>
+// kMode: 0 plain, 1 with the statistics planes, 2 float accumulation (pbrt-v3's
+// FilmTile arithmetic: float products, sums rounded to float after every add).
+template <bool kExact, bool kClamp, int kLobes, int kMode>
 inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, const Record* recs,
                                                           size_t n) {
   const FilterTable& table = *job.table;
@@ -89,6 +91,8 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
     for (int g = 0; g < groups; ++g) wxg[g] = v4f{wx[4 * g], wx[4 * g + 1], wx[4 * g + 2], wx[4 * g + 3]};
     v4d countg[kTileSize / 4];  // 1 for the lanes inside the footprint
     double vy = 0;              // luminance of L * weight
+    constexpr bool kStats = kMode == 1;
+    const float f0 = L[0] * r.weight, f1 = L[1] * r.weight, f2 = L[2] * r.weight;  // kMode 2
     if (kStats) {
       for (int g = 0; g < groups; ++g)
         for (int l = 0; l < 4; ++l) countg[g][l] = 4 * g + l < nx ? 1.0 : 0.0;
@@ -109,10 +113,18 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
         v4d* pg = reinterpret_cast<v4d*>(row + 4 * g + kTilePlane);
         v4d* pb = reinterpret_cast<v4d*>(row + 4 * g + 2 * kTilePlane);
         v4d* pw = reinterpret_cast<v4d*>(row + 4 * g + 3 * kTilePlane);
-        *pr += v0 * w;
-        *pg += v1 * w;
-        *pb += v2 * w;
-        *pw += w;
+        if (kMode == 2) {
+          // every value here is a float, so the double <-> float conversions are exact
+          *pr = __builtin_convertvector(__builtin_convertvector(*pr, v4f) + f0 * wf, v4d);
+          *pg = __builtin_convertvector(__builtin_convertvector(*pg, v4f) + f1 * wf, v4d);
+          *pb = __builtin_convertvector(__builtin_convertvector(*pb, v4f) + f2 * wf, v4d);
+          *pw = __builtin_convertvector(__builtin_convertvector(*pw, v4f) + wf, v4d);
+        } else {
+          *pr += v0 * w;
+          *pg += v1 * w;
+          *pb += v2 * w;
+          *pw += w;
+        }
         if (kLobes > 0) {
           const v4d zero = {0, 0, 0, 0};
           const v4d wp = w > zero ? w : zero;  // the positive part of the filter
@@ -136,7 +148,7 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
   }
 }
 
-template <int kLobes, bool kStats>
+template <int kLobes, int kStats>
 inline __attribute__((always_inline)) void DispatchPlanes(const TileJob& job, const Record* recs, size_t n) {
   const bool exact = job.table->size == 0;
   if (job.clampLuminance) {
@@ -147,7 +159,7 @@ inline __attribute__((always_inline)) void DispatchPlanes(const TileJob& job, co
   AddSamplesBody<false, false, kLobes, kStats>(job, recs, n);
 }
 
-template <bool kStats>
+template <int kStats>
 inline __attribute__((always_inline)) void DispatchLobes(const TileJob& job, const Record* recs, size_t n) {
   if (job.lobePlanes == 0) return DispatchPlanes<0, kStats>(job, recs, n);
   if (job.lobePlanes == 1) return DispatchPlanes<1, kStats>(job, recs, n);
@@ -155,8 +167,9 @@ inline __attribute__((always_inline)) void DispatchLobes(const TileJob& job, con
 }
 
 inline __attribute__((always_inline)) void Dispatch(const TileJob& job, const Record* recs, size_t n) {
-  if (job.stats) return DispatchLobes<true>(job, recs, n);
-  DispatchLobes<false>(job, recs, n);
+  if (job.floatAccumulation) return DispatchLobes<2>(job, recs, n);
+  if (job.stats) return DispatchLobes<1>(job, recs, n);
+  DispatchLobes<0>(job, recs, n);
 }
 
 __attribute__((optimize("no-tree-vectorize"))) void AddSamplesPortable(const TileJob& job, const Record* recs, size_t n) {

@@ -21,6 +21,7 @@ struct TileJob {
   ColorSpace color = ColorSpace::RGB;
   int lobePlanes = 0;           // 0, 1 (+ sum of max(w,0)) or 4 (+ positive-part r, g, b)
   bool stats = false;           // + count, sum w^2, sum w^2 Y, sum w^2 Y^2 after the lobe planes
+  bool floatAccumulation = false;  // --precision float: pbrt-v3's float sums (for comparisons)
 };
 
 enum class KernelIsa { Portable, AVX2 };

@@ -20,6 +20,7 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
   jobTemplate_.color = s.header.color;
   jobTemplate_.lobePlanes = film.LobePlanes();
   jobTemplate_.stats = film.HasStats();
+  jobTemplate_.floatAccumulation = s.floatAccumulation;
 }
 
 static std::string InvalidMessage(const char* what, int cls, uint64_t index) {

@@ -251,3 +251,26 @@ TEST_CASE("sinc on a checkerboard: positive-part repair stays within the data ra
   CHECK(st.fragileRepaired == st.fragilePixels - st.fragileUnresolved);
   CHECK(maxRepaired < 2.f);  // no exploding pixels
 }
+
+TEST_CASE("--precision float reproduces float accumulation exactly", "[stress]") {
+  FilmSettings s = Box(4, 4);
+  s.floatAccumulation = true;
+  Film film(s);
+  std::vector<Record> recs;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.01f, 0.99f), l(0.f, 3.f);
+  float sum = 0, wsum = 0;
+  for (int i = 0; i < 200000; ++i) {
+    recs.push_back(R(1.f + u(rng), 2.f + u(rng), l(rng), 0.5f + u(rng)));
+    const Record& r = recs.back();
+    sum += (r.L[0] * r.weight) * 1.f;  // box weight 1
+    wsum += 1.f;
+  }
+  Feed(film, recs);
+  CHECK(film.PixelSums({1, 2})[0] == double(sum));
+  CHECK(film.PixelSums({1, 2})[3] == double(wsum));
+  Film exact(Box(4, 4));
+  Feed(exact, recs);
+  std::printf("stress precision: float accumulation %.9g vs double %.9g (rel diff %.3g)\n", double(sum),
+              exact.PixelSums({1, 2})[0], std::abs(double(sum) - exact.PixelSums({1, 2})[0]) / exact.PixelSums({1, 2})[0]);
+}
