@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include <dlfcn.h>
+#include <fcntl.h>
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -69,8 +70,13 @@ void CheckOutputPath(const std::string& path) {
   const std::string dir = DirOf(path);
   if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
     throw InputError("output " + path + ": folder " + dir + " does not exist");
-  if (access(dir.c_str(), W_OK) != 0)
-    throw InputError("output " + path + ": folder " + dir + " is not writable: " + std::strerror(errno));
+  // Create (and remove) a file there now, so an unwritable place fails before
+  // the work, not after it; access() alone says yes to root everywhere.
+  const std::string probe = dir + "/.pbrtfilm-probe" + std::to_string(getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError("output " + path + ": folder " + dir + " is not writable: " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 namespace {

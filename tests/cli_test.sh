@@ -41,6 +41,7 @@ expect 1 "$T: is a directory" -- "$BIN" reconstruct "$T" -o "$T/a.exr"
 expect 1 'folder .*/nodir does not exist' -- "$BIN" reconstruct "$EX" -o "$T/nodir/a.exr"
 mkdir "$T/ro"; chmod 555 "$T/ro"
 if [ "$(id -u)" != 0 ]; then expect 1 'not writable' -- "$BIN" reconstruct "$EX" -o "$T/ro/a.exr"; fi
+expect 1 'output /proc/a.exr: folder /proc is not writable' -- "$BIN" reconstruct "$EX" -o /proc/a.exr
 # A truncated dump fails naming the offset; nothing is written.
 head -c 100000 "$EX" > "$T/cut.bin"
 expect 1 "cut.bin:[0-9]+: block [0-9]+: count [0-9]+ needs [0-9]+ bytes but only [0-9]+ remain" -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr"
