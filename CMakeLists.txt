@@ -12,7 +12,14 @@ option(PBRTFILM_WERROR "Treat warnings as errors" OFF)
 set(PBRTFILM_SANITIZE "" CACHE STRING "Build with -fsanitize=<value> (e.g. address,undefined or thread)")
 option(PBRTFILM_NATIVE_KERNELS "Compile the AVX2 splat kernel (chosen at run time by CPU dispatch)" ON)
 option(PBRTFILM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
-set(PBRTFILM_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH
+# The pbrt-v3 reference cases: the shared folder when it is there, else the
+# copy in tests/data (so a clone on its own still runs the parity test).
+if(EXISTS "${CMAKE_SOURCE_DIR}/../shared/data/pbrt-v3/manifest.json")
+  set(_pbrtfilm_data "${CMAKE_SOURCE_DIR}/../shared/data")
+else()
+  set(_pbrtfilm_data "${CMAKE_SOURCE_DIR}/tests/data")
+endif()
+set(PBRTFILM_SHARED_DATA "${_pbrtfilm_data}" CACHE PATH
     "Folder holding the pbrt-v3 reference cases (pbrt-v3/manifest.json)")
 
 # Warnings: -Wall -Wextra for the usual suspects, -Wshadow because the film code
