@@ -15,7 +15,6 @@
 #include "info.h"
 #include "synth.h"
 #include "partial.h"
-#include <sys/stat.h>
 #include "reconstruct.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
@@ -118,16 +117,13 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
 }
 
 int RunMerge(const MergeArgs& m) {
-  for (auto& p : m.parts) {
-    struct stat sa {}, sb {};
-    if (stat(p.c_str(), &sa) == 0 && stat(m.output.c_str(), &sb) == 0 && sa.st_ino == sb.st_ino && sa.st_dev == sb.st_dev)
-      throw UsageError("output " + m.output + " is also an input; refusing to overwrite it");
-  }
+  for (auto& p : m.parts)
+    if (SameFile(p, m.output)) throw UsageError("output " + m.output + " is also an input; refusing to overwrite it");
   if (FormatFromPath(m.output) != ImageFormat::EXR && (m.partial || m.half))
     throw UsageError("--partial and --half write EXR, not " + m.output);
   CheckOutputPath(m.output);
   const int threads = m.threads > 0 ? m.threads : HardwareThreads();
-  MergeResult r = MergePartials(m.parts, threads);
+  MergeResult r = MergePartials(m.parts);
   WriteOptions wo;
   wo.half = m.half;
   wo.threads = threads;
@@ -174,11 +170,8 @@ int RunSplit(const SplitArgs& a) {
   std::vector<std::unique_ptr<DumpWriter>> out;
   for (int i = 0; i < a.n; ++i) {
     const std::string path = a.prefix + "-" + std::to_string(i) + ".bin";
-    for (auto& in : a.inputs) {
-      struct stat sa {}, sb {};
-      if (stat(in.c_str(), &sa) == 0 && stat(path.c_str(), &sb) == 0 && sa.st_ino == sb.st_ino)
-        throw UsageError("shard " + path + " is also an input; refusing to overwrite it");
-    }
+    for (auto& in : a.inputs)
+      if (SameFile(in, path)) throw UsageError("shard " + path + " is also an input; refusing to overwrite it");
     out.push_back(std::make_unique<DumpWriter>(path, src->GetHeader()));
   }
   SampleChunk c;

@@ -19,6 +19,12 @@ inline float Luminance(const float L[3], ColorSpace c) {
   return 0.212671f * L[0] + 0.715160f * L[1] + 0.072169f * L[2];
 }
 
+// The same weights in double, for double sums (statistics planes).
+inline double Luminance(double c0, double c1, double c2, ColorSpace c) {
+  if (c == ColorSpace::XYZ) return c1;
+  return double(0.212671f) * c0 + double(0.715160f) * c1 + double(0.072169f) * c2;
+}
+
 // pbrt-v3 GammaCorrect (float).
 float GammaCorrect(float v);
 // pbrt-v3 TO_BYTE: Clamp(255 * GammaCorrect(v) + 0.5, 0, 255); NaN maps to 0.

@@ -113,24 +113,20 @@ Bounds2i Film::TileBounds(int tile) const {
   return b;
 }
 
-std::array<double, 4> Film::PixelSums(Point2i p) const {
+size_t Film::PixelOffset(Point2i p) const {
   const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
   const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
-  const double* t = TilePixels(tile) + (ly % kTileSize) * kTileRowStride + lx % kTileSize;
+  return size_t(tile) * TileDoubles() + size_t((ly % kTileSize) * kTileRowStride + lx % kTileSize);
+}
+
+std::array<double, 4> Film::PixelSums(Point2i p) const {
+  const double* t = acc_.data() + PixelOffset(p);
   return {t[0], t[kTilePlane], t[2 * kTilePlane], t[3 * kTilePlane]};
 }
 
-double Film::PlaneValue(Point2i p, int k) const {
-  const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
-  const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
-  return TilePixels(tile)[size_t(k) * kTilePlane + size_t((ly % kTileSize) * kTileRowStride + lx % kTileSize)];
-}
+double Film::PlaneValue(Point2i p, int k) const { return acc_[PixelOffset(p) + size_t(k) * kTilePlane]; }
 
-void Film::AddToPlane(Point2i p, int k, double v) {
-  const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
-  const int tile = (ly / kTileSize) * tilesX_ + lx / kTileSize;
-  TilePixels(tile)[size_t(k) * kTilePlane + size_t((ly % kTileSize) * kTileRowStride + lx % kTileSize)] += v;
-}
+void Film::AddToPlane(Point2i p, int k, double v) { acc_[PixelOffset(p) + size_t(k) * kTilePlane] += v; }
 
 void Film::AddToSplat(Point2i p, int c, double v) {
   if (splat_.empty()) splat_ = HugeBuffer<double>(size_t(croppedPixelBounds_.Area()) * 3);
@@ -159,9 +155,7 @@ std::vector<float> AovChannel(const Film& film, const std::string& name) {
         // for a ratio estimator with independent samples; = s^2 / n for equal weights)
         const double W = s[3];
         if (W != 0) {
-          const double Ysum = color == ColorSpace::XYZ ? s[1]
-                                                       : double(0.212671f) * s[0] + double(0.715160f) * s[1] +
-                                                             double(0.072169f) * s[2];
+          const double Ysum = Luminance(s[0], s[1], s[2], color);
           const double mu = Ysum / W;
           const double w2 = film.PlaneValue({x, y}, sp + 1), w2y = film.PlaneValue({x, y}, sp + 2),
                        w2yy = film.PlaneValue({x, y}, sp + 3);
@@ -174,10 +168,7 @@ std::vector<float> AovChannel(const Film& film, const std::string& name) {
 }
 
 void Film::AddSplat(Point2i p, const float v[3]) {
-  if (splat_.empty()) splat_ = HugeBuffer<double>(size_t(croppedPixelBounds_.Area()) * 3);
-  const size_t i = size_t(p.y - croppedPixelBounds_.pMin.y) * size_t(croppedPixelBounds_.Width()) +
-                   size_t(p.x - croppedPixelBounds_.pMin.x);
-  for (int c = 0; c < 3; ++c) splat_[i * 3 + c] += double(v[c]);
+  for (int c = 0; c < 3; ++c) AddToSplat(p, c, double(v[c]));
 }
 
 const double* Film::SplatSums(Point2i p) const {

@@ -110,7 +110,7 @@ class Film {
   int LobePlanes() const { return lobePlanes_; }  // 0, 1 or 4
   bool HasStats() const { return settings_.stats; }
   int StatsPlane() const { return 4 + lobePlanes_; }  // first of the four statistics planes
-  // Adds `v` to plane k of pixel p (merging partial films).
+  // Adds `v` to plane k of pixel p, or to splat channel c (merging partial films).
   void AddToPlane(Point2i p, int k, double v);
   void AddToSplat(Point2i p, int c, double v);
 
@@ -133,6 +133,7 @@ class Film {
   Bounds2i croppedPixelBounds_, sampleBounds_;
   int tilesX_ = 0, tilesY_ = 0;
   int planes_ = 4, lobePlanes_ = 0;
+  size_t PixelOffset(Point2i p) const;  // plane 0 of pixel p in acc_
   HugeBuffer<double> acc_;     // tile-major, 4 doubles per pixel, zeroed, 64-byte aligned
   HugeBuffer<double> splat_;   // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
 };

@@ -62,6 +62,12 @@ static std::string DirOf(const std::string& path) {
   return path.substr(0, slash);
 }
 
+bool SameFile(const std::string& a, const std::string& b) {
+  struct stat sa {}, sb {};
+  if (stat(a.c_str(), &sa) != 0 || stat(b.c_str(), &sb) != 0) return false;
+  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
 void CheckOutputPath(const std::string& path) {
   FormatFromPath(path);
   struct stat st {};

@@ -41,6 +41,8 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
 // Throws UsageError/InputError now if `path` cannot be written later
 // (unknown extension, missing or unwritable folder, a directory).
 void CheckOutputPath(const std::string& path);
+// True if both paths name the same existing file (links included).
+bool SameFile(const std::string& a, const std::string& b);
 
 // Image comparison through OpenImageIO (ImageBufAlgo::compare), over the union
 // of the data windows; the display windows must agree.

@@ -147,7 +147,7 @@ const char* kMustAgreeFloats[] = {"filter_xradius", "filter_yradius", "filter_al
 
 }  // namespace
 
-MergeResult MergePartials(const std::vector<std::string>& paths, int threads) {
+MergeResult MergePartials(const std::vector<std::string>& paths) {
   if (paths.empty()) throw UsageError("merge: no partial films given");
   std::vector<Part> parts;
   for (auto& p : paths) parts.push_back(ReadHeader(p));
@@ -219,7 +219,6 @@ MergeResult MergePartials(const std::vector<std::string>& paths, int threads) {
       if (std::find(p.channels.begin(), p.channels.end(), n) == p.channels.end())
         throw InputError(p.path + ": missing accumulator plane " + n);
   }
-  (void)threads;
   for (const Part& p : parts) {
     const size_t w = size_t(p.window.Width()), h = size_t(p.window.Height());
     const int np = int(p.channels.size());

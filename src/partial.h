@@ -29,6 +29,6 @@ struct MergeResult {
 };
 
 // Reads and sums partial films; refuses incompatible ones with a clear error.
-MergeResult MergePartials(const std::vector<std::string>& paths, int threads);
+MergeResult MergePartials(const std::vector<std::string>& paths);
 
 }  // namespace pbrtfilm

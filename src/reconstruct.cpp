@@ -267,12 +267,6 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   return res;
 }
 
-static bool SameFile(const std::string& a, const std::string& b) {
-  struct stat sa {}, sb {};
-  if (stat(a.c_str(), &sa) != 0 || stat(b.c_str(), &sb) != 0) return false;
-  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-}
-
 ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   if (opts.output.empty()) throw UsageError("no output given (-o OUT)");
   for (auto& in : opts.inputs)
@@ -285,7 +279,6 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   if (opts.half && FormatFromPath(opts.output) != ImageFormat::EXR)
     throw UsageError("--half applies to EXR output only, not " + opts.output);
   CheckOutputPath(opts.output);
-  const auto t0 = Clock::now();
   ReconstructResult res = Reconstruct(opts);
   const auto t1 = Clock::now();
   WriteOptions wo;
@@ -298,7 +291,6 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
     res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts), res.aovs);
   res.timings.write = Seconds(t1, Clock::now());
   res.timings.total += res.timings.write;
-  (void)t0;
   res.peakRssBytes = PeakRssBytes();
   if (!opts.statsJson.empty()) {
     const std::string tmp = opts.statsJson + ".tmp" + std::to_string(getpid());

@@ -96,7 +96,7 @@ inline __attribute__((always_inline)) void AddSamplesBody(const TileJob& job, co
     if (kStats) {
       for (int g = 0; g < groups; ++g)
         for (int l = 0; l < 4; ++l) countg[g][l] = 4 * g + l < nx ? 1.0 : 0.0;
-      vy = c.color == ColorSpace::XYZ ? v1 : double(0.212671f) * v0 + double(0.715160f) * v1 + double(0.072169f) * v2;
+      vy = Luminance(v0, v1, v2, c.color);
     }
     if (kExact) {
       for (int j = 0; j < ny; ++j) wy[j] = Evaluate1D(filter, 1, float(y0 + j) - dy);

@@ -108,7 +108,6 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   }
   tileStart_[size_t(nTiles)] = total;
   sorted_.resize(total);
-  stats_.tileRecordEntries += total;
 
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;

@@ -26,7 +26,6 @@ struct SchedulerStats {
   uint64_t splats = 0;           // splats seen
   uint64_t samplesZeroed = 0;    // invalid, kept with L = 0 (--invalid zero)
   uint64_t splatsOutside = 0;    // splats outside croppedPixelBounds (pbrt ignores them)
-  uint64_t tileRecordEntries = 0;
   InvalidStats sampleInvalid, splatInvalid;
   double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;  // wall time per phase
 };

@@ -55,7 +55,7 @@ TEST_CASE("four shards merged equal the single run within 1 ulp", "[merge]") {
     parts.push_back(o.output);
   }
   Image single = Reconstruct(Opts({TempPath("all.bin")}, "")).image;
-  MergeResult m = MergePartials(parts, 2);
+  MergeResult m = MergePartials(parts);
   CHECK(m.samples == 40000);
   CHECK(m.splats == 800);
   Image merged = Develop(*m.film, {m.splatScale, m.scale, 2});
@@ -79,7 +79,7 @@ TEST_CASE("a frame split into 4 crop windows merges into the full frame with no 
     RunReconstruct(o);
     parts.push_back(o.output);
   }
-  MergeResult m = MergePartials(parts, 2);
+  MergeResult m = MergePartials(parts);
   CHECK(m.film->GetCroppedPixelBounds() == Bounds2i{{0, 0}, {61, 43}});
   Image merged = Develop(*m.film, {});
   REQUIRE(merged.rgb.size() == full.rgb.size());
@@ -89,7 +89,7 @@ TEST_CASE("a frame split into 4 crop windows merges into the full frame with no 
   CHECK(worst <= 1);
   // and a merged partial merges again to the same image
   WritePartial(TempPath("merged.exr"), *m.film, m.metadata, {});
-  MergeResult again = MergePartials({TempPath("merged.exr")}, 1);
+  MergeResult again = MergePartials({TempPath("merged.exr")});
   Image twice = Develop(*again.film, {});
   CHECK(std::memcmp(twice.rgb.data(), merged.rgb.data(), merged.rgb.size() * 4) == 0);
 }
@@ -107,22 +107,22 @@ TEST_CASE("incompatible partial films are refused", "[merge]") {
   other.output = TempPath("ib.exr");
   other.filter.radius = {1.5f, 1.5f};
   RunReconstruct(other);
-  CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("ib.exr")}, 1),
+  CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("ib.exr")}),
                     Catch::Contains("cannot be merged with") && Catch::Contains("filter_xradius"));
   other = base;
   other.output = TempPath("ic.exr");
   other.filter = DefaultFilterParams(FilterKind::Gaussian);
   RunReconstruct(other);
-  CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("ic.exr")}, 1), Catch::Contains("filter gaussian vs mitchell"));
+  CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("ic.exr")}), Catch::Contains("filter gaussian vs mitchell"));
   other = base;
   other.inputs = {TempPath("i2.bin")};
   other.output = TempPath("id.exr");
   RunReconstruct(other);
-  CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("id.exr")}, 1), Catch::Contains("resolution 62 x 43 vs 61 x 43"));
+  CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("id.exr")}), Catch::Contains("resolution 62 x 43 vs 61 x 43"));
   // a normal image is not a partial film
   auto img = Opts({TempPath("i.bin")}, TempPath("img.exr"));
   RunReconstruct(img);
-  CHECK_THROWS_WITH(MergePartials({TempPath("img.exr")}, 1), Catch::Contains("not a pbrtfilm partial film"));
+  CHECK_THROWS_WITH(MergePartials({TempPath("img.exr")}), Catch::Contains("not a pbrtfilm partial film"));
 }
 
 TEST_CASE("count and variance channels match a direct computation", "[merge][aov]") {
