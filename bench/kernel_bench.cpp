@@ -1,6 +1,6 @@
-// Micro-benchmark of the splat kernel alone, on data hot in cache: one tile,
-// 8 samples per pixel in pixel order (as a tile-ordered dump), repeated.
-//   kernel_bench [filter] [portable|avx2]
+// Micro-benchmark of the splat kernel alone, on data hot in cache: one 64x64
+// tile, 8 samples per pixel in pixel order (as a tile-ordered dump), repeated.
+//   kernel_bench [filter] [portable|avx2] [ordered|shuffled] [reps]
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -18,20 +18,21 @@ int main(int argc, char** argv) {
   const std::string name = argc > 1 ? argv[1] : "gaussian";
   if (argc > 2) SetActiveKernel(std::string(argv[2]) == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
   FilterTable table = FilterTable::Make(DefaultFilterParams(ParseFilterKind(name)), 16);
-  std::vector<double> pixels(kTileDoubles + 8);
+  std::vector<double> pixels(size_t(5) * kTilePlane + 8);
   double* px = reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(pixels.data()) + 31) & ~uintptr_t(31));
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(0, 1);
   std::vector<Record> recs;
-  for (int y = 0; y < 16; ++y)
-    for (int x = 0; x < 16; ++x)
+  for (int y = 0; y < kTileSize; ++y)
+    for (int x = 0; x < kTileSize; ++x)
       for (int s = 0; s < 8; ++s) recs.push_back(Record{x + u(rng), y + u(rng), {u(rng), u(rng), u(rng)}, 1.f});
   if (argc > 3 && std::string(argv[3]) == "shuffled") std::shuffle(recs.begin(), recs.end(), rng);
   TileJob job;
   job.table = &table;
-  job.tile = {{0, 0}, {16, 16}};
+  job.tile = {{0, 0}, {kTileSize, kTileSize}};
   job.pixels = px;
-  const int reps = argc > 4 ? std::atoi(argv[4]) : 4000;
+  job.lobePlanes = (name == "sinc" || name == "mitchell") ? 1 : 0;
+  const int reps = argc > 4 ? std::atoi(argv[4]) : 200;
   auto t0 = std::chrono::steady_clock::now();
   for (int r = 0; r < reps; ++r) AddSamplesToTile(job, recs.data(), recs.size());
   double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,11 +1,14 @@
 // The film: pbrt-v3's Film and FilmTile, rebuilt for determinism and precision.
 //
 // Conventions: bounds half-open; pixel centres at +0.5; y down; all sums in
-// double. Accumulators live in 16x16 tiles over croppedPixelBounds, one
-// contiguous 10 KiB block per tile: four planes (r, g, b in the dump's colour
-// space, then the weight sum), each 16 rows of kTileRowStride doubles (16
-// pixels + 4 of padding, so the splat loop can add four pixels of a row at a
-// time without a tail). A worker that owns a tile touches only that block and
+// double. Accumulators live in 64x64 tiles over croppedPixelBounds, one
+// contiguous 136 KiB block per tile (it stays in a core's L2 while the tile's
+// records are splatted): four planes (r, g, b in the dump's colour space, then
+// the weight sum), each 64 rows of kTileRowStride doubles (64 pixels + 4 of
+// padding, so the splat loop can add four pixels of a row at a time without a
+// tail), planes 8 doubles apart more than their size so that the same pixel of
+// two planes never shares a 4 KiB page offset (no false store-to-load
+// dependencies between the plane updates). A worker that owns a tile touches only that block and
 // no other worker writes it: no locks and no merge step, and each pixel sums
 // its samples in dump order, whatever the thread count or chunk size.
 #pragma once
@@ -21,9 +24,10 @@
 
 namespace pbrtfilm {
 
-constexpr int kTileSize = 16;
-constexpr int kTileRowStride = 20;                                  // doubles per plane row
-constexpr int kTilePlane = kTileSize * kTileRowStride;              // doubles per plane
+constexpr int kTileShift = 6;
+constexpr int kTileSize = 1 << kTileShift;                          // 64
+constexpr int kTileRowStride = kTileSize + 4;                       // doubles per plane row
+constexpr int kTilePlane = kTileSize * kTileRowStride + 8;          // doubles per plane
 constexpr size_t kTileDoubles = size_t(4) * size_t(kTilePlane);     // per tile, 4 planes
 // Filters with negative lobes get extra planes: 4 = sum of max(w, 0) (to
 // detect fragile pixels), and with --negative-lobes positive 5..7 = the

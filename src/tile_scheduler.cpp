@@ -41,8 +41,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   segInvalid_.assign(segments, InvalidStats{});
   segZeroed_.assign(segments, 0);
 
-  static_assert(kTileSize == 16, "tile index math uses >> 4");
-  const float rx = r.x, ry = r.y;
+    const float rx = r.x, ry = r.y;
   const int cx0 = cpb.pMin.x, cx1 = cpb.pMax.x, cy0 = cpb.pMin.y, cy1 = cpb.pMax.y;
   const int tilesX = film_.TilesX();
   ParallelFor(threads_, segments, [&](size_t s) {
@@ -80,8 +79,8 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
       const int x0 = std::max(CeilToInt(dx - rx), cx0), x1 = std::min(FloorToInt(dx + rx) + 1, cx1);
       const int y0 = std::max(CeilToInt(dy - ry), cy0), y1 = std::min(FloorToInt(dy + ry) + 1, cy1);
       if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
-      const int tx0 = (x0 - cx0) >> 4, tx1 = ((x1 - 1 - cx0) >> 4) + 1;
-      const int ty0 = (y0 - cy0) >> 4, ty1 = ((y1 - 1 - cy0) >> 4) + 1;
+      const int tx0 = (x0 - cx0) >> kTileShift, tx1 = ((x1 - 1 - cx0) >> kTileShift) + 1;
+      const int ty0 = (y0 - cy0) >> kTileShift, ty1 = ((y1 - 1 - cy0) >> kTileShift) + 1;
       rg = {tx0, tx1, ty0, ty1};
       if (tx1 - tx0 == 1 && ty1 - ty0 == 1) {
         ++counts[size_t(ty0 * tilesX + tx0)];

@@ -1,0 +1,327 @@
+// The splat loop, included twice by splat_kernel.cpp: once as namespace
+// `portable` (the compiler's baseline ISA) and once as namespace `avx2` with
+// every function built for AVX2. PF_FN carries the function attributes and
+// PF_AVX2 selects the few spots written with intrinsics. Both builds perform
+// the same IEEE operations in the same order on every lane (no FMA), so they
+// give the same bits.
+//
+// FilmTile::AddSample (pbrt-v3 film.h 121-161) for a list of records into one
+// tile. Records are taken eight at a time: their footprints and 1D filter
+// weights are computed across the eight records in vector lanes (one lane per
+// record, one vector per footprint pixel), the x weights transposed to one
+// vector per record, then each record's footprint rows are added four pixels
+// at a time to the r, g, b and weight planes. Batches with a footprint taller
+// than 16 or wider than PF_BATCH_LANES pixels (16 on AVX2; 4 on the portable
+// build, where GCC lowers the wider batches through memory: slower than one
+// record at a time) take the one-record-at-a-time path.
+
+namespace PF_NS {
+
+PF_FN inline v4dv Cvt4(v4f a) {
+#if PF_AVX2
+  return (v4dv)_mm256_cvtps_pd((__m128)a);
+#else
+  return __builtin_convertvector(a, v4dv);
+#endif
+}
+
+// a.tab[k] for k < 16: two permutes and a blend on AVX2, eight loads otherwise.
+PF_FN inline v8f Lookup16(const Axis& a, v8i k) {
+#if PF_AVX2
+  const __m256 lo = _mm256_permutevar8x32_ps((__m256)a.lo, (__m256i)k);
+  const __m256 hi = _mm256_permutevar8x32_ps((__m256)a.hi, (__m256i)k);
+  const __m256i upper = _mm256_cmpgt_epi32((__m256i)k, _mm256_set1_epi32(7));
+  return (v8f)_mm256_blendv_ps(lo, hi, _mm256_castsi256_ps(upper));
+#else
+  v8f v;
+  for (int l = 0; l < 8; ++l) v[l] = a.tab[k[l]];
+  return v;
+#endif
+}
+
+// int(ceil(x)) and int(floor(x)) lane by lane, as CeilToInt / FloorToInt.
+PF_FN inline v8i CeilV(v8f x) {
+  const v8i i = __builtin_convertvector(x, v8i);
+  return i - (__builtin_convertvector(i, v8f) < x);  // true is -1
+}
+PF_FN inline v8i FloorV(v8f x) {
+  const v8i i = __builtin_convertvector(x, v8i);
+  return i + (__builtin_convertvector(i, v8f) > x);
+}
+// Selections as masks (a vector ?: is lowered lane by lane on SSE2).
+PF_FN inline v8i Select(v8i m, v8i a, v8i b) { return (a & m) | (b & ~m); }
+PF_FN inline v8i MaxV(v8i a, v8i b) { return Select(a > b, a, b); }
+PF_FN inline v8i MinV(v8i a, v8i b) { return Select(a < b, a, b); }
+PF_FN inline v8f Keep(v8i m, v8f a) { return (v8f)((v8i)a & m); }  // a where m, else +0
+
+// in[i] = lane vectors (one per footprint pixel, lanes = records);
+// out[r] = the eight pixels of record r.
+PF_FN inline void Transpose8(const v8f* in, float (*out)[16]) {
+  const v8i lo = {0, 8, 1, 9, 4, 12, 5, 13}, hi = {2, 10, 3, 11, 6, 14, 7, 15};
+  const v8i s44 = {0, 1, 8, 9, 4, 5, 12, 13}, sEE = {2, 3, 10, 11, 6, 7, 14, 15};
+  const v8i p20 = {0, 1, 2, 3, 8, 9, 10, 11}, p31 = {4, 5, 6, 7, 12, 13, 14, 15};
+  const v8f t0 = __builtin_shuffle(in[0], in[1], lo), t1 = __builtin_shuffle(in[0], in[1], hi);
+  const v8f t2 = __builtin_shuffle(in[2], in[3], lo), t3 = __builtin_shuffle(in[2], in[3], hi);
+  const v8f t4 = __builtin_shuffle(in[4], in[5], lo), t5 = __builtin_shuffle(in[4], in[5], hi);
+  const v8f t6 = __builtin_shuffle(in[6], in[7], lo), t7 = __builtin_shuffle(in[6], in[7], hi);
+  const v8f s0 = __builtin_shuffle(t0, t2, s44), s1 = __builtin_shuffle(t0, t2, sEE);
+  const v8f s2 = __builtin_shuffle(t1, t3, s44), s3 = __builtin_shuffle(t1, t3, sEE);
+  const v8f s4 = __builtin_shuffle(t4, t6, s44), s5 = __builtin_shuffle(t4, t6, sEE);
+  const v8f s6 = __builtin_shuffle(t5, t7, s44), s7 = __builtin_shuffle(t5, t7, sEE);
+  *reinterpret_cast<v8f*>(out[0]) = __builtin_shuffle(s0, s4, p20);
+  *reinterpret_cast<v8f*>(out[1]) = __builtin_shuffle(s1, s5, p20);
+  *reinterpret_cast<v8f*>(out[2]) = __builtin_shuffle(s2, s6, p20);
+  *reinterpret_cast<v8f*>(out[3]) = __builtin_shuffle(s3, s7, p20);
+  *reinterpret_cast<v8f*>(out[4]) = __builtin_shuffle(s0, s4, p31);
+  *reinterpret_cast<v8f*>(out[5]) = __builtin_shuffle(s1, s5, p31);
+  *reinterpret_cast<v8f*>(out[6]) = __builtin_shuffle(s2, s6, p31);
+  *reinterpret_cast<v8f*>(out[7]) = __builtin_shuffle(s3, s7, p31);
+}
+
+// The 1D factors at integer pixel coordinates p for discrete positions d
+// (pbrt-v3 film.h 137-148, generalised to N bins), lane by lane:
+//   w = tab[min(floor(|(float(p) - d) * inv * N|), N - 1)], 0 where !in.
+template <bool kExact, bool kSmall>
+PF_FN inline v8f LaneWeights(const Axis& a, const FilterParams& filter, int axis, v8i p, v8i in, v8f d) {
+  v8f v;
+  if (kExact) {
+    for (int l = 0; l < 8; ++l) v[l] = in[l] ? Evaluate1D(filter, axis, float(p[l]) - d[l]) : 0.f;
+    return v;
+  }
+  const v8f pf = __builtin_convertvector(p, v8f);
+  const v8f f = (v8f)((v8u)((pf - d) * a.inv * a.bins) & 0x7fffffffu);  // |.|
+  // f >= 0, so truncation is floor; the unsigned min also sends an overflowed
+  // conversion (f >= 2^31, only where !in) to the last bin
+  v8u k = (v8u)__builtin_convertvector(f, v8i);
+  const v8u last = v8u{} + a.last;
+  k = (v8u)Select((v8i)(k < last), (v8i)k, (v8i)last);
+  if (kSmall) {
+    v = Lookup16(a, (v8i)k);
+  } else {
+    for (int l = 0; l < 8; ++l) v[l] = a.tab[k[l]];
+  }
+  return Keep(in, v);
+}
+
+// Everything one record adds, in the units of the planes.
+struct RecordValues {
+  double v0, v1, v2;  // L * weight, double (exact products of floats)
+  float f0, f1, f2;   // L * weight, float (--precision float)
+  double vy;          // luminance of L * weight (statistics)
+};
+
+template <bool kClamp, int kMode>
+PF_FN inline RecordValues Values(const Record& r, float maxLum, ColorSpace color) {
+  float L[3] = {r.L[0], r.L[1], r.L[2]};
+  if (kClamp) {
+    const float y = Luminance(L, color);
+    if (y > maxLum) {
+      const float s = maxLum / y;
+      for (float& ch : L) ch *= s;
+    }
+  }
+  RecordValues v;
+  const double sw = double(r.weight);
+  v.v0 = double(L[0]) * sw;
+  v.v1 = double(L[1]) * sw;
+  v.v2 = double(L[2]) * sw;
+  v.f0 = L[0] * r.weight;
+  v.f1 = L[1] * r.weight;
+  v.f2 = L[2] * r.weight;
+  v.vy = kMode == 1 ? Luminance(v.v0, v.v1, v.v2, color) : 0.0;
+  return v;
+}
+
+// Adds four pixels of one footprint row: wf the four float table entries.
+template <int kLobes, int kMode>
+PF_FN inline void AddGroup(double* p, v4f wf, const RecordValues& v, int lanesIn) {
+  const v4dv w = Cvt4(wf);
+  v4d* pr = reinterpret_cast<v4d*>(p);
+  v4d* pg = reinterpret_cast<v4d*>(p + kTilePlane);
+  v4d* pb = reinterpret_cast<v4d*>(p + 2 * kTilePlane);
+  v4d* pw = reinterpret_cast<v4d*>(p + 3 * kTilePlane);
+  if (kMode == 2) {
+    // every value here is a float, so the double <-> float conversions are exact
+    *pr = Cvt4(__builtin_convertvector(*pr, v4f) + v.f0 * wf);
+    *pg = Cvt4(__builtin_convertvector(*pg, v4f) + v.f1 * wf);
+    *pb = Cvt4(__builtin_convertvector(*pb, v4f) + v.f2 * wf);
+    *pw = Cvt4(__builtin_convertvector(*pw, v4f) + wf);
+  } else {
+    *pr += v.v0 * w;
+    *pg += v.v1 * w;
+    *pb += v.v2 * w;
+    *pw += w;
+  }
+  if (kLobes > 0) {
+    typedef long long v4l __attribute__((vector_size(32)));
+    const v4dv zero = {0, 0, 0, 0};
+    const v4dv wp = (v4dv)((v4l)w & (w > zero));  // the positive part of the filter (w > 0 ? w : +0)
+    *reinterpret_cast<v4d*>(p + 4 * kTilePlane) += wp;
+    if (kLobes > 1) {
+      *reinterpret_cast<v4d*>(p + 5 * kTilePlane) += v.v0 * wp;
+      *reinterpret_cast<v4d*>(p + 6 * kTilePlane) += v.v1 * wp;
+      *reinterpret_cast<v4d*>(p + 7 * kTilePlane) += v.v2 * wp;
+    }
+  }
+  if (kMode == 1) {
+    double* st = p + (4 + kLobes) * kTilePlane;
+    const v4dv w2 = w * w;
+    v4dv count;  // 1 for the lanes inside the footprint
+    for (int l = 0; l < 4; ++l) count[l] = l < lanesIn ? 1.0 : 0.0;
+    *reinterpret_cast<v4d*>(st) += count;
+    *reinterpret_cast<v4d*>(st + kTilePlane) += w2;
+    *reinterpret_cast<v4d*>(st + 2 * kTilePlane) += w2 * v.vy;
+    *reinterpret_cast<v4d*>(st + 3 * kTilePlane) += w2 * (v.vy * v.vy);
+  }
+}
+
+// One record's footprint, kG groups of four pixels per row: wx its x
+// weights (kG * 4 lanes, zero past nx), wy[j * wyStride] its y weights.
+template <int kG, int kLobes, int kMode>
+PF_FN inline void AddRows(double* row, const float* wx, const float* wy, int wyStride, int nx, int ny,
+                          const RecordValues& v) {
+  v4f wxg[kG];
+  for (int g = 0; g < kG; ++g) wxg[g] = *reinterpret_cast<const v4f*>(wx + 4 * g);
+  for (int j = 0; j < ny; ++j, row += kTileRowStride) {
+    const float fy = wy[j * wyStride];
+    for (int g = 0; g < kG; ++g)
+      AddGroup<kLobes, kMode>(row + 4 * g, wxg[g] * fy, v, nx - 4 * g);  // the pbrt table entries, float products
+  }
+}
+
+// The same for any number of groups (footprints wider than 16 pixels).
+template <int kLobes, int kMode>
+PF_FN inline void AddRowsAny(double* row, const float* wx, const float* wy, int nx, int ny, const RecordValues& v) {
+  const int groups = (nx + 3) >> 2;
+  for (int j = 0; j < ny; ++j, row += kTileRowStride) {
+    const float fy = wy[j];
+    for (int g = 0; g < groups; ++g)
+      AddGroup<kLobes, kMode>(row + 4 * g, *reinterpret_cast<const v4f*>(wx + 4 * g) * fy, v, nx - 4 * g);
+  }
+}
+
+struct Consts {
+  Axis ax, ay;
+  FilterParams filter;
+  Bounds2i tb;
+  float maxLum;
+  ColorSpace color;
+  double* pixels;
+};
+
+// One record on its own, footprint of any size (clipped to the tile).
+template <bool kExact, bool kSmall, bool kClamp, int kLobes, int kMode>
+PF_FN inline void AddOne(const Consts& c, const Record& r) {
+  alignas(32) float wx[kMaxLanes], wy[kMaxLanes];
+  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
+  const int x0 = std::max(CeilToInt(dx - c.ax.radius), c.tb.pMin.x);
+  const int x1 = std::min(FloorToInt(dx + c.ax.radius) + 1, c.tb.pMax.x);
+  const int y0 = std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y);
+  const int y1 = std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y);
+  if (x0 >= x1 || y0 >= y1) return;
+  const v8i iota = {0, 1, 2, 3, 4, 5, 6, 7};
+  const int nx = x1 - x0, ny = y1 - y0;
+  for (int g = 0; g < nx; g += 8)
+    *reinterpret_cast<v8f*>(wx + g) =
+        LaneWeights<kExact, kSmall>(c.ax, c.filter, 0, iota + (x0 + g), (iota + g) < nx, v8f{} + dx);
+  for (int g = 0; g < ny; g += 8)
+    *reinterpret_cast<v8f*>(wy + g) =
+        LaneWeights<kExact, kSmall>(c.ay, c.filter, 1, iota + (y0 + g), (iota + g) < ny, v8f{} + dy);
+  const RecordValues v = Values<kClamp, kMode>(r, c.maxLum, c.color);
+  double* row = c.pixels + (y0 - c.tb.pMin.y) * kTileRowStride + (x0 - c.tb.pMin.x);
+  AddRowsAny<kLobes, kMode>(row, wx, wy, nx, ny, v);
+}
+
+template <bool kExact, bool kSmall, bool kClamp, int kLobes, int kMode>
+PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t n) {
+  Consts c;
+  c.ax = MakeAxis(*job.table, 0);
+  c.ay = MakeAxis(*job.table, 1);
+  c.filter = job.table->filter;
+  c.tb = job.tile;
+  c.maxLum = job.maxSampleLuminance;
+  c.color = job.color;
+  c.pixels = job.pixels;
+  const float rx = c.ax.radius, ry = c.ay.radius;
+  const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
+  const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
+  alignas(32) v8f wxT[16], wyT[16];  // [pixel of the footprint] x [record]
+  alignas(32) float wxr[8][16];      // [record] x [pixel]
+  alignas(32) int bx0[8], by0[8], bnx[8], bny[8];
+  for (size_t b = 0; b < n; b += 8) {
+    const Record* R = recs + b;
+    const int m = int(std::min<size_t>(8, n - b));
+    v8f px, py;
+    if (m == 8) {
+      for (int l = 0; l < 8; ++l) px[l] = R[l].px, py[l] = R[l].py;
+    } else {
+      for (int l = 0; l < 8; ++l) px[l] = R[l < m ? l : m - 1].px, py[l] = R[l < m ? l : m - 1].py;
+    }
+    const v8f dx = px - 0.5f, dy = py - 0.5f;
+    // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1, clipped to the tile
+    const v8i x0 = MaxV(CeilV(dx - rx), tbx0), x1 = MinV(FloorV(dx + rx) + 1, tbx1);
+    const v8i y0 = MaxV(CeilV(dy - ry), tby0), y1 = MinV(FloorV(dy + ry) + 1, tby1);
+    const v8i nx = x1 - x0, ny = y1 - y0;
+    *reinterpret_cast<v8i*>(bx0) = x0;
+    *reinterpret_cast<v8i*>(by0) = y0;
+    *reinterpret_cast<v8i*>(bnx) = nx;
+    *reinterpret_cast<v8i*>(bny) = ny;
+    int kx = 0, ky = 0;
+    for (int l = 0; l < m; ++l) {
+      kx = std::max(kx, bnx[l]);
+      ky = std::max(ky, bny[l]);
+    }
+    if (kx > PF_BATCH_LANES || ky > 16) {
+      for (int l = 0; l < m; ++l) AddOne<kExact, kSmall, kClamp, kLobes, kMode>(c, R[l]);
+      continue;
+    }
+    if (kx <= 0 || ky <= 0) continue;
+    for (int i = 0; i < kx; ++i) wxT[i] = LaneWeights<kExact, kSmall>(c.ax, c.filter, 0, x0 + i, nx > i, dx);
+    const int kx8 = kx > 8 ? 16 : 8;
+    for (int i = kx; i < kx8; ++i) wxT[i] = v8f{};
+    Transpose8(wxT, wxr);
+    if (kx8 > 8) Transpose8(wxT + 8, reinterpret_cast<float(*)[16]>(&wxr[0][8]));
+    for (int j = 0; j < ky; ++j) wyT[j] = LaneWeights<kExact, kSmall>(c.ay, c.filter, 1, y0 + j, ny > j, dy);
+    const float* wy0 = reinterpret_cast<const float*>(wyT);
+    for (int l = 0; l < m; ++l) {
+      const int rnx = bnx[l], rny = bny[l];
+      if (rnx <= 0 || rny <= 0) continue;
+      const RecordValues v = Values<kClamp, kMode>(R[l], c.maxLum, c.color);
+      double* row = c.pixels + (by0[l] - c.tb.pMin.y) * kTileRowStride + (bx0[l] - c.tb.pMin.x);
+      switch ((rnx + 3) >> 2) {
+        case 1: AddRows<1, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        case 2: AddRows<2, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        case 3: AddRows<3, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        default: AddRows<4, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+      }
+    }
+  }
+}
+
+template <int kLobes, int kStats>
+PF_FN inline void DispatchPlanes(const TileJob& job, const Record* recs, size_t n) {
+  const bool exact = job.table->size == 0, small = job.table->size <= 16;
+  if (job.clampLuminance) {
+    if (exact) return AddSamplesBody<true, false, true, kLobes, kStats>(job, recs, n);
+    if (small) return AddSamplesBody<false, true, true, kLobes, kStats>(job, recs, n);
+    return AddSamplesBody<false, false, true, kLobes, kStats>(job, recs, n);
+  }
+  if (exact) return AddSamplesBody<true, false, false, kLobes, kStats>(job, recs, n);
+  if (small) return AddSamplesBody<false, true, false, kLobes, kStats>(job, recs, n);
+  AddSamplesBody<false, false, false, kLobes, kStats>(job, recs, n);
+}
+
+template <int kStats>
+PF_FN inline void DispatchLobes(const TileJob& job, const Record* recs, size_t n) {
+  if (job.lobePlanes == 0) return DispatchPlanes<0, kStats>(job, recs, n);
+  if (job.lobePlanes == 1) return DispatchPlanes<1, kStats>(job, recs, n);
+  DispatchPlanes<4, kStats>(job, recs, n);
+}
+
+PF_ENTRY void AddSamples(const TileJob& job, const Record* recs, size_t n) {
+  if (job.floatAccumulation) return DispatchLobes<2>(job, recs, n);
+  if (job.stats) return DispatchLobes<1>(job, recs, n);
+  DispatchLobes<0>(job, recs, n);
+}
+
+}  // namespace PF_NS
