@@ -1,8 +1,12 @@
 #include "tile_scheduler.h"
 
+// Vector helpers pass GCC vectors by value; all of them are inlined.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "errors.h"
@@ -28,67 +32,173 @@ static std::string InvalidMessage(const char* what, int cls, uint64_t index) {
          ") and --invalid error is set";
 }
 
+namespace {
+
+typedef float v8f __attribute__((vector_size(32)));
+typedef int v8i __attribute__((vector_size(32)));
+typedef int v8iu __attribute__((vector_size(32), aligned(4)));  // unaligned stores
+
+constexpr uint32_t kDropped = 0xffffffffu;  // contributes nothing
+constexpr uint32_t kPending = 0xfffffffeu;  // left to FinishPending
+constexpr uint32_t kMulti = 0x80000000u;    // kMulti + k: multi_[segment][k]
+
+struct BinConsts {
+  float sx0, sx1, sy0, sy1;  // closed sample bounds
+  float rx, ry;
+  int cx0, cx1, cy0, cy1;    // croppedPixelBounds
+  int tilesX;
+};
+
+inline v8i Sel(v8i m, v8i a, v8i b) { return (a & m) | (b & ~m); }
+inline v8i CeilV(v8f x) {
+  const v8i i = __builtin_convertvector(x, v8i);
+  return i - (__builtin_convertvector(i, v8f) < x);
+}
+inline v8i FloorV(v8f x) {
+  const v8i i = __builtin_convertvector(x, v8i);
+  return i + (__builtin_convertvector(i, v8f) > x);
+}
+inline v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
+
+// The first pass over records [b, e), eight at a time: an ordinary record
+// (finite, L and weight >= 0, inside the closed sample bounds) whose
+// footprint lies in one tile gets that tile as its code and is counted; one
+// whose footprint misses the crop is dropped; every other record is left
+// (kPending) to FinishPending, in index order. The tail (< 8) is left too.
+// Returns the number of records done here.
+__attribute__((target_clones("avx2", "default"))) void ClassifyFast(const BinConsts& c, const Record* recs,
+                                                                    size_t b, size_t e, uint32_t* codes,
+                                                                    uint32_t* counts, std::vector<uint32_t>& pending) {
+  const v8f half = v8f{} + 0.5f;
+  size_t i = b;
+  for (; i + 8 <= e; i += 8) {
+    const Record* r = recs + i;
+    v8f px, py, l0, l1, l2, w;
+    for (int l = 0; l < 8; ++l) {
+      px[l] = r[l].px;
+      py[l] = r[l].py;
+      l0[l] = r[l].L[0];
+      l1[l] = r[l].L[1];
+      l2[l] = r[l].L[2];
+      w[l] = r[l].weight;
+    }
+    const v8i nonFinite = NonFiniteV(px) | NonFiniteV(py) | NonFiniteV(l0) | NonFiniteV(l1) | NonFiniteV(l2) |
+                          NonFiniteV(w);
+    const v8i negative = (l0 < 0.f) | (l1 < 0.f) | (l2 < 0.f) | (w < 0.f);
+    const v8i inside = (px >= c.sx0) & (px <= c.sx1) & (py >= c.sy0) & (py <= c.sy1);
+    const v8i ordinary = inside & ~nonFinite & ~negative;
+    // only ordinary lanes are meaningful below; others are zeroed to keep the conversions in range
+    const v8f dx = (v8f)((v8i)px & ordinary) - half, dy = (v8f)((v8i)py & ordinary) - half;
+    const v8i x0 = Sel(CeilV(dx - c.rx) > c.cx0, CeilV(dx - c.rx), v8i{} + c.cx0);
+    const v8i x1r = FloorV(dx + c.rx) + 1, y1r = FloorV(dy + c.ry) + 1;
+    const v8i x1 = Sel(x1r < c.cx1, x1r, v8i{} + c.cx1);
+    const v8i y0 = Sel(CeilV(dy - c.ry) > c.cy0, CeilV(dy - c.ry), v8i{} + c.cy0);
+    const v8i y1 = Sel(y1r < c.cy1, y1r, v8i{} + c.cy1);
+    const v8i empty = (x0 >= x1) | (y0 >= y1);
+    const v8i tx0 = (x0 - c.cx0) >> kTileShift, tx1 = (x1 - 1 - c.cx0) >> kTileShift;
+    const v8i ty0 = (y0 - c.cy0) >> kTileShift, ty1 = (y1 - 1 - c.cy0) >> kTileShift;
+    const v8i single = (tx0 == tx1) & (ty0 == ty1) & ~empty;
+    const v8i tile = ty0 * c.tilesX + tx0;
+    const v8i code = Sel(ordinary & single, tile,
+                         Sel(ordinary & empty, v8i{} + int(kDropped), v8i{} + int(kPending)));
+    *reinterpret_cast<v8iu*>(codes + i) = code;
+    const v8i same = code == code[0];
+    bool all = code[0] >= 0;  // a tile (not a flag)
+    for (int l = 0; l < 8; ++l) all &= same[l] != 0;
+    if (all) {
+      counts[code[0]] += 8;  // the common case of an ordered dump: eight records, one tile
+      continue;
+    }
+    for (int l = 0; l < 8; ++l) {
+      const uint32_t k = uint32_t(code[l]);
+      if (k < kMulti) {
+        ++counts[k];
+      } else if (k == kPending) {
+        pending.push_back(uint32_t(i + size_t(l)));
+      }
+    }
+  }
+  for (; i < e; ++i) {
+    codes[i] = kPending;
+    pending.push_back(uint32_t(i));
+  }
+}
+
+}  // namespace
+
+void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts) {
+  const Bounds2i cpb = film_.GetCroppedPixelBounds();
+  const Bounds2i sb = film_.GetSampleBounds();
+  const Point2f r = film_.Settings().filter.radius;
+  const InvalidPolicy invalidPolicy = film_.Settings().invalid;
+  const InvalidPolicy negativePolicy = film_.Settings().negative;
+  const int tilesX = film_.TilesX();
+  const float sx0 = float(sb.pMin.x), sx1 = float(sb.pMax.x), sy0 = float(sb.pMin.y), sy1 = float(sb.pMax.y);
+  std::vector<Range>& multi = multi_[s];
+  for (uint32_t i : pending_[s]) {
+    Record& rec = chunk.samples[i];
+    uint32_t& code = codes_[i];
+    code = kDropped;
+    const int nonFinite = int(NonFinite(rec.px)) | int(NonFinite(rec.py)) | int(NonFinite(rec.L[0])) |
+                          int(NonFinite(rec.L[1])) | int(NonFinite(rec.L[2])) | int(NonFinite(rec.weight));
+    const int inRange = int(rec.L[0] >= 0.f) & int(rec.L[1] >= 0.f) & int(rec.L[2] >= 0.f) &
+                        int(rec.weight >= 0.f) & int(rec.px >= sx0) & int(rec.px <= sx1) & int(rec.py >= sy0) &
+                        int(rec.py <= sy1);
+    if (nonFinite || !inRange) {
+      const int cls = ClassifySample(rec, sb);
+      const uint64_t index = chunk.firstSample + i;
+      segInvalid_[s].Add(cls, index);
+      const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
+      if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("camera sample", cls, index));
+      if (policy != InvalidPolicy::Keep) {
+        // Only a well-placed sample can be kept, and only under "zero".
+        const bool placed = cls == kInvalidNegative || (std::isfinite(rec.px) && std::isfinite(rec.py));
+        if (policy == InvalidPolicy::Drop || !placed || cls == kInvalidOutside) continue;
+        rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
+        rec.weight = 0.f;
+        ++segZeroed_[s];
+      }
+    }
+    const float dx = rec.px - 0.5f, dy = rec.py - 0.5f;
+    const int x0 = std::max(CeilToInt(dx - r.x), cpb.pMin.x), x1 = std::min(FloorToInt(dx + r.x) + 1, cpb.pMax.x);
+    const int y0 = std::max(CeilToInt(dy - r.y), cpb.pMin.y), y1 = std::min(FloorToInt(dy + r.y) + 1, cpb.pMax.y);
+    if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
+    const Range rg{(x0 - cpb.pMin.x) >> kTileShift, ((x1 - 1 - cpb.pMin.x) >> kTileShift) + 1,
+                   (y0 - cpb.pMin.y) >> kTileShift, ((y1 - 1 - cpb.pMin.y) >> kTileShift) + 1};
+    if (rg.tx1 - rg.tx0 == 1 && rg.ty1 - rg.ty0 == 1) {
+      code = uint32_t(rg.ty0 * tilesX + rg.tx0);
+      ++counts[code];
+      continue;
+    }
+    code = kMulti + uint32_t(multi.size());
+    multi.push_back(rg);
+    for (int ty = rg.ty0; ty < rg.ty1; ++ty)
+      for (int tx = rg.tx0; tx < rg.tx1; ++tx) ++counts[size_t(ty * tilesX + tx)];
+  }
+}
+
 void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   const size_t n = chunk.samples.size();
   const int nTiles = film_.TileCount();
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
   const Bounds2i sb = film_.GetSampleBounds();
   const Point2f r = film_.Settings().filter.radius;
-  const InvalidPolicy invalidPolicy = film_.Settings().invalid;
-  const InvalidPolicy negativePolicy = film_.Settings().negative;
-  ranges_.resize(n);
+  codes_.resize(n);
   counts_.assign(size_t(nTiles) * segments, 0);
   segInvalid_.assign(segments, InvalidStats{});
   segZeroed_.assign(segments, 0);
-
-    const float rx = r.x, ry = r.y;
-  const int cx0 = cpb.pMin.x, cx1 = cpb.pMax.x, cy0 = cpb.pMin.y, cy1 = cpb.pMax.y;
+  pending_.resize(segments);
+  multi_.resize(segments);
+  const BinConsts bc{float(sb.pMin.x), float(sb.pMax.x), float(sb.pMin.y), float(sb.pMax.y), r.x, r.y,
+                     cpb.pMin.x, cpb.pMax.x, cpb.pMin.y, cpb.pMax.y, film_.TilesX()};
   const int tilesX = film_.TilesX();
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* counts = counts_.data() + s * size_t(nTiles);  // one row per segment: no false sharing
-    const float sx0 = float(sb.pMin.x), sx1 = float(sb.pMax.x), sy0 = float(sb.pMin.y), sy1 = float(sb.pMax.y);
-    for (size_t i = b; i < e; ++i) {
-      Record& rec = chunk.samples[i];
-      Range& rg = ranges_[i];
-      rg = {0, 0, 0, 0};
-      // Fast test for the ordinary record: finite, non-negative, inside the (closed) sample bounds.
-      // (int arithmetic on purpose: no short-circuit branches)
-      const int nonFinite = int(NonFinite(rec.px)) | int(NonFinite(rec.py)) | int(NonFinite(rec.L[0])) |
-                            int(NonFinite(rec.L[1])) | int(NonFinite(rec.L[2])) | int(NonFinite(rec.weight));
-      const int inRange = int(rec.L[0] >= 0.f) & int(rec.L[1] >= 0.f) & int(rec.L[2] >= 0.f) &
-                          int(rec.weight >= 0.f) & int(rec.px >= sx0) & int(rec.px <= sx1) & int(rec.py >= sy0) &
-                          int(rec.py <= sy1);
-      const bool ordinary = !nonFinite && inRange;
-      if (!ordinary) {
-        const int cls = ClassifySample(rec, sb);
-        const uint64_t index = chunk.firstSample + i;
-        segInvalid_[s].Add(cls, index);
-        const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
-        if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("camera sample", cls, index));
-        if (policy != InvalidPolicy::Keep) {
-          // Only a well-placed sample can be kept, and only under "zero".
-          const bool placed = cls == kInvalidNegative || (std::isfinite(rec.px) && std::isfinite(rec.py));
-          if (policy == InvalidPolicy::Drop || !placed || cls == kInvalidOutside) continue;
-          rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
-          rec.weight = 0.f;
-          ++segZeroed_[s];
-        }
-      }
-      const float dx = rec.px - 0.5f, dy = rec.py - 0.5f;
-      const int x0 = std::max(CeilToInt(dx - rx), cx0), x1 = std::min(FloorToInt(dx + rx) + 1, cx1);
-      const int y0 = std::max(CeilToInt(dy - ry), cy0), y1 = std::min(FloorToInt(dy + ry) + 1, cy1);
-      if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
-      const int tx0 = (x0 - cx0) >> kTileShift, tx1 = ((x1 - 1 - cx0) >> kTileShift) + 1;
-      const int ty0 = (y0 - cy0) >> kTileShift, ty1 = ((y1 - 1 - cy0) >> kTileShift) + 1;
-      rg = {tx0, tx1, ty0, ty1};
-      if (tx1 - tx0 == 1 && ty1 - ty0 == 1) {
-        ++counts[size_t(ty0 * tilesX + tx0)];
-        continue;
-      }
-      for (int ty = ty0; ty < ty1; ++ty)
-        for (int tx = tx0; tx < tx1; ++tx) ++counts[size_t(ty * tilesX + tx)];
-    }
+    pending_[s].clear();
+    multi_[s].clear();
+    ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, pending_[s]);
+    FinishPending(chunk, s, counts);
   });
 
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
@@ -111,14 +221,27 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   ParallelFor(threads_, segments, [&](size_t s) {
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
-    for (size_t i = b; i < e; ++i) {
-      const Range& rg = ranges_[i];
-      if (rg.tx1 - rg.tx0 == 1 && rg.ty1 - rg.ty0 == 1) {
-        sorted_[cursor[size_t(rg.ty0 * tilesX + rg.tx0)]++] = chunk.samples[i];
+    const Record* in = chunk.samples.data();
+    Record* out = sorted_.data();
+    const std::vector<Range>& multi = multi_[s];
+    size_t i = b;
+    while (i < e) {
+      const uint32_t code = codes_[i];
+      if (code < kMulti) {
+        // a run of records for the same tile: one copy
+        size_t j = i + 1;
+        while (j < e && codes_[j] == code) ++j;
+        std::memcpy(out + cursor[code], in + i, (j - i) * sizeof(Record));
+        cursor[code] += uint32_t(j - i);
+        i = j;
         continue;
       }
-      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-        for (int tx = rg.tx0; tx < rg.tx1; ++tx) sorted_[cursor[size_t(ty * tilesX + tx)]++] = chunk.samples[i];
+      if (code != kDropped) {
+        const Range& rg = multi[code - kMulti];
+        for (int ty = rg.ty0; ty < rg.ty1; ++ty)
+          for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = in[i];
+      }
+      ++i;
     }
   });
 

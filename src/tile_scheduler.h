@@ -1,8 +1,10 @@
-// Bins each chunk's camera samples to the 16x16 film tiles their filter
+// Bins each chunk's camera samples to the 64x64 film tiles their filter
 // footprint touches, then splats tile by tile on the worker threads.
 //
 //   1. classify + bin (parallel over segments of the chunk): validity policy,
-//      footprint, per-(tile, segment) counts;
+//      footprint, per-(tile, segment) counts, eight records at a time in
+//      vector lanes (AVX2 clone chosen at run time) with the rare records
+//      (invalid, negative, footprint over several tiles) finished one by one;
 //   2. fill (parallel over segments): the records are copied into one
 //      array, tile-major then segment-major, so each tile's run is in dump
 //      order and the splat loop reads memory sequentially whatever the
@@ -43,12 +45,17 @@ class TileScheduler {
     int tx0, tx1, ty0, ty1;
   };
   void Bin(SampleChunk& chunk, size_t segments);
+  void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk);
 
   Film& film_;
   int threads_;
   TileJob jobTemplate_;
-  std::vector<Range, DefaultInitAllocator<Range>> ranges_;
+  // Per record of the chunk: its tile, kDropped, or kMulti + an index into
+  // the segment's multi_ list (footprint over several tiles).
+  std::vector<uint32_t, DefaultInitAllocator<uint32_t>> codes_;
+  std::vector<std::vector<uint32_t>> pending_;  // per segment: records the vector pass left
+  std::vector<std::vector<Range>> multi_;       // per segment
   std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
   RecordVector sorted_;  // the chunk's records copied tile by tile (a record per tile it touches)
   std::vector<uint32_t> tileStart_;
