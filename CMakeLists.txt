@@ -54,6 +54,7 @@ add_library(pbrtfilm_core STATIC
   src/sample_reader.cpp
   src/sample_reader_json.cpp
   src/film.cpp
+  src/samples.cpp
   src/splat_kernel.cpp
   src/tile_scheduler.cpp
   src/image_writer.cpp

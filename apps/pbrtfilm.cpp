@@ -98,7 +98,7 @@ struct MergeArgs {
   bool partial = false, half = false, quiet = false;
   std::vector<std::string> aovs;
   int threads = 0;
-  std::string exrCompression = "zip";
+  std::string exrCompression = "none";
 };
 
 void AddMerge(CLI::App& app, MergeArgs& m) {
@@ -112,7 +112,7 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
       ->check(CLI::IsMember({"weight", "count", "variance"}));
   s->add_flag("--half", m.half, "Half-float EXR output");
   s->add_option("--threads", m.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
-  s->add_option("--exr-compression", m.exrCompression, "EXR compression (default zip)");
+  s->add_option("--exr-compression", m.exrCompression, "EXR compression (default none)");
   s->add_flag("-q,--quiet", m.quiet, "No report on stderr");
 }
 
@@ -344,7 +344,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_flag("--partial", a.o.partial,
               "Write the raw accumulators (a partial film, EXR) for pbrtfilm merge instead of the image");
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
-  r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: zip (default), none, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
+  r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: none (default), zip, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
   r->add_flag("-q,--quiet", a.o.quiet, "No report and no progress bar on stderr (the bar shows only on a terminal)");
   r->add_option("--stats-json", a.o.statsJson, "Write counts, timings per phase, throughput, memory and settings as JSON");

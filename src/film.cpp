@@ -202,49 +202,58 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
   const bool lobes = film.HasNegativeLobes();
   const bool positive = film.LobePlanes() == 4;
   const double threshold = film.Settings().lobeThreshold;
+  const int tilesX = film.TilesX();
   ParallelFor(opts.threads, rows, [&](size_t r) {
     const int y = b.pMin.y + int(r);
+    const int ly = int(r);
     DevelopStats& st = rowStats[r];
-    size_t o = r * size_t(b.Width()) * 3;
-    for (int x = b.pMin.x; x < b.pMax.x; ++x, o += 3) {
-      const std::array<double, 4> s = film.PixelSums({x, y});
-      double rgb[3];
-      ToOutputRGB(s.data(), color, rgb);
-      const double wsum = s[3];
-      bool repaired = false;
-      if (lobes) {
-        // sum |w| = 2 sum max(w, 0) - sum w
-        const double wpos = film.PlaneValue({x, y}, 4), wabs = 2 * wpos - wsum;
-        const bool fragile = wabs > 0 && (wsum <= 0 || std::abs(wsum) < threshold * wabs);
-        if (fragile) {
-          ++st.fragilePixels;
-          if (positive) {
-            repaired = true;
-            if (wpos > 0) {
-              const double p[3] = {film.PlaneValue({x, y}, 5), film.PlaneValue({x, y}, 6), film.PlaneValue({x, y}, 7)};
-              ToOutputRGB(p, color, rgb);
-              for (double& c : rgb) c = std::max(0.0, c / wpos);
-              ++st.fragileRepaired;
-            } else {
-              rgb[0] = rgb[1] = rgb[2] = 0;
-              ++st.fragileUnresolved;
+    float* out = img.rgb.data() + r * size_t(b.Width()) * 3;
+    const double* splatRow = film.HasSplats() ? film.SplatSums({b.pMin.x, y}) : nullptr;
+    // one tile's row segment at a time: the planes are read straight from the tile
+    for (int tx = 0; tx < tilesX; ++tx) {
+      const double* t = film.TilePixels((ly >> kTileShift) * tilesX + tx) + (ly & (kTileSize - 1)) * kTileRowStride;
+      const int n = std::min(kTileSize, b.Width() - tx * kTileSize);
+      for (int i = 0; i < n; ++i, out += 3) {
+        const double s[3] = {t[i], t[i + kTilePlane], t[i + 2 * kTilePlane]};
+        const double wsum = t[i + 3 * kTilePlane];
+        double rgb[3];
+        ToOutputRGB(s, color, rgb);
+        bool repaired = false;
+        if (lobes) {
+          // sum |w| = 2 sum max(w, 0) - sum w
+          const double wpos = t[i + 4 * kTilePlane], wabs = 2 * wpos - wsum;
+          const bool fragile = wabs > 0 && (wsum <= 0 || std::abs(wsum) < threshold * wabs);
+          if (fragile) {
+            ++st.fragilePixels;
+            if (positive) {
+              repaired = true;
+              if (wpos > 0) {
+                const double p[3] = {t[i + 5 * kTilePlane], t[i + 6 * kTilePlane], t[i + 7 * kTilePlane]};
+                ToOutputRGB(p, color, rgb);
+                for (double& c : rgb) c = std::max(0.0, c / wpos);
+                ++st.fragileRepaired;
+              } else {
+                rgb[0] = rgb[1] = rgb[2] = 0;
+                ++st.fragileUnresolved;
+              }
             }
           }
         }
+        if (repaired) {
+        } else if (wsum != 0) {
+          for (double& c : rgb) c = std::max(0.0, c / wsum);
+          if (wsum < 0) ++st.negativeWeightPixels;
+        } else {
+          ++st.zeroWeightPixels;
+        }
+        if (splatRow) {
+          double srgb[3];
+          ToOutputRGB(splatRow, color, srgb);
+          splatRow += 3;
+          for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
+        }
+        for (int c = 0; c < 3; ++c) out[c] = float(rgb[c] * double(opts.scale));
       }
-      if (repaired) {
-      } else if (wsum != 0) {
-        for (double& c : rgb) c = std::max(0.0, c / wsum);
-        if (wsum < 0) ++st.negativeWeightPixels;
-      } else {
-        ++st.zeroWeightPixels;
-      }
-      if (const double* sp = film.SplatSums({x, y})) {
-        double srgb[3];
-        ToOutputRGB(sp, color, srgb);
-        for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
-      }
-      for (int c = 0; c < 3; ++c) img.rgb[o + size_t(c)] = float(rgb[c] * double(opts.scale));
     }
   });
   if (stats) {

@@ -152,7 +152,7 @@ struct DevelopOptions {
 struct Image {
   Point2i fullResolution;
   Bounds2i dataWindow;
-  std::vector<float> rgb;
+  std::vector<float, DefaultInitAllocator<float>> rgb;  // every value written by its producer
   int Width() const { return dataWindow.Width(); }
   int Height() const { return dataWindow.Height(); }
 };

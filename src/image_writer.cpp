@@ -171,7 +171,7 @@ Imf::Compression ParseCompression(const std::string& c) {
 }
 
 void WriteEXR(const std::string& file, const std::string& target, const Image& img, const WriteOptions& opts,
-              const Metadata& md, const std::vector<std::string>& names, const std::vector<float>& buf, int nch) {
+              const Metadata& md, const std::vector<std::string>& names, const float* buf, int nch) {
   const bool half = opts.half;
   const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(img.fullResolution.x - 1, img.fullResolution.y - 1));
   const Imath::Box2i data(Imath::V2i(img.dataWindow.pMin.x, img.dataWindow.pMin.y),
@@ -183,11 +183,11 @@ void WriteEXR(const std::string& file, const std::string& target, const Image& i
   for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
   const size_t w = size_t(img.Width());
   std::vector<Imath::half> hbuf;
-  if (half) hbuf.assign(buf.begin(), buf.end());
+  if (half) hbuf.assign(buf, buf + w * size_t(img.Height()) * size_t(nch));
   const size_t es = half ? sizeof(Imath::half) : sizeof(float);
   const size_t xs = es * size_t(nch), ys = xs * w;
   // The frame buffer is addressed by absolute pixel coordinates of the data window.
-  const char* data0 = half ? reinterpret_cast<const char*>(hbuf.data()) : reinterpret_cast<const char*>(buf.data());
+  const char* data0 = half ? reinterpret_cast<const char*>(hbuf.data()) : reinterpret_cast<const char*>(buf);
   const char* base = data0 - ptrdiff_t(img.dataWindow.pMin.x) * ptrdiff_t(xs) -
                      ptrdiff_t(img.dataWindow.pMin.y) * ptrdiff_t(ys);
   Imf::FrameBuffer fb;
@@ -226,9 +226,12 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
     for (auto& e : extra) names.push_back(e.first);
 
   const size_t npix = size_t(w) * size_t(h);
-  std::vector<float> fbuf;
+  std::vector<float, DefaultInitAllocator<float>> fbuf;
   std::vector<uint8_t> bbuf;
-  if (eightBit) {
+  // a plain float RGB EXR is written straight from the image
+  const bool direct = fmt == ImageFormat::EXR && nch == 3 && !opts.half;
+  if (direct) {
+  } else if (eightBit) {
     bbuf.resize(npix * 3);
     for (size_t i = 0; i < npix * 3; ++i) {
       st.nanWritten += std::isnan(img.rgb[i]);
@@ -249,7 +252,7 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
   }
 
   if (fmt == ImageFormat::EXR) {
-    WriteEXR(tmp.path, path, img, opts, md, names, fbuf, nch);
+    WriteEXR(tmp.path, path, img, opts, md, names, direct ? img.rgb.data() : fbuf.data(), nch);
     tmp.Commit(path);
     return st;
   }

@@ -19,7 +19,7 @@ const char* FormatName(ImageFormat f);
 struct WriteOptions {
   bool half = false;  // EXR only: half-float channels (overflow clamped to +-65504 and counted)
   int threads = 1;    // EXR compression threads
-  std::string exrCompression = "zip";  // none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
+  std::string exrCompression = "none";  // none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
 };
 
 // Key/value metadata, stored as EXR/TIFF/PNG attributes ("pbrtfilm:<key>").

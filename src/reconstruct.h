@@ -33,7 +33,7 @@ struct ReconstructOptions {
   double lobeThreshold = 1e-2;
   std::vector<std::string> aovs;              // extra channels: "weight"
   bool half = false;
-  std::string exrCompression = "zip";
+  std::string exrCompression = "none";
   bool allowTruncated = false;
   bool quiet = false;
   bool floatAccumulation = false;             // --precision float

@@ -32,10 +32,18 @@ struct Record {
 static_assert(sizeof(Record) == 24, "Record must match the dump layout");
 static_assert(std::is_trivial<Record>::value, "Record must stay trivial");
 
+// Large buffers (>= 2 MiB: chunks, the sorted records, images) come from
+// anonymous mmap with transparent huge pages requested: their first touch
+// costs one page fault per 2 MiB instead of one per 4 KiB.
+void* AllocateLarge(size_t bytes);
+void FreeLarge(void* p, size_t bytes) noexcept;
+
 // An allocator that default-initialises (leaves trivial types uninitialised)
-// on resize, instead of value-initialising (zeroing) them.
+// on resize, instead of value-initialising (zeroing) them; large blocks as
+// AllocateLarge.
 template <typename T>
 struct DefaultInitAllocator : std::allocator<T> {
+  using value_type = T;
   template <typename U>
   struct rebind {
     using other = DefaultInitAllocator<U>;
@@ -43,6 +51,8 @@ struct DefaultInitAllocator : std::allocator<T> {
   DefaultInitAllocator() = default;
   template <typename U>
   DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  T* allocate(size_t n) { return static_cast<T*>(AllocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, size_t n) noexcept { FreeLarge(p, n * sizeof(T)); }
   template <typename U>
   void construct(U* p) noexcept {
     ::new (static_cast<void*>(p)) U;
