@@ -175,15 +175,23 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   const auto t0 = Clock::now();
   ReconstructResult res;
   res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
-  // Per record in flight: 2 chunks of 24 B, a 16 B tile range and ~1.2 4 B indices.
-  const uint64_t perRecord = 2 * sizeof(Record) + 16 + 6;
-  // Chunks of ~256K records (6 MiB) keep a chunk's records, ranges and
-  // indices in the last-level cache between binning and splatting (measured
-  // in bench/: 1M-record chunks were slower); --memory only lowers this.
-  res.chunkRecords = opts.chunkRecords ? opts.chunkRecords
-                                       : size_t(std::max<uint64_t>(4096, std::min<uint64_t>(opts.memoryBytes / perRecord, 1u << 18)));
+  // Per record in flight: 2 chunks of 24 B, its tile-sorted copy (~1.1 x 24 B
+  // with the records copied to two tiles) and a 4 B tile code.
+  const uint64_t perRecord = 2 * sizeof(Record) + 27 + 4;
+  const uint64_t budgetRecords = std::max<uint64_t>(4096, opts.memoryBytes / perRecord);
+  // Chunks of ~256K records (6 MiB) keep a chunk's records and codes in the
+  // last-level cache between binning and splatting (bench/: faster than 1M
+  // on a tile-ordered dump). A dump whose first chunk reaches most tiles
+  // (scattered, e.g. random order) instead gets chunks as large as the
+  // --memory budget allows: every chunk sweeps the whole film through the
+  // cache, so fewer chunks mean less memory traffic (bench/: random order
+  // 1.1 s -> 0.7 s).
+  res.chunkRecords = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
+  const size_t scatteredChunk = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 20));
+  std::atomic<size_t> liveChunk{res.chunkRecords};
   ReaderOptions ro;
   ro.chunkRecords = res.chunkRecords;
+  ro.liveChunkRecords = &liveChunk;
   ro.allowTruncated = opts.allowTruncated;
   auto src = OpenDumps(opts.inputs, ro);
 
@@ -245,12 +253,18 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       nSamples += chunk.samples.size();
       nSplats += chunk.splats.size();
       sched.AddChunk(chunk);
+      if (chunk.samples.size() >= res.chunkRecords && res.chunkRecords < scatteredChunk &&
+          sched.ActiveTiles() * 2 > size_t(film.TileCount())) {
+        res.chunkRecords = scatteredChunk;
+        liveChunk.store(scatteredChunk, std::memory_order_relaxed);
+      }
       pipe.Recycle(std::move(chunk));
       chunk = SampleChunk{};
     }
     readSeconds = pipe.ReadSeconds();
     progress.Done();
   }
+  sched.ReleaseBuffers();
   const auto t2 = Clock::now();
   if (!opts.partial) {
     res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);

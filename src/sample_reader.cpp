@@ -235,10 +235,12 @@ class BinaryReader final : public SampleSource {
 
   bool Next(SampleChunk& chunk) override {
     chunk.Clear();
-    while (!done_ && chunk.Size() < opts_.chunkRecords) {
+    const size_t limit =
+        opts_.liveChunkRecords ? opts_.liveChunkRecords->load(std::memory_order_relaxed) : opts_.chunkRecords;
+    while (!done_ && chunk.Size() < limit) {
       if (left_ == 0 && !ReadBlockHeader()) break;
       RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;
-      size_t n = size_t(std::min<uint64_t>(left_, opts_.chunkRecords - chunk.Size()));
+      size_t n = size_t(std::min<uint64_t>(left_, limit - chunk.Size()));
       size_t old = dst.size();
       dst.resize(old + n);
       size_t got = in_->Read(dst.data() + old, n * sizeof(Record));

@@ -8,12 +8,17 @@
 #include <string>
 #include <vector>
 
+#include <atomic>
+
 #include "samples.h"
 
 namespace pbrtfilm {
 
 struct ReaderOptions {
   size_t chunkRecords = 1 << 18;
+  // When set, the binary reader takes its chunk size from here at every
+  // chunk (the consumer may grow it while reading goes on).
+  const std::atomic<size_t>* liveChunkRecords = nullptr;
   bool allowTruncated = false;  // keep the complete records of a cut-off dump
 };
 

@@ -287,6 +287,11 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
   }
 }
 
+void TileScheduler::ReleaseBuffers() {
+  RecordVector().swap(sorted_);
+  decltype(codes_)().swap(codes_);
+}
+
 void TileScheduler::AddChunk(SampleChunk& chunk) {
   stats_.samples += chunk.samples.size();
   stats_.splats += chunk.splats.size();
@@ -303,7 +308,8 @@ void TileScheduler::AddChunk(SampleChunk& chunk) {
       TileJob job = jobTemplate_;
       job.tile = film_.TileBounds(t);
       job.pixels = film_.TilePixels(t);
-      AddSamplesToTile(job, recs + tileStart_[size_t(t)], tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
+      const size_t count = tileStart_[size_t(t) + 1] - tileStart_[size_t(t)];
+      AddSamplesToTile(job, recs + tileStart_[size_t(t)], count);
     });
     stats_.splatSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   }

@@ -39,6 +39,10 @@ class TileScheduler {
   // chunk.firstSample / firstSplat give the records' stream indices.
   void AddChunk(SampleChunk& chunk);
   const SchedulerStats& Stats() const { return stats_; }
+  // Tiles the last chunk's samples reached.
+  size_t ActiveTiles() const { return activeTiles_.size(); }
+  // Frees the per-chunk buffers (after the last chunk).
+  void ReleaseBuffers();
 
  private:
   struct Range {
