@@ -45,86 +45,6 @@ static uint64_t PhysicalMemory() {
 
 namespace {
 
-// The reader runs on its own thread, one chunk ahead of the splatting: two
-// chunks exist, one being filled and one being splatted.
-class ChunkPipe {
- public:
-  ChunkPipe(SampleSource& src, int chunks) : src_(src) {
-    for (int i = 0; i < chunks; ++i) free_.emplace_back();
-    thread_ = std::thread([this] { Run(); });
-  }
-  ~ChunkPipe() {
-    {
-      std::lock_guard<std::mutex> lk(m_);
-      cancel_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-  }
-  // Next filled chunk, or false at the end (rethrows a reader error).
-  bool Pop(SampleChunk& out) {
-    std::unique_lock<std::mutex> lk(m_);
-    cv_.wait(lk, [&] { return !ready_.empty() || done_; });
-    if (!ready_.empty()) {
-      out = std::move(ready_.front());
-      ready_.pop_front();
-      return true;
-    }
-    if (error_) std::rethrow_exception(error_);
-    return false;
-  }
-  void Recycle(SampleChunk&& c) {
-    std::lock_guard<std::mutex> lk(m_);
-    free_.push_back(std::move(c));
-    cv_.notify_all();
-  }
-  double ReadSeconds() const { return readSeconds_; }
-  uint64_t BytesRead() {
-    std::lock_guard<std::mutex> lk(m_);
-    return bytesRead_;
-  }
-
- private:
-  void Run() {
-    try {
-      for (;;) {
-        SampleChunk c;
-        {
-          std::unique_lock<std::mutex> lk(m_);
-          cv_.wait(lk, [&] { return !free_.empty() || cancel_; });
-          if (cancel_) break;
-          c = std::move(free_.front());
-          free_.pop_front();
-        }
-        auto t0 = Clock::now();
-        bool more = src_.Next(c);
-        readSeconds_ += Seconds(t0, Clock::now());
-        if (!more) break;
-        std::lock_guard<std::mutex> lk(m_);
-        bytesRead_ = src_.BytesRead();  // read here, on the reader's own thread
-        ready_.push_back(std::move(c));
-        cv_.notify_all();
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lk(m_);
-      error_ = std::current_exception();
-    }
-    std::lock_guard<std::mutex> lk(m_);
-    done_ = true;
-    cv_.notify_all();
-  }
-
-  SampleSource& src_;
-  std::mutex m_;
-  std::condition_variable cv_;
-  std::deque<SampleChunk> free_, ready_;
-  bool done_ = false, cancel_ = false;
-  std::exception_ptr error_;
-  double readSeconds_ = 0;
-  uint64_t bytesRead_ = 0;
-  std::thread thread_;
-};
-
 // A one-line progress bar on stderr: records, rate, and (when the input size
 // is known) percentage and ETA. Redrawn at most 5 times a second.
 class Progress {
@@ -242,26 +162,35 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   const auto t1 = Clock::now();
   double readSeconds = 0;
   {
-    ChunkPipe pipe(*src, 2);
-    SampleChunk chunk;
+    // The next chunk is read by one of the workers while this one is
+    // splatted (see TileScheduler::AddChunk): reading overlaps splatting.
+    SampleChunk chunk, next;
     uint64_t nSamples = 0, nSplats = 0;
     Progress progress(opts.progress, src->TotalBytes());
-    while (pipe.Pop(chunk)) {
-      progress.Update(nSamples + nSplats, pipe.BytesRead());
+    auto read = [&](SampleChunk& c) {
+      const auto r0 = Clock::now();
+      const bool more = src->Next(c);
+      readSeconds += Seconds(r0, Clock::now());
+      return more;
+    };
+    bool more = read(chunk);
+    while (more) {
+      progress.Update(nSamples + nSplats, src->BytesRead());
       chunk.firstSample = nSamples;
       chunk.firstSplat = nSplats;
       nSamples += chunk.samples.size();
       nSplats += chunk.splats.size();
-      sched.AddChunk(chunk);
+      bool nextMore = false;
+      sched.AddChunk(chunk, [&] { nextMore = read(next); });
       if (chunk.samples.size() >= res.chunkRecords && res.chunkRecords < scatteredChunk &&
           sched.ActiveTiles() * 2 > size_t(film.TileCount())) {
+        // takes effect from the chunk after `next`
         res.chunkRecords = scatteredChunk;
         liveChunk.store(scatteredChunk, std::memory_order_relaxed);
       }
-      pipe.Recycle(std::move(chunk));
-      chunk = SampleChunk{};
+      std::swap(chunk, next);
+      more = nextMore;
     }
-    readSeconds = pipe.ReadSeconds();
     progress.Done();
   }
   sched.ReleaseBuffers();

@@ -292,9 +292,10 @@ void TileScheduler::ReleaseBuffers() {
   decltype(codes_)().swap(codes_);
 }
 
-void TileScheduler::AddChunk(SampleChunk& chunk) {
+void TileScheduler::AddChunk(SampleChunk& chunk, const std::function<void()>& side) {
   stats_.samples += chunk.samples.size();
   stats_.splats += chunk.splats.size();
+  bool sideDone = false;
   if (!chunk.samples.empty()) {
     // Enough records per segment that binning is worth a thread.
     const size_t segments = std::max<size_t>(1, std::min<size_t>(size_t(threads_), chunk.samples.size() / 4096));
@@ -303,14 +304,16 @@ void TileScheduler::AddChunk(SampleChunk& chunk) {
     auto t1 = std::chrono::steady_clock::now();
     stats_.binSeconds += std::chrono::duration<double>(t1 - t0).count();
     const Record* recs = sorted_.data();
-    ParallelFor(threads_, activeTiles_.size(), [&](size_t k) {
-      const int t = activeTiles_[k];
+    const size_t first = side ? 1 : 0;
+    ParallelFor(threads_, activeTiles_.size() + first, [&](size_t k) {
+      if (k < first) return side();
+      const int t = activeTiles_[k - first];
       TileJob job = jobTemplate_;
       job.tile = film_.TileBounds(t);
       job.pixels = film_.TilePixels(t);
-      const size_t count = tileStart_[size_t(t) + 1] - tileStart_[size_t(t)];
-      AddSamplesToTile(job, recs + tileStart_[size_t(t)], count);
+      AddSamplesToTile(job, recs + tileStart_[size_t(t)], tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
     });
+    sideDone = true;
     stats_.splatSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   }
   if (!chunk.splats.empty()) {
@@ -318,6 +321,7 @@ void TileScheduler::AddChunk(SampleChunk& chunk) {
     AddSplats(chunk);
     stats_.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
   }
+  if (side && !sideDone) side();
 }
 
 }  // namespace pbrtfilm

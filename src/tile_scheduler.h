@@ -15,6 +15,7 @@
 // The result is therefore the same for every thread count and chunk size.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "film.h"
@@ -37,7 +38,10 @@ class TileScheduler {
   TileScheduler(Film& film, int threads);
   // Adds one chunk. Camera samples may be modified in place (--invalid zero).
   // chunk.firstSample / firstSplat give the records' stream indices.
-  void AddChunk(SampleChunk& chunk);
+  // `side` (reading the next chunk) runs on one of the workers as the first
+  // task of the splat phase, so the threads share it with the tiles instead
+  // of a reader thread taking a core from them at every phase barrier.
+  void AddChunk(SampleChunk& chunk, const std::function<void()>& side = {});
   const SchedulerStats& Stats() const { return stats_; }
   // Tiles the last chunk's samples reached.
   size_t ActiveTiles() const { return activeTiles_.size(); }
