@@ -63,12 +63,13 @@ inline v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
 // The first pass over records [b, e), eight at a time: an ordinary record
 // (finite, L and weight >= 0, inside the closed sample bounds) whose
 // footprint lies in one tile gets that tile as its code and is counted; one
-// whose footprint misses the crop is dropped; every other record is left
-// (kPending) to FinishPending, in index order. The tail (< 8) is left too.
-// Returns the number of records done here.
+// whose footprint misses the crop is dropped, one over several tiles goes to
+// `multi`; every other record is left (kPending) to FinishPending, in index
+// order. The tail (< 8) is left too.
 __attribute__((target_clones("avx2", "default"))) void ClassifyFast(const BinConsts& c, const Record* recs,
                                                                     size_t b, size_t e, uint32_t* codes,
-                                                                    uint32_t* counts, std::vector<uint32_t>& pending) {
+                                                                    uint32_t* counts, std::vector<uint32_t>& pending,
+                                                                    std::vector<TileRange>& multi) {
   const v8f half = v8f{} + 0.5f;
   size_t i = b;
   for (; i + 8 <= e; i += 8) {
@@ -100,7 +101,8 @@ __attribute__((target_clones("avx2", "default"))) void ClassifyFast(const BinCon
     const v8i single = (tx0 == tx1) & (ty0 == ty1) & ~empty;
     const v8i tile = ty0 * c.tilesX + tx0;
     const v8i code = Sel(ordinary & single, tile,
-                         Sel(ordinary & empty, v8i{} + int(kDropped), v8i{} + int(kPending)));
+                         Sel(ordinary & empty, v8i{} + int(kDropped),
+                             Sel(ordinary, v8i{} + int(kMulti), v8i{} + int(kPending))));
     *reinterpret_cast<v8iu*>(codes + i) = code;
     const v8i same = code == code[0];
     bool all = code[0] >= 0;  // a tile (not a flag)
@@ -113,6 +115,12 @@ __attribute__((target_clones("avx2", "default"))) void ClassifyFast(const BinCon
       const uint32_t k = uint32_t(code[l]);
       if (k < kMulti) {
         ++counts[k];
+      } else if (k == kMulti) {
+        // footprint over several tiles
+        codes[i + size_t(l)] = kMulti + uint32_t(multi.size());
+        multi.push_back({tx0[l], tx1[l] + 1, ty0[l], ty1[l] + 1});
+        for (int ty = ty0[l]; ty <= ty1[l]; ++ty)
+          for (int tx = tx0[l]; tx <= tx1[l]; ++tx) ++counts[size_t(ty * c.tilesX + tx)];
       } else if (k == kPending) {
         pending.push_back(uint32_t(i + size_t(l)));
       }
@@ -134,7 +142,7 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
   const InvalidPolicy negativePolicy = film_.Settings().negative;
   const int tilesX = film_.TilesX();
   const float sx0 = float(sb.pMin.x), sx1 = float(sb.pMax.x), sy0 = float(sb.pMin.y), sy1 = float(sb.pMax.y);
-  std::vector<Range>& multi = multi_[s];
+  std::vector<TileRange>& multi = multi_[s];
   for (uint32_t i : pending_[s]) {
     Record& rec = chunk.samples[i];
     uint32_t& code = codes_[i];
@@ -163,7 +171,7 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
     const int x0 = std::max(CeilToInt(dx - r.x), cpb.pMin.x), x1 = std::min(FloorToInt(dx + r.x) + 1, cpb.pMax.x);
     const int y0 = std::max(CeilToInt(dy - r.y), cpb.pMin.y), y1 = std::min(FloorToInt(dy + r.y) + 1, cpb.pMax.y);
     if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
-    const Range rg{(x0 - cpb.pMin.x) >> kTileShift, ((x1 - 1 - cpb.pMin.x) >> kTileShift) + 1,
+    const TileRange rg{(x0 - cpb.pMin.x) >> kTileShift, ((x1 - 1 - cpb.pMin.x) >> kTileShift) + 1,
                    (y0 - cpb.pMin.y) >> kTileShift, ((y1 - 1 - cpb.pMin.y) >> kTileShift) + 1};
     if (rg.tx1 - rg.tx0 == 1 && rg.ty1 - rg.ty0 == 1) {
       code = uint32_t(rg.ty0 * tilesX + rg.tx0);
@@ -197,7 +205,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
     uint32_t* counts = counts_.data() + s * size_t(nTiles);  // one row per segment: no false sharing
     pending_[s].clear();
     multi_[s].clear();
-    ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, pending_[s]);
+    ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, pending_[s], multi_[s]);
     FinishPending(chunk, s, counts);
   });
 
@@ -223,7 +231,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
     const Record* in = chunk.samples.data();
     Record* out = sorted_.data();
-    const std::vector<Range>& multi = multi_[s];
+    const std::vector<TileRange>& multi = multi_[s];
     size_t i = b;
     while (i < e) {
       const uint32_t code = codes_[i];
@@ -237,7 +245,7 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
         continue;
       }
       if (code != kDropped) {
-        const Range& rg = multi[code - kMulti];
+        const TileRange& rg = multi[code - kMulti];
         for (int ty = rg.ty0; ty < rg.ty1; ++ty)
           for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = in[i];
       }

@@ -24,6 +24,10 @@
 
 namespace pbrtfilm {
 
+struct TileRange {  // tiles [tx0, tx1) x [ty0, ty1)
+  int tx0, tx1, ty0, ty1;
+};
+
 struct SchedulerStats {
   uint64_t samples = 0;          // camera samples seen
   uint64_t splats = 0;           // splats seen
@@ -49,9 +53,6 @@ class TileScheduler {
   void ReleaseBuffers();
 
  private:
-  struct Range {
-    int tx0, tx1, ty0, ty1;
-  };
   void Bin(SampleChunk& chunk, size_t segments);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk);
@@ -63,7 +64,7 @@ class TileScheduler {
   // the segment's multi_ list (footprint over several tiles).
   std::vector<uint32_t, DefaultInitAllocator<uint32_t>> codes_;
   std::vector<std::vector<uint32_t>> pending_;  // per segment: records the vector pass left
-  std::vector<std::vector<Range>> multi_;       // per segment
+  std::vector<std::vector<TileRange>> multi_;       // per segment
   std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
   RecordVector sorted_;  // the chunk's records copied tile by tile (a record per tile it touches)
   std::vector<uint32_t> tileStart_;
