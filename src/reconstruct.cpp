@@ -179,7 +179,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       nSamples += chunk.samples.size();
       nSplats += chunk.splats.size();
       bool nextMore = false;
-      sched.AddChunk(chunk, [&] { nextMore = read(next); });
+      sched.Process(&chunk, [&] { nextMore = read(next); });
       if (chunk.samples.size() >= res.chunkRecords && res.chunkRecords < scatteredChunk &&
           sched.ActiveTiles() * 2 > size_t(film.TileCount())) {
         // takes effect from the chunk after `next`
@@ -189,6 +189,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       std::swap(chunk, next);
       more = nextMore;
     }
+    sched.Process(nullptr);
     progress.Done();
   }
   sched.ReleaseBuffers();

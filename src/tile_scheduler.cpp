@@ -185,30 +185,41 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
   }
 }
 
-void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
-  const size_t n = chunk.samples.size();
-  const int nTiles = film_.TileCount();
+void TileScheduler::ClassifySegment(SampleChunk& chunk, size_t s) {
+  const size_t n = chunk.samples.size(), segments = segments_;
+  const size_t b = n * s / segments, e = n * (s + 1) / segments;
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
   const Bounds2i sb = film_.GetSampleBounds();
   const Point2f r = film_.Settings().filter.radius;
-  codes_.resize(n);
-  counts_.assign(size_t(nTiles) * segments, 0);
-  segInvalid_.assign(segments, InvalidStats{});
-  segZeroed_.assign(segments, 0);
-  pending_.resize(segments);
-  multi_.resize(segments);
   const BinConsts bc{float(sb.pMin.x), float(sb.pMax.x), float(sb.pMin.y), float(sb.pMax.y), r.x, r.y,
                      cpb.pMin.x, cpb.pMax.x, cpb.pMin.y, cpb.pMax.y, film_.TilesX()};
-  const int tilesX = film_.TilesX();
-  ParallelFor(threads_, segments, [&](size_t s) {
-    const size_t b = n * s / segments, e = n * (s + 1) / segments;
-    uint32_t* counts = counts_.data() + s * size_t(nTiles);  // one row per segment: no false sharing
-    pending_[s].clear();
-    multi_[s].clear();
-    ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, pending_[s], multi_[s]);
-    FinishPending(chunk, s, counts);
-  });
+  uint32_t* counts = counts_.data() + s * size_t(film_.TileCount());  // one row per segment: no false sharing
+  pending_[s].clear();
+  multi_[s].clear();
+  ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, pending_[s], multi_[s]);
+  FinishPending(chunk, s, counts);
+}
 
+void TileScheduler::StartClassify(SampleChunk& chunk) {
+  const size_t n = chunk.samples.size();
+  // Enough records per segment that a task is worth it; several per thread
+  // so that they balance with the splat tasks of the same phase.
+  segments_ = std::max<size_t>(1, std::min<size_t>(size_t(threads_) * 4, n / 4096));
+  codes_.resize(n);
+  counts_.assign(size_t(film_.TileCount()) * segments_, 0);
+  segInvalid_.assign(segments_, InvalidStats{});
+  segZeroed_.assign(segments_, 0);
+  pending_.resize(segments_);
+  multi_.resize(segments_);
+}
+
+void TileScheduler::Fill(SampleChunk& chunk) {
+  const size_t n = chunk.samples.size(), segments = segments_;
+  const int nTiles = film_.TileCount();
+  for (size_t s = 0; s < segments; ++s) {
+    stats_.sampleInvalid.Merge(segInvalid_[s]);
+    stats_.samplesZeroed += segZeroed_[s];
+  }
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
   tileStart_.resize(size_t(nTiles) + 1);
   activeTiles_.clear();
@@ -226,7 +237,10 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
   tileStart_[size_t(nTiles)] = total;
   sorted_.resize(total);
 
-  ParallelFor(threads_, segments, [&](size_t s) {
+  const int tilesX = film_.TilesX();
+  // the chunk's splats (serial, dump order) go with the first task
+  ParallelFor(threads_, segments + (chunk.splats.empty() ? 0 : 1), [&](size_t s) {
+    if (s == segments) return AddSplats(chunk);
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
     const Record* in = chunk.samples.data();
@@ -252,10 +266,48 @@ void TileScheduler::Bin(SampleChunk& chunk, size_t segments) {
       ++i;
     }
   });
+  filled_ = true;
+}
 
-  for (size_t s = 0; s < segments; ++s) {
-    stats_.sampleInvalid.Merge(segInvalid_[s]);
-    stats_.samplesZeroed += segZeroed_[s];
+void TileScheduler::SplatTile(size_t k) {
+  const int t = activeTiles_[k];
+  TileJob job = jobTemplate_;
+  job.tile = film_.TileBounds(t);
+  job.pixels = film_.TilePixels(t);
+  AddSamplesToTile(job, sorted_.data() + tileStart_[size_t(t)], tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
+}
+
+void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& side) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  size_t segments = 0;
+  if (incoming) {
+    stats_.samples += incoming->samples.size();
+    stats_.splats += incoming->splats.size();
+    if (!incoming->samples.empty()) {
+      StartClassify(*incoming);
+      segments = segments_;
+    }
+  }
+  const size_t first = side ? 1 : 0, tiles = filled_ ? activeTiles_.size() : 0;
+  // One phase: the side task, the classification of the incoming chunk
+  // (largest tasks first), the splat of the chunk filled last time.
+  ParallelFor(threads_, first + segments + tiles, [&](size_t k) {
+    if (k < first) return side();
+    if (k < first + segments) return ClassifySegment(*incoming, k - first);
+    SplatTile(k - first - segments);
+  });
+  filled_ = false;
+  const auto t1 = Clock::now();
+  stats_.splatSeconds += std::chrono::duration<double>(t1 - t0).count();
+  if (incoming) {
+    if (incoming->samples.empty()) {
+      activeTiles_.clear();
+      if (!incoming->splats.empty()) AddSplats(*incoming);
+    } else {
+      Fill(*incoming);
+    }
+    stats_.binSeconds += std::chrono::duration<double>(Clock::now() - t1).count();
   }
 }
 
@@ -300,36 +352,9 @@ void TileScheduler::ReleaseBuffers() {
   decltype(codes_)().swap(codes_);
 }
 
-void TileScheduler::AddChunk(SampleChunk& chunk, const std::function<void()>& side) {
-  stats_.samples += chunk.samples.size();
-  stats_.splats += chunk.splats.size();
-  bool sideDone = false;
-  if (!chunk.samples.empty()) {
-    // Enough records per segment that binning is worth a thread.
-    const size_t segments = std::max<size_t>(1, std::min<size_t>(size_t(threads_), chunk.samples.size() / 4096));
-    auto t0 = std::chrono::steady_clock::now();
-    Bin(chunk, segments);
-    auto t1 = std::chrono::steady_clock::now();
-    stats_.binSeconds += std::chrono::duration<double>(t1 - t0).count();
-    const Record* recs = sorted_.data();
-    const size_t first = side ? 1 : 0;
-    ParallelFor(threads_, activeTiles_.size() + first, [&](size_t k) {
-      if (k < first) return side();
-      const int t = activeTiles_[k - first];
-      TileJob job = jobTemplate_;
-      job.tile = film_.TileBounds(t);
-      job.pixels = film_.TilePixels(t);
-      AddSamplesToTile(job, recs + tileStart_[size_t(t)], tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
-    });
-    sideDone = true;
-    stats_.splatSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  }
-  if (!chunk.splats.empty()) {
-    auto t2 = std::chrono::steady_clock::now();
-    AddSplats(chunk);
-    stats_.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count();
-  }
-  if (side && !sideDone) side();
+void TileScheduler::AddChunk(SampleChunk& chunk) {
+  Process(&chunk);
+  Process(nullptr);
 }
 
 }  // namespace pbrtfilm

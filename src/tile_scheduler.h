@@ -1,7 +1,7 @@
 // Bins each chunk's camera samples to the 64x64 film tiles their filter
 // footprint touches, then splats tile by tile on the worker threads.
 //
-//   1. classify + bin (parallel over segments of the chunk): validity policy,
+//   1. classify (parallel over segments of the chunk): validity policy,
 //      footprint, per-(tile, segment) counts, eight records at a time in
 //      vector lanes (AVX2 clone chosen at run time) with the rare records
 //      (invalid, negative, footprint over several tiles) finished one by one;
@@ -12,6 +12,9 @@
 //      reads in the splat loop);
 //   3. splat (parallel over the touched tiles, dynamic): each tile is written
 //      by exactly one worker, records in dump order.
+// Step 3 of chunk k runs in the same parallel phase as step 1 of chunk k+1
+// and the read of chunk k+2 (Process), so one pool of tasks keeps the
+// threads busy where three phases with barriers would leave them waiting.
 // The result is therefore the same for every thread count and chunk size.
 #pragma once
 #include <cstdint>
@@ -40,20 +43,28 @@ struct SchedulerStats {
 class TileScheduler {
  public:
   TileScheduler(Film& film, int threads);
-  // Adds one chunk. Camera samples may be modified in place (--invalid zero).
-  // chunk.firstSample / firstSplat give the records' stream indices.
-  // `side` (reading the next chunk) runs on one of the workers as the first
-  // task of the splat phase, so the threads share it with the tiles instead
-  // of a reader thread taking a core from them at every phase barrier.
-  void AddChunk(SampleChunk& chunk, const std::function<void()>& side = {});
+  // The pipeline, one call per chunk: a single parallel phase splats the
+  // chunk given at the previous call, classifies `incoming` and runs `side`
+  // (reading the chunk after it) as one pool of tasks; then `incoming` is
+  // copied tile by tile (and its splats added) for the next call. Call once
+  // more with nullptr to splat the last chunk. Camera samples may be modified
+  // in place (--invalid zero); chunk.firstSample / firstSplat give the
+  // records' stream indices. `incoming` must stay untouched until this call
+  // returns; after it, it may be reused.
+  void Process(SampleChunk* incoming, const std::function<void()>& side = {});
+  // Process(&chunk) then Process(nullptr).
+  void AddChunk(SampleChunk& chunk);
   const SchedulerStats& Stats() const { return stats_; }
-  // Tiles the last chunk's samples reached.
+  // Tiles the last chunk given to Process reached.
   size_t ActiveTiles() const { return activeTiles_.size(); }
   // Frees the per-chunk buffers (after the last chunk).
   void ReleaseBuffers();
 
  private:
-  void Bin(SampleChunk& chunk, size_t segments);
+  void StartClassify(SampleChunk& chunk);
+  void ClassifySegment(SampleChunk& chunk, size_t s);
+  void Fill(SampleChunk& chunk);
+  void SplatTile(size_t k);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk);
 
@@ -71,6 +82,8 @@ class TileScheduler {
   std::vector<int> activeTiles_;
   std::vector<InvalidStats> segInvalid_;
   std::vector<uint64_t> segZeroed_;
+  size_t segments_ = 0;
+  bool filled_ = false;  // sorted_ holds a chunk waiting for its splat phase
   SchedulerStats stats_;
 };
 
