@@ -84,6 +84,7 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 #endif
 
 std::atomic<int> gKernel{-1};
+std::atomic<bool> gFastPaths{true};
 
 KernelIsa Choose() {
   if (const char* e = std::getenv("PBRTFILM_KERNEL")) {
@@ -94,6 +95,9 @@ KernelIsa Choose() {
 }
 
 }  // namespace
+
+void SetKernelFastPaths(bool on) { gFastPaths.store(on, std::memory_order_relaxed); }
+bool KernelFastPaths() { return gFastPaths.load(std::memory_order_relaxed); }
 
 const char* KernelIsaName(KernelIsa k) { return k == KernelIsa::AVX2 ? "avx2" : "portable"; }
 

@@ -22,7 +22,14 @@ struct TileJob {
   int lobePlanes = 0;           // 0, 1 (+ sum of max(w,0)) or 4 (+ positive-part r, g, b)
   bool stats = false;           // + count, sum w^2, sum w^2 Y, sum w^2 Y^2 after the lobe planes
   bool floatAccumulation = false;  // --precision float: pbrt-v3's float sums (for comparisons)
+  bool unitWeights = false;     // every table entry is 1 (box): the weights need no lookup
 };
+
+// Fast paths the kernel may take when the job allows (unit weights: one
+// record at a time, no weight arithmetic). Tests turn them off to compare
+// against the general path; results are identical either way.
+void SetKernelFastPaths(bool on);
+bool KernelFastPaths();
 
 enum class KernelIsa { Portable, AVX2 };
 const char* KernelIsaName(KernelIsa k);

@@ -232,6 +232,62 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
   AddRowsAny<kLobes, kMode>(row, wx, wy, nx, ny, v);
 }
 
+// Unit weights (box filter through its table): every footprint pixel adds
+// L * weight and 1, the same values the general path computes (w = 1.0).
+// A box footprint is one pixel unless the sample sits on a pixel edge; a run
+// of records on the same single pixel (the samples of one pixel in an
+// ordered dump) is summed in registers, in the same order, and stored once.
+struct Footprint {
+  int x0, x1, y0, y1;
+};
+
+PF_FN inline Footprint FootprintOf(const Consts& c, const Record& r) {
+  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
+  return {std::max(CeilToInt(dx - c.ax.radius), c.tb.pMin.x), std::min(FloorToInt(dx + c.ax.radius) + 1, c.tb.pMax.x),
+          std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y), std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y)};
+}
+
+template <bool kClamp>
+PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) {
+  size_t k = 0;
+  while (k < n) {
+    const Footprint f = FootprintOf(c, recs[k]);
+    if (f.x0 >= f.x1 || f.y0 >= f.y1) {
+      ++k;
+      continue;
+    }
+    double* row = c.pixels + (f.y0 - c.tb.pMin.y) * kTileRowStride + (f.x0 - c.tb.pMin.x);
+    RecordValues v = Values<kClamp, 0>(recs[k], c.maxLum, c.color);
+    ++k;
+    if (f.x1 - f.x0 == 1 && f.y1 - f.y0 == 1) {
+      double a0 = row[0] + v.v0, a1 = row[kTilePlane] + v.v1, a2 = row[2 * kTilePlane] + v.v2,
+             a3 = row[3 * kTilePlane] + 1.0;
+      for (; k < n; ++k) {
+        const Footprint g = FootprintOf(c, recs[k]);
+        if (g.x0 != f.x0 || g.y0 != f.y0 || g.x1 != f.x1 || g.y1 != f.y1) break;
+        v = Values<kClamp, 0>(recs[k], c.maxLum, c.color);
+        a0 += v.v0;
+        a1 += v.v1;
+        a2 += v.v2;
+        a3 += 1.0;
+      }
+      row[0] = a0;
+      row[kTilePlane] = a1;
+      row[2 * kTilePlane] = a2;
+      row[3 * kTilePlane] = a3;
+      continue;
+    }
+    for (int j = f.y0; j < f.y1; ++j, row += kTileRowStride)
+      for (int i = 0; i < f.x1 - f.x0; ++i) {
+        double* p = row + i;
+        p[0] += v.v0;
+        p[kTilePlane] += v.v1;
+        p[2 * kTilePlane] += v.v2;
+        p[3 * kTilePlane] += 1.0;
+      }
+  }
+}
+
 template <bool kExact, bool kSmall, bool kClamp, int kLobes, int kMode>
 PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t n) {
   Consts c;
@@ -242,6 +298,8 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
   c.maxLum = job.maxSampleLuminance;
   c.color = job.color;
   c.pixels = job.pixels;
+  if (!kExact && kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths())
+    return AddUnitWeights<kClamp>(c, recs, n);
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;

@@ -25,6 +25,9 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
   jobTemplate_.lobePlanes = film.LobePlanes();
   jobTemplate_.stats = film.HasStats();
   jobTemplate_.floatAccumulation = s.floatAccumulation;
+  const FilterTable& t = film.Table();
+  jobTemplate_.unitWeights = t.size > 0 && std::all_of(t.tx.begin(), t.tx.end(), [](float v) { return v == 1.f; }) &&
+                             std::all_of(t.ty.begin(), t.ty.end(), [](float v) { return v == 1.f; });
 }
 
 static std::string InvalidMessage(const char* what, int cls, uint64_t index) {

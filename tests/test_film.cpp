@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <random>
 
 #include "errors.h"
 #include "film.h"
@@ -108,31 +109,45 @@ TEST_CASE("tiled pipeline equals the brute-force film bit for bit", "[film][pipe
       {FilterKind::Triangle, {0.2f, 0.7f, 0.3f, 0.9f}, 0, {1.5f, 1.f}},
       {FilterKind::Gaussian, {0, 1, 0, 1}, 16, {20.f, 3.f}},  // radius larger than a tile
   };
-  for (const Case& c : cases) {
-    FilmSettings s = Settings(53, 37, c.k, c.crop, c.table);
-    s.filter.radius = c.radius;
-    CAPTURE(FilterName(c.k), c.table, c.radius.x);
-    Film film(s);
-    auto samples = RandomSamples(film.GetSampleBounds(), 6000, 7);
-    // exact pixel edges and the far edge of the sample bounds
-    samples.push_back(Rec(10.f, 10.f, 3.f));
-    samples.push_back(Rec(16.f, 16.f, 1.f));
-    samples.push_back(Rec(float(film.GetSampleBounds().pMax.x), 5.f, 1.f));
-    Run(film, samples, 2, 1777);
-    BruteFilm ref(s, samples);
-    const Bounds2i b = film.GetCroppedPixelBounds();
-    size_t mismatches = 0;
-    for (int y = b.pMin.y; y < b.pMax.y; ++y)
-      for (int x = b.pMin.x; x < b.pMax.x; ++x)
-        for (int k = 0; k < 4; ++k) mismatches += film.PixelSums({x, y})[k] != ref.At(x, y)[k];
-    CHECK(mismatches == 0);
-  }
+  for (const Case& c : cases)
+    for (bool fast : {true, false}) {
+      // 150 x 90: several 64x64 tiles, so footprints cross tile edges
+      FilmSettings s = Settings(150, 90, c.k, c.crop, c.table);
+      s.filter.radius = c.radius;
+      if (!fast && c.k != FilterKind::Box) continue;  // the fast paths only concern unit weights
+      CAPTURE(FilterName(c.k), c.table, c.radius.x, fast);
+      SetKernelFastPaths(fast);
+      Film film(s);
+      auto samples = RandomSamples(film.GetSampleBounds(), 8000, 7);
+      // runs of samples in one pixel, pixel after pixel (an ordered dump), some on pixel edges
+      std::mt19937 rng(5);
+      std::uniform_real_distribution<float> u(0.f, 1.f);
+      for (int y = 50; y < 80; ++y)
+        for (int x = 40; x < 100; ++x)
+          for (int k = 0; k < 5; ++k)
+            samples.push_back(Rec(k == 4 ? float(x) : x + u(rng), y + u(rng), u(rng) * 4, 0.5f + u(rng)));
+      // exact pixel edges and the far edge of the sample bounds
+      samples.push_back(Rec(10.f, 10.f, 3.f));
+      samples.push_back(Rec(16.f, 16.f, 1.f));
+      samples.push_back(Rec(64.f, 63.5f, 2.f));
+      samples.push_back(Rec(float(film.GetSampleBounds().pMax.x), 5.f, 1.f));
+      Run(film, samples, 2, 1777);
+      SetKernelFastPaths(true);
+      BruteFilm ref(s, samples);
+      const Bounds2i b = film.GetCroppedPixelBounds();
+      size_t mismatches = 0;
+      for (int y = b.pMin.y; y < b.pMax.y; ++y)
+        for (int x = b.pMin.x; x < b.pMax.x; ++x)
+          for (int k = 0; k < 4; ++k) mismatches += film.PixelSums({x, y})[k] != ref.At(x, y)[k];
+      CHECK(mismatches == 0);
+    }
 }
 
 TEST_CASE("pixels are bit-identical for every thread count, chunk size and kernel", "[film][pipeline]") {
-  FilmSettings s = Settings(70, 45, FilterKind::Sinc);
-  auto samples = RandomSamples(SampleBounds(CroppedPixelBounds({70, 45}, s.crop), s.filter.radius), 30000, 3);
-  std::vector<Record> splats = RandomSamples(CroppedPixelBounds({70, 45}, s.crop), 500, 4);
+  // 200 x 140: 4 x 3 tiles, so tiles are splatted in parallel
+  FilmSettings s = Settings(200, 140, FilterKind::Sinc);
+  auto samples = RandomSamples(SampleBounds(CroppedPixelBounds({200, 140}, s.crop), s.filter.radius), 60000, 3);
+  std::vector<Record> splats = RandomSamples(CroppedPixelBounds({200, 140}, s.crop), 500, 4);
   Film ref(s);
   Run(ref, samples, 1, samples.size(), splats);
   Image a = Develop(ref, {});
