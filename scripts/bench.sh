@@ -47,13 +47,17 @@ declare -A W M
 read -r W[g] M[g] < <(run_pf "$B/hd.bin" -o "$B/g.exr" --filter gaussian --threads 2)
 read -r W[gb] M[gb] < <(measure "$B/baseline" "$B/hd.bin" "$B/gb.pfm" gaussian 2)
 read -r W[gp] M[gp] < <(run_pf "$B/hd.bin" -o "$B/gp.pfm" --filter gaussian --threads 2)
+read -r W[gz] M[gz] < <(run_pf "$B/hd.bin" -o "$B/gz.exr" --filter gaussian --threads 2 --exr-compression zip)
+read -r W[gk] M[gk] < <(measure env PBRTFILM_KERNEL=portable "$PF" reconstruct "$B/hd.bin" -o "$B/gk.exr" --filter gaussian --threads 2 -q)
 read -r W[sp] M[sp] < <(run_pf "$B/hd.bin" -o "$B/sp.pfm" --filter sinc --threads 2)
 read -r W[x] M[x] < <(run_pf "$B/hd.bin" -o "$B/x.exr" --filter box --threads 2)
+read -r W[xg] M[xg] < <(measure env PBRTFILM_FAST_PATHS=0 "$PF" reconstruct "$B/hd.bin" -o "$B/xg.exr" --filter box --threads 2 -q)
 read -r W[xb] M[xb] < <(measure "$B/baseline" "$B/hd.bin" "$B/xb.pfm" box 2)
 read -r W[s] M[s] < <(run_pf "$B/hd.bin" -o "$B/s.exr" --filter sinc --threads 2)
 read -r W[sb] M[sb] < <(measure "$B/baseline" "$B/hd.bin" "$B/sb.pfm" sinc 2)
 read -r W[s1] M[s1] < <(run_pf "$B/hd.bin" -o "$B/s1.exr" --filter sinc --threads 1)
 read -r W[r] M[r] < <(run_pf "$B/hd-random.bin" -o "$B/r.exr" --filter gaussian --threads 2)
+read -r W[rf] M[rf] < <(run_pf "$B/hd-random.bin" -o "$B/rf.exr" --filter gaussian --threads 2 --chunk-records 262144)
 read -r W[rb] M[rb] < <(measure "$B/baseline" "$B/hd-random.bin" "$B/rb.pfm" gaussian 2)
 read -r W[g4] M[g4] < <(run_pf "$B/hd4x.bin" -o "$B/g4.exr" --filter gaussian --threads 2)
 read -r W[j] M[j] < <(run_pf "$B/m1.json" -o "$B/j.exr" --filter gaussian --threads 2)
@@ -77,8 +81,8 @@ import json, sys, os, platform, datetime, subprocess
 floor, n, jmb, cmpg = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), json.loads(sys.argv[4])
 W = {k: float(v) for k, v in dict(g="${W[g]}", gb="${W[gb]}", x="${W[x]}", xb="${W[xb]}", s="${W[s]}", sb="${W[sb]}",
      s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}", dn="${W[dn]}",
-     gp="${W[gp]}", sp="${W[sp]}").items()}
-M = {k: float(v) for k, v in dict(g="${M[g]}", gb="${M[gb]}", g4="${M[g4]}", x="${M[x]}", s="${M[s]}", r="${M[r]}").items()}
+     gp="${W[gp]}", sp="${W[sp]}", gz="${W[gz]}", gk="${W[gk]}", xg="${W[xg]}", rf="${W[rf]}").items()}
+M = {k: float(v) for k, v in dict(g="${M[g]}", gb="${M[gb]}", g4="${M[g4]}", x="${M[x]}", s="${M[s]}", r="${M[r]}", rf="${M[rf]}").items()}
 rows = []
 def row(case, pf, base, target, ok, note=""):
     rows.append((case, pf, base, target, "yes" if ok else "**no**", note))
@@ -86,16 +90,24 @@ f = lambda v: "%.3f s" % v
 row("gaussian r=2, tile order", f(W['g']), f(W['gb']), "<= 0.25 x baseline, <= 6 x floor",
     W['g'] <= 0.25 * W['gb'] and W['g'] <= 6 * floor,
     "%.2f x baseline, %.1f x floor, %.1f M samples/s, %.0f MiB" % (W['g']/W['gb'], W['g']/floor, n/W['g']/1e6, M['g']))
+row("gaussian r=2, tile order, EXR zip", f(W['gz']), f(W['gb']), "(zip instead of the default none)", True,
+    "%.2f x baseline; zip costs %.3f s more" % (W['gz']/W['gb'], W['gz'] - W['g']))
+row("gaussian r=2, tile order, portable kernel (no AVX2)", f(W['gk']), f(W['gb']), "(runtime dispatch off)", True,
+    "%.2f x baseline; AVX2 kernel gain %.2f x" % (W['gk']/W['gb'], W['gk']/W['g']))
 row("gaussian r=2, tile order, PFM out (as the baseline)", f(W['gp']), f(W['gb']), "<= 0.25 x baseline",
     W['gp'] <= 0.25 * W['gb'], "%.2f x baseline, %.1f x floor" % (W['gp']/W['gb'], W['gp']/floor))
 row("box r=0.5, tile order", f(W['x']), f(W['xb']), "<= 3 x floor", W['x'] <= 3 * floor,
     "%.2f x baseline, %.1f x floor, %.1f M samples/s" % (W['x']/W['xb'], W['x']/floor, n/W['x']/1e6))
+row("box r=0.5, general path (PBRTFILM_FAST_PATHS=0)", f(W['xg']), f(W['xb']), "(fast path off)", True,
+    "unit-weight fast path gain %.2f x" % (W['xg']/W['x']))
 row("sinc r=4, tile order", f(W['s']), f(W['sb']), "<= 0.35 x baseline", W['s'] <= 0.35 * W['sb'],
     "%.2f x baseline, %.1f M samples/s" % (W['s']/W['sb'], n/W['s']/1e6))
 row("sinc r=4, tile order, PFM out", f(W['sp']), f(W['sb']), "<= 0.35 x baseline", W['sp'] <= 0.35 * W['sb'],
     "%.2f x baseline" % (W['sp']/W['sb']))
 row("gaussian, random order", f(W['r']), f(W['rb']), "<= 1.5 x tile order", W['r'] <= 1.5 * W['g'],
     "%.2f x tile order, %.2f x baseline (random)" % (W['r']/W['g'], W['r']/W['rb']))
+row("gaussian, random order, fixed 256K-record chunks", f(W['rf']), f(W['rb']), "(scattered-dump chunk growth off)", True,
+    "%.2f x tile order; chunk growth gain %.2f x; %.0f MiB vs %.0f MiB" % (W['rf']/W['g'], W['rf']/W['r'], M['rf'], M['r']))
 row("sinc, 1 vs 2 threads", "%s / %s" % (f(W['s1']), f(W['s'])), "", ">= 1.8 x", W['s1'] >= 1.8 * W['s'],
     "%.2f x" % (W['s1']/W['s']))
 row("peak memory, gaussian", "%.0f MiB (4x dump: %.0f MiB)" % (M['g'], M['g4']), "%.0f MiB" % M['gb'],
@@ -107,7 +119,7 @@ row("denormal L, 1M samples", f(W['dn']), "", "<= 1.2 x normal L", W['dn'] <= 1.
     "%.2f x the same dump with normal L (%s)" % (W['dn'] / W['jb'], f(W['jb'])))
 cpu = subprocess.run("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2", shell=True, capture_output=True, text=True).stdout.strip()
 print("# pbrtfilm benchmark\n")
-print("Run %s on %s (%d cores), median of ${REPS} runs, whole-process wall time, output EXR (zip), dumps from "
+print("Run %s on %s (%d cores), median of ${REPS} runs, whole-process wall time, output EXR (uncompressed, the default; one row with zip), dumps from "
       "shared/bench/mkdump (1920x1080, 8 spp, %d samples). Read floor (baseline --read): %.3f s.\n"
       % (datetime.datetime.now().strftime("%Y-%m-%d %H:%M"), cpu, os.cpu_count(), n, floor))
 print("| case | pbrtfilm | baseline | target | met | figures |")

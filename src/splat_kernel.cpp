@@ -84,7 +84,11 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 #endif
 
 std::atomic<int> gKernel{-1};
-std::atomic<bool> gFastPaths{true};
+// PBRTFILM_FAST_PATHS=0 turns the fast paths off (benchmarks of their gain)
+std::atomic<bool> gFastPaths{[] {
+  const char* e = std::getenv("PBRTFILM_FAST_PATHS");
+  return !(e && std::strcmp(e, "0") == 0);
+}()};
 
 KernelIsa Choose() {
   if (const char* e = std::getenv("PBRTFILM_KERNEL")) {

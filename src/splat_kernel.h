@@ -28,6 +28,7 @@ struct TileJob {
 // Fast paths the kernel may take when the job allows (unit weights: one
 // record at a time, no weight arithmetic). Tests turn them off to compare
 // against the general path; results are identical either way.
+// PBRTFILM_FAST_PATHS=0 in the environment starts with them off.
 void SetKernelFastPaths(bool on);
 bool KernelFastPaths();
 
