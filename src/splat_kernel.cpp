@@ -41,6 +41,8 @@ struct Axis {
   unsigned last;
   const float* tab;
   v8f lo, hi;  // tab[0..15] as two vectors when the table has <= 16 bins
+  bool exact;  // evaluate the filter (no table)
+  bool small;  // <= 16 bins: lookups by permutes
 };
 
 inline Axis MakeAxis(const FilterTable& t, int axis) {
@@ -50,6 +52,8 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
   a.bins = float(t.size);
   a.last = unsigned(t.size > 0 ? t.size - 1 : 0);
   a.tab = t.size > 0 ? (axis == 0 ? t.tx.data() : t.ty.data()) : nullptr;
+  a.exact = t.size == 0;
+  a.small = t.size > 0 && t.size <= 16;
   for (int i = 0; i < 8 && t.size > 0; ++i) {
     a.lo[i] = a.tab[std::min(i, t.size - 1)];
     a.hi[i] = a.tab[std::min(i + 8, t.size - 1)];

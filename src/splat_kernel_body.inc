@@ -81,10 +81,9 @@ PF_FN inline void Transpose8(const v8f* in, float (*out)[16]) {
 // The 1D factors at integer pixel coordinates p for discrete positions d
 // (pbrt-v3 film.h 137-148, generalised to N bins), lane by lane:
 //   w = tab[min(floor(|(float(p) - d) * inv * N|), N - 1)], 0 where !in.
-template <bool kExact, bool kSmall>
 PF_FN inline v8f LaneWeights(const Axis& a, const FilterParams& filter, int axis, v8i p, v8i in, v8f d) {
   v8f v;
-  if (kExact) {
+  if (a.exact) {
     for (int l = 0; l < 8; ++l) v[l] = in[l] ? Evaluate1D(filter, axis, float(p[l]) - d[l]) : 0.f;
     return v;
   }
@@ -95,7 +94,7 @@ PF_FN inline v8f LaneWeights(const Axis& a, const FilterParams& filter, int axis
   v8u k = (v8u)__builtin_convertvector(f, v8i);
   const v8u last = v8u{} + a.last;
   k = (v8u)Select((v8i)(k < last), (v8i)k, (v8i)last);
-  if (kSmall) {
+  if (a.small) {
     v = Lookup16(a, (v8i)k);
   } else {
     for (int l = 0; l < 8; ++l) v[l] = a.tab[k[l]];
@@ -110,10 +109,10 @@ struct RecordValues {
   double vy;          // luminance of L * weight (statistics)
 };
 
-template <bool kClamp, int kMode>
-PF_FN inline RecordValues Values(const Record& r, float maxLum, ColorSpace color) {
+template <int kMode>
+PF_FN inline RecordValues Values(const Record& r, bool clamp, float maxLum, ColorSpace color) {
   float L[3] = {r.L[0], r.L[1], r.L[2]};
-  if (kClamp) {
+  if (clamp) {
     const float y = Luminance(L, color);
     if (y > maxLum) {
       const float s = maxLum / y;
@@ -204,13 +203,14 @@ struct Consts {
   Axis ax, ay;
   FilterParams filter;
   Bounds2i tb;
+  bool clamp;
   float maxLum;
   ColorSpace color;
   double* pixels;
 };
 
 // One record on its own, footprint of any size (clipped to the tile).
-template <bool kExact, bool kSmall, bool kClamp, int kLobes, int kMode>
+template <int kLobes, int kMode>
 PF_FN inline void AddOne(const Consts& c, const Record& r) {
   alignas(32) float wx[kMaxLanes], wy[kMaxLanes];
   const float dx = r.px - 0.5f, dy = r.py - 0.5f;
@@ -223,11 +223,11 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
   const int nx = x1 - x0, ny = y1 - y0;
   for (int g = 0; g < nx; g += 8)
     *reinterpret_cast<v8f*>(wx + g) =
-        LaneWeights<kExact, kSmall>(c.ax, c.filter, 0, iota + (x0 + g), (iota + g) < nx, v8f{} + dx);
+        LaneWeights(c.ax, c.filter, 0, iota + (x0 + g), (iota + g) < nx, v8f{} + dx);
   for (int g = 0; g < ny; g += 8)
     *reinterpret_cast<v8f*>(wy + g) =
-        LaneWeights<kExact, kSmall>(c.ay, c.filter, 1, iota + (y0 + g), (iota + g) < ny, v8f{} + dy);
-  const RecordValues v = Values<kClamp, kMode>(r, c.maxLum, c.color);
+        LaneWeights(c.ay, c.filter, 1, iota + (y0 + g), (iota + g) < ny, v8f{} + dy);
+  const RecordValues v = Values<kMode>(r, c.clamp, c.maxLum, c.color);
   double* row = c.pixels + (y0 - c.tb.pMin.y) * kTileRowStride + (x0 - c.tb.pMin.x);
   AddRowsAny<kLobes, kMode>(row, wx, wy, nx, ny, v);
 }
@@ -247,7 +247,6 @@ PF_FN inline Footprint FootprintOf(const Consts& c, const Record& r) {
           std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y), std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y)};
 }
 
-template <bool kClamp>
 PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) {
   size_t k = 0;
   while (k < n) {
@@ -257,7 +256,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) 
       continue;
     }
     double* row = c.pixels + (f.y0 - c.tb.pMin.y) * kTileRowStride + (f.x0 - c.tb.pMin.x);
-    RecordValues v = Values<kClamp, 0>(recs[k], c.maxLum, c.color);
+    RecordValues v = Values<0>(recs[k], c.clamp, c.maxLum, c.color);
     ++k;
     if (f.x1 - f.x0 == 1 && f.y1 - f.y0 == 1) {
       double a0 = row[0] + v.v0, a1 = row[kTilePlane] + v.v1, a2 = row[2 * kTilePlane] + v.v2,
@@ -265,7 +264,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) 
       for (; k < n; ++k) {
         const Footprint g = FootprintOf(c, recs[k]);
         if (g.x0 != f.x0 || g.y0 != f.y0 || g.x1 != f.x1 || g.y1 != f.y1) break;
-        v = Values<kClamp, 0>(recs[k], c.maxLum, c.color);
+        v = Values<0>(recs[k], c.clamp, c.maxLum, c.color);
         a0 += v.v0;
         a1 += v.v1;
         a2 += v.v2;
@@ -288,18 +287,18 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) 
   }
 }
 
-template <bool kExact, bool kSmall, bool kClamp, int kLobes, int kMode>
+template <int kLobes, int kMode>
 PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t n) {
   Consts c;
   c.ax = MakeAxis(*job.table, 0);
   c.ay = MakeAxis(*job.table, 1);
   c.filter = job.table->filter;
   c.tb = job.tile;
+  c.clamp = job.clampLuminance;
   c.maxLum = job.maxSampleLuminance;
   c.color = job.color;
   c.pixels = job.pixels;
-  if (!kExact && kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths())
-    return AddUnitWeights<kClamp>(c, recs, n);
+  if (kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths()) return AddUnitWeights(c, recs, n);
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
@@ -330,21 +329,21 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
       ky = std::max(ky, bny[l]);
     }
     if (kx > PF_BATCH_LANES || ky > 16) {
-      for (int l = 0; l < m; ++l) AddOne<kExact, kSmall, kClamp, kLobes, kMode>(c, R[l]);
+      for (int l = 0; l < m; ++l) AddOne<kLobes, kMode>(c, R[l]);
       continue;
     }
     if (kx <= 0 || ky <= 0) continue;
-    for (int i = 0; i < kx; ++i) wxT[i] = LaneWeights<kExact, kSmall>(c.ax, c.filter, 0, x0 + i, nx > i, dx);
+    for (int i = 0; i < kx; ++i) wxT[i] = LaneWeights(c.ax, c.filter, 0, x0 + i, nx > i, dx);
     const int kx8 = kx > 8 ? 16 : 8;
     for (int i = kx; i < kx8; ++i) wxT[i] = v8f{};
     Transpose8(wxT, wxr);
     if (kx8 > 8) Transpose8(wxT + 8, reinterpret_cast<float(*)[16]>(&wxr[0][8]));
-    for (int j = 0; j < ky; ++j) wyT[j] = LaneWeights<kExact, kSmall>(c.ay, c.filter, 1, y0 + j, ny > j, dy);
+    for (int j = 0; j < ky; ++j) wyT[j] = LaneWeights(c.ay, c.filter, 1, y0 + j, ny > j, dy);
     const float* wy0 = reinterpret_cast<const float*>(wyT);
     for (int l = 0; l < m; ++l) {
       const int rnx = bnx[l], rny = bny[l];
       if (rnx <= 0 || rny <= 0) continue;
-      const RecordValues v = Values<kClamp, kMode>(R[l], c.maxLum, c.color);
+      const RecordValues v = Values<kMode>(R[l], c.clamp, c.maxLum, c.color);
       double* row = c.pixels + (by0[l] - c.tb.pMin.y) * kTileRowStride + (bx0[l] - c.tb.pMin.x);
       switch ((rnx + 3) >> 2) {
         case 1: AddRows<1, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
@@ -356,17 +355,12 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
   }
 }
 
+// Exact evaluation, table size and the luminance clamp are run-time
+// branches (taken the same way for a whole job); the plane sets are
+// template parameters.
 template <int kLobes, int kStats>
 PF_FN inline void DispatchPlanes(const TileJob& job, const Record* recs, size_t n) {
-  const bool exact = job.table->size == 0, small = job.table->size <= 16;
-  if (job.clampLuminance) {
-    if (exact) return AddSamplesBody<true, false, true, kLobes, kStats>(job, recs, n);
-    if (small) return AddSamplesBody<false, true, true, kLobes, kStats>(job, recs, n);
-    return AddSamplesBody<false, false, true, kLobes, kStats>(job, recs, n);
-  }
-  if (exact) return AddSamplesBody<true, false, false, kLobes, kStats>(job, recs, n);
-  if (small) return AddSamplesBody<false, true, false, kLobes, kStats>(job, recs, n);
-  AddSamplesBody<false, false, false, kLobes, kStats>(job, recs, n);
+  AddSamplesBody<kLobes, kStats>(job, recs, n);
 }
 
 template <int kStats>
