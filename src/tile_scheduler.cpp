@@ -52,16 +52,16 @@ struct BinConsts {
   int tilesX;
 };
 
-inline v8i Sel(v8i m, v8i a, v8i b) { return (a & m) | (b & ~m); }
-inline v8i CeilV(v8f x) {
+inline __attribute__((always_inline)) v8i Sel(v8i m, v8i a, v8i b) { return (a & m) | (b & ~m); }
+inline __attribute__((always_inline)) v8i CeilV(v8f x) {
   const v8i i = __builtin_convertvector(x, v8i);
   return i - (__builtin_convertvector(i, v8f) < x);
 }
-inline v8i FloorV(v8f x) {
+inline __attribute__((always_inline)) v8i FloorV(v8f x) {
   const v8i i = __builtin_convertvector(x, v8i);
   return i + (__builtin_convertvector(i, v8f) > x);
 }
-inline v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
+inline __attribute__((always_inline)) v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
 
 // The first pass over records [b, e), eight at a time: an ordinary record
 // (finite, L and weight >= 0, inside the closed sample bounds) whose
@@ -69,10 +69,9 @@ inline v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
 // whose footprint misses the crop is dropped, one over several tiles goes to
 // `multi`; every other record is left (kPending) to FinishPending, in index
 // order. The tail (< 8) is left too.
-__attribute__((target_clones("avx2", "default"))) void ClassifyFast(const BinConsts& c, const Record* recs,
-                                                                    size_t b, size_t e, uint32_t* codes,
-                                                                    uint32_t* counts, std::vector<uint32_t>& pending,
-                                                                    std::vector<TileRange>& multi) {
+inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, const Record* recs, size_t b, size_t e,
+                                                        uint32_t* codes, uint32_t* counts,
+                                                        std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
   const v8f half = v8f{} + 0.5f;
   size_t i = b;
   for (; i + 8 <= e; i += 8) {
@@ -133,6 +132,29 @@ __attribute__((target_clones("avx2", "default"))) void ClassifyFast(const BinCon
     codes[i] = kPending;
     pending.push_back(uint32_t(i));
   }
+}
+
+// Two builds of the same body, chosen with the splat kernel (--kernel,
+// PBRTFILM_KERNEL): the same integer and float compares either way. (Not
+// target_clones: its ifunc resolver runs before ThreadSanitizer starts.)
+void ClassifyPortable(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
+                      std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
+  ClassifyBody(c, recs, b, e, codes, counts, pending, multi);
+}
+#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
+__attribute__((target("avx2"))) void ClassifyAVX2(const BinConsts& c, const Record* recs, size_t b, size_t e,
+                                                  uint32_t* codes, uint32_t* counts, std::vector<uint32_t>& pending,
+                                                  std::vector<TileRange>& multi) {
+  ClassifyBody(c, recs, b, e, codes, counts, pending, multi);
+}
+#endif
+
+void ClassifyFast(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
+                  std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
+#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
+  if (ActiveKernel() == KernelIsa::AVX2) return ClassifyAVX2(c, recs, b, e, codes, counts, pending, multi);
+#endif
+  ClassifyPortable(c, recs, b, e, codes, counts, pending, multi);
 }
 
 }  // namespace
