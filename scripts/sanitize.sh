@@ -18,7 +18,7 @@ fi
 if [ "$WHICH" != asan ]; then
   BUILD_DIR=build-tsan scripts/build.sh -DBUILD_TESTING=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DPBRTFILM_SANITIZE=thread -DPBRTFILM_WERROR=OFF
-  # the tests that run several threads: the tile workers, the reader thread, the JSON parser thread
+  # the tests that run several threads: the tile workers (which also read the next chunk), the JSON parser thread
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
     ctest --test-dir build-tsan --output-on-failure -R 'unit\.(film|pipeline|invalid|reader|stress)'
 fi

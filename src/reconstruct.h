@@ -44,7 +44,7 @@ struct ReconstructOptions {
 
 struct Timings {
   double setup = 0;    // open inputs, read headers, allocate the film
-  double read = 0;     // seconds the reader thread spent (overlaps splatting)
+  double read = 0;     // seconds spent reading (by a worker, overlapping the splat phase)
   double splat = 0;    // binning + splatting
   double develop = 0;
   double write = 0;

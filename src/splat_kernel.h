@@ -1,5 +1,5 @@
 // The hot loop: FilmTile::AddSample (pbrt-v3 film.h 121-161) for a list of
-// records into one 16x16 tile of double accumulators. Two builds of the same
+// records into one 64x64 tile of double accumulators. Two builds of the same
 // source: portable (the compiler's baseline ISA) and AVX2 (x86-64 only,
 // chosen at run time when the CPU has it). No FMA contraction anywhere, so
 // both give the same bits; PBRTFILM_KERNEL=portable|avx2 forces a choice.
@@ -15,7 +15,7 @@ namespace pbrtfilm {
 struct TileJob {
   const FilterTable* table = nullptr;
   Bounds2i tile;                // pixels this job may write
-  double* pixels = nullptr;     // tile-major block: 16x16 pixels, 4 doubles each
+  double* pixels = nullptr;     // the tile's block: planes of 64 rows x kTileRowStride doubles
   bool clampLuminance = false;  // maxSampleLuminance finite
   float maxSampleLuminance = 0;
   ColorSpace color = ColorSpace::RGB;
