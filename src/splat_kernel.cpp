@@ -61,9 +61,16 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
   return a;
 }
 
+// GCC: no auto-vectorisation on top of the explicit vectors (clang has no such attribute)
+#if defined(__clang__)
+#define PF_NOVEC
+#else
+#define PF_NOVEC , optimize("no-tree-vectorize")
+#endif
+
 #define PF_NS portable
-#define PF_FN __attribute__((always_inline, optimize("no-tree-vectorize")))
-#define PF_ENTRY __attribute__((noinline, optimize("no-tree-vectorize")))
+#define PF_FN __attribute__((always_inline PF_NOVEC))
+#define PF_ENTRY __attribute__((noinline PF_NOVEC))
 #define PF_AVX2 0
 #define PF_BATCH_LANES 4
 #include "splat_kernel_body.inc"
@@ -75,8 +82,8 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 #define PF_NS avx2
-#define PF_FN __attribute__((always_inline, target("avx2"), optimize("no-tree-vectorize")))
-#define PF_ENTRY __attribute__((noinline, target("avx2"), optimize("no-tree-vectorize")))
+#define PF_FN __attribute__((always_inline, target("avx2") PF_NOVEC))
+#define PF_ENTRY __attribute__((noinline, target("avx2") PF_NOVEC))
 #define PF_AVX2 1
 #define PF_BATCH_LANES 16
 #include "splat_kernel_body.inc"

@@ -57,25 +57,34 @@ PF_FN inline v8f Keep(v8i m, v8f a) { return (v8f)((v8i)a & m); }  // a where m,
 // in[i] = lane vectors (one per footprint pixel, lanes = records);
 // out[r] = the eight pixels of record r.
 PF_FN inline void Transpose8(const v8f* in, float (*out)[16]) {
-  const v8i lo = {0, 8, 1, 9, 4, 12, 5, 13}, hi = {2, 10, 3, 11, 6, 14, 7, 15};
-  const v8i s44 = {0, 1, 8, 9, 4, 5, 12, 13}, sEE = {2, 3, 10, 11, 6, 7, 14, 15};
-  const v8i p20 = {0, 1, 2, 3, 8, 9, 10, 11}, p31 = {4, 5, 6, 7, 12, 13, 14, 15};
-  const v8f t0 = __builtin_shuffle(in[0], in[1], lo), t1 = __builtin_shuffle(in[0], in[1], hi);
-  const v8f t2 = __builtin_shuffle(in[2], in[3], lo), t3 = __builtin_shuffle(in[2], in[3], hi);
-  const v8f t4 = __builtin_shuffle(in[4], in[5], lo), t5 = __builtin_shuffle(in[4], in[5], hi);
-  const v8f t6 = __builtin_shuffle(in[6], in[7], lo), t7 = __builtin_shuffle(in[6], in[7], hi);
-  const v8f s0 = __builtin_shuffle(t0, t2, s44), s1 = __builtin_shuffle(t0, t2, sEE);
-  const v8f s2 = __builtin_shuffle(t1, t3, s44), s3 = __builtin_shuffle(t1, t3, sEE);
-  const v8f s4 = __builtin_shuffle(t4, t6, s44), s5 = __builtin_shuffle(t4, t6, sEE);
-  const v8f s6 = __builtin_shuffle(t5, t7, s44), s7 = __builtin_shuffle(t5, t7, sEE);
-  *reinterpret_cast<v8f*>(out[0]) = __builtin_shuffle(s0, s4, p20);
-  *reinterpret_cast<v8f*>(out[1]) = __builtin_shuffle(s1, s5, p20);
-  *reinterpret_cast<v8f*>(out[2]) = __builtin_shuffle(s2, s6, p20);
-  *reinterpret_cast<v8f*>(out[3]) = __builtin_shuffle(s3, s7, p20);
-  *reinterpret_cast<v8f*>(out[4]) = __builtin_shuffle(s0, s4, p31);
-  *reinterpret_cast<v8f*>(out[5]) = __builtin_shuffle(s1, s5, p31);
-  *reinterpret_cast<v8f*>(out[6]) = __builtin_shuffle(s2, s6, p31);
-  *reinterpret_cast<v8f*>(out[7]) = __builtin_shuffle(s3, s7, p31);
+#define PF_LO(a, b) __builtin_shufflevector(a, b, 0, 8, 1, 9, 4, 12, 5, 13)
+#define PF_HI(a, b) __builtin_shufflevector(a, b, 2, 10, 3, 11, 6, 14, 7, 15)
+#define PF_S44(a, b) __builtin_shufflevector(a, b, 0, 1, 8, 9, 4, 5, 12, 13)
+#define PF_SEE(a, b) __builtin_shufflevector(a, b, 2, 3, 10, 11, 6, 7, 14, 15)
+#define PF_P20(a, b) __builtin_shufflevector(a, b, 0, 1, 2, 3, 8, 9, 10, 11)
+#define PF_P31(a, b) __builtin_shufflevector(a, b, 4, 5, 6, 7, 12, 13, 14, 15)
+  const v8f t0 = PF_LO(in[0], in[1]), t1 = PF_HI(in[0], in[1]);
+  const v8f t2 = PF_LO(in[2], in[3]), t3 = PF_HI(in[2], in[3]);
+  const v8f t4 = PF_LO(in[4], in[5]), t5 = PF_HI(in[4], in[5]);
+  const v8f t6 = PF_LO(in[6], in[7]), t7 = PF_HI(in[6], in[7]);
+  const v8f s0 = PF_S44(t0, t2), s1 = PF_SEE(t0, t2);
+  const v8f s2 = PF_S44(t1, t3), s3 = PF_SEE(t1, t3);
+  const v8f s4 = PF_S44(t4, t6), s5 = PF_SEE(t4, t6);
+  const v8f s6 = PF_S44(t5, t7), s7 = PF_SEE(t5, t7);
+  *reinterpret_cast<v8f*>(out[0]) = PF_P20(s0, s4);
+  *reinterpret_cast<v8f*>(out[1]) = PF_P20(s1, s5);
+  *reinterpret_cast<v8f*>(out[2]) = PF_P20(s2, s6);
+  *reinterpret_cast<v8f*>(out[3]) = PF_P20(s3, s7);
+  *reinterpret_cast<v8f*>(out[4]) = PF_P31(s0, s4);
+  *reinterpret_cast<v8f*>(out[5]) = PF_P31(s1, s5);
+  *reinterpret_cast<v8f*>(out[6]) = PF_P31(s2, s6);
+  *reinterpret_cast<v8f*>(out[7]) = PF_P31(s3, s7);
+#undef PF_LO
+#undef PF_HI
+#undef PF_S44
+#undef PF_SEE
+#undef PF_P20
+#undef PF_P31
 }
 
 // The 1D factors at integer pixel coordinates p for discrete positions d
