@@ -1,7 +1,5 @@
 #include "splat_kernel.h"
 
-// The kernel helpers pass GCC vectors by value; all of them are inlined.
-#pragma GCC diagnostic ignored "-Wpsabi"
 
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 #include <immintrin.h>
@@ -17,6 +15,7 @@
 #include "errors.h"
 #include "fast_math.h"
 #include "film.h"
+#include "simd.h"
 
 namespace pbrtfilm {
 namespace {
@@ -27,10 +26,6 @@ namespace {
 // may_alias + aligned(8): the film stores plain doubles at any pixel offset.
 typedef double v4d __attribute__((vector_size(32), may_alias, aligned(8)));
 typedef double v4dv __attribute__((vector_size(32)));
-typedef float v4f __attribute__((vector_size(16)));
-typedef float v8f __attribute__((vector_size(32)));
-typedef int v8i __attribute__((vector_size(32)));
-typedef unsigned v8u __attribute__((vector_size(32)));
 
 constexpr int kMaxLanes = kTileSize + 8;  // a footprint clipped to a tile, rounded up to 8 lanes
 

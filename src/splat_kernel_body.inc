@@ -39,21 +39,6 @@ PF_FN inline v8f Lookup16(const Axis& a, v8i k) {
 #endif
 }
 
-// int(ceil(x)) and int(floor(x)) lane by lane, as CeilToInt / FloorToInt.
-PF_FN inline v8i CeilV(v8f x) {
-  const v8i i = __builtin_convertvector(x, v8i);
-  return i - (__builtin_convertvector(i, v8f) < x);  // true is -1
-}
-PF_FN inline v8i FloorV(v8f x) {
-  const v8i i = __builtin_convertvector(x, v8i);
-  return i + (__builtin_convertvector(i, v8f) > x);
-}
-// Selections as masks (a vector ?: is lowered lane by lane on SSE2).
-PF_FN inline v8i Select(v8i m, v8i a, v8i b) { return (a & m) | (b & ~m); }
-PF_FN inline v8i MaxV(v8i a, v8i b) { return Select(a > b, a, b); }
-PF_FN inline v8i MinV(v8i a, v8i b) { return Select(a < b, a, b); }
-PF_FN inline v8f Keep(v8i m, v8f a) { return (v8f)((v8i)a & m); }  // a where m, else +0
-
 // in[i] = lane vectors (one per footprint pixel, lanes = records);
 // out[r] = the eight pixels of record r.
 PF_FN inline void Transpose8(const v8f* in, float (*out)[16]) {
@@ -218,15 +203,23 @@ struct Consts {
   double* pixels;
 };
 
+struct Footprint {
+  int x0, x1, y0, y1;
+};
+
+PF_FN inline Footprint FootprintOf(const Consts& c, const Record& r) {
+  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
+  return {std::max(CeilToInt(dx - c.ax.radius), c.tb.pMin.x), std::min(FloorToInt(dx + c.ax.radius) + 1, c.tb.pMax.x),
+          std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y), std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y)};
+}
+
 // One record on its own, footprint of any size (clipped to the tile).
 template <int kLobes, int kMode>
 PF_FN inline void AddOne(const Consts& c, const Record& r) {
   alignas(32) float wx[kMaxLanes], wy[kMaxLanes];
   const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-  const int x0 = std::max(CeilToInt(dx - c.ax.radius), c.tb.pMin.x);
-  const int x1 = std::min(FloorToInt(dx + c.ax.radius) + 1, c.tb.pMax.x);
-  const int y0 = std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y);
-  const int y1 = std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y);
+  const Footprint f = FootprintOf(c, r);
+  const int x0 = f.x0, x1 = f.x1, y0 = f.y0, y1 = f.y1;
   if (x0 >= x1 || y0 >= y1) return;
   const v8i iota = {0, 1, 2, 3, 4, 5, 6, 7};
   const int nx = x1 - x0, ny = y1 - y0;
@@ -246,16 +239,6 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
 // A box footprint is one pixel unless the sample sits on a pixel edge; a run
 // of records on the same single pixel (the samples of one pixel in an
 // ordered dump) is summed in registers, in the same order, and stored once.
-struct Footprint {
-  int x0, x1, y0, y1;
-};
-
-PF_FN inline Footprint FootprintOf(const Consts& c, const Record& r) {
-  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-  return {std::max(CeilToInt(dx - c.ax.radius), c.tb.pMin.x), std::min(FloorToInt(dx + c.ax.radius) + 1, c.tb.pMax.x),
-          std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y), std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y)};
-}
-
 PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) {
   size_t k = 0;
   while (k < n) {

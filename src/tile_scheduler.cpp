@@ -1,7 +1,5 @@
 #include "tile_scheduler.h"
 
-// Vector helpers pass GCC vectors by value; all of them are inlined.
-#pragma GCC diagnostic ignored "-Wpsabi"
 
 #include <algorithm>
 #include <chrono>
@@ -12,6 +10,7 @@
 #include "errors.h"
 #include "fast_math.h"
 #include "parallel.h"
+#include "simd.h"
 #include "splat_kernel.h"
 
 namespace pbrtfilm {
@@ -37,8 +36,6 @@ static std::string InvalidMessage(const char* what, int cls, uint64_t index) {
 
 namespace {
 
-typedef float v8f __attribute__((vector_size(32)));
-typedef int v8i __attribute__((vector_size(32)));
 typedef int v8iu __attribute__((vector_size(32), aligned(4)));  // unaligned stores
 
 constexpr uint32_t kDropped = 0xffffffffu;  // contributes nothing
@@ -51,17 +48,6 @@ struct BinConsts {
   int cx0, cx1, cy0, cy1;    // croppedPixelBounds
   int tilesX;
 };
-
-inline __attribute__((always_inline)) v8i Sel(v8i m, v8i a, v8i b) { return (a & m) | (b & ~m); }
-inline __attribute__((always_inline)) v8i CeilV(v8f x) {
-  const v8i i = __builtin_convertvector(x, v8i);
-  return i - (__builtin_convertvector(i, v8f) < x);
-}
-inline __attribute__((always_inline)) v8i FloorV(v8f x) {
-  const v8i i = __builtin_convertvector(x, v8i);
-  return i + (__builtin_convertvector(i, v8f) > x);
-}
-inline __attribute__((always_inline)) v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
 
 // The first pass over records [b, e), eight at a time: an ordinary record
 // (finite, L and weight >= 0, inside the closed sample bounds) whose
@@ -92,19 +78,16 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
     const v8i ordinary = inside & ~nonFinite & ~negative;
     // only ordinary lanes are meaningful below; others are zeroed to keep the conversions in range
     const v8f dx = (v8f)((v8i)px & ordinary) - half, dy = (v8f)((v8i)py & ordinary) - half;
-    const v8i x0 = Sel(CeilV(dx - c.rx) > c.cx0, CeilV(dx - c.rx), v8i{} + c.cx0);
-    const v8i x1r = FloorV(dx + c.rx) + 1, y1r = FloorV(dy + c.ry) + 1;
-    const v8i x1 = Sel(x1r < c.cx1, x1r, v8i{} + c.cx1);
-    const v8i y0 = Sel(CeilV(dy - c.ry) > c.cy0, CeilV(dy - c.ry), v8i{} + c.cy0);
-    const v8i y1 = Sel(y1r < c.cy1, y1r, v8i{} + c.cy1);
+    const v8i x0 = MaxV(CeilV(dx - c.rx), v8i{} + c.cx0), x1 = MinV(FloorV(dx + c.rx) + 1, v8i{} + c.cx1);
+    const v8i y0 = MaxV(CeilV(dy - c.ry), v8i{} + c.cy0), y1 = MinV(FloorV(dy + c.ry) + 1, v8i{} + c.cy1);
     const v8i empty = (x0 >= x1) | (y0 >= y1);
     const v8i tx0 = (x0 - c.cx0) >> kTileShift, tx1 = (x1 - 1 - c.cx0) >> kTileShift;
     const v8i ty0 = (y0 - c.cy0) >> kTileShift, ty1 = (y1 - 1 - c.cy0) >> kTileShift;
     const v8i single = (tx0 == tx1) & (ty0 == ty1) & ~empty;
     const v8i tile = ty0 * c.tilesX + tx0;
-    const v8i code = Sel(ordinary & single, tile,
-                         Sel(ordinary & empty, v8i{} + int(kDropped),
-                             Sel(ordinary, v8i{} + int(kMulti), v8i{} + int(kPending))));
+    const v8i code = Select(ordinary & single, tile,
+                         Select(ordinary & empty, v8i{} + int(kDropped),
+                             Select(ordinary, v8i{} + int(kMulti), v8i{} + int(kPending))));
     *reinterpret_cast<v8iu*>(codes + i) = code;
     const v8i same = code == code[0];
     bool all = code[0] >= 0;  // a tile (not a flag)
