@@ -237,6 +237,10 @@ class BinaryReader final : public SampleSource {
     chunk.Clear();
     const size_t limit =
         opts_.liveChunkRecords ? opts_.liveChunkRecords->load(std::memory_order_relaxed) : opts_.chunkRecords;
+    // Capacity for the whole chunk at once: address space only (the pages
+    // are touched as records arrive), and no doubling copies into freshly
+    // faulted memory as a chunk fills.
+    ReserveChunk(chunk, limit);
     while (!done_ && chunk.Size() < limit) {
       if (left_ == 0 && !ReadBlockHeader()) break;
       RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;

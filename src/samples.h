@@ -1,6 +1,7 @@
 // What a dump holds (shared/SAMPLE_FORMAT.md, version 1).
 #pragma once
 #include <array>
+#include <initializer_list>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -77,5 +78,16 @@ struct SampleChunk {
   }
   size_t Size() const { return samples.size() + splats.size(); }
 };
+
+// Gives both vectors of an empty chunk room for `records` without copying.
+// Large buffers are lazily faulted mmaps, so unused capacity costs address
+// space, not memory.
+inline void ReserveChunk(SampleChunk& c, size_t records) {
+  for (RecordVector* v : {&c.samples, &c.splats}) {
+    if (v->capacity() >= records) continue;
+    RecordVector().swap(*v);
+    v->reserve(records);
+  }
+}
 
 }  // namespace pbrtfilm

@@ -140,6 +140,18 @@ void ClassifyFast(const BinConsts& c, const Record* recs, size_t b, size_t e, ui
   ClassifyPortable(c, recs, b, e, codes, counts, pending, multi);
 }
 
+// Sets v.size() to n, its old contents discarded: when it must grow, a fresh
+// buffer of max(n, room) replaces it (no copy of the old records into newly
+// faulted memory, no doubling).
+template <typename V>
+void ResizeDiscarding(V& v, size_t n, size_t room) {
+  if (v.capacity() < n) {
+    V().swap(v);
+    v.reserve(std::max(n, room));
+  }
+  v.resize(n);
+}
+
 }  // namespace
 
 void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts) {
@@ -213,7 +225,7 @@ void TileScheduler::StartClassify(SampleChunk& chunk) {
   // Enough records per segment that a task is worth it; several per thread
   // so that they balance with the splat tasks of the same phase.
   segments_ = std::max<size_t>(1, std::min<size_t>(size_t(threads_) * 4, n / 4096));
-  codes_.resize(n);
+  ResizeDiscarding(codes_, n, n);
   counts_.assign(size_t(film_.TileCount()) * segments_, 0);
   segInvalid_.assign(segments_, InvalidStats{});
   segZeroed_.assign(segments_, 0);
@@ -243,7 +255,7 @@ void TileScheduler::Fill(SampleChunk& chunk) {
     if (total != tileStart_[size_t(t)]) activeTiles_.push_back(t);
   }
   tileStart_[size_t(nTiles)] = total;
-  sorted_.resize(total);
+  ResizeDiscarding(sorted_, total, n + n / 4);  // r = 2: ~9 % of records are copied to a second tile
 
   const int tilesX = film_.TilesX();
   // the chunk's splats (serial, dump order) go with the first task
