@@ -33,8 +33,10 @@ int main(int argc, char** argv) {
   job.pixels = px;
   job.lobePlanes = (name == "sinc" || name == "mitchell") ? 1 : 0;
   const int reps = argc > 4 ? std::atoi(argv[4]) : 200;
+  std::vector<uint32_t> index(recs.size());
+  for (size_t i = 0; i < index.size(); ++i) index[i] = uint32_t(i);
   auto t0 = std::chrono::steady_clock::now();
-  for (int r = 0; r < reps; ++r) AddSamplesToTile(job, recs.data(), recs.size());
+  for (int r = 0; r < reps; ++r) AddSamplesToTile(job, recs.data(), index.data(), recs.size());
   double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("%-9s %-8s %.2f ns/record (checksum %g)\n", name.c_str(), KernelIsaName(ActiveKernel()),
               s * 1e9 / (double(reps) * double(recs.size())), px[0]);

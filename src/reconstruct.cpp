@@ -93,9 +93,11 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   const auto t0 = Clock::now();
   ReconstructResult res;
   res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
-  // Per record in flight: 2 chunks of 24 B, its tile-sorted copy (~1.1 x 24 B
-  // with the records copied to two tiles) and a 4 B tile code.
-  const uint64_t perRecord = 2 * sizeof(Record) + 27 + 4;
+  // Per record in flight: 3 chunks of 24 B (one read, one classified, one
+  // splatted) with a 4 B tile code and a 4 B index in the tile lists, or
+  // (scattered dumps) 2 chunks, the code and a copy (~1.1 x 24 B with the
+  // records copied to two tiles).
+  const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
   const uint64_t budgetRecords = std::max<uint64_t>(4096, opts.memoryBytes / perRecord);
   // Chunks of ~256K records (6 MiB) keep a chunk's records and codes in the
   // last-level cache between binning and splatting (bench/: faster than 1M
@@ -161,8 +163,10 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   double readSeconds = 0;
   {
     // The next chunk is read by one of the workers while this one is
-    // splatted (see TileScheduler::AddChunk): reading overlaps splatting.
-    SampleChunk chunk, next;
+    // classified and the previous one splatted (see TileScheduler::Process):
+    // reading overlaps splatting. A third buffer when the splat phase reads
+    // the previous chunk's records where they are (ordered dumps).
+    SampleChunk chunk, next, splatting;
     uint64_t nSamples = 0, nSplats = 0;
     Progress progress(opts.progress, src->TotalBytes());
     auto read = [&](SampleChunk& c) {
@@ -186,6 +190,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
         res.chunkRecords = scatteredChunk;
         liveChunk.store(scatteredChunk, std::memory_order_relaxed);
       }
+      if (sched.HoldsIncoming()) std::swap(splatting, chunk);  // splatted from there during the next call
       std::swap(chunk, next);
       more = nextMore;
     }

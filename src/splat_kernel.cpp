@@ -134,11 +134,11 @@ void SetActiveKernel(KernelIsa k) {
   gKernel.store(int(k), std::memory_order_relaxed);
 }
 
-void AddSamplesToTile(const TileJob& job, const Record* recs, size_t n) {
+void AddSamplesToTile(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  if (ActiveKernel() == KernelIsa::AVX2) return avx2::AddSamples(job, recs, n);
+  if (ActiveKernel() == KernelIsa::AVX2) return avx2::AddSamples(job, base, index, n);
 #endif
-  portable::AddSamples(job, recs, n);
+  portable::AddSamples(job, base, index, n);
 }
 
 }  // namespace pbrtfilm

@@ -40,7 +40,8 @@ KernelIsa ActiveKernel();
 // Overrides the choice (tests); throws UsageError if unavailable.
 void SetActiveKernel(KernelIsa k);
 
-// Adds records recs[0..n) to the job's tile, in that order.
-void AddSamplesToTile(const TileJob& job, const Record* recs, size_t n);
+// Adds records base[index[0]], ..., base[index[n - 1]] to the job's tile, in
+// that order; base[0..n) when index is null.
+void AddSamplesToTile(const TileJob& job, const Record* base, const uint32_t* index, size_t n);
 
 }  // namespace pbrtfilm

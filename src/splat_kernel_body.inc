@@ -239,24 +239,25 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
 // A box footprint is one pixel unless the sample sits on a pixel edge; a run
 // of records on the same single pixel (the samples of one pixel in an
 // ordered dump) is summed in registers, in the same order, and stored once.
-PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) {
+PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint32_t* idx, size_t n) {
   size_t k = 0;
   while (k < n) {
-    const Footprint f = FootprintOf(c, recs[k]);
+    const Footprint f = FootprintOf(c, base[idx ? idx[k] : k]);
     if (f.x0 >= f.x1 || f.y0 >= f.y1) {
       ++k;
       continue;
     }
     double* row = c.pixels + (f.y0 - c.tb.pMin.y) * kTileRowStride + (f.x0 - c.tb.pMin.x);
-    RecordValues v = Values<0>(recs[k], c.clamp, c.maxLum, c.color);
+    RecordValues v = Values<0>(base[idx ? idx[k] : k], c.clamp, c.maxLum, c.color);
     ++k;
     if (f.x1 - f.x0 == 1 && f.y1 - f.y0 == 1) {
       double a0 = row[0] + v.v0, a1 = row[kTilePlane] + v.v1, a2 = row[2 * kTilePlane] + v.v2,
              a3 = row[3 * kTilePlane] + 1.0;
       for (; k < n; ++k) {
-        const Footprint g = FootprintOf(c, recs[k]);
+        const Record& r = base[idx ? idx[k] : k];
+        const Footprint g = FootprintOf(c, r);
         if (g.x0 != f.x0 || g.y0 != f.y0 || g.x1 != f.x1 || g.y1 != f.y1) break;
-        v = Values<0>(recs[k], c.clamp, c.maxLum, c.color);
+        v = Values<0>(r, c.clamp, c.maxLum, c.color);
         a0 += v.v0;
         a1 += v.v1;
         a2 += v.v2;
@@ -280,7 +281,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* recs, size_t n) 
 }
 
 template <int kLobes, int kMode>
-PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t n) {
+PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
   Consts c;
   c.ax = MakeAxis(*job.table, 0);
   c.ay = MakeAxis(*job.table, 1);
@@ -290,22 +291,26 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
   c.maxLum = job.maxSampleLuminance;
   c.color = job.color;
   c.pixels = job.pixels;
-  if (kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths()) return AddUnitWeights(c, recs, n);
+  if (kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths()) return AddUnitWeights(c, base, idx, n);
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
   alignas(32) v8f wxT[16], wyT[16];  // [pixel of the footprint] x [record]
   alignas(32) float wxr[8][16];      // [record] x [pixel]
   alignas(32) int bx0[8], by0[8], bnx[8], bny[8];
+  const Record* R[8];
   for (size_t b = 0; b < n; b += 8) {
-    const Record* R = recs + b;
     const int m = int(std::min<size_t>(8, n - b));
-    v8f px, py;
-    if (m == 8) {
-      for (int l = 0; l < 8; ++l) px[l] = R[l].px, py[l] = R[l].py;
+    if (idx) {
+      for (int l = 0; l < 8; ++l) R[l] = base + idx[b + size_t(l < m ? l : m - 1)];
+      // the records of the batch after next (a cache hit unless the list jumps)
+      if (b + 24 <= n)
+        for (int l = 0; l < 8; ++l) __builtin_prefetch(base + idx[b + 16 + size_t(l)]);
     } else {
-      for (int l = 0; l < 8; ++l) px[l] = R[l < m ? l : m - 1].px, py[l] = R[l < m ? l : m - 1].py;
+      for (int l = 0; l < 8; ++l) R[l] = base + b + size_t(l < m ? l : m - 1);
     }
+    v8f px, py;
+    for (int l = 0; l < 8; ++l) px[l] = R[l]->px, py[l] = R[l]->py;
     const v8f dx = px - 0.5f, dy = py - 0.5f;
     // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1, clipped to the tile
     const v8i x0 = MaxV(CeilV(dx - rx), tbx0), x1 = MinV(FloorV(dx + rx) + 1, tbx1);
@@ -321,7 +326,7 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
       ky = std::max(ky, bny[l]);
     }
     if (kx > PF_BATCH_LANES || ky > 16) {
-      for (int l = 0; l < m; ++l) AddOne<kLobes, kMode>(c, R[l]);
+      for (int l = 0; l < m; ++l) AddOne<kLobes, kMode>(c, *R[l]);
       continue;
     }
     if (kx <= 0 || ky <= 0) continue;
@@ -335,7 +340,7 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
     for (int l = 0; l < m; ++l) {
       const int rnx = bnx[l], rny = bny[l];
       if (rnx <= 0 || rny <= 0) continue;
-      const RecordValues v = Values<kMode>(R[l], c.clamp, c.maxLum, c.color);
+      const RecordValues v = Values<kMode>(*R[l], c.clamp, c.maxLum, c.color);
       double* row = c.pixels + (by0[l] - c.tb.pMin.y) * kTileRowStride + (bx0[l] - c.tb.pMin.x);
       switch ((rnx + 3) >> 2) {
         case 1: AddRows<1, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
@@ -351,21 +356,21 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* recs, size_t 
 // branches (taken the same way for a whole job); the plane sets are
 // template parameters.
 template <int kLobes, int kStats>
-PF_FN inline void DispatchPlanes(const TileJob& job, const Record* recs, size_t n) {
-  AddSamplesBody<kLobes, kStats>(job, recs, n);
+PF_FN inline void DispatchPlanes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  AddSamplesBody<kLobes, kStats>(job, base, idx, n);
 }
 
 template <int kStats>
-PF_FN inline void DispatchLobes(const TileJob& job, const Record* recs, size_t n) {
-  if (job.lobePlanes == 0) return DispatchPlanes<0, kStats>(job, recs, n);
-  if (job.lobePlanes == 1) return DispatchPlanes<1, kStats>(job, recs, n);
-  DispatchPlanes<4, kStats>(job, recs, n);
+PF_FN inline void DispatchLobes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  if (job.lobePlanes == 0) return DispatchPlanes<0, kStats>(job, base, idx, n);
+  if (job.lobePlanes == 1) return DispatchPlanes<1, kStats>(job, base, idx, n);
+  DispatchPlanes<4, kStats>(job, base, idx, n);
 }
 
-PF_ENTRY void AddSamples(const TileJob& job, const Record* recs, size_t n) {
-  if (job.floatAccumulation) return DispatchLobes<2>(job, recs, n);
-  if (job.stats) return DispatchLobes<1>(job, recs, n);
-  DispatchLobes<0>(job, recs, n);
+PF_ENTRY void AddSamples(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  if (job.floatAccumulation) return DispatchLobes<2>(job, base, idx, n);
+  if (job.stats) return DispatchLobes<1>(job, base, idx, n);
+  DispatchLobes<0>(job, base, idx, n);
 }
 
 }  // namespace PF_NS

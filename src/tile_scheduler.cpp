@@ -2,8 +2,10 @@
 
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -14,6 +16,18 @@
 #include "splat_kernel.h"
 
 namespace pbrtfilm {
+
+namespace {
+std::atomic<int> gListing{[] {
+  const char* e = std::getenv("PBRTFILM_LISTING");
+  if (e && std::strcmp(e, "index") == 0) return int(Listing::Index);
+  if (e && std::strcmp(e, "copy") == 0) return int(Listing::Copy);
+  return int(Listing::Auto);
+}()};
+}  // namespace
+
+void SetListing(Listing l) { gListing.store(int(l), std::memory_order_relaxed); }
+Listing GetListing() { return Listing(gListing.load(std::memory_order_relaxed)); }
 
 TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(std::max(1, threads)) {
   const FilmSettings& s = film.Settings();
@@ -56,7 +70,7 @@ struct BinConsts {
 // `multi`; every other record is left (kPending) to FinishPending, in index
 // order. The tail (< 8) is left too.
 inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, const Record* recs, size_t b, size_t e,
-                                                        uint32_t* codes, uint32_t* counts,
+                                                        uint32_t* codes, uint32_t* counts, uint64_t& mixed,
                                                         std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
   const v8f half = v8f{} + 0.5f;
   size_t i = b;
@@ -96,6 +110,7 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
       counts[code[0]] += 8;  // the common case of an ordered dump: eight records, one tile
       continue;
     }
+    ++mixed;
     for (int l = 0; l < 8; ++l) {
       const uint32_t k = uint32_t(code[l]);
       if (k < kMulti) {
@@ -121,23 +136,23 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
 // PBRTFILM_KERNEL): the same integer and float compares either way. (Not
 // target_clones: its ifunc resolver runs before ThreadSanitizer starts.)
 void ClassifyPortable(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
-                      std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
-  ClassifyBody(c, recs, b, e, codes, counts, pending, multi);
+                      uint64_t& mixed, std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
+  ClassifyBody(c, recs, b, e, codes, counts, mixed, pending, multi);
 }
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 __attribute__((target("avx2"))) void ClassifyAVX2(const BinConsts& c, const Record* recs, size_t b, size_t e,
-                                                  uint32_t* codes, uint32_t* counts, std::vector<uint32_t>& pending,
-                                                  std::vector<TileRange>& multi) {
-  ClassifyBody(c, recs, b, e, codes, counts, pending, multi);
+                                                  uint32_t* codes, uint32_t* counts, uint64_t& mixed,
+                                                  std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
+  ClassifyBody(c, recs, b, e, codes, counts, mixed, pending, multi);
 }
 #endif
 
 void ClassifyFast(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
-                  std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
+                  uint64_t& mixed, std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  if (ActiveKernel() == KernelIsa::AVX2) return ClassifyAVX2(c, recs, b, e, codes, counts, pending, multi);
+  if (ActiveKernel() == KernelIsa::AVX2) return ClassifyAVX2(c, recs, b, e, codes, counts, mixed, pending, multi);
 #endif
-  ClassifyPortable(c, recs, b, e, codes, counts, pending, multi);
+  ClassifyPortable(c, recs, b, e, codes, counts, mixed, pending, multi);
 }
 
 // Sets v.size() to n, its old contents discarded: when it must grow, a fresh
@@ -216,7 +231,8 @@ void TileScheduler::ClassifySegment(SampleChunk& chunk, size_t s) {
   uint32_t* counts = counts_.data() + s * size_t(film_.TileCount());  // one row per segment: no false sharing
   pending_[s].clear();
   multi_[s].clear();
-  ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, pending_[s], multi_[s]);
+  segMixed_[s] = 0;
+  ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, segMixed_[s], pending_[s], multi_[s]);
   FinishPending(chunk, s, counts);
 }
 
@@ -229,6 +245,7 @@ void TileScheduler::StartClassify(SampleChunk& chunk) {
   counts_.assign(size_t(film_.TileCount()) * segments_, 0);
   segInvalid_.assign(segments_, InvalidStats{});
   segZeroed_.assign(segments_, 0);
+  segMixed_.assign(segments_, 0);
   pending_.resize(segments_);
   multi_.resize(segments_);
 }
@@ -236,10 +253,19 @@ void TileScheduler::StartClassify(SampleChunk& chunk) {
 void TileScheduler::Fill(SampleChunk& chunk) {
   const size_t n = chunk.samples.size(), segments = segments_;
   const int nTiles = film_.TileCount();
+  uint64_t mixed = 0;
   for (size_t s = 0; s < segments; ++s) {
     stats_.sampleInvalid.Merge(segInvalid_[s]);
     stats_.samplesZeroed += segZeroed_[s];
+    mixed += segMixed_[s];
   }
+  // Most batches of eight records on one tile (an ordered dump): the tile
+  // lists hold indices and the kernel reads the records from the chunk, in
+  // runs. Otherwise (scattered) the records are copied tile by tile, so the
+  // kernel reads them sequentially instead of from anywhere in the chunk
+  // (bench/NOTES.md: random order 0.61 s with indices, 0.54 s copied).
+  const Listing listing = GetListing();
+  copy_ = listing == Listing::Auto ? mixed * 2 > n / 8 : listing == Listing::Copy;
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
   tileStart_.resize(size_t(nTiles) + 1);
   activeTiles_.clear();
@@ -255,7 +281,11 @@ void TileScheduler::Fill(SampleChunk& chunk) {
     if (total != tileStart_[size_t(t)]) activeTiles_.push_back(t);
   }
   tileStart_[size_t(nTiles)] = total;
-  ResizeDiscarding(sorted_, total, n + n / 4);  // r = 2: ~9 % of records are copied to a second tile
+  // r = 2: ~9 % of records go to a second tile
+  if (copy_)
+    ResizeDiscarding(sorted_, total, n + n / 4);
+  else
+    ResizeDiscarding(order_, total, n + n / 4);
 
   const int tilesX = film_.TilesX();
   // the chunk's splats (serial, dump order) go with the first task
@@ -263,30 +293,52 @@ void TileScheduler::Fill(SampleChunk& chunk) {
     if (s == segments) return AddSplats(chunk);
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
-    const Record* in = chunk.samples.data();
-    Record* out = sorted_.data();
+    if (copy_) return CopySegment(chunk, b, e, cursor, multi_[s]);
+    uint32_t* out = order_.data();
+    const uint32_t* codes = codes_.data();
     const std::vector<TileRange>& multi = multi_[s];
     size_t i = b;
     while (i < e) {
-      const uint32_t code = codes_[i];
+      const uint32_t code = codes[i];
       if (code < kMulti) {
-        // a run of records for the same tile: one copy
-        size_t j = i + 1;
-        while (j < e && codes_[j] == code) ++j;
-        std::memcpy(out + cursor[code], in + i, (j - i) * sizeof(Record));
-        cursor[code] += uint32_t(j - i);
+        // a run of records for the same tile
+        uint32_t* o = out + cursor[code];
+        size_t j = i;
+        do {
+          *o++ = uint32_t(j++);
+        } while (j < e && codes[j] == code);
+        cursor[code] = uint32_t(o - out);
         i = j;
         continue;
       }
       if (code != kDropped) {
         const TileRange& rg = multi[code - kMulti];
         for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-          for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = in[i];
+          for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = uint32_t(i);
       }
       ++i;
     }
   });
+  filledRecords_ = copy_ ? sorted_.data() : chunk.samples.data();
   filled_ = true;
+}
+
+void TileScheduler::CopySegment(const SampleChunk& chunk, size_t b, size_t e, uint32_t* cursor,
+                                const std::vector<TileRange>& multi) {
+  const int tilesX = film_.TilesX();
+  const Record* in = chunk.samples.data();
+  const uint32_t* codes = codes_.data();
+  Record* out = sorted_.data();
+  for (size_t i = b; i < e; ++i) {
+    const uint32_t code = codes[i];
+    if (code < kMulti) {
+      out[cursor[code]++] = in[i];
+    } else if (code != kDropped) {
+      const TileRange& rg = multi[code - kMulti];
+      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = in[i];
+    }
+  }
 }
 
 void TileScheduler::SplatTile(size_t k) {
@@ -294,7 +346,11 @@ void TileScheduler::SplatTile(size_t k) {
   TileJob job = jobTemplate_;
   job.tile = film_.TileBounds(t);
   job.pixels = film_.TilePixels(t);
-  AddSamplesToTile(job, sorted_.data() + tileStart_[size_t(t)], tileStart_[size_t(t) + 1] - tileStart_[size_t(t)]);
+  const uint32_t b = tileStart_[size_t(t)], n = tileStart_[size_t(t) + 1] - b;
+  if (copy_)
+    AddSamplesToTile(job, filledRecords_ + b, nullptr, n);
+  else
+    AddSamplesToTile(job, filledRecords_, order_.data() + b, n);
 }
 
 void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& side) {
@@ -318,6 +374,7 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
     SplatTile(k - first - segments);
   });
   filled_ = false;
+  filledRecords_ = nullptr;
   const auto t1 = Clock::now();
   stats_.splatSeconds += std::chrono::duration<double>(t1 - t0).count();
   if (incoming) {
@@ -368,6 +425,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
 }
 
 void TileScheduler::ReleaseBuffers() {
+  decltype(order_)().swap(order_);
   RecordVector().swap(sorted_);
   decltype(codes_)().swap(codes_);
 }

@@ -5,11 +5,12 @@
 //      footprint, per-(tile, segment) counts, eight records at a time in
 //      vector lanes (AVX2 clone chosen at run time) with the rare records
 //      (invalid, negative, footprint over several tiles) finished one by one;
-//   2. fill (parallel over segments): the records are copied into one
-//      array, tile-major then segment-major, so each tile's run is in dump
-//      order and the splat loop reads memory sequentially whatever the
-//      order of the dump (scattered writes here are cheaper than scattered
-//      reads in the splat loop);
+//   2. fill (parallel over segments): tile-major then segment-major lists,
+//      so each tile's list is in dump order. An ordered dump (most groups of
+//      eight records on one tile) lists the records' indices: runs of
+//      consecutive numbers, the records stay where they are. A scattered one
+//      has its records copied tile by tile, so that the splat loop reads
+//      them sequentially rather than from anywhere in the chunk;
 //   3. splat (parallel over the touched tiles, dynamic): each tile is written
 //      by exactly one worker, records in dump order.
 // Step 3 of chunk k runs in the same parallel phase as step 1 of chunk k+1
@@ -40,20 +41,31 @@ struct SchedulerStats {
   double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;  // wall time per phase
 };
 
+// How a chunk's tile lists are built: chosen per chunk from the dump's order
+// (Auto), or forced (tests, benchmarks; PBRTFILM_LISTING=index|copy in the
+// environment starts forced). Results are identical either way.
+enum class Listing { Auto, Index, Copy };
+void SetListing(Listing l);
+Listing GetListing();
+
 class TileScheduler {
  public:
   TileScheduler(Film& film, int threads);
   // The pipeline, one call per chunk: a single parallel phase splats the
   // chunk given at the previous call, classifies `incoming` and runs `side`
   // (reading the chunk after it) as one pool of tasks; then `incoming` is
-  // copied tile by tile (and its splats added) for the next call. Call once
+  // listed tile by tile (and its splats added) for the next call. Call once
   // more with nullptr to splat the last chunk. Camera samples may be modified
   // in place (--invalid zero); chunk.firstSample / firstSplat give the
-  // records' stream indices. `incoming` must stay untouched until this call
-  // returns; after it, it may be reused.
+  // records' stream indices. When HoldsIncoming() is true after the call,
+  // `incoming`'s camera samples are read until the *next* call returns (they
+  // are splatted from where they are): keep them untouched and in the same
+  // storage until then (swapping the SampleChunk object is fine, its
+  // vectors' buffers move with it); otherwise `incoming` may be reused.
   void Process(SampleChunk* incoming, const std::function<void()>& side = {});
   // Process(&chunk) then Process(nullptr).
   void AddChunk(SampleChunk& chunk);
+  bool HoldsIncoming() const { return filled_ && !copy_; }
   const SchedulerStats& Stats() const { return stats_; }
   // Tiles the last chunk given to Process reached.
   size_t ActiveTiles() const { return activeTiles_.size(); }
@@ -65,6 +77,8 @@ class TileScheduler {
   void ClassifySegment(SampleChunk& chunk, size_t s);
   void Fill(SampleChunk& chunk);
   void SplatTile(size_t k);
+  void CopySegment(const SampleChunk& chunk, size_t b, size_t e, uint32_t* cursor,
+                   const std::vector<TileRange>& multi);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk);
 
@@ -77,13 +91,22 @@ class TileScheduler {
   std::vector<std::vector<uint32_t>> pending_;  // per segment: records the vector pass left
   std::vector<std::vector<TileRange>> multi_;       // per segment
   std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
-  RecordVector sorted_;  // the chunk's records copied tile by tile (a record per tile it touches)
+  // The filled chunk's record indices tile by tile (a record once per tile
+  // it touches), and its records.
+  // The filled chunk's tile lists: record indices (ordered dumps) or copies
+  // of the records (scattered dumps, copy_), a record once per tile it
+  // touches; filledRecords_ is what the indices or tile offsets address.
+  std::vector<uint32_t, DefaultInitAllocator<uint32_t>> order_;
+  RecordVector sorted_;
+  const Record* filledRecords_ = nullptr;
+  bool copy_ = false;
   std::vector<uint32_t> tileStart_;
   std::vector<int> activeTiles_;
   std::vector<InvalidStats> segInvalid_;
   std::vector<uint64_t> segZeroed_;
+  std::vector<uint64_t> segMixed_;  // per segment: groups of eight records not all on one tile
   size_t segments_ = 0;
-  bool filled_ = false;  // sorted_ holds a chunk waiting for its splat phase
+  bool filled_ = false;  // order_ lists a chunk waiting for its splat phase
   SchedulerStats stats_;
 };
 

@@ -110,13 +110,15 @@ TEST_CASE("tiled pipeline equals the brute-force film bit for bit", "[film][pipe
       {FilterKind::Gaussian, {0, 1, 0, 1}, 16, {20.f, 3.f}},  // radius larger than a tile
   };
   for (const Case& c : cases)
+    for (Listing listing : {Listing::Auto, Listing::Index, Listing::Copy})
     for (bool fast : {true, false}) {
       // 150 x 90: several 64x64 tiles, so footprints cross tile edges
       FilmSettings s = Settings(150, 90, c.k, c.crop, c.table);
       s.filter.radius = c.radius;
       if (!fast && c.k != FilterKind::Box) continue;  // the fast paths only concern unit weights
-      CAPTURE(FilterName(c.k), c.table, c.radius.x, fast);
+      CAPTURE(FilterName(c.k), c.table, c.radius.x, fast, int(listing));
       SetKernelFastPaths(fast);
+      SetListing(listing);
       Film film(s);
       auto samples = RandomSamples(film.GetSampleBounds(), 8000, 7);
       // runs of samples in one pixel, pixel after pixel (an ordered dump), some on pixel edges
@@ -133,6 +135,7 @@ TEST_CASE("tiled pipeline equals the brute-force film bit for bit", "[film][pipe
       samples.push_back(Rec(float(film.GetSampleBounds().pMax.x), 5.f, 1.f));
       Run(film, samples, 2, 1777);
       SetKernelFastPaths(true);
+      SetListing(Listing::Auto);
       BruteFilm ref(s, samples);
       const Bounds2i b = film.GetCroppedPixelBounds();
       size_t mismatches = 0;
@@ -156,16 +159,19 @@ TEST_CASE("pixels are bit-identical for every thread count, chunk size and kerne
   const KernelIsa before = ActiveKernel();
   for (KernelIsa k : kernels)
     for (int threads : {1, 2, 3, 8})
-      for (size_t chunk : {size_t(997), size_t(8192), samples.size()}) {
-        CAPTURE(KernelIsaName(k), threads, chunk);
-        SetActiveKernel(k);
-        Film f(s);
-        Run(f, samples, threads, chunk, splats);
-        Image b = Develop(f, {});
-        REQUIRE(a.rgb.size() == b.rgb.size());
-        CHECK(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
-      }
+      for (size_t chunk : {size_t(997), size_t(8192), samples.size()})
+        for (Listing listing : {Listing::Index, Listing::Copy}) {
+          CAPTURE(KernelIsaName(k), threads, chunk, int(listing));
+          SetActiveKernel(k);
+          SetListing(listing);
+          Film f(s);
+          Run(f, samples, threads, chunk, splats);
+          Image b = Develop(f, {});
+          REQUIRE(a.rgb.size() == b.rgb.size());
+          CHECK(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
+        }
   SetActiveKernel(before);
+  SetListing(Listing::Auto);
 }
 
 TEST_CASE("develop follows WriteImage: normalise, clamp at 0, splats after, then scale", "[film]") {

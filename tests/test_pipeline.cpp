@@ -3,12 +3,14 @@
 #include <OpenImageIO/imagebuf.h>
 
 #include <cstring>
+#include <random>
 #include <fstream>
 #include <sys/stat.h>
 
 #include "color.h"
 #include "errors.h"
 #include "reconstruct.h"
+#include "tile_scheduler.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;
@@ -62,6 +64,36 @@ TEST_CASE("binary and JSON encodings give identical images; threads and chunks d
   o.chunkRecords = 77;
   Image c = Reconstruct(o).image;
   CHECK(std::memcmp(a.rgb.data(), c.rgb.data(), a.rgb.size() * 4) == 0);
+}
+
+TEST_CASE("an ordered dump (tile lists of indices, three chunk buffers) gives the same bits in any chunking",
+          "[pipeline]") {
+  // pixel after pixel, 6 samples each, over 3 x 2 tiles: most chunks are
+  // listed by index and splatted from the reader's buffers
+  Header h;
+  h.fullResolution = {150, 100};
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  std::vector<Record> s;
+  for (int y = 0; y < 100; ++y)
+    for (int x = 0; x < 150; ++x)
+      for (int k = 0; k < 6; ++k) s.push_back(MakeRecord(x + u(rng), y + u(rng), 4 * u(rng), 0.5f + u(rng)));
+  WriteFile(TempPath("ord.bin"), BinaryDump(h, s, {}, 333));
+  auto o = Opts(TempPath("ord.bin"), "", FilterKind::Gaussian);
+  o.threads = 1;
+  o.chunkRecords = s.size();
+  Image a = Reconstruct(o).image;
+  for (Listing listing : {Listing::Auto, Listing::Index, Listing::Copy})
+    for (size_t chunk : {size_t(4096), size_t(1000), size_t(77)}) {
+      CAPTURE(int(listing), chunk);
+      SetListing(listing);
+      o.threads = 2;
+      o.chunkRecords = chunk;
+      Image b = Reconstruct(o).image;
+      SetListing(Listing::Auto);
+      REQUIRE(a.rgb.size() == b.rgb.size());
+      CHECK(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * 4) == 0);
+    }
 }
 
 TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump", "[output]") {
