@@ -347,6 +347,16 @@ void TileScheduler::SplatTile(size_t k) {
   job.tile = film_.TileBounds(t);
   job.pixels = film_.TilePixels(t);
   const uint32_t b = tileStart_[size_t(t)], n = tileStart_[size_t(t) + 1] - b;
+  if (copy_ && n >= kTileSize * kTileSize / 8) {
+    // A scattered dump's records reach the tile's lines in random order, and
+    // every chunk finds the tile evicted: ask for the whole tile up front
+    // (sequential, so the memory system streams it) instead of one demand
+    // miss at a time. bench/NOTES.md: ~7 % of the kernel's time on the
+    // random-order dump; ordered dumps walk their tiles in order anyway.
+    const char* p = reinterpret_cast<const char*>(job.pixels);
+    const size_t bytes = film_.TileDoubles() * sizeof(double);
+    for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
+  }
   if (copy_)
     AddSamplesToTile(job, filledRecords_ + b, nullptr, n);
   else
