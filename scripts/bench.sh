@@ -40,29 +40,54 @@ measure() {
   sort -n "$t" | awk '{w[NR]=$1; m[NR]=$2} END {printf "%s %.1f\n", w[int((NR+1)/2)], m[NR]/1024}'
   rm -f "$t"
 }
-run_pf() { measure "$PF" reconstruct "$@" -q; }
-
-floor=$(measure "$B/baseline" --read "$B/hd.bin"); floor=${floor% *}
+PFR="$PF reconstruct"
+# The cases on hd.bin and hd-random.bin (800 MB, in the page cache together)
+# are interleaved: each round runs every case once, so the machine's drift
+# (10-30 % over minutes on this VM) reaches pbrtfilm and the baseline alike;
+# each figure is the median of REPS rounds.
+CASES=(
+  "floor|$B/baseline --read $B/hd.bin"
+  "g|$PFR $B/hd.bin -o $B/g.exr --filter gaussian --threads 2 -q"
+  "gb|$B/baseline $B/hd.bin $B/gb.pfm gaussian 2"
+  "gp|$PFR $B/hd.bin -o $B/gp.pfm --filter gaussian --threads 2 -q"
+  "gz|$PFR $B/hd.bin -o $B/gz.exr --filter gaussian --threads 2 --exr-compression zip -q"
+  "gk|env PBRTFILM_KERNEL=portable $PFR $B/hd.bin -o $B/gk.exr --filter gaussian --threads 2 -q"
+  "gc|env PBRTFILM_LISTING=copy $PFR $B/hd.bin -o $B/gc.exr --filter gaussian --threads 2 -q"
+  "sp|$PFR $B/hd.bin -o $B/sp.pfm --filter sinc --threads 2 -q"
+  "x|$PFR $B/hd.bin -o $B/x.exr --filter box --threads 2 -q"
+  "xg|env PBRTFILM_FAST_PATHS=0 $PFR $B/hd.bin -o $B/xg.exr --filter box --threads 2 -q"
+  "xb|$B/baseline $B/hd.bin $B/xb.pfm box 2"
+  "s|$PFR $B/hd.bin -o $B/s.exr --filter sinc --threads 2 -q"
+  "sb|$B/baseline $B/hd.bin $B/sb.pfm sinc 2"
+  "s1|$PFR $B/hd.bin -o $B/s1.exr --filter sinc --threads 1 -q"
+  "r|$PFR $B/hd-random.bin -o $B/r.exr --filter gaussian --threads 2 -q"
+  "rf|$PFR $B/hd-random.bin -o $B/rf.exr --filter gaussian --threads 2 --chunk-records 262144 -q"
+  "ri|env PBRTFILM_LISTING=index $PFR $B/hd-random.bin -o $B/ri.exr --filter gaussian --threads 2 -q"
+  "rb|$B/baseline $B/hd-random.bin $B/rb.pfm gaussian 2"
+)
+T=$(mktemp -d)
+cat "$B/hd.bin" "$B/hd-random.bin" >/dev/null  # into the page cache
+NC=${#CASES[@]}
+for rep in $(seq "$REPS"); do
+  # each round starts one case later, so no case always runs first or after the same one
+  for i in $(seq 0 $((NC - 1))); do
+    c=${CASES[$(((i + rep * 7) % NC))]}
+    # shellcheck disable=SC2086  # the command is a word list
+    /usr/bin/time -f "%e %M" -a -o "$T/${c%%|*}" ${c#*|} >/dev/null 2>&1
+  done
+done
 declare -A W M
-read -r W[g] M[g] < <(run_pf "$B/hd.bin" -o "$B/g.exr" --filter gaussian --threads 2)
-read -r W[gb] M[gb] < <(measure "$B/baseline" "$B/hd.bin" "$B/gb.pfm" gaussian 2)
-read -r W[gp] M[gp] < <(run_pf "$B/hd.bin" -o "$B/gp.pfm" --filter gaussian --threads 2)
-read -r W[gz] M[gz] < <(run_pf "$B/hd.bin" -o "$B/gz.exr" --filter gaussian --threads 2 --exr-compression zip)
-read -r W[gk] M[gk] < <(measure env PBRTFILM_KERNEL=portable "$PF" reconstruct "$B/hd.bin" -o "$B/gk.exr" --filter gaussian --threads 2 -q)
-read -r W[sp] M[sp] < <(run_pf "$B/hd.bin" -o "$B/sp.pfm" --filter sinc --threads 2)
-read -r W[x] M[x] < <(run_pf "$B/hd.bin" -o "$B/x.exr" --filter box --threads 2)
-read -r W[xg] M[xg] < <(measure env PBRTFILM_FAST_PATHS=0 "$PF" reconstruct "$B/hd.bin" -o "$B/xg.exr" --filter box --threads 2 -q)
-read -r W[xb] M[xb] < <(measure "$B/baseline" "$B/hd.bin" "$B/xb.pfm" box 2)
-read -r W[s] M[s] < <(run_pf "$B/hd.bin" -o "$B/s.exr" --filter sinc --threads 2)
-read -r W[sb] M[sb] < <(measure "$B/baseline" "$B/hd.bin" "$B/sb.pfm" sinc 2)
-read -r W[s1] M[s1] < <(run_pf "$B/hd.bin" -o "$B/s1.exr" --filter sinc --threads 1)
-read -r W[r] M[r] < <(run_pf "$B/hd-random.bin" -o "$B/r.exr" --filter gaussian --threads 2)
-read -r W[rf] M[rf] < <(run_pf "$B/hd-random.bin" -o "$B/rf.exr" --filter gaussian --threads 2 --chunk-records 262144)
-read -r W[rb] M[rb] < <(measure "$B/baseline" "$B/hd-random.bin" "$B/rb.pfm" gaussian 2)
-read -r W[g4] M[g4] < <(run_pf "$B/hd4x.bin" -o "$B/g4.exr" --filter gaussian --threads 2)
-read -r W[j] M[j] < <(run_pf "$B/m1.json" -o "$B/j.exr" --filter gaussian --threads 2)
-read -r W[jb] M[jb] < <(run_pf "$B/m1.bin" -o "$B/jb.exr" --filter gaussian --threads 2)
-read -r W[dn] M[dn] < <(run_pf "$B/m1-denormal.bin" -o "$B/dn.exr" --filter gaussian --threads 2)
+for c in "${CASES[@]}"; do
+  k=${c%%|*}
+  read -r W[$k] M[$k] < <(sort -n "$T/$k" | awk '{w[NR]=$1; m[NR]=$2} END {printf "%s %.1f\n", w[int((NR+1)/2)], m[NR]/1024}')
+done
+rm -rf "$T"
+floor=${W[floor]}
+# the larger and the smaller dumps afterwards (the 1.6 GB dump would push the others out of the page cache)
+read -r W[g4] M[g4] < <(measure "$PF" reconstruct "$B/hd4x.bin" -o "$B/g4.exr" --filter gaussian --threads 2 -q)
+read -r W[j] M[j] < <(measure "$PF" reconstruct "$B/m1.json" -o "$B/j.exr" --filter gaussian --threads 2 -q)
+read -r W[jb] M[jb] < <(measure "$PF" reconstruct "$B/m1.bin" -o "$B/jb.exr" --filter gaussian --threads 2 -q)
+read -r W[dn] M[dn] < <(measure "$PF" reconstruct "$B/m1-denormal.bin" -o "$B/dn.exr" --filter gaussian --threads 2 -q)
 
 # correctness against the peer (same filter, default table): pbrtfilm writes PFM too
 "$PF" reconstruct "$B/hd.bin" -o "$B/g.pfm" --filter gaussian -q
@@ -81,7 +106,8 @@ import json, sys, os, platform, datetime, subprocess
 floor, n, jmb, cmpg = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), json.loads(sys.argv[4])
 W = {k: float(v) for k, v in dict(g="${W[g]}", gb="${W[gb]}", x="${W[x]}", xb="${W[xb]}", s="${W[s]}", sb="${W[sb]}",
      s1="${W[s1]}", r="${W[r]}", rb="${W[rb]}", g4="${W[g4]}", j="${W[j]}", jb="${W[jb]}", dn="${W[dn]}",
-     gp="${W[gp]}", sp="${W[sp]}", gz="${W[gz]}", gk="${W[gk]}", xg="${W[xg]}", rf="${W[rf]}").items()}
+     gp="${W[gp]}", sp="${W[sp]}", gz="${W[gz]}", gk="${W[gk]}", xg="${W[xg]}", rf="${W[rf]}", gc="${W[gc]}",
+     ri="${W[ri]}").items()}
 M = {k: float(v) for k, v in dict(g="${M[g]}", gb="${M[gb]}", g4="${M[g4]}", x="${M[x]}", s="${M[s]}", r="${M[r]}", rf="${M[rf]}").items()}
 rows = []
 def row(case, pf, base, target, ok, note=""):
@@ -94,6 +120,8 @@ row("gaussian r=2, tile order, EXR zip", f(W['gz']), f(W['gb']), "(zip instead o
     "%.2f x baseline; zip costs %.3f s more" % (W['gz']/W['gb'], W['gz'] - W['g']))
 row("gaussian r=2, tile order, portable kernel (no AVX2)", f(W['gk']), f(W['gb']), "(runtime dispatch off)", True,
     "%.2f x baseline; AVX2 kernel gain %.2f x" % (W['gk']/W['gb'], W['gk']/W['g']))
+row("gaussian r=2, tile order, records copied to tile lists (PBRTFILM_LISTING=copy)", f(W['gc']), f(W['gb']),
+    "(index lists off)", True, "index-list gain on an ordered dump %.2f x" % (W['gc']/W['g']))
 row("gaussian r=2, tile order, PFM out (as the baseline)", f(W['gp']), f(W['gb']), "<= 0.25 x baseline",
     W['gp'] <= 0.25 * W['gb'], "%.2f x baseline, %.1f x floor" % (W['gp']/W['gb'], W['gp']/floor))
 row("box r=0.5, tile order", f(W['x']), f(W['xb']), "<= 3 x floor", W['x'] <= 3 * floor,
@@ -108,6 +136,8 @@ row("gaussian, random order", f(W['r']), f(W['rb']), "<= 1.5 x tile order", W['r
     "%.2f x tile order, %.2f x baseline (random)" % (W['r']/W['g'], W['r']/W['rb']))
 row("gaussian, random order, fixed 256K-record chunks", f(W['rf']), f(W['rb']), "(scattered-dump chunk growth off)", True,
     "%.2f x tile order; chunk growth gain %.2f x; %.0f MiB vs %.0f MiB" % (W['rf']/W['g'], W['rf']/W['r'], M['rf'], M['r']))
+row("gaussian, random order, index lists (PBRTFILM_LISTING=index)", f(W['ri']), f(W['rb']), "(copy off)", True,
+    "%.2f x tile order; copy gain on a scattered dump %.2f x" % (W['ri']/W['g'], W['ri']/W['r']))
 row("sinc, 1 vs 2 threads", "%s / %s" % (f(W['s1']), f(W['s'])), "", ">= 1.8 x", W['s1'] >= 1.8 * W['s'],
     "%.2f x" % (W['s1']/W['s']))
 row("peak memory, gaussian", "%.0f MiB (4x dump: %.0f MiB)" % (M['g'], M['g4']), "%.0f MiB" % M['gb'],
@@ -119,7 +149,7 @@ row("denormal L, 1M samples", f(W['dn']), "", "<= 1.2 x normal L", W['dn'] <= 1.
     "%.2f x the same dump with normal L (%s)" % (W['dn'] / W['jb'], f(W['jb'])))
 cpu = subprocess.run("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2", shell=True, capture_output=True, text=True).stdout.strip()
 print("# pbrtfilm benchmark\n")
-print("Run %s on %s (%d cores), median of ${REPS} runs, whole-process wall time, output EXR (uncompressed, the default; one row with zip), dumps from "
+print("Run %s on %s (%d cores), median of ${REPS} interleaved rounds (every case once per round), whole-process wall time, output EXR (uncompressed, the default; one row with zip), dumps from "
       "shared/bench/mkdump (1920x1080, 8 spp, %d samples). Read floor (baseline --read): %.3f s.\n"
       % (datetime.datetime.now().strftime("%Y-%m-%d %H:%M"), cpu, os.cpu_count(), n, floor))
 print("| case | pbrtfilm | baseline | target | met | figures |")
