@@ -1,8 +1,8 @@
 // What a dump holds (shared/SAMPLE_FORMAT.md, version 1).
 #pragma once
 #include <array>
-#include <initializer_list>
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <type_traits>

@@ -263,7 +263,7 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   // lists hold indices and the kernel reads the records from the chunk, in
   // runs. Otherwise (scattered) the records are copied tile by tile, so the
   // kernel reads them sequentially instead of from anywhere in the chunk
-  // (bench/NOTES.md: random order 0.61 s with indices, 0.54 s copied).
+  // (bench/NOTES.md: random order 0.61 s with indices, 0.56 s copied).
   const Listing listing = GetListing();
   copy_ = listing == Listing::Auto ? mixed * 2 > n / 8 : listing == Listing::Copy;
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
