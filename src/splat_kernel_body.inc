@@ -239,44 +239,100 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
 // A box footprint is one pixel unless the sample sits on a pixel edge; a run
 // of records on the same single pixel (the samples of one pixel in an
 // ordered dump) is summed in registers, in the same order, and stored once.
+// Footprints and L * weight are computed for eight records at a time in
+// vector lanes (the same operations as FootprintOf and Values, lane by lane).
 PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint32_t* idx, size_t n) {
-  size_t k = 0;
-  while (k < n) {
-    const Footprint f = FootprintOf(c, base[idx ? idx[k] : k]);
-    if (f.x0 >= f.x1 || f.y0 >= f.y1) {
-      ++k;
-      continue;
+  const float rx = c.ax.radius, ry = c.ay.radius;
+  const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
+  const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
+  alignas(32) int bx0[8], bx1[8], by0[8], by1[8];
+  alignas(32) double v0[8], v1[8], v2[8];
+  double* run = nullptr;  // the pixel (r plane) whose sums are in a0..a3
+  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  const Record* R[8];
+  for (size_t b = 0; b < n; b += 8) {
+    const int m = int(std::min<size_t>(8, n - b));
+    for (int l = 0; l < 8; ++l) {
+      const size_t k = b + size_t(l < m ? l : m - 1);
+      R[l] = base + (idx ? idx[k] : k);
     }
-    double* row = c.pixels + (f.y0 - c.tb.pMin.y) * kTileRowStride + (f.x0 - c.tb.pMin.x);
-    RecordValues v = Values<0>(base[idx ? idx[k] : k], c.clamp, c.maxLum, c.color);
-    ++k;
-    if (f.x1 - f.x0 == 1 && f.y1 - f.y0 == 1) {
-      double a0 = row[0] + v.v0, a1 = row[kTilePlane] + v.v1, a2 = row[2 * kTilePlane] + v.v2,
-             a3 = row[3 * kTilePlane] + 1.0;
-      for (; k < n; ++k) {
-        const Record& r = base[idx ? idx[k] : k];
-        const Footprint g = FootprintOf(c, r);
-        if (g.x0 != f.x0 || g.y0 != f.y0 || g.x1 != f.x1 || g.y1 != f.y1) break;
-        v = Values<0>(r, c.clamp, c.maxLum, c.color);
-        a0 += v.v0;
-        a1 += v.v1;
-        a2 += v.v2;
+    v8f px, py, l0, l1, l2, w;
+    for (int l = 0; l < 8; ++l) {
+      px[l] = R[l]->px;
+      py[l] = R[l]->py;
+      l0[l] = R[l]->L[0];
+      l1[l] = R[l]->L[1];
+      l2[l] = R[l]->L[2];
+      w[l] = R[l]->weight;
+    }
+    const v8f dx = px - 0.5f, dy = py - 0.5f;
+    *reinterpret_cast<v8i*>(bx0) = MaxV(CeilV(dx - rx), tbx0);
+    *reinterpret_cast<v8i*>(bx1) = MinV(FloorV(dx + rx) + 1, tbx1);
+    *reinterpret_cast<v8i*>(by0) = MaxV(CeilV(dy - ry), tby0);
+    *reinterpret_cast<v8i*>(by1) = MinV(FloorV(dy + ry) + 1, tby1);
+    if (c.clamp) {
+      for (int l = 0; l < m; ++l) {
+        const RecordValues v = Values<0>(*R[l], c.clamp, c.maxLum, c.color);
+        v0[l] = v.v0, v1[l] = v.v1, v2[l] = v.v2;
+      }
+    } else {
+      // double(L) * double(weight): exact products, as Values
+#define PF_LO4(v) __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1, 2, 3), v4dv)
+#define PF_HI4(v) __builtin_convertvector(__builtin_shufflevector(v, v, 4, 5, 6, 7), v4dv)
+      const v4dv wl = PF_LO4(w), wh = PF_HI4(w);
+      *reinterpret_cast<v4dv*>(v0) = PF_LO4(l0) * wl;
+      *reinterpret_cast<v4dv*>(v0 + 4) = PF_HI4(l0) * wh;
+      *reinterpret_cast<v4dv*>(v1) = PF_LO4(l1) * wl;
+      *reinterpret_cast<v4dv*>(v1 + 4) = PF_HI4(l1) * wh;
+      *reinterpret_cast<v4dv*>(v2) = PF_LO4(l2) * wl;
+      *reinterpret_cast<v4dv*>(v2 + 4) = PF_HI4(l2) * wh;
+#undef PF_LO4
+#undef PF_HI4
+    }
+    for (int l = 0; l < m; ++l) {
+      const int x0 = bx0[l], x1 = bx1[l], y0 = by0[l], y1 = by1[l];
+      if (x0 >= x1 || y0 >= y1) continue;  // outside the tile: adds nothing
+      double* row = c.pixels + (y0 - c.tb.pMin.y) * kTileRowStride + (x0 - c.tb.pMin.x);
+      if (x1 - x0 == 1 && y1 - y0 == 1) {
+        if (row != run) {
+          if (run) {
+            run[0] = a0;
+            run[kTilePlane] = a1;
+            run[2 * kTilePlane] = a2;
+            run[3 * kTilePlane] = a3;
+          }
+          run = row;
+          a0 = row[0], a1 = row[kTilePlane], a2 = row[2 * kTilePlane], a3 = row[3 * kTilePlane];
+        }
+        a0 += v0[l];
+        a1 += v1[l];
+        a2 += v2[l];
         a3 += 1.0;
+        continue;
       }
-      row[0] = a0;
-      row[kTilePlane] = a1;
-      row[2 * kTilePlane] = a2;
-      row[3 * kTilePlane] = a3;
-      continue;
+      // on a pixel edge: every pixel of the footprint, after the open run is stored
+      if (run) {
+        run[0] = a0;
+        run[kTilePlane] = a1;
+        run[2 * kTilePlane] = a2;
+        run[3 * kTilePlane] = a3;
+        run = nullptr;
+      }
+      for (int j = y0; j < y1; ++j, row += kTileRowStride)
+        for (int i = 0; i < x1 - x0; ++i) {
+          double* p = row + i;
+          p[0] += v0[l];
+          p[kTilePlane] += v1[l];
+          p[2 * kTilePlane] += v2[l];
+          p[3 * kTilePlane] += 1.0;
+        }
     }
-    for (int j = f.y0; j < f.y1; ++j, row += kTileRowStride)
-      for (int i = 0; i < f.x1 - f.x0; ++i) {
-        double* p = row + i;
-        p[0] += v.v0;
-        p[kTilePlane] += v.v1;
-        p[2 * kTilePlane] += v.v2;
-        p[3 * kTilePlane] += 1.0;
-      }
+  }
+  if (run) {
+    run[0] = a0;
+    run[kTilePlane] = a1;
+    run[2 * kTilePlane] = a2;
+    run[3 * kTilePlane] = a3;
   }
 }
 

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <random>
 
+#include "color.h"
 #include "errors.h"
 #include "film.h"
 #include "splat_kernel.h"
@@ -144,6 +145,39 @@ TEST_CASE("tiled pipeline equals the brute-force film bit for bit", "[film][pipe
           for (int k = 0; k < 4; ++k) mismatches += film.PixelSums({x, y})[k] != ref.At(x, y)[k];
       CHECK(mismatches == 0);
     }
+}
+
+TEST_CASE("box: the unit-weight path equals the general path, luminance clamp included", "[film][pipeline]") {
+  FilmSettings s = Settings(150, 90, FilterKind::Box);
+  s.maxSampleLuminance = 3.f;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  std::vector<Record> samples = RandomSamples(SampleBounds(CroppedPixelBounds({150, 90}, s.crop), s.filter.radius), 5000, 12);
+  for (int y = 0; y < 90; ++y)  // runs of 7 per pixel, some on pixel edges, L up to 8 (clamped above 3)
+    for (int x = 0; x < 150; ++x)
+      for (int k = 0; k < 7; ++k)
+        samples.push_back(Rec(k == 6 ? float(x) : x + u(rng), k == 5 ? float(y) : y + u(rng), 8 * u(rng), 0.5f + u(rng)));
+  std::vector<KernelIsa> kernels = {KernelIsa::Portable};
+  if (KernelIsaAvailable(KernelIsa::AVX2)) kernels.push_back(KernelIsa::AVX2);
+  const KernelIsa before = ActiveKernel();
+  for (KernelIsa k : kernels) {
+    CAPTURE(KernelIsaName(k));
+    SetActiveKernel(k);
+    SetKernelFastPaths(false);
+    Film general(s);
+    Run(general, samples, 2, 3001);
+    SetKernelFastPaths(true);
+    Film fast(s);
+    Run(fast, samples, 2, 3001);
+    size_t mismatches = 0, clamped = 0;
+    for (int y = 0; y < 90; ++y)
+      for (int x = 0; x < 150; ++x)
+        for (int c = 0; c < 4; ++c) mismatches += fast.PixelSums({x, y})[c] != general.PixelSums({x, y})[c];
+    for (const Record& r : samples) clamped += Luminance(r.L, ColorSpace::RGB) > 3.f;
+    CHECK(clamped > 1000);
+    CHECK(mismatches == 0);
+  }
+  SetActiveKernel(before);
 }
 
 TEST_CASE("pixels are bit-identical for every thread count, chunk size and kernel", "[film][pipeline]") {
