@@ -234,6 +234,29 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
   AddRowsAny<kLobes, kMode>(row, wx, wy, nx, ny, v);
 }
 
+// double(L) * double(weight) of eight records (exact products, as Values
+// without the luminance clamp), lane by lane.
+PF_FN inline void LaneProducts(const Record* const* R, double* v0, double* v1, double* v2) {
+  v8f l0, l1, l2, w;
+  for (int l = 0; l < 8; ++l) {
+    l0[l] = R[l]->L[0];
+    l1[l] = R[l]->L[1];
+    l2[l] = R[l]->L[2];
+    w[l] = R[l]->weight;
+  }
+#define PF_LO4(v) __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1, 2, 3), v4dv)
+#define PF_HI4(v) __builtin_convertvector(__builtin_shufflevector(v, v, 4, 5, 6, 7), v4dv)
+  const v4dv wl = PF_LO4(w), wh = PF_HI4(w);
+  *reinterpret_cast<v4dv*>(v0) = PF_LO4(l0) * wl;
+  *reinterpret_cast<v4dv*>(v0 + 4) = PF_HI4(l0) * wh;
+  *reinterpret_cast<v4dv*>(v1) = PF_LO4(l1) * wl;
+  *reinterpret_cast<v4dv*>(v1 + 4) = PF_HI4(l1) * wh;
+  *reinterpret_cast<v4dv*>(v2) = PF_LO4(l2) * wl;
+  *reinterpret_cast<v4dv*>(v2 + 4) = PF_HI4(l2) * wh;
+#undef PF_LO4
+#undef PF_HI4
+}
+
 // Unit weights (box filter through its table): every footprint pixel adds
 // L * weight and 1, the same values the general path computes (w = 1.0).
 // A box footprint is one pixel unless the sample sits on a pixel edge; a run
@@ -256,14 +279,10 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
       const size_t k = b + size_t(l < m ? l : m - 1);
       R[l] = base + (idx ? idx[k] : k);
     }
-    v8f px, py, l0, l1, l2, w;
+    v8f px, py;
     for (int l = 0; l < 8; ++l) {
       px[l] = R[l]->px;
       py[l] = R[l]->py;
-      l0[l] = R[l]->L[0];
-      l1[l] = R[l]->L[1];
-      l2[l] = R[l]->L[2];
-      w[l] = R[l]->weight;
     }
     const v8f dx = px - 0.5f, dy = py - 0.5f;
     *reinterpret_cast<v8i*>(bx0) = MaxV(CeilV(dx - rx), tbx0);
@@ -276,18 +295,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
         v0[l] = v.v0, v1[l] = v.v1, v2[l] = v.v2;
       }
     } else {
-      // double(L) * double(weight): exact products, as Values
-#define PF_LO4(v) __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1, 2, 3), v4dv)
-#define PF_HI4(v) __builtin_convertvector(__builtin_shufflevector(v, v, 4, 5, 6, 7), v4dv)
-      const v4dv wl = PF_LO4(w), wh = PF_HI4(w);
-      *reinterpret_cast<v4dv*>(v0) = PF_LO4(l0) * wl;
-      *reinterpret_cast<v4dv*>(v0 + 4) = PF_HI4(l0) * wh;
-      *reinterpret_cast<v4dv*>(v1) = PF_LO4(l1) * wl;
-      *reinterpret_cast<v4dv*>(v1 + 4) = PF_HI4(l1) * wh;
-      *reinterpret_cast<v4dv*>(v2) = PF_LO4(l2) * wl;
-      *reinterpret_cast<v4dv*>(v2 + 4) = PF_HI4(l2) * wh;
-#undef PF_LO4
-#undef PF_HI4
+      LaneProducts(R, v0, v1, v2);
     }
     for (int l = 0; l < m; ++l) {
       const int x0 = bx0[l], x1 = bx1[l], y0 = by0[l], y1 = by1[l];
