@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for
 # SECONDS (default 60) from the seed corpus in tests/fuzz/corpus; new inputs
-# go to build-fuzz/corpus-*, crashes to build-fuzz/findings-*.
+# go to build-fuzz/corpus-*, crashes to build-fuzz/findings-* (exit 1 if any).
 #   scripts/fuzz.sh [SECONDS] [binary|json|both]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,5 +15,8 @@ for kind in binary json; do
     -artifact_prefix="build-fuzz/findings-$kind/" -print_final_stats=1 \
     "build-fuzz/corpus-$kind" "tests/fuzz/corpus/$kind" 2>&1 | tail -n 25 > "build-fuzz/fuzz-$kind.log" || true
   grep -E 'stat::number_of_executed_units|Done|ERROR|crash|SUMMARY' "build-fuzz/fuzz-$kind.log" || true
-  echo "$kind: $(ls "build-fuzz/findings-$kind" | wc -l) findings"
+  n=$(ls "build-fuzz/findings-$kind" | wc -l)
+  echo "$kind: $n findings"
+  found=$((${found:-0} + n))
 done
+[ "${found:-0}" -eq 0 ] || { echo "fuzz: findings in build-fuzz/findings-*"; exit 1; }

@@ -17,6 +17,10 @@
 
 namespace PF_NS {
 
+#define PBRTFILM_SIMD_FN PF_FN inline
+#include "simd_ops.inc"
+#undef PBRTFILM_SIMD_FN
+
 PF_FN inline v4dv Cvt4(v4f a) {
 #if PF_AVX2
   return (v4dv)_mm256_cvtps_pd((__m128)a);
