@@ -138,10 +138,15 @@ PF_FN inline void AddGroup(double* p, v4f wf, const RecordValues& v, int lanesIn
   v4d* pb = reinterpret_cast<v4d*>(p + 2 * kTilePlane);
   v4d* pw = reinterpret_cast<v4d*>(p + 3 * kTilePlane);
   if (kMode == 2) {
-    // every value here is a float, so the double <-> float conversions are exact
-    *pr = Cvt4(__builtin_convertvector(*pr, v4f) + v.f0 * wf);
-    *pg = Cvt4(__builtin_convertvector(*pg, v4f) + v.f1 * wf);
-    *pb = Cvt4(__builtin_convertvector(*pb, v4f) + v.f2 * wf);
+    // Every value here is a float, so the double <-> float conversions are
+    // exact. A float L * weight can overflow to inf: the lanes past the
+    // footprint (a group's padding) add +0 rather than 0 * inf = NaN to
+    // pixels the record does not reach.
+    typedef int v4i __attribute__((vector_size(16)));
+    const v4i in = v4i{0, 1, 2, 3} < lanesIn;
+    *pr = Cvt4(__builtin_convertvector(*pr, v4f) + (v4f)((v4i)(v.f0 * wf) & in));
+    *pg = Cvt4(__builtin_convertvector(*pg, v4f) + (v4f)((v4i)(v.f1 * wf) & in));
+    *pb = Cvt4(__builtin_convertvector(*pb, v4f) + (v4f)((v4i)(v.f2 * wf) & in));
     *pw = Cvt4(__builtin_convertvector(*pw, v4f) + wf);
   } else {
     *pr += v.v0 * w;

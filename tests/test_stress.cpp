@@ -252,6 +252,19 @@ TEST_CASE("sinc on a checkerboard: positive-part repair stays within the data ra
   CHECK(maxRepaired < 2.f);  // no exploding pixels
 }
 
+TEST_CASE("--precision float: an overflowing L * weight stays in its footprint", "[stress]") {
+  // float(3e38 * 4) = inf, as pbrt-v3's float product; the pixels beside the
+  // one-pixel box footprint must not get 0 * inf = NaN
+  FilmSettings s = Box(8, 4);
+  s.floatAccumulation = true;
+  Film film(s);
+  Feed(film, {R(1.5f, 1.5f, 3e38f, 4.f)});
+  CHECK(std::isinf(film.PixelSums({1, 1})[0]));
+  CHECK(film.PixelSums({1, 1})[3] == 1.0);
+  for (int x = 0; x < 8; ++x)
+    if (x != 1) CHECK(film.PixelSums({x, 1})[0] == 0.0);
+}
+
 TEST_CASE("--precision float reproduces float accumulation exactly", "[stress]") {
   FilmSettings s = Box(4, 4);
   s.floatAccumulation = true;
