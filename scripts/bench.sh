@@ -69,9 +69,11 @@ T=$(mktemp -d)
 cat "$B/hd.bin" "$B/hd-random.bin" >/dev/null  # into the page cache
 NC=${#CASES[@]}
 for rep in $(seq "$REPS"); do
-  # each round starts one case later, so no case always runs first or after the same one
-  for i in $(seq 0 $((NC - 1))); do
-    c=${CASES[$(((i + rep * 7) % NC))]}
+  # each round in its own order (shuffled, seeded by the round): a case that
+  # runs after a large process (the baseline frees ~540 MB) is slower on this
+  # VM, so no case may always follow the same one
+  for i in $(seq 0 $((NC - 1)) | shuf --random-source=<(yes "$rep")); do
+    c=${CASES[$i]}
     # shellcheck disable=SC2086  # the command is a word list
     /usr/bin/time -f "%e %M" -a -o "$T/${c%%|*}" ${c#*|} >/dev/null 2>&1
   done
@@ -149,7 +151,7 @@ row("denormal L, 1M samples", f(W['dn']), "", "<= 1.2 x normal L", W['dn'] <= 1.
     "%.2f x the same dump with normal L (%s)" % (W['dn'] / W['jb'], f(W['jb'])))
 cpu = subprocess.run("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2", shell=True, capture_output=True, text=True).stdout.strip()
 print("# pbrtfilm benchmark\n")
-print("Run %s on %s (%d cores), median of ${REPS} interleaved rounds (every case once per round), whole-process wall time, output EXR (uncompressed, the default; one row with zip), dumps from "
+print("Run %s on %s (%d cores), median of ${REPS} interleaved rounds (every case once per round, in a shuffled order), whole-process wall time, output EXR (uncompressed, the default; one row with zip), dumps from "
       "shared/bench/mkdump (1920x1080, 8 spp, %d samples). Read floor (baseline --read): %.3f s.\n"
       % (datetime.datetime.now().strftime("%Y-%m-%d %H:%M"), cpu, os.cpu_count(), n, floor))
 print("| case | pbrtfilm | baseline | target | met | figures |")
