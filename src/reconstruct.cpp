@@ -190,7 +190,10 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
         res.chunkRecords = scatteredChunk;
         liveChunk.store(scatteredChunk, std::memory_order_relaxed);
       }
-      if (sched.HoldsIncoming()) std::swap(splatting, chunk);  // splatted from there during the next call
+      if (sched.HoldsIncoming())
+        std::swap(splatting, chunk);  // splatted from there during the next call
+      else if (splatting.samples.capacity() > 0)
+        splatting = SampleChunk();  // copied lists: the third buffer is not needed
       std::swap(chunk, next);
       more = nextMore;
     }

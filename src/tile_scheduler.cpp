@@ -281,11 +281,15 @@ void TileScheduler::Fill(SampleChunk& chunk) {
     if (total != tileStart_[size_t(t)]) activeTiles_.push_back(t);
   }
   tileStart_[size_t(nTiles)] = total;
-  // r = 2: ~9 % of records go to a second tile
-  if (copy_)
+  // r = 2: ~9 % of records go to a second tile. Only one listing's storage
+  // is kept (a dump that changes order does not hold both).
+  if (copy_) {
+    decltype(order_)().swap(order_);
     ResizeDiscarding(sorted_, total, n + n / 4);
-  else
+  } else {
+    RecordVector().swap(sorted_);
     ResizeDiscarding(order_, total, n + n / 4);
+  }
 
   const int tilesX = film_.TilesX();
   // the chunk's splats (serial, dump order) go with the first task

@@ -74,10 +74,16 @@ TEST_CASE("an ordered dump (tile lists of indices, three chunk buffers) gives th
   h.fullResolution = {150, 100};
   std::mt19937 rng(9);
   std::uniform_real_distribution<float> u(0.f, 1.f);
-  std::vector<Record> s;
-  for (int y = 0; y < 100; ++y)
+  // scattered records first and in the middle: the listing changes between chunks
+  std::vector<Record> s = RandomSamples({{-2, -2}, {152, 102}}, 20000, 10);
+  for (int y = 0; y < 100; ++y) {
+    if (y == 50) {
+      auto more = RandomSamples({{-2, -2}, {152, 102}}, 20000, 11);
+      s.insert(s.end(), more.begin(), more.end());
+    }
     for (int x = 0; x < 150; ++x)
       for (int k = 0; k < 6; ++k) s.push_back(MakeRecord(x + u(rng), y + u(rng), 4 * u(rng), 0.5f + u(rng)));
+  }
   WriteFile(TempPath("ord.bin"), BinaryDump(h, s, {}, 333));
   auto o = Opts(TempPath("ord.bin"), "", FilterKind::Gaussian);
   o.threads = 1;
