@@ -33,8 +33,7 @@ int main(int argc, char** argv) {
   job.pixels = px;
   job.lobePlanes = (name == "sinc" || name == "mitchell") ? 1 : 0;
   // as TileScheduler: a table of ones (box) takes the unit-weight path unless PBRTFILM_FAST_PATHS=0
-  job.unitWeights = std::all_of(table.tx.begin(), table.tx.end(), [](float v) { return v == 1.f; }) &&
-                    std::all_of(table.ty.begin(), table.ty.end(), [](float v) { return v == 1.f; });
+  job.unitWeights = table.UnitWeights();
   const int reps = argc > 4 ? std::atoi(argv[4]) : 200;
   std::vector<uint32_t> index(recs.size());
   for (size_t i = 0; i < index.size(); ++i) index[i] = uint32_t(i);

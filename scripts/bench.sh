@@ -33,11 +33,13 @@ while off + 8 <= len(d):
 open(sys.argv[2], "wb").write(d)
 PY
 
-# median wall seconds and max RSS (MiB) over REPS runs of a command
+# median wall seconds and max RSS (MiB) of a file of "%e %M" lines
+summarise() { sort -n "$1" | awk '{w[NR]=$1; m[NR]=$2} END {printf "%s %.1f\n", w[int((NR+1)/2)], m[NR]/1024}'; }
+# ... over REPS runs of a command
 measure() {
   local t; t=$(mktemp)
   for _ in $(seq "$REPS"); do /usr/bin/time -f "%e %M" -a -o "$t" "$@" >/dev/null 2>&1; done
-  sort -n "$t" | awk '{w[NR]=$1; m[NR]=$2} END {printf "%s %.1f\n", w[int((NR+1)/2)], m[NR]/1024}'
+  summarise "$t"
   rm -f "$t"
 }
 PFR="$PF reconstruct"
@@ -81,7 +83,7 @@ done
 declare -A W M
 for c in "${CASES[@]}"; do
   k=${c%%|*}
-  read -r W[$k] M[$k] < <(sort -n "$T/$k" | awk '{w[NR]=$1; m[NR]=$2} END {printf "%s %.1f\n", w[int((NR+1)/2)], m[NR]/1024}')
+  read -r W[$k] M[$k] < <(summarise "$T/$k")
 done
 rm -rf "$T"
 floor=${W[floor]}

@@ -10,6 +10,7 @@
 // filter at the true distance of every pixel centre.
 #pragma once
 #include <cmath>
+#include <initializer_list>
 #include <vector>
 
 #include "filters.h"
@@ -23,6 +24,14 @@ struct FilterTable {
   std::vector<float> tx, ty;  // bin-centre values per axis (empty if exact)
 
   static FilterTable Make(const FilterParams& f, int size);
+
+  // Every entry is 1 (the box filter): the splat kernel's unit-weight path.
+  bool UnitWeights() const {
+    for (const std::vector<float>* axis : {&tx, &ty})
+      for (float v : *axis)
+        if (v != 1.f) return false;
+    return size > 0;
+  }
 
   // The 1D factor for integer pixel coordinate p at discrete sample position d
   // (pFilm - 0.5) along `axis`.

@@ -243,6 +243,37 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
   AddRowsAny<kLobes, kMode>(row, wx, wy, nx, ny, v);
 }
 
+// The records of the batch starting at b of n (m of them; the last one
+// repeated to fill eight lanes): base[idx[b + l]], or base[b + l] without a
+// list. With a list, the records of the batch after next are prefetched:
+// a cache hit in an ordered dump, but a list forced onto a scattered dump
+// jumps anywhere in the chunk (random order with index lists: 0.52 s with
+// the prefetch, 0.65 s without).
+PF_FN inline void BatchRecords(const Record* base, const uint32_t* idx, size_t b, size_t n, int m,
+                               const Record** R) {
+  for (int l = 0; l < 8; ++l) {
+    const size_t k = b + size_t(l < m ? l : m - 1);
+    R[l] = base + (idx ? idx[k] : k);
+  }
+  if (idx && b + 24 <= n)
+    for (int l = 0; l < 8; ++l) __builtin_prefetch(base + idx[b + 16 + size_t(l)]);
+}
+
+// A pixel's four sums kept in registers over a run of records on it.
+struct PixelRun {
+  double* p = nullptr;  // the pixel's r plane; null when no run is open
+  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+};
+
+PF_FN inline void CloseRun(PixelRun& r) {
+  if (!r.p) return;
+  r.p[0] = r.a0;
+  r.p[kTilePlane] = r.a1;
+  r.p[2 * kTilePlane] = r.a2;
+  r.p[3 * kTilePlane] = r.a3;
+  r.p = nullptr;
+}
+
 // double(L) * double(weight) of eight records (exact products, as Values
 // without the luminance clamp), lane by lane.
 PF_FN inline void LaneProducts(const Record* const* R, double* v0, double* v1, double* v2) {
@@ -279,15 +310,11 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
   alignas(32) int bx0[8], bx1[8], by0[8], by1[8];
   alignas(32) double v0[8], v1[8], v2[8];
-  double* run = nullptr;  // the pixel (r plane) whose sums are in a0..a3
-  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  PixelRun run;
   const Record* R[8];
   for (size_t b = 0; b < n; b += 8) {
     const int m = int(std::min<size_t>(8, n - b));
-    for (int l = 0; l < 8; ++l) {
-      const size_t k = b + size_t(l < m ? l : m - 1);
-      R[l] = base + (idx ? idx[k] : k);
-    }
+    BatchRecords(base, idx, b, n, m, R);
     v8f px, py;
     for (int l = 0; l < 8; ++l) {
       px[l] = R[l]->px;
@@ -311,30 +338,18 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
       if (x0 >= x1 || y0 >= y1) continue;  // outside the tile: adds nothing
       double* row = c.pixels + (y0 - c.tb.pMin.y) * kTileRowStride + (x0 - c.tb.pMin.x);
       if (x1 - x0 == 1 && y1 - y0 == 1) {
-        if (row != run) {
-          if (run) {
-            run[0] = a0;
-            run[kTilePlane] = a1;
-            run[2 * kTilePlane] = a2;
-            run[3 * kTilePlane] = a3;
-          }
-          run = row;
-          a0 = row[0], a1 = row[kTilePlane], a2 = row[2 * kTilePlane], a3 = row[3 * kTilePlane];
+        if (row != run.p) {
+          CloseRun(run);
+          run.p = row;
+          run.a0 = row[0], run.a1 = row[kTilePlane], run.a2 = row[2 * kTilePlane], run.a3 = row[3 * kTilePlane];
         }
-        a0 += v0[l];
-        a1 += v1[l];
-        a2 += v2[l];
-        a3 += 1.0;
+        run.a0 += v0[l];
+        run.a1 += v1[l];
+        run.a2 += v2[l];
+        run.a3 += 1.0;
         continue;
       }
-      // on a pixel edge: every pixel of the footprint, after the open run is stored
-      if (run) {
-        run[0] = a0;
-        run[kTilePlane] = a1;
-        run[2 * kTilePlane] = a2;
-        run[3 * kTilePlane] = a3;
-        run = nullptr;
-      }
+      CloseRun(run);  // on a pixel edge: every pixel of the footprint, after the open run is stored
       for (int j = y0; j < y1; ++j, row += kTileRowStride)
         for (int i = 0; i < x1 - x0; ++i) {
           double* p = row + i;
@@ -345,12 +360,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
         }
     }
   }
-  if (run) {
-    run[0] = a0;
-    run[kTilePlane] = a1;
-    run[2 * kTilePlane] = a2;
-    run[3 * kTilePlane] = a3;
-  }
+  CloseRun(run);
 }
 
 template <int kLobes, int kMode>
@@ -374,14 +384,7 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
   const Record* R[8];
   for (size_t b = 0; b < n; b += 8) {
     const int m = int(std::min<size_t>(8, n - b));
-    if (idx) {
-      for (int l = 0; l < 8; ++l) R[l] = base + idx[b + size_t(l < m ? l : m - 1)];
-      // the records of the batch after next (a cache hit unless the list jumps)
-      if (b + 24 <= n)
-        for (int l = 0; l < 8; ++l) __builtin_prefetch(base + idx[b + 16 + size_t(l)]);
-    } else {
-      for (int l = 0; l < 8; ++l) R[l] = base + b + size_t(l < m ? l : m - 1);
-    }
+    BatchRecords(base, idx, b, n, m, R);
     v8f px, py;
     for (int l = 0; l < 8; ++l) px[l] = R[l]->px, py[l] = R[l]->py;
     const v8f dx = px - 0.5f, dy = py - 0.5f;
@@ -428,16 +431,11 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
 // Exact evaluation, table size and the luminance clamp are run-time
 // branches (taken the same way for a whole job); the plane sets are
 // template parameters.
-template <int kLobes, int kStats>
-PF_FN inline void DispatchPlanes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
-  AddSamplesBody<kLobes, kStats>(job, base, idx, n);
-}
-
 template <int kStats>
 PF_FN inline void DispatchLobes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
-  if (job.lobePlanes == 0) return DispatchPlanes<0, kStats>(job, base, idx, n);
-  if (job.lobePlanes == 1) return DispatchPlanes<1, kStats>(job, base, idx, n);
-  DispatchPlanes<4, kStats>(job, base, idx, n);
+  if (job.lobePlanes == 0) return AddSamplesBody<0, kStats>(job, base, idx, n);
+  if (job.lobePlanes == 1) return AddSamplesBody<1, kStats>(job, base, idx, n);
+  AddSamplesBody<4, kStats>(job, base, idx, n);
 }
 
 PF_ENTRY void AddSamples(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {

@@ -38,9 +38,7 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
   jobTemplate_.lobePlanes = film.LobePlanes();
   jobTemplate_.stats = film.HasStats();
   jobTemplate_.floatAccumulation = s.floatAccumulation;
-  const FilterTable& t = film.Table();
-  jobTemplate_.unitWeights = t.size > 0 && std::all_of(t.tx.begin(), t.tx.end(), [](float v) { return v == 1.f; }) &&
-                             std::all_of(t.ty.begin(), t.ty.end(), [](float v) { return v == 1.f; });
+  jobTemplate_.unitWeights = film.Table().UnitWeights();
 }
 
 static std::string InvalidMessage(const char* what, int cls, uint64_t index) {
@@ -153,6 +151,32 @@ void ClassifyFast(const BinConsts& c, const Record* recs, size_t b, size_t e, ui
   if (ActiveKernel() == KernelIsa::AVX2) return ClassifyAVX2(c, recs, b, e, codes, counts, mixed, pending, multi);
 #endif
   ClassifyPortable(c, recs, b, e, codes, counts, mixed, pending, multi);
+}
+
+// Lists records [b, e) of a segment in the tiles they reach: put(slot, i)
+// stores record i at position `slot` of the tile lists (an index or a copy).
+// A run of records for one tile keeps its cursor in a register.
+template <typename Put>
+inline void ListSegment(const uint32_t* codes, size_t b, size_t e, uint32_t* cursor,
+                        const std::vector<TileRange>& multi, int tilesX, Put put) {
+  size_t i = b;
+  while (i < e) {
+    const uint32_t code = codes[i];
+    if (code < kMulti) {
+      uint32_t slot = cursor[code];
+      do {
+        put(slot++, i++);
+      } while (i < e && codes[i] == code);
+      cursor[code] = slot;
+      continue;
+    }
+    if (code != kDropped) {
+      const TileRange& rg = multi[code - kMulti];
+      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
+        for (int tx = rg.tx0; tx < rg.tx1; ++tx) put(cursor[size_t(ty * tilesX + tx)]++, i);
+    }
+    ++i;
+  }
 }
 
 // Sets v.size() to n, its old contents discarded: when it must grow, a fresh
@@ -297,52 +321,18 @@ void TileScheduler::Fill(SampleChunk& chunk) {
     if (s == segments) return AddSplats(chunk);
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
-    if (copy_) return CopySegment(chunk, b, e, cursor, multi_[s]);
-    uint32_t* out = order_.data();
-    const uint32_t* codes = codes_.data();
-    const std::vector<TileRange>& multi = multi_[s];
-    size_t i = b;
-    while (i < e) {
-      const uint32_t code = codes[i];
-      if (code < kMulti) {
-        // a run of records for the same tile
-        uint32_t* o = out + cursor[code];
-        size_t j = i;
-        do {
-          *o++ = uint32_t(j++);
-        } while (j < e && codes[j] == code);
-        cursor[code] = uint32_t(o - out);
-        i = j;
-        continue;
-      }
-      if (code != kDropped) {
-        const TileRange& rg = multi[code - kMulti];
-        for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-          for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = uint32_t(i);
-      }
-      ++i;
+    if (copy_) {
+      const Record* in = chunk.samples.data();
+      Record* out = sorted_.data();
+      ListSegment(codes_.data(), b, e, cursor, multi_[s], tilesX, [&](uint32_t slot, size_t i) { out[slot] = in[i]; });
+    } else {
+      uint32_t* out = order_.data();
+      ListSegment(codes_.data(), b, e, cursor, multi_[s], tilesX,
+                  [&](uint32_t slot, size_t i) { out[slot] = uint32_t(i); });
     }
   });
   filledRecords_ = copy_ ? sorted_.data() : chunk.samples.data();
   filled_ = true;
-}
-
-void TileScheduler::CopySegment(const SampleChunk& chunk, size_t b, size_t e, uint32_t* cursor,
-                                const std::vector<TileRange>& multi) {
-  const int tilesX = film_.TilesX();
-  const Record* in = chunk.samples.data();
-  const uint32_t* codes = codes_.data();
-  Record* out = sorted_.data();
-  for (size_t i = b; i < e; ++i) {
-    const uint32_t code = codes[i];
-    if (code < kMulti) {
-      out[cursor[code]++] = in[i];
-    } else if (code != kDropped) {
-      const TileRange& rg = multi[code - kMulti];
-      for (int ty = rg.ty0; ty < rg.ty1; ++ty)
-        for (int tx = rg.tx0; tx < rg.tx1; ++tx) out[cursor[size_t(ty * tilesX + tx)]++] = in[i];
-    }
-  }
 }
 
 void TileScheduler::SplatTile(size_t k) {
@@ -351,7 +341,8 @@ void TileScheduler::SplatTile(size_t k) {
   job.tile = film_.TileBounds(t);
   job.pixels = film_.TilePixels(t);
   const uint32_t b = tileStart_[size_t(t)], n = tileStart_[size_t(t) + 1] - b;
-  if (copy_ && n >= kTileSize * kTileSize / 8) {
+  if (!copy_) return AddSamplesToTile(job, filledRecords_, order_.data() + b, n);
+  if (n >= kTileSize * kTileSize / 8) {
     // A scattered dump's records reach the tile's lines in random order, and
     // every chunk finds the tile evicted: ask for the whole tile up front
     // (sequential, so the memory system streams it) instead of one demand
@@ -361,10 +352,7 @@ void TileScheduler::SplatTile(size_t k) {
     const size_t bytes = film_.TileDoubles() * sizeof(double);
     for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
   }
-  if (copy_)
-    AddSamplesToTile(job, filledRecords_ + b, nullptr, n);
-  else
-    AddSamplesToTile(job, filledRecords_, order_.data() + b, n);
+  AddSamplesToTile(job, filledRecords_ + b, nullptr, n);
 }
 
 void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& side) {
@@ -403,6 +391,7 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
 }
 
 void TileScheduler::AddSplats(const SampleChunk& chunk) {
+  const auto t0 = std::chrono::steady_clock::now();
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
   const FilmSettings& s = film_.Settings();
   const bool clamp = std::isfinite(s.maxSampleLuminance);
@@ -436,6 +425,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
     }
     film_.AddSplat({int(fx), int(fy)}, v);
   }
+  stats_.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void TileScheduler::ReleaseBuffers() {

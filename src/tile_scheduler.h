@@ -38,7 +38,8 @@ struct SchedulerStats {
   uint64_t samplesZeroed = 0;    // invalid, kept with L = 0 (--invalid zero)
   uint64_t splatsOutside = 0;    // splats outside croppedPixelBounds (pbrt ignores them)
   InvalidStats sampleInvalid, splatInvalid;
-  double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;  // wall time per phase
+  // wall time per phase (splatsSeconds: adding the splat records, inside the copy phase)
+  double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;
 };
 
 // How a chunk's tile lists are built: chosen per chunk from the dump's order
@@ -77,8 +78,6 @@ class TileScheduler {
   void ClassifySegment(SampleChunk& chunk, size_t s);
   void Fill(SampleChunk& chunk);
   void SplatTile(size_t k);
-  void CopySegment(const SampleChunk& chunk, size_t b, size_t e, uint32_t* cursor,
-                   const std::vector<TileRange>& multi);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk);
 
@@ -91,8 +90,6 @@ class TileScheduler {
   std::vector<std::vector<uint32_t>> pending_;  // per segment: records the vector pass left
   std::vector<std::vector<TileRange>> multi_;       // per segment
   std::vector<uint32_t> counts_;  // [segment * tiles + tile]: counts, then cursors
-  // The filled chunk's record indices tile by tile (a record once per tile
-  // it touches), and its records.
   // The filled chunk's tile lists: record indices (ordered dumps) or copies
   // of the records (scattered dumps, copy_), a record once per tile it
   // touches; filledRecords_ is what the indices or tile offsets address.
@@ -106,7 +103,7 @@ class TileScheduler {
   std::vector<uint64_t> segZeroed_;
   std::vector<uint64_t> segMixed_;  // per segment: groups of eight records not all on one tile
   size_t segments_ = 0;
-  bool filled_ = false;  // order_ lists a chunk waiting for its splat phase
+  bool filled_ = false;  // the tile lists hold a chunk waiting for its splat phase
   SchedulerStats stats_;
 };
 
