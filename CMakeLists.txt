@@ -63,6 +63,8 @@ add_library(pbrtfilm_core STATIC
   src/partial.cpp
   src/dump_writer.cpp
   src/synth.cpp
+  src/output_file.cpp
+  src/memory_budget.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})

@@ -9,8 +9,13 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <optional>
+
+#include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "output_file.h"
+#include "memory_budget.h"
 #include "dump_writer.h"
 #include "info.h"
 #include "synth.h"
@@ -72,11 +77,22 @@ FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub) {
 }
 
 
+void AddNonfiniteOption(CLI::App* s, std::string& v) {
+  s->add_option("--nonfinite", v,
+                "Output pixels that come out NaN or Inf (from finite samples that overflow): keep (default; counted "
+                "and reported), zero or error")
+      ->check(CLI::IsMember({"keep", "zero", "error"}));
+}
+
+NonfinitePolicy ParseNonfinite(const std::string& v) {
+  return v == "zero" ? NonfinitePolicy::Zero : v == "error" ? NonfinitePolicy::Error : NonfinitePolicy::Keep;
+}
+
 struct CompareArgs {
   std::string a, b;
-  double failRmse = -1, failRelMse = -1, failMax = -1, failPsnr = -1;
+  double failRmse = NAN, failRelMse = NAN, failMax = NAN, failPsnr = NAN;
   double eps = 1e-2;
-  bool json = false;
+  bool json = false, quiet = false;
 };
 
 void AddCompare(CLI::App& app, CompareArgs& c) {
@@ -89,16 +105,17 @@ void AddCompare(CLI::App& app, CompareArgs& c) {
   s->add_option("--fail-max", c.failMax, "Exit 3 if the largest absolute difference exceeds this");
   s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, peak 1) is below this");
   s->add_option("--rel-eps", c.eps, "epsilon in relMSE = mean((A-B)^2 / (B^2 + eps)) (default 1e-2)");
-  s->add_flag("--json", c.json, "Print the metrics as JSON");
+  s->add_flag("--json", c.json, "Print the metrics as JSON (schema pbrtfilm-compare/1, docs/COMPARE.md)");
+  s->add_flag("-q,--quiet", c.quiet, "No report on stdout (the exit status is the verdict); --json still prints");
 }
 
 struct MergeArgs {
   std::vector<std::string> parts;
   std::string output;
-  bool partial = false, half = false, quiet = false;
+  bool partial = false, half = false, quiet = false, fsync = false;
   std::vector<std::string> aovs;
   int threads = 0;
-  std::string exrCompression = "none";
+  std::string exrCompression, nonfinite = "keep";
 };
 
 void AddMerge(CLI::App& app, MergeArgs& m) {
@@ -113,31 +130,41 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
   s->add_flag("--half", m.half, "Half-float EXR output");
   s->add_option("--threads", m.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
   s->add_option("--exr-compression", m.exrCompression, "EXR compression (default none)");
-  s->add_flag("-q,--quiet", m.quiet, "No report on stderr");
+  AddNonfiniteOption(s, m.nonfinite);
+  s->add_flag("--fsync", m.fsync, "fsync the output and its folder before exiting 0 (durable across a power loss)");
+  s->add_flag("-q,--quiet", m.quiet, "No summary on stderr (warnings are still printed)");
 }
 
 int RunMerge(const MergeArgs& m) {
-  for (auto& p : m.parts)
-    if (SameFile(p, m.output)) throw UsageError("output " + m.output + " is also an input; refusing to overwrite it");
-  if (FormatFromPath(m.output) != ImageFormat::EXR && (m.partial || m.half))
-    throw UsageError("--partial and --half write EXR, not " + m.output);
-  CheckOutputPath(m.output);
+  const ImageFormat fmt = FormatFromPath(m.output);
+  if (m.partial && fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + m.output);
+  if (m.partial && (m.half || !m.aovs.empty()))
+    throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
   const int threads = m.threads > 0 ? m.threads : HardwareThreads();
-  MergeResult r = MergePartials(m.parts);
   WriteOptions wo;
   wo.half = m.half;
   wo.threads = threads;
   wo.exrCompression = m.exrCompression;
+  wo.output.fsync = m.fsync;
+  ValidateWriteOptions(fmt, wo, m.aovs.size());
+  CheckOutputPaths(m.parts, {{"output", m.output}});
+  OutputFile out(m.output, wo.output);
+  MergeResult r = MergePartials(m.parts);
+  NonfiniteStats nf;
   if (m.partial) {
-    WritePartial(m.output, *r.film, r.metadata, wo);
+    WritePartial(out, *r.film, r.metadata, wo);
   } else {
     DevelopStats st;
     Image img = Develop(*r.film, DevelopOptions{r.splatScale, r.scale, threads}, &st);
+    nf = ApplyNonfinitePolicy(img, ParseNonfinite(m.nonfinite), m.output);
     std::vector<std::pair<std::string, std::vector<float>>> aovs;
     for (auto& a : m.aovs) aovs.push_back({a, AovChannel(*r.film, a)});
     r.metadata.strings.push_back({"fragile_pixels", std::to_string(st.fragilePixels)});
-    WriteImage(m.output, img, wo, r.metadata, aovs);
+    AddNonfiniteMetadata(r.metadata, nf);
+    WriteImage(out, fmt, img, wo, r.metadata, aovs);
   }
+  out.Commit();
+  if (nf.nan + nf.inf) std::fprintf(stderr, "pbrtfilm: warning: %s\n", NonfiniteWarning(nf, m.nonfinite).c_str());
   if (!m.quiet) {
     const Bounds2i b = r.film->GetCroppedPixelBounds();
     std::fprintf(stderr, "pbrtfilm: merged %d partial films (%llu camera samples, %llu splats) -> %s (x [%d, %d) y [%d, %d))\n",
@@ -152,6 +179,7 @@ struct SplitArgs {
   std::string prefix;
   int n = 2;
   size_t chunk = 1 << 16;
+  bool quiet = false, fsync = false;
 };
 
 void AddSplit(CLI::App& app, SplitArgs& a) {
@@ -161,27 +189,33 @@ void AddSplit(CLI::App& app, SplitArgs& a) {
   s->add_option("-n,--shards", a.n, "Number of shards (default 2)")->check(CLI::Range(1, 100000));
   s->add_option("-o,--output", a.prefix, "Shards are written as PREFIX-0.bin, PREFIX-1.bin, ...")->required();
   s->add_option("--chunk-records", a.chunk, "Records per chunk dealt to a shard (default 65536)")->check(CLI::Range(1, 1 << 30));
+  s->add_flag("--fsync", a.fsync, "fsync every shard and its folder before exiting 0");
+  s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
 
 int RunSplit(const SplitArgs& a) {
+  std::vector<NamedPath> shards;
+  for (int i = 0; i < a.n; ++i) shards.push_back({"shard", a.prefix + "-" + std::to_string(i) + ".bin"});
+  CheckOutputPaths(a.inputs, shards);
   ReaderOptions ro;
   ro.chunkRecords = a.chunk;
   auto src = OpenDumps(a.inputs, ro);
   std::vector<std::unique_ptr<DumpWriter>> out;
-  for (int i = 0; i < a.n; ++i) {
-    const std::string path = a.prefix + "-" + std::to_string(i) + ".bin";
-    for (auto& in : a.inputs)
-      if (SameFile(in, path)) throw UsageError("shard " + path + " is also an input; refusing to overwrite it");
-    out.push_back(std::make_unique<DumpWriter>(path, src->GetHeader()));
-  }
+  for (auto& sh : shards) out.push_back(std::make_unique<DumpWriter>(sh.path, src->GetHeader(), OutputOptions{a.fsync}));
   SampleChunk c;
   size_t k = 0;
+  uint64_t records = 0;
   while (src->Next(c)) {
     DumpWriter& w = *out[k++ % out.size()];
     w.WriteBlock(1, c.samples.data(), c.samples.size());
     w.WriteBlock(2, c.splats.data(), c.splats.size());
+    records += c.Size();
   }
   for (auto& w : out) w->Close();
+  for (auto& wmsg : src->Stats().warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", wmsg.c_str());
+  if (!a.quiet)
+    std::fprintf(stderr, "pbrtfilm: %llu records -> %d shards %s-*.bin\n", (unsigned long long)records, a.n,
+                 a.prefix.c_str());
   return kExitOk;
 }
 
@@ -192,7 +226,7 @@ struct SynthArgs {
   std::string sampling = "stratified", sampleOrder = "tile";
   uint32_t seed = 1;
   FilterArgs filter;
-  bool checkQuadrature = false;
+  bool checkQuadrature = false, quiet = false, fsync = false;
 };
 
 void AddSynth(CLI::App& app, SynthArgs& a) {
@@ -213,6 +247,8 @@ void AddSynth(CLI::App& app, SynthArgs& a) {
   s->add_option("--quadrature-order", a.order, "Gauss-Legendre points per smooth piece (default 12)")
       ->check(CLI::Range(2, 64));
   s->add_flag("--check-quadrature", a.checkQuadrature, "Print the reference's own error (vs twice the points)");
+  s->add_flag("--fsync", a.fsync, "fsync the outputs and their folder before exiting 0");
+  s->add_flag("-q,--quiet", a.quiet, "No summary on stderr");
   AddFilterOptions(s, a.filter);
 }
 
@@ -227,20 +263,32 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
   o.seed = a.seed;
   o.pad = a.pad;
   const FilterParams f = FinishFilterArgs(a.filter, sub);
-  if (!a.reference.empty()) CheckOutputPath(a.reference);
-  if (!a.output.empty()) {
-    const uint64_t n = WriteSyntheticDump(a.output, o);
-    std::fprintf(stderr, "pbrtfilm: %llu samples of %s -> %s\n", (unsigned long long)n, a.scene.c_str(), a.output.c_str());
-  }
+  ValidateFilterTable(f, 0);
+  std::vector<NamedPath> outs;
+  if (!a.output.empty()) outs.push_back({"dump", a.output});
   if (!a.reference.empty()) {
-    Image ref = ReferenceImage(o.scene, f, a.order, HardwareThreads());
+    ValidateWriteOptions(FormatFromPath(a.reference), {}, 0);
+    outs.push_back({"--reference", a.reference});
+  }
+  CheckOutputPaths({}, outs);
+  const OutputOptions oo{a.fsync};
+  std::optional<OutputFile> ref;
+  if (!a.reference.empty()) ref.emplace(a.reference, oo);  // opened before the (slow) work
+  if (!a.output.empty()) {
+    const uint64_t n = WriteSyntheticDump(a.output, o, oo);
+    if (!a.quiet)
+      std::fprintf(stderr, "pbrtfilm: %llu samples of %s -> %s\n", (unsigned long long)n, a.scene.c_str(), a.output.c_str());
+  }
+  if (ref) {
+    Image img = ReferenceImage(o.scene, f, a.order, HardwareThreads());
     Metadata md;
     md.strings.push_back({"reference_scene", a.scene});
     md.strings.push_back({"filter", FilterName(f.kind)});
     md.floats.push_back({"filter_xradius", f.radius.x});
     md.floats.push_back({"filter_yradius", f.radius.y});
     md.strings.push_back({"quadrature", "piecewise Gauss-Legendre, " + std::to_string(a.order) + " points per smooth piece"});
-    WriteImage(a.reference, ref, {}, md);
+    WriteImage(*ref, FormatFromPath(a.reference), img, {}, md);
+    ref->Commit();
     if (a.checkQuadrature)
       std::printf("quadrature error (max |ref(%d) - ref(%d)|): %.3g\n", a.order, 2 * a.order,
                   ReferenceError(o.scene, f, a.order, HardwareThreads()));
@@ -251,7 +299,7 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
 struct InfoArgs {
   std::vector<std::string> inputs;
   float radius = 0.5f;
-  bool json = false, allowTruncated = false;
+  bool json = false, allowTruncated = false, quiet = false;
 };
 
 void AddInfo(CLI::App& app, InfoArgs& a) {
@@ -261,31 +309,83 @@ void AddInfo(CLI::App& app, InfoArgs& a) {
   s->add_option("--radius", a.radius, "Filter radius for the sample bounds (default 0.5, pbrt-v3's box)");
   s->add_flag("--json", a.json, "Print JSON (schema pbrtfilm-info/1) instead of text");
   s->add_flag("--allow-truncated", a.allowTruncated, "Accept a dump cut off inside a block");
+  s->add_flag("-q,--quiet", a.quiet, "No report on stdout: only check the dump (exit status); warnings still go to stderr");
 }
 
 int RunInfo(const InfoArgs& a) {
-  if (!(a.radius > 0) || !std::isfinite(a.radius)) throw UsageError("--radius must be > 0");
+  if (!(a.radius > 0) || !(a.radius <= 1024)) throw UsageError("--radius must be in (0, 1024]");
   ReaderOptions ro;
   ro.allowTruncated = a.allowTruncated;
   DumpInfo d = ComputeInfo(a.inputs, ro, {a.radius, a.radius});
-  std::fputs((a.json ? InfoJson(d) : InfoText(d)).c_str(), stdout);
+  if (a.json)
+    std::fputs(InfoJson(d).c_str(), stdout);
+  else if (!a.quiet)
+    std::fputs(InfoText(d).c_str(), stdout);
+  else
+    for (auto& w : d.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   return kExitOk;
 }
 
-int RunCompare(const CompareArgs& c) {
+int RunCompare(const CompareArgs& c, CLI::App& sub) {
+  for (const char* opt : {"--fail-rmse", "--fail-relmse", "--fail-max", "--fail-psnr", "--rel-eps"}) {
+    const double v = std::string(opt) == "--fail-rmse"     ? c.failRmse
+                     : std::string(opt) == "--fail-relmse" ? c.failRelMse
+                     : std::string(opt) == "--fail-max"    ? c.failMax
+                     : std::string(opt) == "--fail-psnr"   ? c.failPsnr
+                                                           : c.eps;
+    if (sub.count(opt) && !(std::isfinite(v) && (v >= 0 || std::string(opt) == "--fail-psnr")))
+      throw UsageError(std::string(opt) + " must be a finite number" + (std::string(opt) == "--fail-psnr" ? "" : " >= 0"));
+  }
+  if (sub.count("--rel-eps") && !(c.eps > 0)) throw UsageError("--rel-eps must be > 0");
   CompareResult r = CompareImages(c.a, c.b, c.eps);
-  bool fail = (c.failRmse >= 0 && r.rmse > c.failRmse) || (c.failRelMse >= 0 && r.relMse > c.failRelMse) ||
-              (c.failMax >= 0 && r.maxAbs > c.failMax) || (c.failPsnr >= 0 && r.psnr < c.failPsnr);
-  if (c.json)
-    std::printf("{\"rmse\": %.9g, \"relmse\": %.9g, \"max_abs\": %.9g, \"max_at\": [%d, %d, %d], \"mean_abs\": %.9g, "
-                "\"psnr\": %.6g, \"values\": %llu, \"same_data_window\": %s, \"pass\": %s}\n",
-                r.rmse, r.relMse, r.maxAbs, r.maxX, r.maxY, r.maxC, r.meanAbs, r.psnr, (unsigned long long)r.values,
-                r.sameDataWindow ? "true" : "false", fail ? "false" : "true");
-  else
+  // A non-finite value in A that the reference does not have cannot be judged
+  // by a metric: it fails every threshold (and the verdict without thresholds).
+  const bool broken = r.nonfiniteMismatch > 0;
+  std::vector<std::string> failed;
+  auto check = [&](const char* name, bool set, bool over) {
+    if (set && (over || broken)) failed.push_back(name);
+  };
+  check("--fail-rmse", sub.count("--fail-rmse"), r.rmse > c.failRmse);
+  check("--fail-relmse", sub.count("--fail-relmse"), r.relMse > c.failRelMse);
+  check("--fail-max", sub.count("--fail-max"), r.maxAbs > c.failMax);
+  check("--fail-psnr", sub.count("--fail-psnr"), r.psnr < c.failPsnr);
+  const bool fail = !failed.empty() || broken;
+  if (broken && failed.empty()) failed.push_back("non-finite values");
+  if (c.json) {
+    nlohmann::json j = {{"schema", "pbrtfilm-compare/1"},
+                        {"a", c.a},
+                        {"b", c.b},
+                        {"rmse", r.rmse},
+                        {"relmse", r.relMse},
+                        {"max_abs", r.maxAbs},
+                        {"max_at", {r.maxX, r.maxY, r.maxC}},
+                        {"mean_abs", r.meanAbs},
+                        {"psnr", std::isfinite(r.psnr) ? nlohmann::json(r.psnr) : nlohmann::json(nullptr)},
+                        {"values", r.values},
+                        {"nonfinite",
+                         {{"nan_a", r.nanA}, {"inf_a", r.infA}, {"nan_b", r.nanB}, {"inf_b", r.infB},
+                          {"mismatch", r.nonfiniteMismatch}}},
+                        {"same_data_window", r.sameDataWindow},
+                        {"failed", failed},
+                        {"pass", !fail}};
+    std::fputs((j.dump(2) + "\n").c_str(), stdout);
+  } else if (!c.quiet) {
+    std::string nonfinite;
+    if (r.nanA + r.infA + r.nanB + r.infB)
+      nonfinite = "  non-finite: A " + std::to_string(r.nanA) + " NaN " + std::to_string(r.infA) + " Inf, B " +
+                  std::to_string(r.nanB) + " NaN " + std::to_string(r.infB) + " Inf, " +
+                  std::to_string(r.nonfiniteMismatch) + " not in B";
+    std::string verdict = fail ? "FAIL" : "PASS";
+    if (fail) {
+      verdict += " (";
+      for (size_t i = 0; i < failed.size(); ++i) verdict += (i ? ", " : "") + failed[i];
+      verdict += ")";
+    }
     std::printf("RMSE %.6g  relMSE %.6g  max abs %.6g at (%d, %d) channel %d  mean abs %.6g  PSNR %.4g dB  "
-                "(%llu values%s)  %s\n",
+                "(%llu values%s)%s  %s\n",
                 r.rmse, r.relMse, r.maxAbs, r.maxX, r.maxY, r.maxC, r.meanAbs, r.psnr, (unsigned long long)r.values,
-                r.sameDataWindow ? "" : ", data windows differ", fail ? "FAIL" : "PASS");
+                r.sameDataWindow ? "" : ", data windows differ", nonfinite.c_str(), verdict.c_str());
+  }
   return fail ? kExitDiffer : kExitOk;
 }
 
@@ -300,6 +400,7 @@ struct ReconstructArgs {
   std::string precision = "double";
   std::vector<std::string> aovs;
   std::string kernel = "auto";
+  std::string nonfinite = "keep";
   double memoryMiB = 64;
 };
 
@@ -345,9 +446,16 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
               "Write the raw accumulators (a partial film, EXR) for pbrtfilm merge instead of the image");
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
   r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: none (default), zip, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
+  AddNonfiniteOption(r, a.nonfinite);
+  r->add_flag("--fsync", a.o.fsync, "fsync the outputs and their folder before exiting 0 (durable across a power loss)");
+  r->add_flag("--dry-run", a.o.dryRun,
+              "Validate everything and read only the headers; print the resolved settings and the memory the run "
+              "will need (--stats-json: estimated_peak_bytes); write no image");
   r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
-  r->add_flag("-q,--quiet", a.o.quiet, "No report and no progress bar on stderr (the bar shows only on a terminal)");
-  r->add_option("--stats-json", a.o.statsJson, "Write counts, timings per phase, throughput, memory and settings as JSON");
+  r->add_flag("-q,--quiet", a.o.quiet,
+              "No summary and no progress bar on stderr (the bar shows only on a terminal); warnings are still printed");
+  r->add_option("--stats-json", a.o.statsJson,
+                "Write counts, timings per phase, throughput, memory and settings as JSON (- = stdout)");
   r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }
@@ -372,16 +480,18 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   a.o.lobes = a.lobes == "positive" ? LobePolicy::Positive : LobePolicy::Pbrt;
   a.o.aovs = a.aovs;
   a.o.floatAccumulation = a.precision == "float";
+  if (!(a.memoryMiB >= 1 && a.memoryMiB <= 1048576)) throw UsageError("--memory must be in [1, 1048576] MiB");
   a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
+  a.o.nonfinite = ParseNonfinite(a.nonfinite);
   if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
   if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
-  if (!(a.o.splatScale == a.o.splatScale) || !std::isfinite(a.o.scale) || !std::isfinite(a.o.splatScale))
-    throw UsageError("--scale and --splat-scale must be finite");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  GuardStandardDescriptors();
+  InstallSignalCleanup();
   CLI::App app{"pbrtfilm " PBRTFILM_VERSION ": reconstructs images from renderer sample dumps, exactly as pbrt-v3's film"};
   app.footer(kExitCodes);
   app.set_version_flag("--version", std::string("pbrtfilm ") + PBRTFILM_VERSION);
@@ -411,19 +521,22 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   try {
+    int rc = kExitOk;
     if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
       FinishReconstructArgs(rec, *sub);
       rec.o.progress = !rec.o.quiet && isatty(2);
       ReconstructResult r = RunReconstruct(rec.o);
-      if (!rec.o.quiet)
-        for (auto& line : ReportLines(r, rec.o)) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
+      // -q drops the summary, never a warning
+      for (auto& line : ReportLines(r, rec.o))
+        if (!rec.o.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
     }
-    if (app.get_subcommand("compare")->parsed()) return RunCompare(cmp);
-    if (app.get_subcommand("info")->parsed()) return RunInfo(info);
-    if (app.get_subcommand("merge")->parsed()) return RunMerge(merge);
-    if (app.get_subcommand("split")->parsed()) return RunSplit(split);
-    if (auto* sub = app.get_subcommand("synth"); sub->parsed()) return RunSynth(synth, *sub);
-    return kExitOk;
+    if (auto* sub = app.get_subcommand("compare"); sub->parsed()) rc = RunCompare(cmp, *sub);
+    if (app.get_subcommand("info")->parsed()) rc = RunInfo(info);
+    if (app.get_subcommand("merge")->parsed()) rc = RunMerge(merge);
+    if (app.get_subcommand("split")->parsed()) rc = RunSplit(split);
+    if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);
+    FinishStdout();  // standard output is a file too: exit 0 only if it was written
+    return rc;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
     return kExitUsage;
@@ -431,7 +544,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
     return kExitInput;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "pbrtfilm: error: out of memory\n");
+    std::fprintf(stderr, "pbrtfilm: error: out of memory (the memory check let through a run it could not hold; "
+                         "a crop or shards need less)\n");
     return kExitInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());

@@ -1,5 +1,10 @@
 #include "filter_table.h"
 
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+
 #include "errors.h"
 
 namespace pbrtfilm {
@@ -21,6 +26,46 @@ FilterTable FilterTable::Make(const FilterParams& f, int size) {
     }
   }
   return t;
+}
+
+namespace {
+
+std::string Params(const FilterParams& f) {
+  std::ostringstream s;
+  s << FilterName(f.kind) << " filter (radius " << f.radius.x << " x " << f.radius.y;
+  if (f.kind == FilterKind::Gaussian) s << ", --alpha " << f.alpha;
+  if (f.kind == FilterKind::Mitchell) s << ", --B " << f.B << ", --C " << f.C;
+  if (f.kind == FilterKind::Sinc) s << ", --tau " << f.tau;
+  s << ")";
+  return s.str();
+}
+
+}  // namespace
+
+void ValidateFilterTable(const FilterParams& f, int tableSize) {
+  ValidateFilterParams(f);
+  // The weights the film will use: the table's bins, or (exact) the filter at
+  // many offsets across its support.
+  const int n = tableSize > 0 ? tableSize : 257;
+  float maxAbs[2] = {0, 0};
+  for (int axis = 0; axis < 2; ++axis) {
+    const float r = axis == 0 ? f.radius.x : f.radius.y;
+    bool any = false;
+    for (int i = 0; i < n; ++i) {
+      const float d = tableSize > 0 ? (float(i) + 0.5f) * r / float(n) : float(i) * r / float(n - 1);
+      const float w = Evaluate1D(f, axis, d);
+      if (!std::isfinite(w))
+        throw UsageError("the " + Params(f) + " is degenerate: its weight at offset " + std::to_string(d) + " is " +
+                         (std::isnan(w) ? "NaN" : "infinite"));
+      any |= w != 0.f;
+      maxAbs[axis] = std::max(maxAbs[axis], std::abs(w));
+    }
+    if (!any)
+      throw UsageError("the " + Params(f) + " is zero everywhere (every " + (tableSize > 0 ? "table " : "") +
+                       "weight along " + (axis == 0 ? "x" : "y") + " is 0): no sample could reach a pixel");
+  }
+  if (!std::isfinite(maxAbs[0] * maxAbs[1]))
+    throw UsageError("the " + Params(f) + " is degenerate: its 2D weights overflow float");
 }
 
 }  // namespace pbrtfilm

@@ -17,6 +17,11 @@
 
 namespace pbrtfilm {
 
+// Throws UsageError if the filter is degenerate for this table: a weight is
+// NaN or infinite, or every weight is zero (a gaussian whose alpha leaves
+// nothing above its tail, sinc with tau 1e-38, Mitchell B = 1e30).
+void ValidateFilterTable(const FilterParams& f, int tableSize);
+
 struct FilterTable {
   FilterParams filter;
   int size = 16;  // bins per axis over [0, radius]; 0 = exact evaluation

@@ -10,7 +10,9 @@
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <Iex.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
@@ -26,6 +28,8 @@
 
 #include "color.h"
 #include "errors.h"
+#include "exr_output.h"
+#include "memory_budget.h"
 #include "oiio_module.h"
 
 namespace pbrtfilm {
@@ -62,61 +66,50 @@ static std::string DirOf(const std::string& path) {
   return path.substr(0, slash);
 }
 
-bool SameFile(const std::string& a, const std::string& b) {
-  struct stat sa {}, sb {};
-  if (stat(a.c_str(), &sa) != 0 || stat(b.c_str(), &sb) != 0) return false;
-  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-}
-
-void CheckOutputPath(const std::string& path) {
-  FormatFromPath(path);
-  struct stat st {};
-  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
-    throw InputError("output " + path + ": is a directory");
-  const std::string dir = DirOf(path);
-  if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-    throw InputError("output " + path + ": folder " + dir + " does not exist");
-  // Create (and remove) a file there now, so an unwritable place fails before
-  // the work, not after it; access() alone says yes to root everywhere.
-  const std::string probe = dir + "/.pbrtfilm-probe" + std::to_string(getpid());
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) throw InputError("output " + path + ": folder " + dir + " is not writable: " + std::strerror(errno));
-  ::close(fd);
-  ::unlink(probe.c_str());
-}
-
 namespace {
 
-// Removes the temporary file unless committed.
-struct TempFile {
-  std::string path;
-  bool committed = false;
-  explicit TempFile(const std::string& target)
-      : path(DirOf(target) + "/." + target.substr(target.find_last_of('/') + 1) + ".tmp" +
-             std::to_string(getpid())) {}
-  ~TempFile() {
-    if (!committed) std::remove(path.c_str());
-  }
-  void Commit(const std::string& target) {
-    if (std::rename(path.c_str(), target.c_str()) != 0)
-      throw InputError("output " + target + ": cannot rename the finished image into place: " +
-                       std::strerror(errno));
-    committed = true;
-  }
-};
-
-void WritePFM(const std::string& file, const std::string& target, const Image& img) {
+void WritePFM(OutputFile& out, const Image& img) {
   // pbrt-v3 WriteImagePFM (imageio.cpp 437-480): "PF", size, -1 (little endian),
   // rows bottom to top, crop region only.
-  FILE* f = std::fopen(file.c_str(), "wb");
-  if (!f) throw InputError("output " + target + ": cannot create: " + std::strerror(errno));
   const int w = img.Width(), h = img.Height();
-  bool ok = std::fprintf(f, "PF\n%d %d\n%f\n", w, h, -1.0) > 0;
-  for (int y = h - 1; ok && y >= 0; --y)
-    ok = std::fwrite(img.rgb.data() + size_t(y) * size_t(w) * 3, sizeof(float), size_t(w) * 3, f) == size_t(w) * 3;
-  ok = (std::fclose(f) == 0) && ok;
-  if (!ok) throw InputError("output " + target + ": write failed: " + std::strerror(errno));
+  char head[64];
+  const int n = std::snprintf(head, sizeof head, "PF\n%d %d\n%f\n", w, h, -1.0);
+  out.Write(head, size_t(n));
+  for (int y = h - 1; y >= 0; --y) out.Write(img.rgb.data() + size_t(y) * size_t(w) * 3, sizeof(float) * size_t(w) * 3);
 }
+
+// OpenEXR's output stream over an OutputFile. A stream target (stdout, a
+// FIFO) cannot seek back for the line offset table: the file is built in
+// memory and written at the end.
+class ExrStream final : public Imf::OStream {
+ public:
+  explicit ExrStream(OutputFile& out) : Imf::OStream(out.Target().c_str()), out_(out) {}
+  void write(const char c[], int n) override {
+    try {
+      if (out_.InPlace()) {
+        if (pos_ + uint64_t(n) > mem_.size()) mem_.resize(size_t(pos_) + size_t(n));
+        std::memcpy(&mem_[size_t(pos_)], c, size_t(n));
+      } else if (pos_ == out_.Position()) {
+        out_.Write(c, size_t(n));
+      } else {
+        out_.WriteAt(c, size_t(n), pos_);
+      }
+    } catch (const std::exception& e) {
+      throw Iex::IoExc(e.what());  // OpenEXR's own exception type; the OutputFile keeps the failure
+    }
+    pos_ += uint64_t(n);
+  }
+  uint64_t tellp() override { return pos_; }
+  void seekp(uint64_t pos) override { pos_ = pos; }
+  void Finish() {
+    if (out_.InPlace()) out_.Write(mem_.data(), mem_.size());
+  }
+
+ private:
+  OutputFile& out_;
+  uint64_t pos_ = 0;
+  std::string mem_;
+};
 
 }  // namespace
 
@@ -155,11 +148,26 @@ void* OiioSymbol(const char* name, const std::string& what) {
   return f;
 }
 
+// The OpenImageIO module's writes, into the OutputFile (which records a failure).
+int SinkWrite(void* ctx, const void* data, size_t n, unsigned long long offset) {
+  auto& out = *static_cast<OutputFile*>(ctx);
+  try {
+    if (offset == out.Position())
+      out.Write(data, n);
+    else
+      out.WriteAt(data, n, offset);
+    return 0;
+  } catch (const std::exception&) {
+    return 1;
+  }
+}
+
 PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
   return reinterpret_cast<PbrtfilmOiioWriteFn>(OiioSymbol("pbrtfilm_oiio_write", "output " + target));
 }
 
 Imf::Compression ParseCompression(const std::string& c) {
+  if (c.empty()) return Imf::NO_COMPRESSION;
   static const std::pair<const char*, Imf::Compression> kinds[] = {
       {"none", Imf::NO_COMPRESSION}, {"rle", Imf::RLE_COMPRESSION},     {"zips", Imf::ZIPS_COMPRESSION},
       {"zip", Imf::ZIP_COMPRESSION}, {"piz", Imf::PIZ_COMPRESSION},     {"pxr24", Imf::PXR24_COMPRESSION},
@@ -170,8 +178,8 @@ Imf::Compression ParseCompression(const std::string& c) {
   throw UsageError("unknown EXR compression \"" + c + "\", expected none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa or dwab");
 }
 
-void WriteEXR(const std::string& file, const std::string& target, const Image& img, const WriteOptions& opts,
-              const Metadata& md, const std::vector<std::string>& names, const float* buf, int nch) {
+void WriteImageEXR(OutputFile& file, const Image& img, const WriteOptions& opts, const Metadata& md,
+                   const std::vector<std::string>& names, const float* buf, int nch) {
   const bool half = opts.half;
   const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(img.fullResolution.x - 1, img.fullResolution.y - 1));
   const Imath::Box2i data(Imath::V2i(img.dataWindow.pMin.x, img.dataWindow.pMin.y),
@@ -194,31 +202,46 @@ void WriteEXR(const std::string& file, const std::string& target, const Image& i
   for (int c = 0; c < nch; ++c)
     fb.insert(names[size_t(c)],
               Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
-  try {
-    // Uncompressed lines are copied, not encoded: OpenEXR's worker threads
-    // would only add a hand-off per line (a futex round trip each, ~2000 per
-    // 1080p image; the write took 0.044 s with them, 0.037 s without).
-    const int nt = header.compression() == Imf::NO_COMPRESSION ? 0 : std::max(1, opts.threads);
-    if (nt > 1 && Imf::globalThreadCount() < nt) Imf::setGlobalThreadCount(nt);
-    Imf::OutputFile out(file.c_str(), header, nt);
-    out.setFrameBuffer(fb);
-    out.writePixels(img.Height());
-  } catch (const std::exception& e) {
-    throw InputError("output " + target + ": " + e.what());
-  }
+  // Uncompressed lines are copied, not encoded: OpenEXR's worker threads
+  // would only add a hand-off per line (a futex round trip each, ~2000 per
+  // 1080p image; the write took 0.044 s with them, 0.037 s without).
+  WriteExr(file, header, fb, header.compression() == Imf::NO_COMPRESSION ? 0 : std::max(1, opts.threads));
 }
 
 }  // namespace
 
+void WriteExr(OutputFile& out, const Imf::Header& header, const Imf::FrameBuffer& fb, int threads) {
+  try {
+    if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
+    ExrStream stream(out);
+    {
+      Imf::OutputFile exr(stream, header, threads);
+      exr.setFrameBuffer(fb);
+      exr.writePixels(header.dataWindow().max.y - header.dataWindow().min.y + 1);
+    }  // the destructor writes the line offset table (its errors stay in `out`)
+    stream.Finish();
+  } catch (const std::exception& e) {
+    out.ThrowIfFailed();  // the OS reason, when the write failed
+    throw InputError("output " + out.Target() + ": " + e.what());
+  }
+  out.ThrowIfFailed();
+}
+
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
                       const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
   const ImageFormat fmt = FormatFromPath(path);
-  if (fmt == ImageFormat::EXR) ParseCompression(opts.exrCompression);
+  ValidateWriteOptions(fmt, opts, extra.size());
+  OutputFile out(path, opts.output);
+  WriteStats st = WriteImage(out, fmt, img, opts, md, extra);
+  out.Commit();
+  return st;
+}
+
+WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const WriteOptions& opts, const Metadata& md,
+                      const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
   WriteStats st;
-  TempFile tmp(path);
   if (fmt == ImageFormat::PFM) {
-    WritePFM(tmp.path, path, img);
-    tmp.Commit(path);
+    WritePFM(out, img);
     return st;
   }
   const int w = img.Width(), h = img.Height();
@@ -256,8 +279,7 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
   }
 
   if (fmt == ImageFormat::EXR) {
-    WriteEXR(tmp.path, path, img, opts, md, names, direct ? img.rgb.data() : fbuf.data(), nch);
-    tmp.Commit(path);
+    WriteImageEXR(out, img, opts, md, names, direct ? img.rgb.data() : fbuf.data(), nch);
     return st;
   }
 
@@ -292,18 +314,35 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
   oi.nFloats = int(fkeys.size());
   oi.floatKeys = fkeys.data();
   oi.floatValues = fvals.data();
+  PbrtfilmOiioSink sink{&out, &SinkWrite, out.Target().c_str()};
   char err[1024] = "";
-  if (LoadOiioWriter(path)(FormatName(fmt), tmp.path.c_str(), &oi, err, sizeof err) != 0)
-    throw InputError("output " + path + ": " + err);
-  tmp.Commit(path);
+  const int rc = LoadOiioWriter(out.Target())(FormatName(fmt), &sink, &oi, err, sizeof err);
+  out.ThrowIfFailed();  // a failed write, with its OS reason
+  if (rc != 0) throw InputError("output " + out.Target() + ": " + err);
   return st;
+}
+
+void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extraChannels) {
+  const char* name = fmt == ImageFormat::PNG ? "PNG" : fmt == ImageFormat::PFM ? "PFM" : fmt == ImageFormat::TIFF ? "TIFF" : fmt == ImageFormat::HDR ? "HDR" : "EXR";
+  if (fmt != ImageFormat::EXR) {
+    if (opts.half) throw UsageError(std::string("--half applies to EXR output only, not ") + name);
+    if (!opts.exrCompression.empty())
+      throw UsageError(std::string("--exr-compression applies to EXR output only, not ") + name);
+  } else if (!opts.exrCompression.empty()) {
+    ParseCompression(opts.exrCompression);
+  }
+  if (extraChannels && fmt != ImageFormat::EXR && fmt != ImageFormat::TIFF)
+    throw UsageError(std::string("--aov channels need EXR or TIFF output; ") + name + " has only R, G, B");
 }
 
 CompareResult CompareImages(const std::string& a, const std::string& b, double relEps) {
   auto fn = reinterpret_cast<PbrtfilmOiioCompareFn>(OiioSymbol("pbrtfilm_oiio_compare", "compare"));
   PbrtfilmOiioCompare r{};
   char err[1024] = "";
-  if (fn(a.c_str(), b.c_str(), relEps, &r, err, sizeof err) != 0) throw InputError(std::string("compare: ") + err);
+  const MemoryLimit lim = ProcessMemoryLimit();
+  const uint64_t rss = CurrentRssBytes();
+  const unsigned long long may = lim.bytes > rss ? lim.bytes - rss : 0;
+  if (fn(a.c_str(), b.c_str(), relEps, may, &r, err, sizeof err) != 0) throw InputError(std::string("compare: ") + err);
   CompareResult c;
   c.meanAbs = r.meanAbs;
   c.rmse = r.rmse;
@@ -315,6 +354,11 @@ CompareResult CompareImages(const std::string& a, const std::string& b, double r
   c.maxC = r.maxC;
   c.values = uint64_t(r.values);
   c.sameDataWindow = r.sameDataWindow != 0;
+  c.nanA = uint64_t(r.nanA);
+  c.infA = uint64_t(r.infA);
+  c.nanB = uint64_t(r.nanB);
+  c.infB = uint64_t(r.infB);
+  c.nonfiniteMismatch = uint64_t(r.nonfiniteMismatch);
   return c;
 }
 

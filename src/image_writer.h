@@ -1,13 +1,14 @@
 // Image output, format by extension: EXR through OpenEXR, PFM in pbrt-v3's
 // layout by our own writer, PNG/TIFF/HDR through OpenImageIO (loaded on
-// demand, see oiio_module.h). Every file is written to a temporary name
-// beside the target and renamed, so a failure leaves no partial image.
+// demand, see oiio_module.h). Every byte goes through a checked OutputFile
+// (output_file.h): a failure anywhere leaves the old file and no temporary.
 #pragma once
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "film.h"
+#include "output_file.h"
 
 namespace pbrtfilm {
 
@@ -19,8 +20,14 @@ const char* FormatName(ImageFormat f);
 struct WriteOptions {
   bool half = false;  // EXR only: half-float channels (overflow clamped to +-65504 and counted)
   int threads = 1;    // EXR compression threads
-  std::string exrCompression = "none";  // none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
+  std::string exrCompression;  // "" (= none), none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
+  OutputOptions output;        // --fsync
 };
+
+// Throws UsageError if the options do not apply to the format (--half,
+// --exr-compression other than EXR; extra channels other than EXR/TIFF) or
+// name an unknown compression.
+void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extraChannels);
 
 // Key/value metadata, stored as EXR/TIFF/PNG attributes ("pbrtfilm:<key>").
 struct Metadata {
@@ -34,22 +41,23 @@ struct WriteStats {
 };
 
 // Writes `img` to `path` atomically. Extra channels (name, values) are written
-// after R, G, B where the format allows (EXR, TIFF).
+// after R, G, B (EXR, TIFF).
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
                       const std::vector<std::pair<std::string, std::vector<float>>>& extra = {});
-
-// Throws UsageError/InputError now if `path` cannot be written later
-// (unknown extension, missing or unwritable folder, a directory).
-void CheckOutputPath(const std::string& path);
-// True if both paths name the same existing file (links included).
-bool SameFile(const std::string& a, const std::string& b);
+// The same into an OutputFile opened before the work; the caller commits it.
+WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const WriteOptions& opts, const Metadata& md,
+                      const std::vector<std::pair<std::string, std::vector<float>>>& extra = {});
 
 // Image comparison through OpenImageIO (ImageBufAlgo::compare), over the union
 // of the data windows; the display windows must agree.
+// The metrics are over the values finite in both images; non-finite values
+// are counted per class and image, and `nonfiniteMismatch` counts those of A
+// that B does not have at the same place (a NaN where B is finite...).
 struct CompareResult {
   double meanAbs = 0, rmse = 0, psnr = 0, maxAbs = 0, relMse = 0;
   int maxX = 0, maxY = 0, maxC = 0;
   uint64_t values = 0;
+  uint64_t nanA = 0, infA = 0, nanB = 0, infB = 0, nonfiniteMismatch = 0;
   bool sameDataWindow = true;
 };
 CompareResult CompareImages(const std::string& a, const std::string& b, double relEps = 1e-2);

@@ -1,15 +1,53 @@
 #include "oiio_module.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <cstring>
 #include <string>
 #include <vector>
 
-extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const char* format, const char* path,
+namespace {
+
+// OpenImageIO's output goes through pbrtfilm's checked OutputFile: a proxy
+// that forwards every byte to the sink and remembers whether one failed.
+class SinkProxy final : public OIIO_NAMESPACE::Filesystem::IOProxy {
+ public:
+  explicit SinkProxy(const PbrtfilmOiioSink& s) : IOProxy(s.name, Write), sink_(s) {}
+  const char* proxytype() const override { return "pbrtfilm"; }
+  size_t write(const void* buf, size_t n) override {
+    const size_t k = pwrite(buf, n, m_pos);
+    m_pos += int64_t(k);
+    return k;
+  }
+  size_t pwrite(const void* buf, size_t n, int64_t offset) override {
+    if (failed_ || offset < 0) return 0;
+    if (n == 0) return 0;
+    if (sink_.write(sink_.ctx, buf, n, (unsigned long long)offset) != 0) {
+      failed_ = true;
+      return 0;
+    }
+    end_ = std::max(end_, size_t(offset) + n);
+    return n;
+  }
+  size_t size() const override { return end_; }
+  bool Failed() const { return failed_; }
+
+ private:
+  PbrtfilmOiioSink sink_;
+  bool failed_ = false;
+  size_t end_ = 0;
+};
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const char* format,
+                                                                          const PbrtfilmOiioSink* sink,
                                                                           const PbrtfilmOiioImage* img, char* err,
                                                                           size_t errLen) {
   namespace OIIO = OIIO_NAMESPACE;
@@ -27,18 +65,24 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const 
   spec.full_height = img->fullHeight;
   spec.channelnames.clear();
   for (int c = 0; c < img->channels; ++c) spec.channelnames.push_back(img->channelNames[c]);
+  spec.alpha_channel = -1;  // extra channels are data (weight, count, variance), not alpha
   for (int i = 0; i < img->nStrings; ++i) spec.attribute(img->stringKeys[i], img->stringValues[i]);
   for (int i = 0; i < img->nFloats; ++i) spec.attribute(img->floatKeys[i], img->floatValues[i]);
   auto out = OIIO::ImageOutput::create(format);
   if (!out) return fail(std::string("OpenImageIO has no ") + format + " writer");
-  if (!out->open(path, spec)) return fail("cannot create: " + out->geterror());
+  if (!out->supports("ioproxy")) return fail(std::string("OpenImageIO's ") + format + " writer cannot write through a proxy");
+  SinkProxy proxy(*sink);
+  if (!out->set_ioproxy(&proxy)) return fail("cannot attach the output proxy: " + out->geterror());
+  if (!out->open(sink->name, spec)) return fail("cannot create: " + out->geterror());
   bool ok = out->write_image(type, img->data);
   ok = out->close() && ok;
+  if (proxy.Failed()) return fail("write failed");  // the sink has the OS reason
   if (!ok) return fail("write failed: " + out->geterror());
   return 0;
 }
 
 extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(const char* a, const char* b, double relEps,
+                                                                            unsigned long long maxBytes,
                                                                             PbrtfilmOiioCompare* out, char* err,
                                                                             size_t errLen) {
   namespace OIIO = OIIO_NAMESPACE;
@@ -47,6 +91,18 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(cons
     return 1;
   };
   OIIO::ImageBuf A(a), B(b);
+  if (!A.init_spec(a, 0, 0)) return fail(std::string(a) + ": " + A.geterror());
+  if (!B.init_spec(b, 0, 0)) return fail(std::string(b) + ": " + B.geterror());
+  {
+    // Both images as float, and the union of their data windows twice (3 channels).
+    const OIIO::ROI u = OIIO::roi_union(A.roi(), B.roi());
+    const double need = 4.0 * (double(A.spec().image_pixels()) * A.spec().nchannels +
+                               double(B.spec().image_pixels()) * B.spec().nchannels + 6.0 * double(u.npixels()));
+    if (need > double(maxBytes))
+      return fail("comparing " + std::string(a) + " and " + std::string(b) + " needs " +
+                  std::to_string((unsigned long long)(need / 1048576)) + " MiB, more than the " +
+                  std::to_string(maxBytes >> 20) + " MiB this process may use");
+  }
   if (!A.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(a) + ": " + A.geterror());
   if (!B.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(b) + ": " + B.geterror());
   const OIIO::ImageSpec &sa = A.spec(), &sb = B.spec();
@@ -59,26 +115,56 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(cons
   OIIO::ROI roi = OIIO::roi_union(A.roi(), B.roi());
   roi.chbegin = 0;
   roi.chend = nch;
-  OIIO::ImageBufAlgo::CompareResults cr = OIIO::ImageBufAlgo::compare(A, B, 1e30f, 1e30f, roi);
-  if (cr.error) return fail("compare failed: " + A.geterror() + B.geterror());
-  // relative MSE: mean of (a - b)^2 / (b^2 + eps), b the reference (second image)
+  // Pixels outside an image's data window read as 0 (get_pixels over the union).
   std::vector<float> pa(roi.npixels() * size_t(nch)), pb(pa.size());
-  A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data());
-  B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data());
-  double rel = 0;
+  if (!A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data()) || !B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data()))
+    return fail("cannot read pixels: " + A.geterror() + B.geterror());
+  // The metrics are over values finite in both images; non-finite values are
+  // counted per class, and a non-finite value in A that B does not have (same
+  // class at the same place) is a mismatch, which fails every threshold.
+  // (ImageBufAlgo::compare has no such classes, so the sums are kept here.)
+  double sumAbs = 0, sumSq = 0, rel = 0, maxAbs = 0, peak = 0;
+  long long finite = 0, nanA = 0, infA = 0, nanB = 0, infB = 0, mismatch = 0;
+  size_t maxAt = 0;
   for (size_t i = 0; i < pa.size(); ++i) {
-    const double d = double(pa[i]) - double(pb[i]);
-    rel += d * d / (double(pb[i]) * double(pb[i]) + relEps);
+    const float x = pa[i], y = pb[i];
+    const bool fx = std::isfinite(x), fy = std::isfinite(y);
+    nanA += std::isnan(x);
+    infA += std::isinf(x);
+    nanB += std::isnan(y);
+    infB += std::isinf(y);
+    if (!fx || !fy) {
+      const bool same = (std::isnan(x) && std::isnan(y)) || (std::isinf(x) && std::isinf(y) && x == y);
+      mismatch += !same;
+      continue;
+    }
+    const double d = std::abs(double(x) - double(y));
+    ++finite;
+    sumAbs += d;
+    sumSq += d * d;
+    rel += d * d / (double(y) * double(y) + relEps);
+    peak = std::max(peak, std::abs(double(y)));
+    if (d > maxAbs) {
+      maxAbs = d;
+      maxAt = i;
+    }
   }
-  out->meanAbs = cr.meanerror;
-  out->rmse = cr.rms_error;
-  out->psnr = cr.PSNR;
-  out->maxAbs = cr.maxerror;
-  out->relMse = pa.empty() ? 0 : rel / double(pa.size());
-  out->maxX = cr.maxx;
-  out->maxY = cr.maxy;
-  out->maxC = cr.maxc;
+  const size_t px = maxAt / size_t(nch);
+  out->meanAbs = finite ? sumAbs / double(finite) : 0;
+  out->rmse = finite ? std::sqrt(sumSq / double(finite)) : 0;
+  out->psnr = out->rmse > 0 ? 20 * std::log10(1 / out->rmse) : std::numeric_limits<double>::infinity();
+  out->maxAbs = maxAbs;
+  out->relMse = finite ? rel / double(finite) : 0;
+  out->maxX = roi.xbegin + int(px % size_t(roi.width()));
+  out->maxY = roi.ybegin + int(px / size_t(roi.width()));
+  out->maxC = int(maxAt % size_t(nch));
   out->values = (long long)pa.size();
+  out->nanA = nanA;
+  out->infA = infA;
+  out->nanB = nanB;
+  out->infB = infB;
+  out->nonfiniteMismatch = mismatch;
+  out->peak = peak;
   out->fullWidth = sa.full_width;
   out->fullHeight = sa.full_height;
   out->channels = nch;

@@ -23,23 +23,42 @@ struct PbrtfilmOiioImage {
   const float* floatValues;
 };
 
-// Writes `img` as `format` ("png", "tiff", "hdr") to `path`. Returns 0 on
+// Where the module's writer puts the bytes: every byte goes through `write`
+// (pbrtfilm's checked OutputFile), so no write error can be lost inside
+// OpenImageIO. `write` stores n bytes at `offset` and returns 0, or nonzero
+// after a failure (which the caller has recorded).
+struct PbrtfilmOiioSink {
+  void* ctx;
+  int (*write)(void* ctx, const void* data, size_t n, unsigned long long offset);
+  const char* name;  // for messages and the format's own use
+};
+
+// Writes `img` as `format` ("png", "tiff", "hdr") through `sink`. Returns 0 on
 // success, else writes a message into err.
-typedef int (*PbrtfilmOiioWriteFn)(const char* format, const char* path, const PbrtfilmOiioImage* img, char* err,
-                                   size_t errLen);
-int pbrtfilm_oiio_write(const char* format, const char* path, const PbrtfilmOiioImage* img, char* err, size_t errLen);
+typedef int (*PbrtfilmOiioWriteFn)(const char* format, const PbrtfilmOiioSink* sink, const PbrtfilmOiioImage* img,
+                                   char* err, size_t errLen);
+int pbrtfilm_oiio_write(const char* format, const PbrtfilmOiioSink* sink, const PbrtfilmOiioImage* img, char* err,
+                        size_t errLen);
 
 // Error metrics between two images over the union of their data windows
 // (pixels outside a data window count as 0), first three channels.
 struct PbrtfilmOiioCompare {
   double meanAbs, rmse, psnr, maxAbs, relMse;
+  // Values that are NaN or +-Inf in A (the image tested) or B (the reference),
+  // and those non-finite in A where B is finite or of another class: the
+  // metrics above are over the values finite in both.
+  long long nanA, infA, nanB, infB, nonfiniteMismatch;
+  double peak;  // the largest finite |B| (PSNR's peak)
   int maxX, maxY, maxC;
   long long values;
   int fullWidth, fullHeight, channels;
   int sameDataWindow;
 };
-typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, double relEps, PbrtfilmOiioCompare* out, char* err,
-                                     size_t errLen);
-int pbrtfilm_oiio_compare(const char* a, const char* b, double relEps, PbrtfilmOiioCompare* out, char* err,
-                          size_t errLen);
+// maxBytes: the memory the comparison may use (pixels of both images and of
+// the union of their data windows); beyond it the comparison is refused
+// before the pixels are read.
+typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, double relEps, unsigned long long maxBytes,
+                                     PbrtfilmOiioCompare* out, char* err, size_t errLen);
+int pbrtfilm_oiio_compare(const char* a, const char* b, double relEps, unsigned long long maxBytes,
+                          PbrtfilmOiioCompare* out, char* err, size_t errLen);
 }

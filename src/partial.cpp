@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "errors.h"
+#include "exr_output.h"
 
 namespace pbrtfilm {
 
@@ -34,7 +35,7 @@ static std::vector<std::string> PlaneNames(const Film& f) {
   return n;
 }
 
-void WritePartial(const std::string& path, const Film& film, const Metadata& md, const WriteOptions& opts) {
+void WritePartial(OutputFile& out, const Film& film, const Metadata& md, const WriteOptions& opts) {
   const Bounds2i b = film.GetCroppedPixelBounds();
   const Point2i res = film.FullResolution();
   std::vector<std::string> planes = PlaneNames(film);
@@ -81,20 +82,13 @@ void WritePartial(const std::string& path, const Film& film, const Metadata& md,
     fb.insert(planes[size_t(k)] + ".hi", Imf::Slice(Imf::FLOAT, base + size_t(2 * k) * sizeof(float), xs, ys));
     fb.insert(planes[size_t(k)] + ".lo", Imf::Slice(Imf::FLOAT, base + size_t(2 * k + 1) * sizeof(float), xs, ys));
   }
-  const std::string tmp = path + ".tmp" + std::to_string(getpid());
-  try {
-    if (opts.threads > 1 && Imf::globalThreadCount() < opts.threads) Imf::setGlobalThreadCount(opts.threads);
-    Imf::OutputFile out(tmp.c_str(), header, std::max(1, opts.threads));
-    out.setFrameBuffer(fb);
-    out.writePixels(int(h));
-  } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
-    throw InputError("output " + path + ": " + e.what());
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw InputError("output " + path + ": cannot rename into place: " + std::strerror(errno));
-  }
+  WriteExr(out, header, fb, std::max(1, opts.threads));
+}
+
+void WritePartial(const std::string& path, const Film& film, const Metadata& md, const WriteOptions& opts) {
+  OutputFile out(path, opts.output);
+  WritePartial(out, film, md, opts);
+  out.Commit();
 }
 
 namespace {

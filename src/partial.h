@@ -19,6 +19,8 @@
 namespace pbrtfilm {
 
 void WritePartial(const std::string& path, const Film& film, const Metadata& md, const WriteOptions& opts);
+// The same into an OutputFile opened before the work; the caller commits it.
+void WritePartial(OutputFile& out, const Film& film, const Metadata& md, const WriteOptions& opts);
 
 struct MergeResult {
   std::shared_ptr<Film> film;

@@ -1,6 +1,7 @@
 #include "reconstruct.h"
 
 #include <sys/resource.h>
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -36,10 +37,6 @@ uint64_t PeakRssBytes() {
   return uint64_t(ru.ru_maxrss) * 1024;
 }
 
-static uint64_t PhysicalMemory() {
-  long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && size > 0 ? uint64_t(pages) * uint64_t(size) : 0;
-}
 
 namespace {
 
@@ -80,16 +77,10 @@ class Progress {
   bool drawn_ = false;
 };
 
-std::string FormatBytes(uint64_t b) {
-  std::ostringstream s;
-  s.precision(3);
-  s << double(b) / double(1 << 20) << " MiB";
-  return s.str();
-}
-
 }  // namespace
 
 ReconstructResult Reconstruct(const ReconstructOptions& opts) {
+  ValidateOptions(opts);
   const auto t0 = Clock::now();
   ReconstructResult res;
   res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
@@ -119,15 +110,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   FilmSettings& fs = res.settings;
   fs.header = res.header;
   fs.crop = opts.crop ? *opts.crop : res.header.cropWindow;
-  if (opts.crop) {
-    Header h = res.header;
-    h.cropWindow = fs.crop;
-    try {
-      ValidateHeader(h, "--crop", true);
-    } catch (const InputError& e) {
-      throw UsageError(e.what());
-    }
-  }
+  if (opts.crop) CheckCrop(res.header, *opts.crop);
   fs.filter = opts.filter;
   fs.tableSize = opts.tableSize;
   fs.maxSampleLuminance = opts.maxSampleLuminance;
@@ -135,23 +118,15 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   fs.negative = opts.negative;
   fs.lobes = opts.lobes;
   fs.lobeThreshold = opts.lobeThreshold;
-  if (!(opts.lobeThreshold >= 0 && opts.lobeThreshold < 1)) throw UsageError("--lobe-threshold must be in [0, 1)");
-  if (fs.invalid == InvalidPolicy::Keep) throw UsageError("--invalid keep is not a policy; NaN/Inf cannot be kept");
-  ValidateFilterParams(fs.filter);
-  if (!(opts.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0");
-
-  res.croppedPixelBounds = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
-  const uint64_t need = Film::RequiredBytes(res.croppedPixelBounds, opts.lobes == LobePolicy::Positive ? 8 : 5),
-                 have = PhysicalMemory();
-  if (have && need > have)
-    throw InputError(src->Name() + ": the film for " + std::to_string(res.croppedPixelBounds.Width()) + " x " +
-                     std::to_string(res.croppedPixelBounds.Height()) + " pixels needs " + FormatBytes(need) +
-                     ", more than this machine's " + FormatBytes(have));
   for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
   fs.stats |= opts.partial;
   fs.floatAccumulation = opts.floatAccumulation;
-  if (fs.floatAccumulation && fs.stats)
-    throw UsageError("--precision float is for comparisons with pbrt-v3; it does not combine with --partial or --aov count/variance");
+  res.croppedPixelBounds = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
+  // Everything the run will hold, against what this process may use, before
+  // the film is allocated.
+  res.estimate = EstimateMemory(opts, res.header, fs.crop, ScanCounts(opts.inputs));
+  CheckMemory(res.estimate, src->Name() + ": the run",
+              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
   res.film = std::make_shared<Film>(fs);
   Film& film = *res.film;
   res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
@@ -204,6 +179,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   const auto t2 = Clock::now();
   if (!opts.partial) {
     res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);
+    res.nonfinite = ApplyNonfinitePolicy(res.image, opts.nonfinite, opts.output);
     for (const std::string& a : opts.aovs) res.aovs.push_back({a, AovChannel(film, a)});
   }
   const auto t3 = Clock::now();
@@ -217,42 +193,242 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   return res;
 }
 
+void CheckCrop(const Header& dump, const std::array<float, 4>& crop) {
+  Header h = dump;
+  h.cropWindow = crop;
+  try {
+    ValidateHeader(h, "--crop", true);
+  } catch (const InputError& e) {
+    throw UsageError(e.what());
+  }
+}
+
+void ValidateOptions(const ReconstructOptions& o) {
+  if (o.inputs.empty()) throw UsageError("no input dump given");
+  ValidateFilterParams(o.filter);
+  ValidateFilterTable(o.filter, o.tableSize);
+  if (o.tableSize < 0 || o.tableSize > 65536) throw UsageError("--filter-table: expected 1..65536 or 'exact'");
+  if (o.crop) {
+    const auto& c = *o.crop;
+    for (float v : c)
+      if (!(v >= 0.f && v <= 1.f)) throw UsageError("--crop: crop window values must be in [0, 1]");
+    if (!(c[0] < c[1]) || !(c[2] < c[3]))
+      throw UsageError("--crop: crop window is inverted or empty, expected x0 < x1 and y0 < y1");
+  }
+  if (!(o.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0 (inf: no clamp)");
+  if (!std::isfinite(o.splatScale)) throw UsageError("--splat-scale must be finite");
+  if (!std::isfinite(o.scale)) throw UsageError("--scale must be finite");
+  if (!(o.lobeThreshold >= 0 && o.lobeThreshold < 1)) throw UsageError("--lobe-threshold must be in [0, 1)");
+  if (o.invalid == InvalidPolicy::Keep) throw UsageError("--invalid keep is not a policy; NaN/Inf cannot be kept");
+  if (o.memoryBytes < (1u << 20)) throw UsageError("--memory must be at least 1 MiB");
+  if (o.threads < 0) throw UsageError("--threads must be >= 1");
+  bool stats = o.partial;
+  for (const std::string& a : o.aovs) {
+    if (a != "weight" && a != "count" && a != "variance")
+      throw UsageError("--aov: unknown channel \"" + a + "\", expected weight, count or variance");
+    stats |= a == "count" || a == "variance";
+  }
+  if (o.floatAccumulation && stats)
+    throw UsageError("--precision float is for comparisons with pbrt-v3; it does not combine with --partial or --aov count/variance");
+  if (!o.output.empty()) {
+    const ImageFormat fmt = FormatFromPath(o.output);
+    if (o.partial) {
+      if (fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + o.output);
+      if (o.half || !o.aovs.empty())
+        throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
+    }
+    ValidateWriteOptions(fmt, WriteOptionsFor(o, 1), o.aovs.size());
+  }
+}
+
+WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads) {
+  WriteOptions wo;
+  wo.half = o.half;
+  wo.threads = threads;
+  wo.exrCompression = o.exrCompression;
+  wo.output.fsync = o.fsync;
+  return wo;
+}
+
+NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output) {
+  NonfiniteStats st;
+  const size_t n = img.rgb.size() / 3;
+  const int w = std::max(1, img.Width());
+  for (size_t p = 0; p < n; ++p) {
+    float* v = &img.rgb[p * 3];
+    const bool nan = std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2]);
+    const bool inf = !nan && (std::isinf(v[0]) || std::isinf(v[1]) || std::isinf(v[2]));
+    if (!nan && !inf) continue;
+    if (st.nan + st.inf == 0) st.first = {img.dataWindow.pMin.x + int(p % size_t(w)), img.dataWindow.pMin.y + int(p / size_t(w))};
+    (nan ? st.nan : st.inf) += 1;
+    if (policy == NonfinitePolicy::Zero) v[0] = v[1] = v[2] = 0.f;
+  }
+  if (policy == NonfinitePolicy::Error && st.nan + st.inf)
+    throw InputError("output " + output + ": " + std::to_string(st.nan + st.inf) + " pixel" +
+                     (st.nan + st.inf == 1 ? "" : "s") + " would be non-finite (NaN " + std::to_string(st.nan) +
+                     ", Inf " + std::to_string(st.inf) + "; first at (" + std::to_string(st.first.x) + ", " +
+                     std::to_string(st.first.y) + ")) and --nonfinite error is set; --nonfinite keep writes them, zero writes 0");
+  st.zeroed = policy == NonfinitePolicy::Zero;
+  return st;
+}
+
+void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st) {
+  md.strings.push_back({"nonfinite_nan_pixels", std::to_string(st.nan)});
+  md.strings.push_back({"nonfinite_inf_pixels", std::to_string(st.inf)});
+}
+
+std::string NonfiniteWarning(const NonfiniteStats& st, const std::string& policy) {
+  const uint64_t n = st.nan + st.inf;
+  return std::to_string(n) + " output pixel" + (n == 1 ? " is" : "s are") + " non-finite although every sample was " +
+         "finite (overflow): NaN " + std::to_string(st.nan) + ", Inf " + std::to_string(st.inf) + ", first at (" +
+         std::to_string(st.first.x) + ", " + std::to_string(st.first.y) + "); " +
+         (st.zeroed ? "written as 0 (--nonfinite zero)" : "written as they are (--nonfinite " + policy + ")");
+}
+
+const char* NonfinitePolicyName(NonfinitePolicy p) {
+  return p == NonfinitePolicy::Zero ? "zero" : p == NonfinitePolicy::Error ? "error" : "keep";
+}
+
+namespace {
+
+// Sample and splat counts of binary dumps on regular files, from their block
+// headers alone (one pread per block); nullopt when some input is not one.
+std::optional<std::pair<uint64_t, uint64_t>> ScanCountsOf(const std::vector<std::string>& inputs) {
+  uint64_t samples = 0, splats = 0;
+  for (const std::string& p : inputs) {
+    if (p == "-") return std::nullopt;
+    const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return std::nullopt;
+    struct stat st {};
+    unsigned char h[48];
+    bool ok = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::pread(fd, h, 48, 0) == 48 &&
+              std::memcmp(h, "PBRTSMP\0", 8) == 0;
+    uint32_t headerBytes = 0;
+    if (ok) std::memcpy(&headerBytes, h + 12, 4);
+    uint64_t off = headerBytes;
+    for (int blocks = 0; ok && off + 8 <= uint64_t(st.st_size); ++blocks) {
+      uint32_t b[2];
+      if (::pread(fd, b, 8, off_t(off)) != 8 || blocks > (1 << 22)) {
+        ok = false;
+        break;
+      }
+      (b[0] == 2 ? splats : samples) += b[1];
+      off += 8 + uint64_t(b[1]) * sizeof(Record);
+    }
+    ::close(fd);
+    if (!ok) return std::nullopt;
+  }
+  return std::make_pair(samples, splats);
+}
+
+}  // namespace
+
+DumpCounts ScanCounts(const std::vector<std::string>& inputs) {
+  DumpCounts c;
+  if (auto k = ScanCountsOf(inputs)) {
+    c.known = true;
+    c.samples = k->first;
+    c.splats = k->second;
+  }
+  return c;
+}
+
+MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, const std::array<float, 4>& crop,
+                              const DumpCounts& counts) {
+  MemoryEstimate e;
+  e.baseline = CurrentRssBytes();
+  const Bounds2i cpb = CroppedPixelBounds(h.fullResolution, crop);
+  const uint64_t px = uint64_t(std::max(0, cpb.Width())) * uint64_t(std::max(0, cpb.Height()));
+  // The film's planes as Film allocates them (tile padding included).
+  bool negative = false;
+  const FilterTable t = FilterTable::Make(o.filter, o.tableSize == 0 ? 64 : o.tableSize);
+  for (const auto* axis : {&t.tx, &t.ty})
+    for (float v : *axis) negative |= v < 0;
+  negative |= o.tableSize == 0 && (o.filter.kind == FilterKind::Mitchell || o.filter.kind == FilterKind::Sinc);
+  bool stats = o.partial;
+  for (auto& a : o.aovs) stats |= a == "count" || a == "variance";
+  const int planes = 4 + (!negative ? 0 : o.lobes == LobePolicy::Positive ? 4 : 1) + (stats ? 4 : 0);
+  e.Add("film", Film::RequiredBytes(cpb, planes));
+  if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));
+  // Records in flight: the chunks (three buffers), tile codes and lists.
+  const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
+  uint64_t chunk = o.chunkRecords ? o.chunkRecords : std::min<uint64_t>(o.memoryBytes / perRecord, 1u << 18);
+  if (counts.known) chunk = std::min<uint64_t>(chunk, counts.samples + counts.splats);
+  e.Add("chunks", chunk * perRecord);
+  if (o.partial) {
+    const uint64_t np = uint64_t(planes) + 3;
+    e.Add("partial buffer", px * np * 2 * sizeof(float));
+  } else {
+    e.Add("image", px * 3 * sizeof(float));
+    if (!o.aovs.empty()) e.Add("aov", px * o.aovs.size() * sizeof(float));
+    if (!o.output.empty()) {
+      const ImageFormat fmt = FormatFromPath(o.output);
+      const uint64_t nch = 3 + ((fmt == ImageFormat::EXR || fmt == ImageFormat::TIFF) ? o.aovs.size() : 0);
+      if (fmt == ImageFormat::PNG) e.Add("8-bit image", px * 3);
+      else if (fmt != ImageFormat::PFM && !(fmt == ImageFormat::EXR && nch == 3 && !o.half))
+        e.Add("write buffer", px * nch * sizeof(float) + (o.half ? px * nch * 2 : 0));
+    }
+  }
+  return e;
+}
+
+ReconstructResult DryRun(const ReconstructOptions& opts) {
+  ValidateOptions(opts);
+  ReconstructResult res;
+  res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
+  ReaderOptions ro;
+  ro.allowTruncated = opts.allowTruncated;
+  auto src = OpenDumps(opts.inputs, ro);
+  res.header = src->GetHeader();
+  res.settings.header = res.header;
+  res.settings.crop = opts.crop ? *opts.crop : res.header.cropWindow;
+  if (opts.crop) CheckCrop(res.header, *opts.crop);
+  res.settings.filter = opts.filter;
+  res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
+  res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.filter.radius);
+  const DumpCounts counts = ScanCounts(opts.inputs);
+  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, counts);
+  res.dryRun = true;
+  res.kernel = KernelIsaName(ActiveKernel());
+  CheckMemory(res.estimate, src->Name() + ": the run",
+              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
+  return res;
+}
+
 ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
-  if (opts.output.empty()) throw UsageError("no output given (-o OUT)");
-  for (auto& in : opts.inputs)
-    if (in != "-" && SameFile(in, opts.output))
-      throw UsageError("output " + opts.output + " is also an input; refusing to overwrite it");
-  if (opts.partial && FormatFromPath(opts.output) != ImageFormat::EXR)
-    throw UsageError("--partial writes an EXR, not " + opts.output);
-  if (opts.partial && (opts.half || !opts.aovs.empty()))
-    throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
-  if (opts.half && FormatFromPath(opts.output) != ImageFormat::EXR)
-    throw UsageError("--half applies to EXR output only, not " + opts.output);
-  CheckOutputPath(opts.output);
+  if (opts.output.empty() && !opts.dryRun) throw UsageError("no output given (-o OUT)");
+  std::vector<NamedPath> outputs;
+  if (!opts.dryRun) outputs.push_back({"output", opts.output});
+  if (!opts.statsJson.empty()) outputs.push_back({"--stats-json", opts.statsJson});
+  CheckOutputPaths(opts.inputs, outputs);
+  ValidateOptions(opts);
+  // Every output file is opened now: an unwritable place fails before the work,
+  // and a signal during the work removes them.
+  const OutputOptions oo{opts.fsync};
+  std::optional<OutputFile> image, stats;
+  if (!opts.dryRun) image.emplace(opts.output, oo);
+  if (!opts.statsJson.empty()) stats.emplace(opts.statsJson, oo);
+  if (opts.dryRun) {
+    ReconstructResult res = DryRun(opts);
+    if (stats) {
+      stats->Write(StatsJson(res, opts));
+      stats->Commit();
+    }
+    return res;
+  }
   ReconstructResult res = Reconstruct(opts);
   const auto t1 = Clock::now();
-  WriteOptions wo;
-  wo.half = opts.half;
-  wo.threads = res.threads;
-  wo.exrCompression = opts.exrCompression;
+  const WriteOptions wo = WriteOptionsFor(opts, res.threads);
   if (opts.partial)
-    WritePartial(opts.output, *res.film, MakeMetadata(res, opts), wo);
+    WritePartial(*image, *res.film, MakeMetadata(res, opts), wo);
   else
-    res.write = WriteImage(opts.output, res.image, wo, MakeMetadata(res, opts), res.aovs);
+    res.write = WriteImage(*image, FormatFromPath(opts.output), res.image, wo, MakeMetadata(res, opts), res.aovs);
   res.timings.write = Seconds(t1, Clock::now());
   res.timings.total += res.timings.write;
   res.peakRssBytes = PeakRssBytes();
-  if (!opts.statsJson.empty()) {
-    const std::string tmp = opts.statsJson + ".tmp" + std::to_string(getpid());
-    FILE* f = std::fopen(tmp.c_str(), "wb");
-    const std::string doc = StatsJson(res, opts);
-    bool ok = f && std::fwrite(doc.data(), 1, doc.size(), f) == doc.size();
-    ok = f && std::fclose(f) == 0 && ok;
-    if (!ok || std::rename(tmp.c_str(), opts.statsJson.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      throw InputError("--stats-json " + opts.statsJson + ": cannot write: " + std::strerror(errno));
-    }
-  }
+  if (stats) stats->Write(StatsJson(res, opts));
+  image->Commit();
+  if (stats) stats->Commit();
   return res;
 }
 
@@ -295,7 +471,10 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"chunk_records", r.chunkRecords},
         {"kernel", r.kernel},
         {"half", o.half},
-        {"exr_compression", o.exrCompression}}},
+        {"exr_compression", o.exrCompression.empty() ? std::string("none") : o.exrCompression},
+        {"nonfinite", NonfinitePolicyName(o.nonfinite)},
+        {"fsync", o.fsync},
+        {"dry_run", o.dryRun}}},
       {"image",
        {{"full_resolution", {r.header.fullResolution.x, r.header.fullResolution.y}},
         {"color", ColorSpaceName(r.header.color)},
@@ -316,7 +495,9 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"truncated_records_lost", r.read.truncatedRecordsLost},
         {"blocks", r.read.blocks},
         {"half_overflow", r.write.halfOverflow},
-        {"nan_written_as_zero", r.write.nanWritten}}},
+        {"nan_written_as_zero", r.write.nanWritten},
+        {"nonfinite_nan_pixels", r.nonfinite.nan},
+        {"nonfinite_inf_pixels", r.nonfinite.inf}}},
       {"timings_s",
        {{"setup", r.timings.setup},
         {"read", r.timings.read},
@@ -331,7 +512,8 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"records_per_second", double(r.stats.samples + r.stats.splats) / busy},
         {"megabytes_per_second", double(r.read.bytes) / 1e6 / busy}}},
       {"memory", {{"peak_rss_bytes", r.peakRssBytes}, {"film_bytes", r.filmBytes},
-                  {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)}}},
+                  {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)},
+                  {"estimated_peak_bytes", r.estimate.Total()}}},
       {"warnings", r.read.warnings}};
   return j.dump(2) + "\n";
 }
@@ -366,8 +548,26 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
                          : std::string("kept as pbrt-v3 does (--negative-lobes positive repairs them)")));
   if (r.write.halfOverflow)
     lines.push_back("warning: " + std::to_string(r.write.halfOverflow) + " values above 65504 clamped for half output");
+  if (r.nonfinite.nan + r.nonfinite.inf)
+    lines.push_back("warning: " + NonfiniteWarning(r.nonfinite, NonfinitePolicyName(o.nonfinite)));
   if (r.write.nanWritten)
     lines.push_back("warning: " + std::to_string(r.write.nanWritten) + " NaN values written as 0");
+  if (r.dryRun) {
+    std::ostringstream d;
+    d << "dry run: " << r.header.fullResolution.x << " x " << r.header.fullResolution.y << ", "
+      << ColorSpaceName(r.header.color) << ", crop [" << r.settings.crop[0] << " " << r.settings.crop[1] << " "
+      << r.settings.crop[2] << " " << r.settings.crop[3] << "] -> pixels x [" << r.croppedPixelBounds.pMin.x << ", "
+      << r.croppedPixelBounds.pMax.x << ") y [" << r.croppedPixelBounds.pMin.y << ", " << r.croppedPixelBounds.pMax.y
+      << "), sample bounds x [" << r.sampleBounds.pMin.x << ", " << r.sampleBounds.pMax.x << ") y ["
+      << r.sampleBounds.pMin.y << ", " << r.sampleBounds.pMax.y << "); " << FilterName(o.filter.kind) << " radius "
+      << o.filter.radius.x << " x " << o.filter.radius.y << ", table "
+      << (o.tableSize ? std::to_string(o.tableSize) : std::string("exact")) << ", " << r.threads << " threads";
+    lines.push_back(d.str());
+    lines.push_back("dry run: estimated peak memory " + FormatBytes(r.estimate.Total()) + " (process " +
+                    FormatBytes(r.estimate.baseline) + " + " + r.estimate.Describe() + "); this process may use " +
+                    FormatBytes(ProcessMemoryLimit().bytes) + "; nothing written");
+    return lines;
+  }
   std::ostringstream s;
   s << r.stats.samples << " camera samples, " << r.stats.splats << " splats -> " << o.output << " ("
     << r.image.Width() << " x " << r.image.Height() << " of " << r.header.fullResolution.x << " x "
@@ -409,6 +609,8 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.strings.push_back({"negative_weight_pixels", std::to_string(r.develop.negativeWeightPixels)});
   md.strings.push_back({"fragile_pixels", std::to_string(r.develop.fragilePixels)});
   md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.lobes)});
+  md.strings.push_back({"nonfinite_policy", NonfinitePolicyName(o.nonfinite)});
+  AddNonfiniteMetadata(md, r.nonfinite);
   std::ostringstream crop;
   crop << r.settings.crop[0] << " " << r.settings.crop[1] << " " << r.settings.crop[2] << " " << r.settings.crop[3];
   md.strings.push_back({"crop_window", crop.str()});

@@ -10,10 +10,24 @@
 
 #include "film.h"
 #include "image_writer.h"
+#include "memory_budget.h"
 #include "sample_reader.h"
 #include "tile_scheduler.h"
 
 namespace pbrtfilm {
+
+// What happens to output pixels that come out NaN or infinite although every
+// sample was finite (L = FLT_MAX with weight 2, +FLT_MAX and -FLT_MAX in one
+// pixel, --scale 1e38): written as they are (counted and reported), set to 0,
+// or an error.
+enum class NonfinitePolicy { Keep, Zero, Error };
+const char* NonfinitePolicyName(NonfinitePolicy p);
+
+struct NonfiniteStats {
+  uint64_t nan = 0, inf = 0;  // pixels with a NaN channel; with an infinite one (and no NaN)
+  Point2i first;              // the first of them, in image coordinates
+  bool zeroed = false;
+};
 
 struct ReconstructOptions {
   std::vector<std::string> inputs;  // "-" is stdin
@@ -33,13 +47,16 @@ struct ReconstructOptions {
   double lobeThreshold = 1e-2;
   std::vector<std::string> aovs;              // extra channels: "weight"
   bool half = false;
-  std::string exrCompression = "none";
+  std::string exrCompression;                 // "" = none
   bool allowTruncated = false;
   bool quiet = false;
   bool floatAccumulation = false;             // --precision float
   bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
   bool progress = false;                      // progress bar on stderr (the CLI sets it on a terminal)
-  std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1)
+  std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1); "-" = stdout
+  NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
+  bool fsync = false;                         // fsync each output and its folder before exit 0
+  bool dryRun = false;                        // validate, read the headers, estimate memory; write no image
 };
 
 struct Timings {
@@ -68,7 +85,35 @@ struct ReconstructResult {
   std::string kernel;
   std::vector<std::pair<std::string, std::vector<float>>> aovs;
   std::shared_ptr<Film> film;  // the accumulators, kept for --partial
+  NonfiniteStats nonfinite;
+  MemoryEstimate estimate;     // --dry-run
+  bool dryRun = false;
 };
+
+// Every option that can be checked without the dump (filter, table, policies,
+// crop values, scales, NaN anywhere, output format combinations): throws
+// UsageError naming the option.
+void ValidateOptions(const ReconstructOptions& o);
+// The crop window against the dump's resolution (it must cover a pixel).
+void CheckCrop(const Header& dump, const std::array<float, 4>& crop);
+WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);
+// Counts (and with Zero clears, with Error refuses) non-finite pixels.
+NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output);
+
+// The metadata keys and the warning line for non-finite output pixels.
+void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st);
+std::string NonfiniteWarning(const NonfiniteStats& st, const std::string& policy);
+
+// Record counts of binary dumps on regular files, read from the block headers.
+struct DumpCounts {
+  bool known = false;
+  uint64_t samples = 0, splats = 0;
+};
+DumpCounts ScanCounts(const std::vector<std::string>& inputs);
+// The peak memory a run will need: film planes (tile padding included),
+// splat sums, chunks in flight, image, AOVs, write buffers.
+MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, const std::array<float, 4>& crop,
+                              const DumpCounts& counts);
 
 // Reads, accumulates and develops; writes nothing.
 ReconstructResult Reconstruct(const ReconstructOptions& opts);

@@ -211,14 +211,14 @@ double SceneValue(const SceneParams& s, double x, double y) {
   return 0;
 }
 
-uint64_t WriteSyntheticDump(const std::string& path, const SynthOptions& o) {
+uint64_t WriteSyntheticDump(const std::string& path, const SynthOptions& o, const OutputOptions& outOpts) {
   const SceneParams& s = o.scene;
   if (s.resolution.x < 1 || s.resolution.y < 1 || s.resolution.x > 16384 || s.resolution.y > 16384)
     throw UsageError("synth: resolution must be 1..16384 per axis");
   if (o.spp < 1 || o.spp > 1 << 20) throw UsageError("synth: --spp must be 1..1048576");
   Header h;
   h.fullResolution = s.resolution;
-  DumpWriter w(path, h);
+  DumpWriter w(path, h, outOpts);
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int sx = int(std::floor(std::sqrt(double(o.spp)))), sy = o.spp / std::max(1, sx);

@@ -17,6 +17,7 @@
 
 #include "filters.h"
 #include "film.h"
+#include "output_file.h"
 #include "samples.h"
 
 namespace pbrtfilm {
@@ -44,7 +45,7 @@ struct SynthOptions {
 };
 
 // Writes the dump (binary v1) and returns the number of samples.
-uint64_t WriteSyntheticDump(const std::string& path, const SynthOptions& o);
+uint64_t WriteSyntheticDump(const std::string& path, const SynthOptions& o, const OutputOptions& outOpts = {});
 
 // The reference image for `filter` (RGB, all three channels equal).
 Image ReferenceImage(const SceneParams& s, const FilterParams& filter, int order = 12, int threads = 1);

@@ -41,7 +41,7 @@ expect 1 "$T: is a directory" -- "$BIN" reconstruct "$T" -o "$T/a.exr"
 expect 1 'folder .*/nodir does not exist' -- "$BIN" reconstruct "$EX" -o "$T/nodir/a.exr"
 mkdir "$T/ro"; chmod 555 "$T/ro"
 if [ "$(id -u)" != 0 ]; then expect 1 'not writable' -- "$BIN" reconstruct "$EX" -o "$T/ro/a.exr"; fi
-expect 1 'output /proc/a.exr: folder /proc is not writable' -- "$BIN" reconstruct "$EX" -o /proc/a.exr
+expect 1 'output /proc/a.exr: cannot create a file in /proc' -- "$BIN" reconstruct "$EX" -o /proc/a.exr
 # A truncated dump fails naming the offset; nothing is written.
 head -c 100000 "$EX" > "$T/cut.bin"
 expect 1 "cut.bin:[0-9]+: block [0-9]+: count [0-9]+ needs [0-9]+ bytes but only [0-9]+ remain" -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr"
@@ -78,8 +78,10 @@ expect 0 'ok' -- python3 -c "import json,sys; d=json.load(open('$T/st.json')); a
 if command -v script >/dev/null; then
   many=$(for i in $(seq 40); do printf "'%s' " "$EX"; done)
   expect 0 '%.*records.*ETA' -- script -qec "'$BIN' reconstruct $many -o '$T/pr.exr' --filter sinc --threads 1 --kernel portable --chunk-records 4096" /dev/null
+  # -q drops the progress bar and the summary, never a warning
   out=$(script -qec "'$BIN' reconstruct '$EX' -o '$T/pr.exr' --chunk-records 4096 -q" /dev/null)
-  [ -z "$out" ] || { echo "FAIL: --quiet printed on a terminal: $out"; fails=$((fails+1)); }
+  if grep -q 'ETA\|records/s\|camera samples, ' <<<"$out" || grep -v 'warning' <<<"$out" | grep -q .; then
+    echo "FAIL: --quiet printed more than warnings on a terminal: $out"; fails=$((fails+1)); fi
 fi
 out=$("$BIN" reconstruct "$EX" -o "$T/pr.exr" --chunk-records 4096 2>&1 >/dev/null)
 grep -q $'\r' <<<"$out" && { echo "FAIL: progress bar drawn into a pipe"; fails=$((fails+1)); }
