@@ -190,6 +190,10 @@ static void ToOutputRGB(const double in[3], ColorSpace color, double out[3]) {
   }
 }
 
+// pbrt-v3's max(0, v), except that a NaN (from sums that overflowed) stays
+// NaN, to be counted and handled by --nonfinite instead of becoming 0 unseen.
+static inline double ClampBelow(double v) { return std::isnan(v) ? v : std::max(0.0, v); }
+
 Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats) {
   const Bounds2i& b = film.GetCroppedPixelBounds();
   const ColorSpace color = film.Settings().header.color;
@@ -230,7 +234,7 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
               if (wpos > 0) {
                 const double p[3] = {t[i + 5 * kTilePlane], t[i + 6 * kTilePlane], t[i + 7 * kTilePlane]};
                 ToOutputRGB(p, color, rgb);
-                for (double& c : rgb) c = std::max(0.0, c / wpos);
+                for (double& c : rgb) c = ClampBelow(c / wpos);
                 ++st.fragileRepaired;
               } else {
                 rgb[0] = rgb[1] = rgb[2] = 0;
@@ -241,7 +245,7 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
         }
         if (repaired) {
         } else if (wsum != 0) {
-          for (double& c : rgb) c = std::max(0.0, c / wsum);
+          for (double& c : rgb) c = ClampBelow(c / wsum);
           if (wsum < 0) ++st.negativeWeightPixels;
         } else {
           ++st.zeroWeightPixels;

@@ -8,6 +8,7 @@
 
 #include "fast_math.h"
 #include "json_util.h"
+#include "memory_budget.h"
 
 namespace pbrtfilm {
 
@@ -23,6 +24,14 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
   const Bounds2i& cb = d.croppedPixelBounds;
   d.tilesX = (sb.Width() + 15) / 16;
   d.tilesY = (sb.Height() + 15) / 16;
+  {
+    MemoryEstimate e;
+    e.baseline = CurrentRssBytes();
+    e.Add("coverage grid", uint64_t(cb.Area()));
+    e.Add("tile counts", uint64_t(d.tilesX) * uint64_t(d.tilesY) * sizeof(uint64_t));
+    e.Add("chunks", uint64_t(ro.chunkRecords) * sizeof(Record));
+    CheckMemory(e, src->Name() + ": info", "its coverage grid holds a byte per pixel of the crop window");
+  }
   d.tileCounts.assign(size_t(d.tilesX) * size_t(d.tilesY), 0);
   d.pixels = uint64_t(cb.Area());
   std::vector<uint8_t> covered(size_t(cb.Area()), 0);

@@ -351,24 +351,37 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   e.Add("film", Film::RequiredBytes(cpb, planes));
   if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));
   // Records in flight: the chunks (three buffers), tile codes and lists.
+  // Up to three chunk buffers of 24-byte records (one read, one classified,
+  // one splatted), with 4 + ~5 bytes per record of tile codes and lists.
   const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
   uint64_t chunk = o.chunkRecords ? o.chunkRecords : std::min<uint64_t>(o.memoryBytes / perRecord, 1u << 18);
-  if (counts.known) chunk = std::min<uint64_t>(chunk, counts.samples + counts.splats);
-  e.Add("chunks", chunk * perRecord);
+  uint64_t buffers = 3;
+  if (counts.known) {
+    const uint64_t total = counts.samples + counts.splats;
+    buffers = std::min<uint64_t>(3, std::max<uint64_t>(1, (total + chunk - 1) / std::max<uint64_t>(chunk, 1)));
+    chunk = std::min<uint64_t>(chunk, total);
+  }
+  const uint64_t chunks = chunk * (buffers * sizeof(Record) + 9);
+  // The chunks are released before develop: the peak is the larger of the
+  // splat phase (chunks) and the write phase (image and write buffers).
+  uint64_t out = 0;
   if (o.partial) {
-    const uint64_t np = uint64_t(planes) + 3;
-    e.Add("partial buffer", px * np * 2 * sizeof(float));
+    out = px * (uint64_t(planes) + 3) * 2 * sizeof(float);  // hi/lo float pairs of every plane
   } else {
-    e.Add("image", px * 3 * sizeof(float));
-    if (!o.aovs.empty()) e.Add("aov", px * o.aovs.size() * sizeof(float));
+    out = px * 3 * sizeof(float) + px * o.aovs.size() * sizeof(float);
     if (!o.output.empty()) {
       const ImageFormat fmt = FormatFromPath(o.output);
       const uint64_t nch = 3 + ((fmt == ImageFormat::EXR || fmt == ImageFormat::TIFF) ? o.aovs.size() : 0);
-      if (fmt == ImageFormat::PNG) e.Add("8-bit image", px * 3);
+      if (fmt == ImageFormat::PNG)
+        out += px * 3;
       else if (fmt != ImageFormat::PFM && !(fmt == ImageFormat::EXR && nch == 3 && !o.half))
-        e.Add("write buffer", px * nch * sizeof(float) + (o.half ? px * nch * 2 : 0));
+        out += px * nch * sizeof(float) + (o.half ? px * nch * 2 : 0);
     }
   }
+  if (chunks >= out)
+    e.Add("chunks", chunks);
+  else
+    e.Add(o.partial ? "partial film buffer" : "image and write buffers", out);
   return e;
 }
 
@@ -427,6 +440,8 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   res.timings.total += res.timings.write;
   res.peakRssBytes = PeakRssBytes();
   if (stats) stats->Write(StatsJson(res, opts));
+  // A stream (stdout) first: if it fails, no image appears either.
+  if (stats && stats->InPlace()) stats->Commit();
   image->Commit();
   if (stats) stats->Commit();
   return res;

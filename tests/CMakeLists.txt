@@ -25,3 +25,7 @@ add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $
 
 # The multi-machine recipe, run locally through GNU parallel.
 add_test(NAME farm_parallel COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+
+# Full disks, a full or closed stdout, signals, up-front path/option/memory
+# checks, non-finite pixels, compare on NaN (tests/robustness_test.sh).
+add_test(NAME robustness COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})

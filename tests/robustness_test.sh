@@ -1,0 +1,272 @@
+#!/usr/bin/env bash
+# Never lose data, never pass a bad image: full disks (a small tmpfs when we
+# may mount one, and always `ulimit -f`), a full or closed standard output,
+# signals during the work, output paths and options checked before the work,
+# memory refused before allocating, non-finite output pixels, compare on NaN.
+#   robustness_test.sh PBRTFILM SOURCE_DIR
+set -u
+BIN=$(readlink -f "$1"); SRC=$(cd "$2" && pwd)
+T=$(mktemp -d)
+MNT=""
+cleanup() { [ -n "$MNT" ] && umount "$MNT" 2>/dev/null; rm -rf "$T"; }
+trap cleanup EXIT
+fails=0; n=0
+fail() { echo "FAIL: $*"; fails=$((fails+1)); }
+# expect RC REGEX -- command...   (REGEX is matched against stdout+stderr)
+expect() {
+  local rc=$1 re=$2; shift 3
+  n=$((n+1))
+  local out; out=$("$@" 2>&1); local got=$?
+  if [ "$got" != "$rc" ] || ! grep -Eq -- "$re" <<<"$out"; then
+    echo "FAIL: $* -> rc $got (want $rc), output:"; echo "$out" | head -5; echo "  wanted /$re/"
+    fails=$((fails+1))
+  fi
+}
+no_temps() {  # no temporary file left in folder $1
+  n=$((n+1))
+  if ls -a "$1" | grep -q '^\.pbrtfilm-.*\.tmp$'; then fail "temporary file left in $1: $(ls -a "$1" | grep tmp)"; fi
+}
+EX=$SRC/data/example.bin
+cd "$T"
+
+# ---------------------------------------------------------------- full disks
+# Every kind of output, each over an old file that must survive byte for byte.
+run_kind() {  # run_kind DIR KIND: writes DIR/<target> of that kind
+  local d=$1
+  case $2 in
+    exr) "$BIN" reconstruct "$EX" -o "$d/out.exr" -q ;;
+    png) "$BIN" reconstruct "$EX" -o "$d/out.png" -q ;;
+    pfm) "$BIN" reconstruct "$EX" -o "$d/out.pfm" -q ;;
+    tif) "$BIN" reconstruct "$EX" -o "$d/out.tif" -q --aov weight ;;
+    hdr) "$BIN" reconstruct "$EX" -o "$d/out.hdr" -q ;;
+    zip) "$BIN" reconstruct "$EX" -o "$d/out-zip.exr" -q --exr-compression zip ;;
+    partial) "$BIN" reconstruct "$EX" -o "$d/part.exr" -q --partial ;;
+    merge) "$BIN" merge "$T/p0.exr" "$T/p1.exr" -o "$d/merged.exr" -q ;;
+    stats) "$BIN" reconstruct "$EX" -o "$T/stats-img.pfm" -q --crop 0 0.05 0 0.05 --stats-json "$d/stats.json" ;;
+    synth) "$BIN" synth edge -o "$d/synth.bin" --resolution 64 64 -q ;;
+    ref) "$BIN" synth edge --reference "$d/ref.exr" --resolution 64 64 -q ;;
+    split) "$BIN" split "$EX" -n 2 -o "$d/shard" -q ;;
+  esac
+}
+target_of() {
+  case $1 in
+    exr) echo out.exr ;; png) echo out.png ;; pfm) echo out.pfm ;; tif) echo out.tif ;; hdr) echo out.hdr ;;
+    zip) echo out-zip.exr ;; partial) echo part.exr ;; merge) echo merged.exr ;; stats) echo stats.json ;;
+    synth) echo synth.bin ;; ref) echo ref.exr ;; split) echo shard-1.bin ;;
+  esac
+}
+KINDS="exr png pfm tif hdr zip partial merge stats synth ref split"
+"$BIN" split "$EX" -n 2 -o "$T/sh" -q
+"$BIN" reconstruct "$T/sh-0.bin" -o "$T/p0.exr" --partial -q
+"$BIN" reconstruct "$T/sh-1.bin" -o "$T/p1.exr" --partial -q
+check_full() {  # check_full DIR REASON-REGEX
+  local d=$1 re=$2 k t out rc
+  for k in $KINDS; do
+    t=$(target_of "$k")
+    n=$((n+1))
+    cmp -s "$d/$t" "$T/old-content" || { fail "$k: the old $t was not in place before the run"; continue; }
+    out=$(run_kind "$d" "$k" 2>&1); rc=$?
+    if [ "$rc" != 1 ] || ! grep -Eq "$d/$t.*$re|$d/shard-[01].bin.*$re" <<<"$out"; then
+      fail "$k on a full disk: rc $rc (want 1), output: $out"
+    fi
+    n=$((n+1))
+    cmp -s "$d/$t" "$T/old-content" || fail "$k on a full disk: the old $t was changed"
+  done
+  no_temps "$d"
+}
+printf 'the old file\n' > "$T/old-content"
+mkdir "$T/full"
+if [ "$(id -u)" = 0 ] && mount -t tmpfs -o size=512k tmpfs "$T/full" 2>/dev/null; then
+  MNT=$T/full
+  for k in $KINDS; do cp "$T/old-content" "$T/full/$(target_of "$k")"; done
+  dd if=/dev/zero of="$T/full/filler" bs=4k 2>/dev/null  # until the disk is full
+  check_full "$T/full" "No space left on device"
+  umount "$T/full"; MNT=""
+  echo "tmpfs: full-disk cases checked"
+else
+  echo "note: cannot mount a tmpfs here (not root, or no permission); ulimit -f only"
+fi
+mkdir -p "$T/fsize"
+for k in $KINDS; do cp "$T/old-content" "$T/fsize/$(target_of "$k")"; done
+# EFBIG: each file may hold 2 KiB, which no output here fits in (but the
+# 10 x 8 image of the stats case)
+( trap '' XFSZ; ulimit -f 2; check_full "$T/fsize" "File too large"; exit $fails ) || fails=$((fails + $?))
+
+# and with room, each kind is written and complete
+mkdir "$T/ok"
+for k in $KINDS; do
+  n=$((n+1)); out=$(run_kind "$T/ok" "$k" 2>&1) || fail "$k with room: $out"
+done
+no_temps "$T/ok"
+expect 0 'PASS' -- "$BIN" compare "$T/ok/out.exr" "$T/ok/out.pfm"
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/ok/durable.exr" -q --fsync --stats-json "$T/ok/durable.json"
+
+# ------------------------------------------------------------ standard output
+if [ -w /dev/full ]; then
+  expect 1 'standard output: write failed: No space left on device' -- sh -c "'$BIN' info '$EX' > /dev/full"
+  expect 1 'standard output: write failed' -- sh -c "'$BIN' info '$EX' --json > /dev/full"
+  expect 1 'standard output: write failed' -- sh -c "'$BIN' compare '$T/ok/out.exr' '$T/ok/out.exr' > /dev/full"
+  expect 1 'standard output: write failed' -- sh -c "'$BIN' compare '$T/ok/out.exr' '$T/ok/out.exr' --json > /dev/full"
+  expect 1 'output -: write failed: No space left' -- sh -c "'$BIN' reconstruct '$EX' -o '$T/sj.exr' -q --stats-json - > /dev/full"
+  n=$((n+1)); [ ! -e "$T/sj.exr" ] || fail "--stats-json - to /dev/full still wrote the image"
+fi
+expect 1 'standard output: write failed' -- sh -c "'$BIN' info '$EX' >&-"
+expect 1 'write failed' -- sh -c "'$BIN' reconstruct '$EX' -o '$T/sj.exr' -q --stats-json - >&-"
+expect 0 '"schema": "pbrtfilm-stats/1"' -- "$BIN" reconstruct "$EX" -o "$T/sj.exr" -q --stats-json -
+
+# -------------------------------------------------------------------- signals
+# A run blocked reading a FIFO (inside the work, its outputs already opened)
+# gets the signal: the temporary files go, the old output stays, and the
+# exit status says it was killed.
+set -m  # background jobs keep SIGINT (a non-interactive shell ignores it for them)
+for sig in INT TERM HUP; do
+  d=$T/sig-$sig; mkdir "$d"; mkfifo "$d/in.fifo"
+  cp "$T/old-content" "$d/out.exr"
+  "$BIN" reconstruct "$d/in.fifo" -o "$d/out.exr" --stats-json "$d/st.json" -q 2>"$d/err" &
+  pid=$!
+  exec 3>"$d/in.fifo"
+  head -c 100000 "$EX" >&3   # the header and part of a block: the reader waits for more
+  for _ in $(seq 200); do ls -a "$d" | grep -q '^\.pbrtfilm-' && break; sleep 0.05; done
+  n=$((n+1)); [ "$(ls -a "$d" | grep -c '^\.pbrtfilm-.*\.tmp$')" = 2 ] || fail "SIG$sig: the two outputs were not opened before the work"
+  kill -s "$sig" "$pid"; wait "$pid"; rc=$?
+  exec 3>&-
+  want=$((128 + $(kill -l "$sig")))
+  n=$((n+1)); [ "$rc" = "$want" ] || fail "SIG$sig: exit status $rc, want $want (killed by the signal)"
+  no_temps "$d"
+  n=$((n+1)); cmp -s "$d/out.exr" "$T/old-content" || fail "SIG$sig: the old output was changed"
+  n=$((n+1)); [ ! -e "$d/st.json" ] || fail "SIG$sig: a stats file was left"
+done
+set +m
+
+# ------------------------------------------------------ paths, before the work
+cp "$EX" "$T/in.bin"; ln -f "$T/in.bin" "$T/hard.bin"; ln -s "$T/in.bin" "$T/soft.json"
+expect 2 '--stats-json .*in.bin is also an input' -- "$BIN" reconstruct "$T/in.bin" -o "$T/o.exr" --stats-json "$T/in.bin"
+expect 2 '--stats-json .*hard.bin is also an input' -- "$BIN" reconstruct "$T/in.bin" -o "$T/o.exr" --stats-json "$T/hard.bin"
+expect 2 '--stats-json .*soft.json is also an input' -- "$BIN" reconstruct "$T/in.bin" -o "$T/o.exr" --stats-json "$T/soft.json"
+expect 2 'is also an input \(standard input\)' -- sh -c "'$BIN' reconstruct - -o '$T/o.exr' --stats-json '$T/in.bin' < '$T/in.bin'"
+expect 2 '--stats-json .*o.exr is the same file as output' -- "$BIN" reconstruct "$T/in.bin" -o "$T/o.exr" --stats-json "$T/./o.exr"
+n=$((n+1)); cmp -s "$EX" "$T/in.bin" || fail "an input was modified"
+n=$((n+1)); [ ! -e "$T/o.exr" ] || fail "a refused run wrote its image"
+cp "$T/old-content" "$T/keep.exr"
+expect 1 "output $T/nodir/s.json: folder $T/nodir does not exist" -- "$BIN" reconstruct "$T/in.bin" -o "$T/keep.exr" --stats-json "$T/nodir/s.json"
+n=$((n+1)); cmp -s "$T/keep.exr" "$T/old-content" || fail "a bad --stats-json location still replaced the image"
+expect 2 'shard .*shard-0.bin is also an input' -- sh -c "cp '$EX' '$T/shard-0.bin' && '$BIN' split '$T/shard-0.bin' -n 2 -o '$T/shard'"
+expect 2 'output .*p0.exr is also an input' -- "$BIN" merge "$T/p0.exr" "$T/p1.exr" -o "$T/p0.exr"
+expect 2 '--reference .*same file as dump' -- "$BIN" synth edge -o "$T/s.exr" --reference "$T/s.exr"
+
+# ---------------------------------------------------- options, before the work
+# The input is a FIFO nobody writes to: reading it would hang, so each error
+# must come from the options alone (timeout only guards against a regression).
+mkfifo "$T/never.fifo"
+opt() { expect 2 "$1" -- timeout 20 "$BIN" reconstruct "$T/never.fifo" "${@:2}"; }
+opt 'unknown EXR compression "lzw"' -o "$T/o.exr" --exr-compression lzw
+opt '--exr-compression applies to EXR output only, not PNG' -o "$T/o.png" --exr-compression zip
+opt '--half applies to EXR output only, not PFM' -o "$T/o.pfm" --half
+opt '--aov channels need EXR or TIFF output; PNG' -o "$T/o.png" --aov weight
+opt '--aov channels need EXR or TIFF output; PFM' -o "$T/o.pfm" --aov count
+opt '--partial writes an EXR' -o "$T/o.png" --partial
+opt '--scale must be finite' -o "$T/o.exr" --scale nan
+opt '--splat-scale must be finite' -o "$T/o.exr" --splat-scale inf
+opt '--max-sample-luminance must be > 0' -o "$T/o.exr" --max-sample-luminance nan
+opt '--lobe-threshold must be in' -o "$T/o.exr" --lobe-threshold nan
+opt '--memory must be in' -o "$T/o.exr" --memory nan
+opt 'filter radius nan' -o "$T/o.exr" --filter gaussian --radius nan
+opt 'gaussian alpha must be' -o "$T/o.exr" --filter gaussian --alpha nan
+opt 'mitchell B and C must be finite' -o "$T/o.exr" --filter mitchell --C nan
+opt 'gaussian filter .* is zero everywhere' -o "$T/o.exr" --filter gaussian --alpha 1e30
+opt 'sinc filter .* is degenerate' -o "$T/o.exr" --filter sinc --tau 1e-38
+opt 'mitchell filter .* (degenerate|overflow)' -o "$T/o.exr" --filter mitchell --B 1e30
+opt 'crop window' -o "$T/o.exr" --crop nan 1 0 1
+expect 2 '--aov|--partial' -- "$BIN" merge "$T/p0.exr" -o "$T/m.exr" --partial --aov weight
+expect 2 '--exr-compression applies to EXR output only' -- "$BIN" merge "$T/p0.exr" -o "$T/m.png" --exr-compression zip
+expect 2 '--fail-rmse must be a finite number' -- "$BIN" compare "$T/ok/out.exr" "$T/ok/out.exr" --fail-rmse nan
+expect 2 '--fail-max must be a finite number >= 0' -- "$BIN" compare "$T/ok/out.exr" "$T/ok/out.exr" --fail-max -1
+expect 2 '--radius must be in' -- "$BIN" info "$EX" --radius 3e9
+expect 2 '--radius must be in' -- "$BIN" info "$EX" --radius nan
+
+# ----------------------------------------------------------------- memory
+python3 - "$T" <<'EOF'
+import struct, sys
+t = sys.argv[1]
+def header(w, h, crop=(0, 1, 0, 1)):
+    return b"PBRTSMP\0" + struct.pack("<IIii4fII", 1, 48, w, h, *crop, 0, 0)
+def block(kind, recs):
+    return struct.pack("<II", kind, len(recs)) + b"".join(struct.pack("<6f", *r) for r in recs)
+# a 72-byte dump of a 16384 x 16384 film
+open(t + "/huge.bin", "wb").write(header(16384, 16384) + block(1, [(1.5, 1.5, 1, 1, 1, 1)]))
+# films large enough that the estimate is about the film, not the process:
+# samples in every pixel, and (splat case) a splat in every pixel too
+W = H = 512
+samples = [(x + 0.5, y + 0.5, 1, 0.5, 0.25, 1) for y in range(H) for x in range(W)]
+open(t + "/big.bin", "wb").write(header(W, H) + block(1, samples))
+open(t + "/bigsplat.bin", "wb").write(header(W, H) + block(1, samples) + block(2, samples))
+# finite samples whose pixels overflow: L = FLT_MAX with weight 2 (inf); with
+# float sums (--precision float) both pixels make NaN (inf - inf in the XYZ
+# round trip, which pbrt-v3's max(0, v) would have turned into 0 unseen)
+M = 3.4028234663852886e38
+recs = [(0.5, 0.5, M, M, M, 2), (2.5, 0.5, M, M, M, 2), (2.5, 0.5, -M, -M, -M, 2), (1.5, 1.5, 1, 1, 1, 1)]
+open(t + "/overflow.bin", "wb").write(header(4, 2) + block(1, recs))
+EOF
+expect 1 'huge.bin: the run needs .*(film|GiB).*RLIMIT_AS.*crop' -- sh -c "ulimit -v 4000000; '$BIN' reconstruct '$T/huge.bin' -o '$T/huge.exr'"
+expect 0 'estimated peak memory [0-9.]+ GiB' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run
+n=$((n+1)); [ ! -e "$T/huge.exr" ] || fail "--dry-run wrote an image"
+expect 0 '"estimated_peak_bytes"' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run --stats-json -
+expect 1 'huge.bin: info needs .*coverage grid.*RLIMIT_AS' -- sh -c "ulimit -v 200000; '$BIN' info '$T/huge.bin' --radius 1000"
+# the estimate against the measured peak, within 25 %
+for args in "big.bin" "bigsplat.bin" "big.bin --aov weight,count,variance" "big.bin --partial" "big.bin --filter mitchell --negative-lobes positive" "big.bin --half"; do
+  set -- $args
+  in=$1; shift
+  est=$("$BIN" reconstruct "$T/$in" -o "$T/e.exr" --dry-run --stats-json - -q "$@" | python3 -c "import json,sys; print(json.load(sys.stdin)['memory']['estimated_peak_bytes'])")
+  rss=$("$BIN" reconstruct "$T/$in" -o "$T/e.exr" --stats-json - -q "$@" | python3 -c "import json,sys; print(json.load(sys.stdin)['memory']['peak_rss_bytes'])")
+  n=$((n+1))
+  python3 -c "import sys; e,r=$est,$rss; print('memory estimate %-50s %6.1f MiB, peak RSS %6.1f MiB, ratio %.2f' % ('$args', e/2**20, r/2**20, e/r)); sys.exit(0 if 0.75 <= e/r <= 1.25 else 1)" || fail "estimate off by more than 25 % for $args"
+done
+
+# ----------------------------------------------------- non-finite output pixels
+expect 0 'warning: 1 output pixel is non-finite.*NaN 0, Inf 1, first at \(0, 0\)' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm"
+F="--precision float"
+expect 0 'warning: 2 output pixels are non-finite.*NaN 2, Inf 0' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm" $F
+expect 0 'warning: 2 output pixels are non-finite' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of-keep.pfm" -q $F
+expect 1 'of2.pfm: 2 pixels would be non-finite .*--nonfinite error' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of2.pfm" --nonfinite error $F
+n=$((n+1)); [ ! -e "$T/of2.pfm" ] || fail "--nonfinite error wrote the image"
+expect 0 'written as 0' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/ofz.pfm" --nonfinite zero --stats-json "$T/of.json" $F
+n=$((n+1))
+python3 - "$T" <<'EOF' || fail "non-finite counts or zeroed pixels"
+import json, struct, sys, math
+t = sys.argv[1]
+d = json.load(open(t + "/of.json"))
+assert d["counts"]["nonfinite_nan_pixels"] == 2 and d["counts"]["nonfinite_inf_pixels"] == 0, d["counts"]
+raw = open(t + "/ofz.pfm", "rb").read()
+vals = struct.unpack("<24f", raw[-96:])
+assert all(math.isfinite(v) for v in vals), vals
+raw = open(t + "/of-keep.pfm", "rb").read()
+vals = struct.unpack("<24f", raw[-96:])
+assert sum(math.isnan(v) for v in vals) == 6, vals
+EOF
+expect 0 'warning: .*non-finite.*Inf' -- "$BIN" reconstruct "$EX" -o "$T/sc.exr" --scale 1e38 --filter gaussian
+
+# ------------------------------------------------------- compare on NaN / Inf
+"$BIN" reconstruct "$T/overflow.bin" -o "$T/of.exr" -q --nonfinite keep $F 2>/dev/null
+"$BIN" reconstruct "$T/overflow.bin" -o "$T/ofz.exr" -q --nonfinite zero $F 2>/dev/null
+expect 3 'non-finite: A 6 NaN 0 Inf, B 0 NaN 0 Inf, 6 not in B +FAIL \(non-finite values\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
+expect 3 'FAIL \(--fail-rmse\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-rmse 1e30
+expect 3 'FAIL' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-max 1e30 --fail-psnr -100
+expect 0 'PASS' -- "$BIN" compare "$T/of.exr" "$T/of.exr"
+for pair in "of.exr ofz.exr" "of.exr of.exr" "ok/out.exr ok/out.exr"; do
+  set -- $pair
+  n=$((n+1))
+  "$BIN" compare "$T/$1" "$T/$2" --json --fail-rmse 1 > "$T/c.json"
+  python3 - "$T/c.json" "$1" "$2" <<'EOF' || fail "compare --json is not strict JSON or is wrong for $pair"
+import json, sys
+def bad(c): raise ValueError("non-standard constant " + c)
+d = json.loads(open(sys.argv[1]).read(), parse_constant=bad)
+assert d["schema"] == "pbrtfilm-compare/1"
+same = sys.argv[2] == sys.argv[3]
+assert d["pass"] == same, d
+if same: assert d["psnr"] is None and d["rmse"] == 0, d
+else: assert d["nonfinite"]["mismatch"] >= 1 and "--fail-rmse" in d["failed"], d
+EOF
+done
+
+echo "$((n - fails))/$n robustness checks passed"
+[ "$fails" = 0 ]
