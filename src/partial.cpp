@@ -19,6 +19,8 @@
 
 #include "errors.h"
 #include "exr_output.h"
+#include "filter_table.h"
+#include "memory_budget.h"
 
 namespace pbrtfilm {
 
@@ -102,6 +104,96 @@ struct Part {
   std::vector<std::string> channels;  // plane names (without .hi/.lo)
 };
 
+// The metadata of a partial film is input like any other: every field is
+// checked as strictly as the same option on the command line, and the data
+// window against the display window and the crop it claims.
+[[noreturn]] void BadField(const Part& p, const std::string& field, const std::string& why) {
+  throw InputError(p.path + ": pbrtfilm:" + field + ": " + why);
+}
+
+uint64_t StrictCount(const Part& p, const std::string& key) {
+  auto it = p.strings.find(key);
+  if (it == p.strings.end()) BadField(p, key, "missing");
+  const std::string& v = it->second;
+  if (v.empty() || v.size() > 19 || v.find_first_not_of("0123456789") != std::string::npos)
+    BadField(p, key, "\"" + v + "\" is not a count (expected a non-negative integer)");
+  return std::stoull(v);
+}
+
+void OneOf(const Part& p, const std::string& key, std::initializer_list<const char*> allowed, bool required) {
+  auto it = p.strings.find(key);
+  if (it == p.strings.end()) {
+    if (required) BadField(p, key, "missing");
+    return;
+  }
+  std::string list;
+  for (const char* a : allowed) {
+    if (it->second == a) return;
+    list += (list.empty() ? "" : ", ") + std::string(a);
+  }
+  BadField(p, key, "\"" + it->second + "\" is not one of " + list);
+}
+
+void ValidatePart(const Part& p) {
+  constexpr int kMaxResolution = 1 << 20;
+  if (p.res.x < 1 || p.res.y < 1 || p.res.x > kMaxResolution || p.res.y > kMaxResolution)
+    throw InputError(p.path + ": display window " + std::to_string(p.res.x) + " x " + std::to_string(p.res.y) +
+                     " is not a film resolution (1 .. 2^20 per axis)");
+  const Bounds2i& w = p.window;
+  if (w.pMin.x < 0 || w.pMin.y < 0 || w.pMax.x > p.res.x || w.pMax.y > p.res.y || w.Empty())
+    throw InputError(p.path + ": data window x [" + std::to_string(w.pMin.x) + ", " + std::to_string(w.pMax.x) +
+                     ") y [" + std::to_string(w.pMin.y) + ", " + std::to_string(w.pMax.y) +
+                     ") is not inside the display window " + std::to_string(p.res.x) + " x " + std::to_string(p.res.y));
+  auto cpb = p.strings.find("cropped_pixel_bounds");
+  if (cpb == p.strings.end()) BadField(p, "cropped_pixel_bounds", "missing");
+  std::ostringstream expect;
+  expect << w.pMin.x << " " << w.pMax.x << " " << w.pMin.y << " " << w.pMax.y;
+  if (cpb->second != expect.str())
+    BadField(p, "cropped_pixel_bounds", "\"" + cpb->second + "\" does not match the data window (" + expect.str() + ")");
+  OneOf(p, "filter", {"box", "triangle", "gaussian", "mitchell", "sinc"}, true);
+  OneOf(p, "color", {"rgb", "xyz"}, true);
+  OneOf(p, "invalid_policy", {"drop", "zero", "error"}, false);
+  OneOf(p, "negative_policy", {"keep", "drop", "zero", "error"}, false);
+  OneOf(p, "negative_lobes_policy", {"pbrt", "positive"}, false);
+  OneOf(p, "precision", {"double"}, false);
+  auto table = p.strings.find("filter_table");
+  if (table == p.strings.end()) BadField(p, "filter_table", "missing");
+  if (table->second != "exact") {
+    const std::string& t = table->second;
+    if (t.empty() || t.size() > 5 || t.find_first_not_of("0123456789") != std::string::npos || std::stoi(t) < 1 ||
+        std::stoi(t) > 65536)
+      BadField(p, "filter_table", "\"" + t + "\" is not a table size (1..65536 or exact)");
+  }
+  StrictCount(p, "samples");
+  StrictCount(p, "splats");
+  for (const char* k : {"filter_xradius", "filter_yradius"}) {
+    auto it = p.floats.find(k);
+    if (it == p.floats.end()) BadField(p, k, "missing");
+    if (!(it->second > 0) || !(it->second <= 1024)) BadField(p, k, std::to_string(it->second) + " is not a radius in (0, 1024]");
+  }
+  for (const char* k : {"filter_alpha", "filter_B", "filter_C", "filter_tau", "splat_scale", "scale"}) {
+    auto it = p.floats.find(k);
+    if (it != p.floats.end() && !std::isfinite(it->second)) BadField(p, k, std::to_string(it->second) + " is not finite");
+  }
+  auto lum = p.floats.find("max_sample_luminance");
+  if (lum != p.floats.end() && !(lum->second > 0)) BadField(p, "max_sample_luminance", "must be > 0");
+  FilterParams f = DefaultFilterParams(ParseFilterKind(p.strings.at("filter")));
+  auto fl = [&](const char* k, float& dst) {
+    if (p.floats.count(k)) dst = p.floats.at(k);
+  };
+  fl("filter_xradius", f.radius.x);
+  fl("filter_yradius", f.radius.y);
+  fl("filter_alpha", f.alpha);
+  fl("filter_B", f.B);
+  fl("filter_C", f.C);
+  fl("filter_tau", f.tau);
+  try {
+    ValidateFilterTable(f, table->second == "exact" ? 0 : std::stoi(table->second));
+  } catch (const UsageError& e) {
+    throw InputError(p.path + ": filter settings: " + e.what());
+  }
+}
+
 Part ReadHeader(const std::string& path) {
   Part p;
   p.path = path;
@@ -125,11 +217,13 @@ Part ReadHeader(const std::string& path) {
       std::string n = c.name();
       if (n.size() > 3 && n.compare(n.size() - 3, 3, ".hi") == 0) p.channels.push_back(n.substr(0, n.size() - 3));
     }
+    if (d.min.x != 0 || d.min.y != 0) throw InputError(path + ": display window does not start at (0, 0)");
   } catch (const InputError&) {
     throw;
   } catch (const std::exception& e) {
     throw InputError(path + ": cannot read as a partial film: " + e.what());
   }
+  ValidatePart(p);
   return p;
 }
 
@@ -180,6 +274,18 @@ MergeResult MergePartials(const std::vector<std::string>& paths) {
     all.pMax = {std::max(all.pMax.x, b.window.pMax.x), std::max(all.pMax.y, b.window.pMax.y)};
   }
 
+  {
+    // the merged film over the union of the windows, and one part's buffer at a time
+    MemoryEstimate e;
+    e.baseline = CurrentRssBytes();
+    e.Add("film", Film::RequiredBytes(all, int(a.channels.size())));
+    uint64_t largest = 0;
+    for (const Part& p : parts)
+      largest = std::max<uint64_t>(largest, uint64_t(p.window.Area()) * p.channels.size() * 2 * sizeof(float));
+    e.Add("part buffer", largest);
+    e.Add("image", uint64_t(all.Area()) * 3 * sizeof(float));
+    CheckMemory(e, "merge", "merge fewer or smaller partial films at a time (merge --partial, then merge those)");
+  }
   FilmSettings fs;
   fs.header.fullResolution = a.res;
   fs.header.color = a.strings.count("color") && a.strings.at("color") == "xyz" ? ColorSpace::XYZ : ColorSpace::RGB;
@@ -247,6 +353,10 @@ MergeResult MergePartials(const std::vector<std::string>& paths) {
         const float* v = &buf[(size_t(y - p.window.pMin.y) * w + size_t(x - p.window.pMin.x)) * size_t(2 * np)];
         for (int k = 0; k < np; ++k) {
           const double val = double(v[2 * k]) + double(v[2 * k + 1]);
+          if (!std::isfinite(val))
+            throw InputError(p.path + ": accumulator " + p.channels[size_t(k)] + " at (" + std::to_string(x) + ", " +
+                             std::to_string(y) + ") is " + (std::isnan(val) ? "NaN" : "infinite") +
+                             " (a partial film holds finite sums only)");
           const int q = planeOf[size_t(k)];
           if (q >= 100)
             film.AddToSplat({x, y}, q - 100, val);
@@ -254,8 +364,8 @@ MergeResult MergePartials(const std::vector<std::string>& paths) {
             film.AddToPlane({x, y}, q, val);
         }
       }
-    m.samples += p.strings.count("samples") ? std::stoull(p.strings.at("samples")) : 0;
-    m.splats += p.strings.count("splats") ? std::stoull(p.strings.at("splats")) : 0;
+    m.samples += StrictCount(p, "samples");
+    m.splats += StrictCount(p, "splats");
   }
   m.parts = int(parts.size());
   m.splatScale = a.floats.count("splat_scale") ? a.floats.at("splat_scale") : 1.f;

@@ -268,5 +268,34 @@ else: assert d["nonfinite"]["mismatch"] >= 1 and "--fail-rmse" in d["failed"], d
 EOF
 done
 
+# ------------------------------------------------- partial films that lie
+# Each field of a partial film's metadata tampered with (oiiotool rewrites the
+# file): merge fails with exit 1, naming the file and the field.
+tamper() {  # tamper NAME REGEX oiiotool-args...
+  local name=$1 re=$2; shift 2
+  oiiotool "$T/p0.exr" "$@" -o "$T/bad-$name.exr" >/dev/null 2>&1 || { fail "oiiotool could not make bad-$name.exr"; return; }
+  expect 1 "bad-$name.exr: $re" -- "$BIN" merge "$T/bad-$name.exr" "$T/p1.exr" -o "$T/m-$name.exr"
+  n=$((n+1)); [ ! -e "$T/m-$name.exr" ] || fail "merge of bad-$name.exr wrote an output"
+}
+if command -v oiiotool >/dev/null; then
+  tamper window 'data window x \[-8000, .* is not inside the display window 192 x 144' --origin -8000-8000
+  tamper scale 'pbrtfilm:scale: inf is not finite' --attrib:type=float pbrtfilm:scale inf
+  tamper splatscale 'pbrtfilm:splat_scale: nan is not finite' --attrib:type=float pbrtfilm:splat_scale nan
+  tamper color 'pbrtfilm:color: "cmyk" is not one of rgb, xyz' --attrib pbrtfilm:color cmyk
+  tamper table 'pbrtfilm:filter_table: "abc" is not a table size' --attrib pbrtfilm:filter_table abc
+  tamper samples 'pbrtfilm:samples: " -5" is not a count' --attrib:type=string pbrtfilm:samples " -5"
+  tamper samples2 'pbrtfilm:samples: "abc" is not a count' --attrib pbrtfilm:samples abc
+  tamper splats 'pbrtfilm:splats: "1e99" is not a count' --attrib:type=string pbrtfilm:splats 1e99
+  tamper filter 'pbrtfilm:filter: "lanczos3" is not one of' --attrib pbrtfilm:filter lanczos3
+  tamper radius 'pbrtfilm:filter_xradius: .* is not a radius' --attrib:type=float pbrtfilm:filter_xradius -2
+  tamper lobes 'pbrtfilm:negative_lobes_policy: "maybe"' --attrib pbrtfilm:negative_lobes_policy maybe
+  tamper cpb 'pbrtfilm:cropped_pixel_bounds: .* does not match the data window' --attrib pbrtfilm:cropped_pixel_bounds "0 10 0 10"
+  tamper nan 'accumulator .* at \(0, 0\) is NaN' --mulc nan
+  tamper inf 'accumulator .* is infinite' --addc inf
+else
+  echo "note: no oiiotool; tampered partials not checked"
+fi
+expect 0 'merged 2 partial films' -- "$BIN" merge "$T/p0.exr" "$T/p1.exr" -o "$T/m-good.exr"
+
 echo "$((n - fails))/$n robustness checks passed"
 [ "$fails" = 0 ]
