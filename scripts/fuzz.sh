@@ -2,15 +2,15 @@
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for
 # SECONDS (default 60) from the seed corpus in tests/fuzz/corpus; new inputs
 # go to build-fuzz/corpus-*, crashes to build-fuzz/findings-* (exit 1 if any).
-#   scripts/fuzz.sh [SECONDS] [binary|json|both]
+#   scripts/fuzz.sh [SECONDS] [binary|json|merge|all]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SECONDS_EACH=${1:-60}; WHICH=${2:-both}
+SECONDS_EACH=${1:-60}; WHICH=${2:-all}
 CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPBRTFILM_FUZZ=ON -DBUILD_TESTING=OFF >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_binary fuzz_json >/dev/null
-for kind in binary json; do
-  [ "$WHICH" = both ] || [ "$WHICH" = "$kind" ] || continue
-  mkdir -p "build-fuzz/corpus-$kind" "build-fuzz/findings-$kind"
+cmake --build build-fuzz -j"$(nproc)" --target fuzz_binary fuzz_json fuzz_merge >/dev/null
+for kind in binary json merge; do
+  [ "$WHICH" = all ] || [ "$WHICH" = both ] || [ "$WHICH" = "$kind" ] || continue
+  mkdir -p "build-fuzz/corpus-$kind" "build-fuzz/findings-$kind" "tests/fuzz/corpus/$kind"
   build-fuzz/fuzz_$kind -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
     -artifact_prefix="build-fuzz/findings-$kind/" -print_final_stats=1 \
     "build-fuzz/corpus-$kind" "tests/fuzz/corpus/$kind" 2>&1 | tail -n 25 > "build-fuzz/fuzz-$kind.log" || true
