@@ -11,7 +11,9 @@ cmake --build build-fuzz -j"$(nproc)" --target fuzz_binary fuzz_json fuzz_merge 
 for kind in binary json merge; do
   [ "$WHICH" = all ] || [ "$WHICH" = both ] || [ "$WHICH" = "$kind" ] || continue
   mkdir -p "build-fuzz/corpus-$kind" "build-fuzz/findings-$kind" "tests/fuzz/corpus/$kind"
-  build-fuzz/fuzz_$kind -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
+  # allocations OpenEXR keeps or loses itself (e.g. an attribute copy when it
+  # refuses a header) are not findings; the same suppressions as the test suite
+  LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp build-fuzz/fuzz_$kind -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=4096 -max_len=65536 \
     -artifact_prefix="build-fuzz/findings-$kind/" -print_final_stats=1 \
     "build-fuzz/corpus-$kind" "tests/fuzz/corpus/$kind" 2>&1 | tail -n 25 > "build-fuzz/fuzz-$kind.log" || true
   grep -E 'stat::number_of_executed_units|Done|ERROR|crash|SUMMARY' "build-fuzz/fuzz-$kind.log" || true

@@ -4,17 +4,7 @@
 set -u
 BIN=$1; SRC=$(cd "$2" && pwd)
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-fails=0; n=0
-# expect RC REGEX -- command...   (REGEX is matched against stdout+stderr)
-expect() {
-  local rc=$1 re=$2; shift 3
-  n=$((n+1))
-  local out; out=$("$@" 2>&1); local got=$?
-  if [ "$got" != "$rc" ] || ! grep -Eq -- "$re" <<<"$out"; then
-    echo "FAIL: $* -> rc $got (want $rc), output:"; echo "$out" | head -5; echo "  wanted /$re/"
-    fails=$((fails+1))
-  fi
-}
+. "$(dirname "$0")/test_lib.sh"
 EX=$SRC/data/example.bin
 expect 0 'Exit codes: 0 success, 1 bad input' -- "$BIN" --help
 expect 0 'reconstruct IN|inputs' -- "$BIN" reconstruct --help

@@ -10,24 +10,17 @@ T=$(mktemp -d)
 MNT=""
 cleanup() { [ -n "$MNT" ] && umount "$MNT" 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-fails=0; n=0
-fail() { echo "FAIL: $*"; fails=$((fails+1)); }
-# expect RC REGEX -- command...   (REGEX is matched against stdout+stderr)
-expect() {
-  local rc=$1 re=$2; shift 3
-  n=$((n+1))
-  local out; out=$("$@" 2>&1); local got=$?
-  if [ "$got" != "$rc" ] || ! grep -Eq -- "$re" <<<"$out"; then
-    echo "FAIL: $* -> rc $got (want $rc), output:"; echo "$out" | head -5; echo "  wanted /$re/"
-    fails=$((fails+1))
-  fi
-}
+. "$(dirname "$0")/test_lib.sh"
 no_temps() {  # no temporary file left in folder $1
   n=$((n+1))
   if ls -a "$1" | grep -q '^\.pbrtfilm-.*\.tmp$'; then fail "temporary file left in $1: $(ls -a "$1" | grep tmp)"; fi
 }
 EX=$SRC/data/example.bin
 cd "$T"
+# Under AddressSanitizer the process maps terabytes of shadow memory and its
+# RSS is not the tool's: the ulimit -v and RSS-estimate checks do not apply.
+SANITIZED=0
+if ldd "$BIN" 2>/dev/null | grep -q 'libasan\|libtsan'; then SANITIZED=1; echo "note: sanitizer build; memory-limit checks skipped"; fi
 
 # ---------------------------------------------------------------- full disks
 # Every kind of output, each over an old file that must survive byte for byte.
@@ -207,10 +200,13 @@ M = 3.4028234663852886e38
 recs = [(0.5, 0.5, M, M, M, 2), (2.5, 0.5, M, M, M, 2), (2.5, 0.5, -M, -M, -M, 2), (1.5, 1.5, 1, 1, 1, 1)]
 open(t + "/overflow.bin", "wb").write(header(4, 2) + block(1, recs))
 EOF
+if [ "$SANITIZED" = 0 ]; then
 expect 1 'huge.bin: the run needs .*(film|GiB).*RLIMIT_AS.*crop' -- sh -c "ulimit -v 4000000; '$BIN' reconstruct '$T/huge.bin' -o '$T/huge.exr'"
+fi
 expect 0 'estimated peak memory [0-9.]+ GiB' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run
 n=$((n+1)); [ ! -e "$T/huge.exr" ] || fail "--dry-run wrote an image"
 expect 0 '"estimated_peak_bytes"' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run --stats-json -
+if [ "$SANITIZED" = 0 ]; then
 expect 1 'huge.bin: info needs .*coverage grid.*RLIMIT_AS' -- sh -c "ulimit -v 200000; '$BIN' info '$T/huge.bin' --radius 1000"
 # the estimate against the measured peak, within 25 %
 for args in "big.bin" "bigsplat.bin" "big.bin --aov weight,count,variance" "big.bin --partial" "big.bin --filter mitchell --negative-lobes positive" "big.bin --half"; do
@@ -221,6 +217,7 @@ for args in "big.bin" "bigsplat.bin" "big.bin --aov weight,count,variance" "big.
   n=$((n+1))
   python3 -c "import sys; e,r=$est,$rss; print('memory estimate %-50s %6.1f MiB, peak RSS %6.1f MiB, ratio %.2f' % ('$args', e/2**20, r/2**20, e/r)); sys.exit(0 if 0.75 <= e/r <= 1.25 else 1)" || fail "estimate off by more than 25 % for $args"
 done
+fi
 
 # ----------------------------------------------------- non-finite output pixels
 expect 0 'warning: 1 output pixel is non-finite.*NaN 0, Inf 1, first at \(0, 0\)' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm"

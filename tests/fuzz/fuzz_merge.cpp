@@ -112,10 +112,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const int edits = f.ConsumeIntegralInRange<int>(0, 8);
     for (int e = 0; e < edits && f.remaining_bytes() > 0; ++e) {
       const std::string key = std::string("pbrtfilm:") + keys[f.ConsumeIntegralInRange<size_t>(0, 19)];
+      h.erase(key);  // OpenEXR leaks the copy when insert() refuses a change of type
       switch (f.ConsumeIntegralInRange<int>(0, 4)) {
         case 0: h.insert(key, Imf::StringAttribute(f.ConsumeRandomLengthString(24))); break;
         case 1: h.insert(key, Imf::FloatAttribute(SpecialFloat(f))); break;
-        case 2: h.erase(key); break;
+        case 2: break;  // erased
         case 3: {  // move or resize the data window
           const int dx = f.ConsumeIntegralInRange<int>(-20000, 20000), dy = f.ConsumeIntegralInRange<int>(-20000, 20000);
           nd.min.x += dx, nd.max.x += dx, nd.min.y += dy, nd.max.y += dy;
