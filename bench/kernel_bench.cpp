@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   job.table = &table;
   job.tile = {{0, 0}, {kTileSize, kTileSize}};
   job.pixels = px;
+  job.planeStride = kTilePlane;
   job.lobePlanes = (name == "sinc" || name == "mitchell") ? 1 : 0;
   // as TileScheduler: a table of ones (box) takes the unit-weight path unless PBRTFILM_FAST_PATHS=0
   job.unitWeights = table.UnitWeights();

@@ -80,10 +80,18 @@ int ClassifySplat(const Record& r, float v[3], ColorSpace color) {
 
 const char* LobePolicyName(LobePolicy p) { return p == LobePolicy::Positive ? "positive" : "pbrt"; }
 
+int Film::TileRowsFor(const Bounds2i& cpb) { return std::max(1, std::min(kTileSize, cpb.Height())); }
+
+size_t Film::PlaneStrideFor(const Bounds2i& cpb) {
+  // kTilePlane for films of 64 rows or more; a shorter film has one row of
+  // tiles with only its own rows (a 2^20 x 1 film: 76 doubles a plane, not 4360)
+  return size_t(TileRowsFor(cpb)) * size_t(kTileRowStride) + 8;
+}
+
 uint64_t Film::RequiredBytes(const Bounds2i& cpb, int planes) {
   uint64_t tx = (uint64_t(cpb.Width()) + kTileSize - 1) / kTileSize;
   uint64_t ty = (uint64_t(cpb.Height()) + kTileSize - 1) / kTileSize;
-  return tx * ty * uint64_t(planes) * uint64_t(kTilePlane) * sizeof(double);
+  return tx * ty * uint64_t(planes) * uint64_t(PlaneStrideFor(cpb)) * sizeof(double);
 }
 
 Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.filter, s.tableSize)) {
@@ -101,6 +109,7 @@ Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.fil
   }
   lobePlanes_ = !negative ? 0 : s.lobes == LobePolicy::Positive ? 4 : 1;
   planes_ = 4 + lobePlanes_ + (s.stats ? 4 : 0);
+  planeStride_ = PlaneStrideFor(croppedPixelBounds_);
   acc_ = HugeBuffer<double>(RequiredBytes(croppedPixelBounds_, planes_) / sizeof(double));
 }
 
@@ -121,12 +130,12 @@ size_t Film::PixelOffset(Point2i p) const {
 
 std::array<double, 4> Film::PixelSums(Point2i p) const {
   const double* t = acc_.data() + PixelOffset(p);
-  return {t[0], t[kTilePlane], t[2 * kTilePlane], t[3 * kTilePlane]};
+  return {t[0], t[planeStride_], t[2 * planeStride_], t[3 * planeStride_]};
 }
 
-double Film::PlaneValue(Point2i p, int k) const { return acc_[PixelOffset(p) + size_t(k) * kTilePlane]; }
+double Film::PlaneValue(Point2i p, int k) const { return acc_[PixelOffset(p) + size_t(k) * planeStride_]; }
 
-void Film::AddToPlane(Point2i p, int k, double v) { acc_[PixelOffset(p) + size_t(k) * kTilePlane] += v; }
+void Film::AddToPlane(Point2i p, int k, double v) { acc_[PixelOffset(p) + size_t(k) * planeStride_] += v; }
 
 void Film::AddToSplat(Point2i p, int c, double v) {
   if (splat_.empty()) splat_ = HugeBuffer<double>(size_t(croppedPixelBounds_.Area()) * 3);
@@ -207,6 +216,7 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
   const bool positive = film.LobePlanes() == 4;
   const double threshold = film.Settings().lobeThreshold;
   const int tilesX = film.TilesX();
+  const size_t ps = film.PlaneStride();
   ParallelFor(opts.threads, rows, [&](size_t r) {
     const int y = b.pMin.y + int(r);
     const int ly = int(r);
@@ -218,21 +228,21 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
       const double* t = film.TilePixels((ly >> kTileShift) * tilesX + tx) + (ly & (kTileSize - 1)) * kTileRowStride;
       const int n = std::min(kTileSize, b.Width() - tx * kTileSize);
       for (int i = 0; i < n; ++i, out += 3) {
-        const double s[3] = {t[i], t[i + kTilePlane], t[i + 2 * kTilePlane]};
-        const double wsum = t[i + 3 * kTilePlane];
+        const double s[3] = {t[i], t[i + ps], t[i + 2 * ps]};
+        const double wsum = t[i + 3 * ps];
         double rgb[3];
         ToOutputRGB(s, color, rgb);
         bool repaired = false;
         if (lobes) {
           // sum |w| = 2 sum max(w, 0) - sum w
-          const double wpos = t[i + 4 * kTilePlane], wabs = 2 * wpos - wsum;
+          const double wpos = t[i + 4 * ps], wabs = 2 * wpos - wsum;
           const bool fragile = wabs > 0 && (wsum <= 0 || std::abs(wsum) < threshold * wabs);
           if (fragile) {
             ++st.fragilePixels;
             if (positive) {
               repaired = true;
               if (wpos > 0) {
-                const double p[3] = {t[i + 5 * kTilePlane], t[i + 6 * kTilePlane], t[i + 7 * kTilePlane]};
+                const double p[3] = {t[i + 5 * ps], t[i + 6 * ps], t[i + 7 * ps]};
                 ToOutputRGB(p, color, rgb);
                 for (double& c : rgb) c = ClampBelow(c / wpos);
                 ++st.fragileRepaired;

@@ -8,7 +8,9 @@
 // padding, so the splat loop can add four pixels of a row at a time without a
 // tail), planes 8 doubles apart more than their size so that the same pixel of
 // two planes never shares a 4 KiB page offset (no false store-to-load
-// dependencies between the plane updates). A worker that owns a tile touches only that block and
+// dependencies between the plane updates). A film shorter than 64 rows has
+// one row of tiles holding only its rows (PlaneStride(): rows * kTileRowStride
+// + 8), so a 2^20 x 1 film costs 38 MiB, not 2.3 GB. A worker that owns a tile touches only that block and
 // no other worker writes it: no locks and no merge step, and each pixel sums
 // its samples in dump order, whatever the thread count or chunk size.
 #pragma once
@@ -108,7 +110,12 @@ class Film {
   const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * TileDoubles(); }
   // Planes per tile: 4 (r, g, b, w), 5 (+ sum of max(w,0)) or 8 (+ positive-part r, g, b).
   int Planes() const { return planes_; }
-  size_t TileDoubles() const { return size_t(planes_) * size_t(kTilePlane); }
+  size_t TileDoubles() const { return size_t(planes_) * planeStride_; }
+  // Doubles from one plane of a tile to the next: kTilePlane, or less for a
+  // film shorter than a tile (its tiles hold only its rows).
+  size_t PlaneStride() const { return planeStride_; }
+  static int TileRowsFor(const Bounds2i& cropped);
+  static size_t PlaneStrideFor(const Bounds2i& cropped);
   // True if some filter weight is negative (Mitchell, sinc): fragile pixels are possible.
   bool HasNegativeLobes() const { return lobePlanes_ > 0; }
   int LobePlanes() const { return lobePlanes_; }  // 0, 1 or 4
@@ -137,6 +144,7 @@ class Film {
   Bounds2i croppedPixelBounds_, sampleBounds_;
   int tilesX_ = 0, tilesY_ = 0;
   int planes_ = 4, lobePlanes_ = 0;
+  size_t planeStride_ = size_t(kTilePlane);
   size_t PixelOffset(Point2i p) const;  // plane 0 of pixel p in acc_
   HugeBuffer<double> acc_;     // tile-major, 4 doubles per pixel, zeroed, 64-byte aligned
   HugeBuffer<double> splat_;   // row-major over croppedPixelBounds, 3 per pixel; empty until a splat

@@ -15,7 +15,8 @@ namespace pbrtfilm {
 struct TileJob {
   const FilterTable* table = nullptr;
   Bounds2i tile;                // pixels this job may write
-  double* pixels = nullptr;     // the tile's block: planes of 64 rows x kTileRowStride doubles
+  double* pixels = nullptr;     // the tile's block: planes of Film::TileRows() rows x kTileRowStride doubles
+  size_t planeStride = 0;       // doubles from one plane to the next (Film::PlaneStride())
   bool clampLuminance = false;  // maxSampleLuminance finite
   float maxSampleLuminance = 0;
   ColorSpace color = ColorSpace::RGB;

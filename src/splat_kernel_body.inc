@@ -131,12 +131,12 @@ PF_FN inline RecordValues Values(const Record& r, bool clamp, float maxLum, Colo
 
 // Adds four pixels of one footprint row: wf the four float table entries.
 template <int kLobes, int kMode>
-PF_FN inline void AddGroup(double* p, v4f wf, const RecordValues& v, int lanesIn) {
+PF_FN inline void AddGroup(double* p, size_t ps, v4f wf, const RecordValues& v, int lanesIn) {
   const v4dv w = Cvt4(wf);
   v4d* pr = reinterpret_cast<v4d*>(p);
-  v4d* pg = reinterpret_cast<v4d*>(p + kTilePlane);
-  v4d* pb = reinterpret_cast<v4d*>(p + 2 * kTilePlane);
-  v4d* pw = reinterpret_cast<v4d*>(p + 3 * kTilePlane);
+  v4d* pg = reinterpret_cast<v4d*>(p + ps);
+  v4d* pb = reinterpret_cast<v4d*>(p + 2 * ps);
+  v4d* pw = reinterpret_cast<v4d*>(p + 3 * ps);
   if (kMode == 2) {
     // Every value here is a float, so the double <-> float conversions are
     // exact. A float L * weight can overflow to inf: the lanes past the
@@ -158,47 +158,48 @@ PF_FN inline void AddGroup(double* p, v4f wf, const RecordValues& v, int lanesIn
     typedef long long v4l __attribute__((vector_size(32)));
     const v4dv zero = {0, 0, 0, 0};
     const v4dv wp = (v4dv)((v4l)w & (w > zero));  // the positive part of the filter (w > 0 ? w : +0)
-    *reinterpret_cast<v4d*>(p + 4 * kTilePlane) += wp;
+    *reinterpret_cast<v4d*>(p + 4 * ps) += wp;
     if (kLobes > 1) {
-      *reinterpret_cast<v4d*>(p + 5 * kTilePlane) += v.v0 * wp;
-      *reinterpret_cast<v4d*>(p + 6 * kTilePlane) += v.v1 * wp;
-      *reinterpret_cast<v4d*>(p + 7 * kTilePlane) += v.v2 * wp;
+      *reinterpret_cast<v4d*>(p + 5 * ps) += v.v0 * wp;
+      *reinterpret_cast<v4d*>(p + 6 * ps) += v.v1 * wp;
+      *reinterpret_cast<v4d*>(p + 7 * ps) += v.v2 * wp;
     }
   }
   if (kMode == 1) {
-    double* st = p + (4 + kLobes) * kTilePlane;
+    double* st = p + (4 + kLobes) * ps;
     const v4dv w2 = w * w;
     v4dv count;  // 1 for the lanes inside the footprint
     for (int l = 0; l < 4; ++l) count[l] = l < lanesIn ? 1.0 : 0.0;
     *reinterpret_cast<v4d*>(st) += count;
-    *reinterpret_cast<v4d*>(st + kTilePlane) += w2;
-    *reinterpret_cast<v4d*>(st + 2 * kTilePlane) += w2 * v.vy;
-    *reinterpret_cast<v4d*>(st + 3 * kTilePlane) += w2 * (v.vy * v.vy);
+    *reinterpret_cast<v4d*>(st + ps) += w2;
+    *reinterpret_cast<v4d*>(st + 2 * ps) += w2 * v.vy;
+    *reinterpret_cast<v4d*>(st + 3 * ps) += w2 * (v.vy * v.vy);
   }
 }
 
 // One record's footprint, kG groups of four pixels per row: wx its x
 // weights (kG * 4 lanes, zero past nx), wy[j * wyStride] its y weights.
 template <int kG, int kLobes, int kMode>
-PF_FN inline void AddRows(double* row, const float* wx, const float* wy, int wyStride, int nx, int ny,
+PF_FN inline void AddRows(double* row, size_t ps, const float* wx, const float* wy, int wyStride, int nx, int ny,
                           const RecordValues& v) {
   v4f wxg[kG];
   for (int g = 0; g < kG; ++g) wxg[g] = *reinterpret_cast<const v4f*>(wx + 4 * g);
   for (int j = 0; j < ny; ++j, row += kTileRowStride) {
     const float fy = wy[j * wyStride];
     for (int g = 0; g < kG; ++g)
-      AddGroup<kLobes, kMode>(row + 4 * g, wxg[g] * fy, v, nx - 4 * g);  // the pbrt table entries, float products
+      AddGroup<kLobes, kMode>(row + 4 * g, ps, wxg[g] * fy, v, nx - 4 * g);  // the pbrt table entries, float products
   }
 }
 
 // The same for any number of groups (footprints wider than 16 pixels).
 template <int kLobes, int kMode>
-PF_FN inline void AddRowsAny(double* row, const float* wx, const float* wy, int nx, int ny, const RecordValues& v) {
+PF_FN inline void AddRowsAny(double* row, size_t ps, const float* wx, const float* wy, int nx, int ny,
+                             const RecordValues& v) {
   const int groups = (nx + 3) >> 2;
   for (int j = 0; j < ny; ++j, row += kTileRowStride) {
     const float fy = wy[j];
     for (int g = 0; g < groups; ++g)
-      AddGroup<kLobes, kMode>(row + 4 * g, *reinterpret_cast<const v4f*>(wx + 4 * g) * fy, v, nx - 4 * g);
+      AddGroup<kLobes, kMode>(row + 4 * g, ps, *reinterpret_cast<const v4f*>(wx + 4 * g) * fy, v, nx - 4 * g);
   }
 }
 
@@ -224,7 +225,7 @@ PF_FN inline Footprint FootprintOf(const Consts& c, const Record& r) {
 
 // One record on its own, footprint of any size (clipped to the tile).
 template <int kLobes, int kMode>
-PF_FN inline void AddOne(const Consts& c, const Record& r) {
+PF_FN inline void AddOne(const Consts& c, size_t ps, const Record& r) {
   alignas(32) float wx[kMaxLanes], wy[kMaxLanes];
   const float dx = r.px - 0.5f, dy = r.py - 0.5f;
   const Footprint f = FootprintOf(c, r);
@@ -240,7 +241,7 @@ PF_FN inline void AddOne(const Consts& c, const Record& r) {
         LaneWeights(c.ay, c.filter, 1, iota + (y0 + g), (iota + g) < ny, v8f{} + dy);
   const RecordValues v = Values<kMode>(r, c.clamp, c.maxLum, c.color);
   double* row = c.pixels + (y0 - c.tb.pMin.y) * kTileRowStride + (x0 - c.tb.pMin.x);
-  AddRowsAny<kLobes, kMode>(row, wx, wy, nx, ny, v);
+  AddRowsAny<kLobes, kMode>(row, ps, wx, wy, nx, ny, v);
 }
 
 // The records of the batch starting at b of n (m of them; the last one
@@ -262,15 +263,16 @@ PF_FN inline void BatchRecords(const Record* base, const uint32_t* idx, size_t b
 // A pixel's four sums kept in registers over a run of records on it.
 struct PixelRun {
   double* p = nullptr;  // the pixel's r plane; null when no run is open
+  size_t ps = 0;        // plane stride
   double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
 };
 
 PF_FN inline void CloseRun(PixelRun& r) {
   if (!r.p) return;
   r.p[0] = r.a0;
-  r.p[kTilePlane] = r.a1;
-  r.p[2 * kTilePlane] = r.a2;
-  r.p[3 * kTilePlane] = r.a3;
+  r.p[r.ps] = r.a1;
+  r.p[2 * r.ps] = r.a2;
+  r.p[3 * r.ps] = r.a3;
   r.p = nullptr;
 }
 
@@ -304,13 +306,14 @@ PF_FN inline void LaneProducts(const Record* const* R, double* v0, double* v1, d
 // ordered dump) is summed in registers, in the same order, and stored once.
 // Footprints and L * weight are computed for eight records at a time in
 // vector lanes (the same operations as FootprintOf and Values, lane by lane).
-PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint32_t* idx, size_t n) {
+PF_FN inline void AddUnitWeights(const Consts& c, size_t ps, const Record* base, const uint32_t* idx, size_t n) {
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
   alignas(32) int bx0[8], bx1[8], by0[8], by1[8];
   alignas(32) double v0[8], v1[8], v2[8];
   PixelRun run;
+  run.ps = ps;
   const Record* R[8];
   for (size_t b = 0; b < n; b += 8) {
     const int m = int(std::min<size_t>(8, n - b));
@@ -341,7 +344,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
         if (row != run.p) {
           CloseRun(run);
           run.p = row;
-          run.a0 = row[0], run.a1 = row[kTilePlane], run.a2 = row[2 * kTilePlane], run.a3 = row[3 * kTilePlane];
+          run.a0 = row[0], run.a1 = row[ps], run.a2 = row[2 * ps], run.a3 = row[3 * ps];
         }
         run.a0 += v0[l];
         run.a1 += v1[l];
@@ -354,16 +357,18 @@ PF_FN inline void AddUnitWeights(const Consts& c, const Record* base, const uint
         for (int i = 0; i < x1 - x0; ++i) {
           double* p = row + i;
           p[0] += v0[l];
-          p[kTilePlane] += v1[l];
-          p[2 * kTilePlane] += v2[l];
-          p[3 * kTilePlane] += 1.0;
+          p[ps] += v1[l];
+          p[2 * ps] += v2[l];
+          p[3 * ps] += 1.0;
         }
     }
   }
   CloseRun(run);
 }
 
-template <int kLobes, int kMode>
+// kPlane: the plane stride as a constant (kTilePlane, every film of 64 rows
+// or more), or 0 to take it from the job (shorter films).
+template <int kLobes, int kMode, size_t kPlane>
 PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
   Consts c;
   c.ax = MakeAxis(*job.table, 0);
@@ -374,7 +379,8 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
   c.maxLum = job.maxSampleLuminance;
   c.color = job.color;
   c.pixels = job.pixels;
-  if (kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths()) return AddUnitWeights(c, base, idx, n);
+  const size_t ps = kPlane ? kPlane : job.planeStride;  // doubles from one plane of the tile to the next
+  if (kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths()) return AddUnitWeights(c, ps, base, idx, n);
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
@@ -402,7 +408,7 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
       ky = std::max(ky, bny[l]);
     }
     if (kx > PF_BATCH_LANES || ky > 16) {
-      for (int l = 0; l < m; ++l) AddOne<kLobes, kMode>(c, *R[l]);
+      for (int l = 0; l < m; ++l) AddOne<kLobes, kMode>(c, ps, *R[l]);
       continue;
     }
     if (kx <= 0 || ky <= 0) continue;
@@ -419,10 +425,10 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
       const RecordValues v = Values<kMode>(*R[l], c.clamp, c.maxLum, c.color);
       double* row = c.pixels + (by0[l] - c.tb.pMin.y) * kTileRowStride + (bx0[l] - c.tb.pMin.x);
       switch ((rnx + 3) >> 2) {
-        case 1: AddRows<1, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
-        case 2: AddRows<2, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
-        case 3: AddRows<3, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
-        default: AddRows<4, kLobes, kMode>(row, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        case 1: AddRows<1, kLobes, kMode>(row, ps, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        case 2: AddRows<2, kLobes, kMode>(row, ps, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        case 3: AddRows<3, kLobes, kMode>(row, ps, wxr[l], wy0 + l, 8, rnx, rny, v); break;
+        default: AddRows<4, kLobes, kMode>(row, ps, wxr[l], wy0 + l, 8, rnx, rny, v); break;
       }
     }
   }
@@ -431,17 +437,24 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
 // Exact evaluation, table size and the luminance clamp are run-time
 // branches (taken the same way for a whole job); the plane sets are
 // template parameters.
-template <int kStats>
+template <int kStats, size_t kPlane>
 PF_FN inline void DispatchLobes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
-  if (job.lobePlanes == 0) return AddSamplesBody<0, kStats>(job, base, idx, n);
-  if (job.lobePlanes == 1) return AddSamplesBody<1, kStats>(job, base, idx, n);
-  AddSamplesBody<4, kStats>(job, base, idx, n);
+  if (job.lobePlanes == 0) return AddSamplesBody<0, kStats, kPlane>(job, base, idx, n);
+  if (job.lobePlanes == 1) return AddSamplesBody<1, kStats, kPlane>(job, base, idx, n);
+  AddSamplesBody<4, kStats, kPlane>(job, base, idx, n);
+}
+
+template <size_t kPlane>
+PF_ENTRY void DispatchModes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  if (job.floatAccumulation) return DispatchLobes<2, kPlane>(job, base, idx, n);
+  if (job.stats) return DispatchLobes<1, kPlane>(job, base, idx, n);
+  DispatchLobes<0, kPlane>(job, base, idx, n);
 }
 
 PF_ENTRY void AddSamples(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
-  if (job.floatAccumulation) return DispatchLobes<2>(job, base, idx, n);
-  if (job.stats) return DispatchLobes<1>(job, base, idx, n);
-  DispatchLobes<0>(job, base, idx, n);
+  // the plane stride folded into the addressing for every tall film
+  if (job.planeStride == size_t(kTilePlane)) return DispatchModes<size_t(kTilePlane)>(job, base, idx, n);
+  DispatchModes<0>(job, base, idx, n);
 }
 
 }  // namespace PF_NS

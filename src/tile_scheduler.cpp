@@ -340,6 +340,7 @@ void TileScheduler::SplatTile(size_t k) {
   TileJob job = jobTemplate_;
   job.tile = film_.TileBounds(t);
   job.pixels = film_.TilePixels(t);
+  job.planeStride = film_.PlaneStride();
   const uint32_t b = tileStart_[size_t(t)], n = tileStart_[size_t(t) + 1] - b;
   if (!copy_) return AddSamplesToTile(job, filledRecords_, order_.data() + b, n);
   if (n >= kTileSize * kTileSize / 8) {

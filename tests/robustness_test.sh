@@ -219,6 +219,40 @@ for args in "big.bin" "bigsplat.bin" "big.bin --aov weight,count,variance" "big.
 done
 fi
 
+# A film shorter than a tile holds only its own rows: 2^20 x 1 costs tens of
+# MB, not the 2.3 GB of 64-row tiles; and a 3-row crop has the same pixels as
+# those rows of the whole image (bit for bit).
+python3 - "$T" <<'EOF'
+import struct, sys
+h = b"PBRTSMP\0" + struct.pack("<IIii4fII", 1, 48, 1 << 20, 1, 0, 1, 0, 1, 0, 0)
+recs = [(1.5, 0.5, 1, 1, 1, 1), (1048570.25, 0.75, 2, 2, 2, 1)]
+open(sys.argv[1] + "/wide.bin", "wb").write(h + struct.pack("<II", 1, len(recs)) + b"".join(struct.pack("<6f", *r) for r in recs))
+EOF
+n=$((n+1))
+"$BIN" reconstruct "$T/wide.bin" -o "$T/wide.exr" -q --filter gaussian --stats-json - | python3 -c "
+import json, sys
+m = json.load(sys.stdin)['memory']
+print('2^20 x 1 film: film %.1f MiB, estimate %.1f MiB, peak RSS %.1f MiB' % (m['film_bytes'] / 2**20, m['estimated_peak_bytes'] / 2**20, m['peak_rss_bytes'] / 2**20))
+sys.exit(0 if m['film_bytes'] < 200 * 2**20 and m['peak_rss_bytes'] < 400 * 2**20 else 1)" || fail "a 2^20 x 1 film costs too much"
+"$BIN" reconstruct "$EX" -o "$T/rows-all.pfm" -q --filter mitchell 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$T/rows-3.pfm" -q --filter mitchell --crop 0 1 0.5 0.52 2>/dev/null
+n=$((n+1))
+python3 - "$T" <<'EOF' || fail "a 3-row film differs from the same rows of the whole film"
+import struct, sys, math
+def pfm(p):
+    d = open(p, "rb").read()
+    parts = d.split(b"\n", 3)
+    w, h = map(int, parts[1].split())
+    vals = struct.unpack("<%df" % (w * h * 3), parts[3][: w * h * 12])
+    return w, h, [vals[(h - 1 - y) * w * 3:(h - y) * w * 3] for y in range(h)]  # top row first
+t = sys.argv[1]
+w, h, full = pfm(t + "/rows-all.pfm")
+w3, h3, crop = pfm(t + "/rows-3.pfm")
+y0 = math.ceil(144 * 0.5)
+assert (w3, h3) == (192, 3), (w3, h3)
+assert all(crop[j] == full[y0 + j] for j in range(3)), "pixels differ"
+EOF
+
 # ----------------------------------------------------- non-finite output pixels
 expect 0 'warning: 1 output pixel is non-finite.*NaN 0, Inf 1, first at \(0, 0\)' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm"
 F="--precision float"
