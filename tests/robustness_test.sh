@@ -202,6 +202,22 @@ open(t + "/overflow.bin", "wb").write(header(4, 2) + block(1, recs))
 EOF
 if [ "$SANITIZED" = 0 ]; then
 expect 1 'huge.bin: the run needs .*(film|GiB).*RLIMIT_AS.*crop' -- sh -c "ulimit -v 4000000; '$BIN' reconstruct '$T/huge.bin' -o '$T/huge.exr'"
+# in a 4 GiB memory cgroup (what a Slurm job gets), where we may make one
+CG=""
+for cand in /sys/fs/cgroup/memory/pbrtfilm-test-$$:memory.limit_in_bytes /sys/fs/cgroup/pbrtfilm-test-$$:memory.max; do
+  dir=${cand%%:*}; file=${cand##*:}
+  if mkdir "$dir" 2>/dev/null; then
+    if echo $((4 << 30)) > "$dir/$file" 2>/dev/null; then CG=$dir; break; fi
+    rmdir "$dir"
+  fi
+done
+if [ -n "$CG" ]; then
+  expect 1 'huge.bin: the run needs .* but this process may use 4 GiB, the cgroup memory limit \(4 GiB\)' -- \
+    sh -c "echo \$\$ > '$CG/cgroup.procs' && exec '$BIN' reconstruct '$T/huge.bin' -o '$T/huge.exr'"
+  rmdir "$CG" 2>/dev/null
+else
+  echo "note: cannot make a memory cgroup here; the cgroup limit is not checked"
+fi
 fi
 expect 0 'estimated peak memory [0-9.]+ GiB' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run
 n=$((n+1)); [ ! -e "$T/huge.exr" ] || fail "--dry-run wrote an image"
