@@ -53,7 +53,7 @@ ByteInput::~ByteInput() {
   if (ownsFd_ && fd_ >= 0) ::close(fd_);
 }
 
-size_t ByteInput::RawRead(void* dst, size_t n) {
+size_t ByteInput::RawRead(void* dst, size_t n, bool whole) {
   if (mem_) {
     const size_t k = std::min(n, memSize_ - memPos_);
     std::memcpy(dst, mem_ + memPos_, k);
@@ -71,6 +71,7 @@ size_t ByteInput::RawRead(void* dst, size_t n) {
     }
     if (r == 0) break;
     got += size_t(r);
+    if (!whole) break;  // what arrived; a regular file still gives all of n
   }
   return got;
 }
@@ -79,7 +80,7 @@ bool ByteInput::Fill() {
   if (pos_ > 0 && pos_ < len_) std::memmove(buf_.data(), buf_.data() + pos_, len_ - pos_);
   len_ -= pos_;
   pos_ = 0;
-  size_t got = RawRead(buf_.data() + len_, buf_.size() - len_);
+  size_t got = RawRead(buf_.data() + len_, buf_.size() - len_, false);
   len_ += got;
   return got > 0;
 }
@@ -98,7 +99,7 @@ size_t ByteInput::Read(void* dst, size_t n) {
     }
     size_t want = n - done;
     if (want >= buf_.size() / 4) {  // large: straight into the caller's memory
-      size_t got = RawRead(p + done, want);
+      size_t got = RawRead(p + done, want, true);
       done += got;
       offset_ += got;
       break;
@@ -110,11 +111,35 @@ size_t ByteInput::Read(void* dst, size_t n) {
 }
 
 size_t ByteInput::Peek(void* dst, size_t n) {
+  n = std::min(n, kPeekMax);
   while (len_ - pos_ < n) {
     if (!Fill()) break;
   }
   size_t k = std::min(n, len_ - pos_);
   std::memcpy(dst, buf_.data() + pos_, k);
+  return k;
+}
+
+int ByteInput::PeekByte(size_t i) {
+  if (i >= kPeekMax) return -1;
+  while (len_ - pos_ <= i) {
+    if (!Fill()) return -1;
+  }
+  return buf_[pos_ + i];
+}
+
+size_t ByteInput::NextBytes(const unsigned char** data) {
+  if (pos_ == len_) {
+    pos_ = len_ = 0;
+    if (!Fill()) {
+      *data = nullptr;
+      return 0;
+    }
+  }
+  *data = buf_.data() + pos_;
+  const size_t k = len_ - pos_;
+  pos_ = len_;
+  offset_ += k;
   return k;
 }
 
@@ -264,10 +289,16 @@ class BinaryReader final : public SampleSource {
   void ReadHeader() {
     unsigned char h[48];
     const std::string& f = in_->Name();
+    // The magic byte by byte, as the bytes arrive: a pipe whose first bytes
+    // are wrong is refused at once, not after 48 bytes that may never come.
+    static const unsigned char kMagic[8] = {'P', 'B', 'R', 'T', 'S', 'M', 'P', 0};
+    for (size_t i = 0; i < 8; ++i) {
+      const int c = in_->PeekByte(i);
+      if (c < 0 && i == 0) throw InputError::AtOffset(f, 0, "empty file, expected a sample dump header");
+      if (c != kMagic[i])
+        throw InputError::AtOffset(f, 0, "wrong magic, expected \"PBRTSMP\\0\" (not a pbrt sample dump)");
+    }
     size_t got = in_->Read(h, 48);
-    if (got == 0) throw InputError::AtOffset(f, 0, "empty file, expected a sample dump header");
-    if (got < 8 || std::memcmp(h, "PBRTSMP\0", 8) != 0)
-      throw InputError::AtOffset(f, 0, "wrong magic, expected \"PBRTSMP\\0\" (not a pbrt sample dump)");
     if (got < 48)
       throw InputError::AtOffset(f, got, "header cut off after " + std::to_string(got) +
                                              " bytes, expected 48");
@@ -440,12 +471,57 @@ std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOpti
   return OpenDump(ByteInput::Open(path), opts);
 }
 
+namespace {
+
+// True when the input starts with `magic`. Looks only as far as the bytes
+// match, so one byte that differs settles it without waiting for more.
+bool StartsWith(ByteInput& in, const char* magic, size_t n) {
+  for (size_t i = 0; i < n; ++i)
+    if (in.PeekByte(i) != int(static_cast<unsigned char>(magic[i]))) return false;
+  return true;
+}
+
+struct Compression {
+  const char* name;
+  const char* magic;
+  size_t magicBytes;
+  const char* tools;
+};
+
+const Compression kCompressions[] = {
+    {"gzip", "\x1f\x8b", 2, "zcat/zstdcat"},
+    {"zstd", "\x28\xb5\x2f\xfd", 4, "zcat/zstdcat"},
+    {"xz", "\xfd" "7zXZ\0", 6, "xzcat"},
+    {"bzip2", "BZh", 3, "bzcat"},  // and a block size digit, checked below
+};
+
+bool IsBlank(int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+
+}  // namespace
+
 std::unique_ptr<SampleSource> OpenDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts) {
-  unsigned char head[64];
-  size_t n = in->Peek(head, sizeof head);
-  size_t i = 0;
-  while (i < n && (head[i] == ' ' || head[i] == '\t' || head[i] == '\n' || head[i] == '\r')) ++i;
-  if (i < n && (head[i] == '{' || head[i] == '[')) return OpenJsonDump(std::move(in), opts);
+  // Judged from the first bytes only, each looked at as it arrives (a pipe
+  // may not send more until we answer).
+  for (const Compression& c : kCompressions) {
+    if (!StartsWith(*in, c.magic, c.magicBytes)) continue;
+    if (c.name == std::string("bzip2")) {
+      const int level = in->PeekByte(3);
+      if (level < '1' || level > '9') continue;
+    }
+    throw InputError::AtOffset(in->Name(), 0, std::string("compressed input (") + c.name + "): decompress with " +
+                                                  c.tools + " and read from -");
+  }
+  // JSON: the first byte that is not blank (after a UTF-8 byte order mark)
+  // opens an object or an array. Blanks past the look-ahead cannot start a
+  // binary dump either, so the JSON reader reports them.
+  size_t i = StartsWith(*in, "\xef\xbb\xbf", 3) ? 3 : 0;
+  for (;; ++i) {
+    if (i >= ByteInput::kPeekMax) return OpenJsonDump(std::move(in), opts);
+    const int c = in->PeekByte(i);
+    if (IsBlank(c)) continue;
+    if (c == '{' || c == '[') return OpenJsonDump(std::move(in), opts);
+    break;
+  }
   return OpenBinaryDump(std::move(in), opts);
 }
 

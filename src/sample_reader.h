@@ -63,6 +63,9 @@ std::unique_ptr<SampleSource> OpenBinaryDump(std::unique_ptr<ByteInput> in, cons
 std::unique_ptr<SampleSource> OpenJsonDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts);
 
 // A file or stdin, read with large buffered reads; knows its name and offset.
+// The buffer is filled with one read() at a time, so a pipe hands over what
+// has arrived instead of waiting for a full buffer: a reader can judge the
+// first bytes of a pipe whose writer has not finished (or never will).
 class ByteInput {
  public:
   static std::unique_ptr<ByteInput> Open(const std::string& path);
@@ -72,9 +75,18 @@ class ByteInput {
   ByteInput(const ByteInput&) = delete;
   ByteInput& operator=(const ByteInput&) = delete;
   // Reads up to n bytes; returns the count (short only at end of input).
+  // Waits until n bytes are there (large reads go straight into dst).
   size_t Read(void* dst, size_t n);
-  // Looks at the next bytes without consuming them (n <= 4096).
+  // Looks at the next bytes without consuming them (n <= kPeekMax); waits
+  // only until n bytes are there.
   size_t Peek(void* dst, size_t n);
+  // The byte i places ahead (i < kPeekMax) without consuming anything, or -1
+  // at end of input; reads only when that byte has not arrived yet.
+  int PeekByte(size_t i);
+  // Consumes and hands out what is buffered (reading once if nothing is):
+  // valid until the next call on this input; 0 at end of input.
+  size_t NextBytes(const unsigned char** data);
+  static constexpr size_t kPeekMax = 4096;
   uint64_t Offset() const { return offset_; }
   uint64_t Size() const { return size_; }  // 0 if unknown (pipe)
   const std::string& Name() const { return name_; }
@@ -89,8 +101,9 @@ class ByteInput {
   const unsigned char* mem_ = nullptr;
   size_t memSize_ = 0, memPos_ = 0;
   size_t pos_ = 0, len_ = 0;
-  size_t RawRead(void* dst, size_t n);
-  bool Fill();
+  // One read() (whole: until n bytes or end of input).
+  size_t RawRead(void* dst, size_t n, bool whole);
+  bool Fill();  // one read() into the buffer; false at end of input
 };
 
 }  // namespace pbrtfilm

@@ -21,23 +21,29 @@
 namespace pbrtfilm {
 namespace {
 
-// std::streambuf over ByteInput, so nlohmann reads our buffered fd.
+// std::streambuf over ByteInput's buffer (no copy), so nlohmann reads our
+// buffered fd; each underflow hands over what arrived, so a pipe is parsed
+// as it comes (a document that goes wrong early fails at once).
 class InputBuf final : public std::streambuf {
  public:
-  explicit InputBuf(ByteInput& in) : in_(in), buf_(1 << 16) {}
-  uint64_t Consumed() const { return in_.Offset() - uint64_t(egptr() - gptr()); }
+  explicit InputBuf(ByteInput& in) : in_(in) {}
+  // Bytes the parser has taken so far (its offset in the input).
+  uint64_t Consumed() const { return areaStart_ + uint64_t(gptr() - eback()); }
 
  protected:
   int_type underflow() override {
-    size_t n = in_.Read(buf_.data(), buf_.size());
+    const unsigned char* p = nullptr;
+    const size_t n = in_.NextBytes(&p);
     if (n == 0) return traits_type::eof();
-    setg(buf_.data(), buf_.data(), buf_.data() + n);
+    areaStart_ = in_.Offset() - n;
+    char* b = const_cast<char*>(reinterpret_cast<const char*>(p));  // read only: no putback
+    setg(b, b, b + n);
     return traits_type::to_int_type(*gptr());
   }
 
  private:
   ByteInput& in_;
-  std::vector<char> buf_;
+  uint64_t areaStart_ = 0;  // input offset of eback()
 };
 
 struct Shared {

@@ -94,5 +94,24 @@ expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/g.pfm" --filter gaussian -q
 cmp -s "$T/g.pfm" "$T/stdin.pfm" || { echo "FAIL: stdin and file differ"; fails=$((fails+1)); }
 # no temporary files left beside outputs
 ls -a "$T" | grep -q '\.tmp' && { echo "FAIL: temporary file left"; fails=$((fails+1)); }
+# A pipe is judged on its first bytes, while its writer still holds it open
+# (fd 3 here): no waiting for a full buffer or the end of input. timeout only
+# guards against a regression hanging; a passing run exits at once.
+mkfifo "$T/fifo"
+exec 3<>"$T/fifo"
+printf 'GARBAGE!' >&3
+expect 1 'fifo:0: wrong magic' -- timeout 20 "$BIN" info "$T/fifo"
+printf 'GA' >&3
+expect 1 'fifo:0: wrong magic' -- timeout 20 "$BIN" reconstruct "$T/fifo" -o "$T/fifo.exr"
+printf '\037\213' >&3
+expect 1 'fifo:0: compressed input \(gzip\)' -- timeout 20 "$BIN" info "$T/fifo"
+printf '{x' >&3
+expect 1 'fifo:1: malformed JSON' -- timeout 20 "$BIN" info "$T/fifo"
+exec 3>&-
+# Compressed input says how to read it
+gzip -c "$EX" > "$T/ex.bin.gz"
+expect 1 "ex.bin.gz:0: compressed input \(gzip\): decompress with zcat/zstdcat and read from -" -- "$BIN" reconstruct "$T/ex.bin.gz" -o "$T/gz.exr"
+expect 1 "<stdin>:0: compressed input \(gzip\)" -- sh -c "'$BIN' info - < '$T/ex.bin.gz'"
+expect 0 'camera samples: +116032' -- sh -c "zcat '$T/ex.bin.gz' | '$BIN' info -"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

@@ -1,6 +1,17 @@
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
 #include <cstring>
+#include <functional>
+#include <mutex>
+#include <thread>
 
 #include "errors.h"
 #include "sample_reader.h"
@@ -229,4 +240,104 @@ TEST_CASE("several inputs are one stream; their headers must agree", "[reader]")
   CHECK(Same(all, want));
   CHECK_THROWS_WITH(OpenDumps({TempPath("p1.bin"), TempPath("p3.bin")}, {}),
                     Catch::Contains("p3.bin: header does not agree with the first input: resolution 65 x 48"));
+}
+
+namespace {
+
+void WriteAllTo(int fd, const char* p, size_t n) {
+  while (n > 0) {
+    ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return;  // the reader went away (a failed test)
+    p += w;
+    n -= size_t(w);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("JSON: a byte order mark and blanks before the document are fine", "[reader][json]") {
+  const std::string body =
+      R"({"format":"pbrt-samples","version":1,"resolution":[4,3],"color":"xyz","samples":[{"pFilm":[1.5,2],"L":[1,2,3]}]})";
+  for (const std::string& lead : {std::string("\xEF\xBB\xBF"), std::string(" \t\r\n\n  "),
+                                  std::string("\xEF\xBB\xBF\n  "), std::string(5000, ' ')}) {
+    WriteFile(TempPath("bom.json"), lead + body + " \n\t\r\n");
+    auto src = OpenDump(TempPath("bom.json"), {});
+    CHECK(src->GetHeader().color == ColorSpace::XYZ);
+    auto r = ReadAll(TempPath("bom.json"), 10);
+    REQUIRE(r.size() == 1);
+    CHECK(r[0].L[2] == 3.f);
+  }
+  // Offsets still count the mark: the error is at the byte that is wrong.
+  CHECK_THAT(ErrorOf("bomerr.json", "\xEF\xBB\xBF{\"format\":x}"),
+             Catch::StartsWith(TempPath("bomerr.json") + ":13: malformed JSON"));
+}
+
+TEST_CASE("compressed input is recognised and named", "[reader][errors]") {
+  const std::string tail = ": decompress with zcat/zstdcat and read from -";
+  CHECK(ErrorOf("d.bin.gz", std::string("\x1f\x8b\x08\x00", 4) + std::string(40, '\0')) ==
+        TempPath("d.bin.gz") + ":0: compressed input (gzip)" + tail);
+  CHECK(ErrorOf("d.bin.zst", std::string("\x28\xb5\x2f\xfd\x04\x58", 6) + std::string(40, 'x')) ==
+        TempPath("d.bin.zst") + ":0: compressed input (zstd)" + tail);
+  CHECK(ErrorOf("d.bin.xz", std::string("\xfd" "7zXZ\0\0\x04", 8) + std::string(40, 'x')) ==
+        TempPath("d.bin.xz") + ":0: compressed input (xz): decompress with xzcat and read from -");
+  CHECK(ErrorOf("d.bin.bz2", "BZh91AY&SY" + std::string(40, 'x')) ==
+        TempPath("d.bin.bz2") + ":0: compressed input (bzip2): decompress with bzcat and read from -");
+  // A short prefix of a magic is just not a dump.
+  CHECK_THAT(ErrorOf("gz1.bin", "\x1f"), Catch::Contains("gz1.bin:0: wrong magic"));
+  CHECK_THAT(ErrorOf("zs.bin", std::string("\x28\xb5\x2f", 3)), Catch::Contains("zs.bin:0: wrong magic"));
+  CHECK_THAT(ErrorOf("bz.bin", "BZhx"), Catch::Contains("bz.bin:0: wrong magic"));
+  // From memory (stdin and pipes take the same path through ByteInput).
+  const std::string gz = std::string("\x1f\x8b", 2) + "rest";
+  CHECK_THROWS_WITH(OpenDump(ByteInput::FromMemory("mem", gz.data(), gz.size()), {}),
+                    "mem:0: compressed input (gzip)" + tail);
+}
+
+TEST_CASE("a pipe is judged on its first bytes while the writer holds it open", "[reader][errors]") {
+  // The writer end stays open: the reader must not wait for more bytes (or
+  // for the end of input) once the bytes that arrived settle it.
+  struct Case {
+    std::string bytes, error;
+  };
+  const std::vector<Case> cases = {
+      {"GARBAGE!", ":0: wrong magic"},
+      {"GA", ":0: wrong magic"},
+      {"PBRX", ":0: wrong magic"},
+      {std::string("\x1f\x8b", 2), ":0: compressed input (gzip)"},
+      {"  \n{x", ":4: malformed JSON"},
+      {R"({"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1,1],"L":[1,2]})",
+       ": samples[0].L: expected 3 numbers, found 2"},
+  };
+  for (const Case& c : cases) {
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    WriteAllTo(fds[1], c.bytes.data(), c.bytes.size());
+    std::string err = "no error";
+    std::atomic<bool> done{false};
+    // A regression blocks in read(): a watchdog closes the writer end after
+    // 20 s, so the test fails (too slow) instead of hanging.
+    std::thread watchdog([&] {
+      for (int i = 0; i < 2000 && !done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (!done) {
+        ::close(fds[1]);
+        fds[1] = -1;
+      }
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      auto src = OpenDump("/dev/fd/" + std::to_string(fds[0]), {});
+      SampleChunk chunk;
+      while (src->Next(chunk)) {
+      }
+    } catch (const InputError& e) {
+      err = e.what();
+    }
+    done = true;
+    watchdog.join();
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    CHECK_THAT(err, Catch::Contains(c.error));
+    CHECK(secs < 10);
+    if (fds[1] >= 0) ::close(fds[1]);
+    ::close(fds[0]);
+  }
 }
