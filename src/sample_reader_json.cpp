@@ -3,9 +3,10 @@
 // JSON dump needs no more memory than a binary one. Strict: wrong types,
 // missing keys and unknown keys are errors naming the JSON path.
 //
-// The header keys (format, version, resolution, crop_window, color) should
-// come before "samples"/"splats", as in SAMPLE_FORMAT.md; if a writer puts them
-// after, the records before them are buffered until the header is known.
+// The header keys (format, version, resolution, crop_window, color) must come
+// before "samples"/"splats": the header is published when the first record
+// array starts (with defaults for the optional keys), so nothing is buffered
+// waiting for it.
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -110,6 +111,8 @@ class Handler final : public json::json_sax_t {
       if (id < 0)
         Fail(k, "unknown key, expected one of format, version, resolution, crop_window, color, samples, splats");
       if (topSeen_ & (1u << id)) Fail(k, "duplicate key");
+      if (id < 5 && headerPublished_)
+        Fail(k, "header key after the records: header keys must come before samples/splats");
       topSeen_ |= 1u << id;
       topKey_ = k;
       return true;
@@ -151,6 +154,7 @@ class Handler final : public json::json_sax_t {
         return true;
       }
       if (topKey_ == "samples" || topKey_ == "splats") {
+        StartRecords();
         depth_ = 2;
         index_ = 0;
         return true;
@@ -209,7 +213,7 @@ class Handler final : public json::json_sax_t {
 
   // After the whole document: flush what is left.
   void Finish() {
-    FlushHeader(true);
+    FlushHeader();
     if (!cur_.samples.empty() || !cur_.splats.empty()) Emit();
   }
   bool HeaderKnown() const { return headerPublished_; }
@@ -273,15 +277,28 @@ class Handler final : public json::json_sax_t {
   bool Push() {
     (topKey_ == "samples" ? cur_.samples : cur_.splats).push_back(rec_);
     ++index_;
-    FlushHeader(false);
     if (cur_.Size() >= chunkRecords_) return Emit();
     return true;
   }
 
-  // The header is final once every header key was seen (or the document ended).
-  void FlushHeader(bool atEnd) {
+  // The first record array starts: the header is final (the optional keys
+  // not seen keep their defaults) and the records stream from here.
+  void StartRecords() {
     if (headerPublished_) return;
-    if (!atEnd && (topSeen_ & 0x1f) != 0x1f) return;
+    std::string missing;
+    const char* required[] = {"format", "version", "resolution"};
+    for (int i = 0; i < 3; ++i)
+      if (!(topSeen_ & (1u << i))) missing += std::string(missing.empty() ? "" : ", ") + required[i];
+    if (!missing.empty())
+      Fail(topKey_, "records before the header key(s) " + missing +
+                        ": header keys must come before samples/splats");
+    FlushHeader();
+  }
+
+  // Validates and publishes the header (at the first record array, or at the
+  // end of a document without records).
+  void FlushHeader() {
+    if (headerPublished_) return;
     ValidateHeader(header_, file_, true);
     std::lock_guard<std::mutex> lk(s_.m);
     s_.header = header_;
@@ -292,8 +309,7 @@ class Handler final : public json::json_sax_t {
 
   bool Emit() {
     std::unique_lock<std::mutex> lk(s_.m);
-    if (headerPublished_)
-      s_.cv.wait(lk, [&] { return s_.cancel || s_.ready.size() < s_.capacity; });
+    s_.cv.wait(lk, [&] { return s_.cancel || s_.ready.size() < s_.capacity; });
     if (s_.cancel) return false;
     s_.ready.push_back(std::move(cur_));
     s_.stats.bytes = buf_.Consumed();

@@ -118,13 +118,29 @@ TEST_CASE("JSON defaults: crop, colour, weight, splats optional", "[reader][json
   CHECK(r[0].L[2] == 3.f);
 }
 
-TEST_CASE("JSON header keys after the samples are still honoured", "[reader][json]") {
-  WriteFile(TempPath("late.json"),
-            R"({"samples":[{"pFilm":[1.5,2],"L":[1,2,3]}],"format":"pbrt-samples","version":1,"resolution":[4,3],"color":"xyz"})");
-  auto src = OpenDump(TempPath("late.json"), {});
+TEST_CASE("JSON header keys must come before samples/splats", "[reader][json][errors]") {
+  const std::string rec = R"({"pFilm":[1.5,2],"L":[1,2,3]})";
+  // Records before a required key: refused where the records start.
+  CHECK(ErrorOf("late.json", R"({"samples":[)" + rec + R"(],"format":"pbrt-samples","version":1,"resolution":[4,3]})") ==
+        TempPath("late.json") +
+            ": samples: records before the header key(s) format, version, resolution: header keys must come "
+            "before samples/splats");
+  CHECK(ErrorOf("late2.json", R"({"format":"pbrt-samples","version":1,"splats":[],"resolution":[4,3]})") ==
+        TempPath("late2.json") +
+            ": splats: records before the header key(s) resolution: header keys must come before samples/splats");
+  // An optional key after the records: refused naming it, even after an empty array.
+  const std::string head = R"({"format":"pbrt-samples","version":1,"resolution":[4,3],)";
+  CHECK(ErrorOf("late3.json", head + R"("samples":[)" + rec + R"(],"color":"xyz"})") ==
+        TempPath("late3.json") + ": color: header key after the records: header keys must come before samples/splats");
+  CHECK(ErrorOf("late4.json", head + R"("samples":[],"crop_window":[0,1,0,1]})") ==
+        TempPath("late4.json") +
+            ": crop_window: header key after the records: header keys must come before samples/splats");
+  // Before the records, the header keys may come in any order.
+  WriteFile(TempPath("order.json"),
+            R"({"color":"xyz","resolution":[4,3],"version":1,"format":"pbrt-samples","samples":[)" + rec + "]}");
+  auto src = OpenDump(TempPath("order.json"), {});
   CHECK(src->GetHeader().color == ColorSpace::XYZ);
-  CHECK(src->GetHeader().fullResolution.x == 4);
-  CHECK(ReadAll(TempPath("late.json"), 10).size() == 1);
+  CHECK(ReadAll(TempPath("order.json"), 10).size() == 1);
 }
 
 TEST_CASE("bad binary dumps are refused naming the file and offset", "[reader][errors]") {
@@ -244,6 +260,18 @@ TEST_CASE("several inputs are one stream; their headers must agree", "[reader]")
 
 namespace {
 
+// A JSON dump with only the required header keys (no crop_window, no color).
+std::string MinimalJson(const std::vector<Record>& samples) {
+  std::string o = "{\"format\": \"pbrt-samples\", \"version\": 1, \"resolution\": [64, 48],\n \"samples\": [";
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const Record& r = samples[i];
+    o += (i ? ",\n" : "");
+    o += "{\"pFilm\": [" + Num(r.px) + ", " + Num(r.py) + "], \"L\": [" + Num(r.L[0]) + ", " + Num(r.L[1]) + ", " +
+         Num(r.L[2]) + "], \"weight\": " + Num(r.weight) + "}";
+  }
+  return o + "]}\n";
+}
+
 void WriteAllTo(int fd, const char* p, size_t n) {
   while (n > 0) {
     ssize_t w = ::write(fd, p, n);
@@ -255,6 +283,98 @@ void WriteAllTo(int fd, const char* p, size_t n) {
 }
 
 }  // namespace
+
+TEST_CASE("a JSON dump without crop_window and color streams: header and chunks before the end", "[reader][json]") {
+  const size_t N = 200000, chunk = 1000;
+  const auto s = RandomSamples({{0, 0}, {64, 48}}, N, 11);
+  const std::string doc = MinimalJson(s);
+
+  SECTION("from a file: the parser stays a few chunks ahead of the consumer") {
+    WriteFile(TempPath("stream.json"), doc);
+    ReaderOptions o;
+    o.chunkRecords = chunk;
+    auto src = OpenDump(TempPath("stream.json"), o);
+    CHECK(src->GetHeader().cropWindow[1] == 1.f);
+    CHECK(src->GetHeader().color == ColorSpace::RGB);
+    SampleChunk c;
+    REQUIRE(src->Next(c));
+    CHECK(c.Size() == chunk);
+    // The queue holds two chunks and the parser fills a third: nowhere near
+    // the end (which the old reader reached before it knew the header).
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    CHECK(src->Stats().bytes < doc.size() / 20);
+    size_t chunks = 1;
+    std::vector<Record> all(c.samples.begin(), c.samples.end());
+    while (src->Next(c)) {
+      REQUIRE(c.Size() <= chunk);
+      ++chunks;
+      all.insert(all.end(), c.samples.begin(), c.samples.end());
+    }
+    CHECK(chunks == N / chunk);
+    CHECK(Same(all, s));
+  }
+
+  SECTION("from a pipe: the first chunk arrives while the writer still holds the rest") {
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    struct sigaction ignore {}, old {};
+    ignore.sa_handler = SIG_IGN;
+    sigaction(SIGPIPE, &ignore, &old);
+    std::mutex m;
+    std::condition_variable cv;
+    bool gotFirst = false, restSent = false;
+    const size_t firstPart = doc.size() / 10;
+    std::thread writer([&] {
+      WriteAllTo(fds[1], doc.data(), firstPart);
+      {
+        std::unique_lock<std::mutex> lk(m);
+        // bounded, for a reader that waits for the end of input
+        cv.wait_for(lk, std::chrono::seconds(10), [&] { return gotFirst; });
+        restSent = true;
+      }
+      WriteAllTo(fds[1], doc.data() + firstPart, doc.size() - firstPart);
+      ::close(fds[1]);
+    });
+    struct Cleanup {  // also after a failed REQUIRE: unblock and join the writer
+      std::function<void()> f;
+      ~Cleanup() { f(); }
+    } cleanup{[&] {
+      {
+        std::lock_guard<std::mutex> lk(m);
+        gotFirst = true;
+      }
+      cv.notify_all();
+      ::close(fds[0]);
+      writer.join();
+      sigaction(SIGPIPE, &old, nullptr);
+    }};
+    std::vector<Record> all;
+    size_t chunks = 0;
+    {
+      ReaderOptions o;
+      o.chunkRecords = chunk;
+      auto src = OpenDump("/dev/fd/" + std::to_string(fds[0]), o);
+      SampleChunk c;
+      REQUIRE(src->Next(c));
+      bool early;
+      {
+        std::lock_guard<std::mutex> lk(m);
+        early = !restSent;
+        gotFirst = true;
+      }
+      cv.notify_all();
+      CHECK(early);
+      CHECK(c.Size() == chunk);
+      do {
+        REQUIRE(c.Size() <= chunk);
+        ++chunks;
+        all.insert(all.end(), c.samples.begin(), c.samples.end());
+      } while (src->Next(c));
+    }
+    CHECK(chunks == N / chunk);
+    CHECK(Same(all, s));
+  }
+}
 
 TEST_CASE("JSON: a byte order mark and blanks before the document are fine", "[reader][json]") {
   const std::string body =
