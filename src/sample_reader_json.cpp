@@ -7,7 +7,15 @@
 // before "samples"/"splats": the header is published when the first record
 // array starts (with defaults for the optional keys), so nothing is buffered
 // waiting for it.
+//
+// Bytes are checked on their way to the parser (InputBuf): a string or a
+// number token longer than 1 MiB is refused before nlohmann has gathered it,
+// and only blanks may follow the top-level value (nlohmann would stop at a
+// NUL byte and ignore what follows).
+#include <algorithm>
 #include <condition_variable>
+#include <cstdio>
+#include <cstring>
 #include <deque>
 #include <exception>
 #include <mutex>
@@ -22,30 +30,147 @@
 namespace pbrtfilm {
 namespace {
 
+constexpr uint64_t kMaxTokenBytes = 1 << 20;
+
+bool IsNumberByte(unsigned char c) {
+  return (c >= '0' && c <= '9') || c == '.' || c == '-' || c == '+' || c == 'e' || c == 'E';
+}
+
 // std::streambuf over ByteInput's buffer (no copy), so nlohmann reads our
 // buffered fd; each underflow hands over what arrived, so a pipe is parsed
 // as it comes (a document that goes wrong early fails at once).
+//
+// nlohmann gathers a whole string or number before it calls the handler, so
+// the bytes pass a small lexer first: it knows strings (quotes, backslash
+// escapes) and refuses a string or a number token longer than 1 MiB. It is
+// cheap: outside strings it only looks for the next quote (memchr); a number
+// can only grow past 1 MiB across a chunk boundary (a chunk is at most 1 MiB),
+// so only the number bytes at both ends of a chunk are counted. A chunk is cut
+// before the offending byte, so an error the parser finds earlier is still the
+// one reported.
 class InputBuf final : public std::streambuf {
  public:
   explicit InputBuf(ByteInput& in) : in_(in) {}
   // Bytes the parser has taken so far (its offset in the input).
   uint64_t Consumed() const { return areaStart_ + uint64_t(gptr() - eback()); }
+  // The top-level value ended at Consumed(): only blanks may follow.
+  void DocumentEnded() {
+    ended_ = true;
+    CheckTrailing(reinterpret_cast<const unsigned char*>(gptr()), size_t(egptr() - gptr()), Consumed());
+  }
 
  protected:
   int_type underflow() override {
+    if (pending_) Throw();
     const unsigned char* p = nullptr;
     const size_t n = in_.NextBytes(&p);
     if (n == 0) return traits_type::eof();
     areaStart_ = in_.Offset() - n;
+    size_t use = n;
+    if (ended_) {
+      CheckTrailing(p, n, areaStart_);
+    } else {
+      for (size_t at = 0; at < n && use == n; at += size_t(kMaxTokenBytes)) {
+        const size_t k = std::min(n - at, size_t(kMaxTokenBytes));
+        const size_t ok = Scan(p + at, k, areaStart_ + at);
+        if (ok < k) use = at + ok;
+      }
+    }
     char* b = const_cast<char*>(reinterpret_cast<const char*>(p));  // read only: no putback
-    setg(b, b, b + n);
+    setg(b, b, b + use);
+    if (use == 0) Throw();
     return traits_type::to_int_type(*gptr());
   }
 
  private:
+  // Of the n (<= 1 MiB) bytes at input offset `base`, how many the parser may
+  // have: all, or those before the byte that makes a token too long.
+  size_t Scan(const unsigned char* p, size_t n, uint64_t base) {
+    size_t i = 0;
+    if (!inString_ && numberBytes_ > 0) {  // a number running on from the last chunk
+      while (i < n && IsNumberByte(p[i])) ++i;
+      if (numberBytes_ + i > kMaxTokenBytes)
+        return Pending(size_t(kMaxTokenBytes - numberBytes_), numberStart_, "number longer than 1 MiB");
+      numberBytes_ += i;
+      if (i == n) return n;
+      numberBytes_ = 0;
+    }
+    while (i < n) {
+      if (inString_) {
+        for (; i < n; ++i) {
+          const unsigned char c = p[i];
+          if (escape_)
+            escape_ = false;
+          else if (c == '"')
+            break;
+          else if (c == '\\')
+            escape_ = true;
+        }
+        if (base + i - (stringStart_ + 1) > kMaxTokenBytes)
+          return Pending(size_t(stringStart_ + 1 + kMaxTokenBytes - base), stringStart_, "string longer than 1 MiB");
+        if (i == n) break;
+        inString_ = false;
+        ++i;
+      } else {
+        const void* q = std::memchr(p + i, '"', n - i);
+        if (!q) break;
+        i = size_t(static_cast<const unsigned char*>(q) - p);
+        inString_ = true;
+        stringStart_ = base + i;
+        ++i;
+      }
+    }
+    if (!inString_) {  // a number that may run on into the next chunk
+      size_t k = 0;
+      while (k < n && IsNumberByte(p[n - 1 - k])) ++k;
+      numberBytes_ = k;
+      numberStart_ = base + n - k;
+    }
+    return n;
+  }
+  size_t Pending(size_t at, uint64_t offset, const char* what) {
+    pending_ = what;
+    pendingAt_ = offset;
+    return at;
+  }
+  [[noreturn]] void Throw() { throw InputError::AtOffset(in_.Name(), pendingAt_, pending_); }
+
+  void CheckTrailing(const unsigned char* p, size_t n, uint64_t at) {
+    for (size_t i = 0; i < n; ++i)
+      if (p[i] != ' ' && p[i] != '\t' && p[i] != '\n' && p[i] != '\r')
+        throw InputError::AtOffset(in_.Name(), at + i, "trailing data after the JSON document");
+  }
+
   ByteInput& in_;
-  uint64_t areaStart_ = 0;  // input offset of eback()
+  uint64_t areaStart_ = 0;    // input offset of eback()
+  uint64_t stringStart_ = 0;  // input offset of the open string's quote
+  uint64_t numberStart_ = 0, numberBytes_ = 0;  // a number token at the end of the last chunk
+  bool inString_ = false, escape_ = false, ended_ = false;
+  const char* pending_ = nullptr;  // the error to throw at the next underflow
+  uint64_t pendingAt_ = 0;
 };
+
+// A value of the input quoted in a message: one line, at most `max` bytes of it.
+std::string Shown(const std::string& v, size_t max = 40) {
+  std::string out;
+  size_t i = 0;
+  for (; i < v.size() && out.size() < max; ++i) {
+    const unsigned char c = static_cast<unsigned char>(v[i]);
+    if (c < 0x20 || c == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", unsigned(c));
+      out += hex;
+    } else {
+      out += char(c);
+    }
+  }
+  if (i < v.size()) {
+    while (!out.empty() && (static_cast<unsigned char>(out.back()) & 0xc0) == 0x80) out.pop_back();
+    if (!out.empty() && static_cast<unsigned char>(out.back()) >= 0xc0) out.pop_back();
+    out += "...";
+  }
+  return out;
+}
 
 struct Shared {
   std::mutex m;
@@ -73,7 +198,7 @@ class Handler final : public json::json_sax_t {
   bool binary(binary_t&) override { return Scalar("binary"); }
   bool string(string_t& v) override {
     if (depth_ == 1 && topKey_ == "format") {
-      if (v != "pbrt-samples") Fail(topKey_, "expected \"pbrt-samples\", found \"" + v + "\"");
+      if (v != "pbrt-samples") Fail(topKey_, "expected \"pbrt-samples\", found \"" + Shown(v) + "\"");
       return true;
     }
     if (depth_ == 1 && topKey_ == "color") {
@@ -82,7 +207,7 @@ class Handler final : public json::json_sax_t {
       else if (v == "xyz")
         header_.color = ColorSpace::XYZ;
       else
-        Fail(topKey_, "unknown colour \"" + v + "\", expected \"rgb\" or \"xyz\"");
+        Fail(topKey_, "unknown colour \"" + Shown(v) + "\", expected \"rgb\" or \"xyz\"");
       return true;
     }
     return Scalar("string");
@@ -109,7 +234,7 @@ class Handler final : public json::json_sax_t {
       for (int i = 0; i < 7; ++i)
         if (k == known[i]) id = i;
       if (id < 0)
-        Fail(k, "unknown key, expected one of format, version, resolution, crop_window, color, samples, splats");
+        Fail(Shown(k), "unknown key, expected one of format, version, resolution, crop_window, color, samples, splats");
       if (topSeen_ & (1u << id)) Fail(k, "duplicate key");
       if (id < 5 && headerPublished_)
         Fail(k, "header key after the records: header keys must come before samples/splats");
@@ -121,7 +246,7 @@ class Handler final : public json::json_sax_t {
       bool splat = topKey_ == "splats";
       int id = k == "pFilm" ? 0 : k == "L" ? 1 : k == "weight" ? 2 : -1;
       if (id < 0)
-        Fail(RecPath() + "." + k, std::string("unknown key, expected pFilm, L") + (splat ? " or weight" : " or weight"));
+        Fail(RecPath() + "." + Shown(k), std::string("unknown key, expected pFilm, L") + (splat ? " or weight" : " or weight"));
       if (recSeen_ & (1u << id)) Fail(RecPath() + "." + k, "duplicate key");
       recSeen_ |= 1u << id;
       recKey_ = k;
@@ -141,6 +266,7 @@ class Handler final : public json::json_sax_t {
       if (!(topSeen_ & 1)) Fail("", "missing key \"format\"");
       if (!(topSeen_ & 2)) Fail("", "missing key \"version\"");
       if (!(topSeen_ & 4)) Fail("", "missing key \"resolution\"");
+      buf_.DocumentEnded();
       return true;
     }
     return true;
@@ -208,6 +334,7 @@ class Handler final : public json::json_sax_t {
     std::string w = ex.what();
     auto p = w.find("] ");
     if (p != std::string::npos) w = w.substr(p + 2);
+    w = Shown(w, 240);  // nlohmann quotes the whole token it was reading
     throw InputError::AtOffset(file_, position > 0 ? position - 1 : 0, "malformed JSON: " + w);
   }
 

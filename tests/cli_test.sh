@@ -113,5 +113,10 @@ gzip -c "$EX" > "$T/ex.bin.gz"
 expect 1 "ex.bin.gz:0: compressed input \(gzip\): decompress with zcat/zstdcat and read from -" -- "$BIN" reconstruct "$T/ex.bin.gz" -o "$T/gz.exr"
 expect 1 "<stdin>:0: compressed input \(gzip\)" -- sh -c "'$BIN' info - < '$T/ex.bin.gz'"
 expect 0 'camera samples: +116032' -- sh -c "zcat '$T/ex.bin.gz' | '$BIN' info -"
+# JSON: a byte order mark is fine, data after the document is not
+printf '\357\273\277\n' > "$T/bom.json"; cat "$SRC/data/tiny.json" >> "$T/bom.json"
+expect 0 '' -- "$BIN" reconstruct "$T/bom.json" -o "$T/bom.exr" -q
+{ cat "$SRC/data/tiny.json"; printf '\0'; } > "$T/nul.json"
+expect 1 "nul.json:$(wc -c < "$SRC/data/tiny.json"): trailing data after the JSON document" -- "$BIN" info "$T/nul.json"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

@@ -393,6 +393,61 @@ TEST_CASE("JSON: a byte order mark and blanks before the document are fine", "[r
              Catch::StartsWith(TempPath("bomerr.json") + ":13: malformed JSON"));
 }
 
+TEST_CASE("JSON: anything after the document is an error at its offset", "[reader][json][errors]") {
+  const std::string doc =
+      R"({"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1.5,2],"L":[1,2,3]}]})";
+  auto msg = [](const std::string& name, size_t off) {
+    return TempPath(name) + ":" + std::to_string(off) + ": trailing data after the JSON document";
+  };
+  CHECK(ErrorOf("nul.json", doc + std::string(1, '\0')) == msg("nul.json", doc.size()));
+  CHECK(ErrorOf("nul2.json", doc + "\n" + std::string(1, '\0') + "more") == msg("nul2.json", doc.size() + 1));
+  CHECK(ErrorOf("two.json", doc + "\n" + doc) == msg("two.json", doc.size() + 1));
+  CHECK(ErrorOf("junk.json", doc + "  x") == msg("junk.json", doc.size() + 2));
+  // Far behind the document, in a later read of the input.
+  CHECK(ErrorOf("far.json", doc + std::string(3 << 20, ' ') + "}") == msg("far.json", doc.size() + (3 << 20)));
+  CHECK(ErrorOf("ok.json", doc + " \n\r\t\n") == "no error");
+}
+
+TEST_CASE("JSON: a string or number longer than 1 MiB is refused at its start", "[reader][json][errors]") {
+  const std::string head = R"({"format":"pbrt-samples","version":1,"resolution":[4,3],)";
+  const std::string big(2 << 20, 'k');
+  auto msg = [](const std::string& name, size_t off, const char* what) {
+    return TempPath(name) + ":" + std::to_string(off) + ": " + what + " longer than 1 MiB";
+  };
+  CHECK(ErrorOf("bigkey.json", head + "\"" + big + "\":1}") == msg("bigkey.json", head.size(), "string"));
+  CHECK(ErrorOf("bigstr.json", R"({"format":")" + big + "\"}") == msg("bigstr.json", 10, "string"));
+  // Escapes are part of the string; an escaped quote does not end it.
+  std::string esc;
+  for (size_t i = 0; i < (1 << 19) + 10; ++i) esc += "\\\"";
+  CHECK(ErrorOf("bigesc.json", R"({"color":")" + esc + "\"}") == msg("bigesc.json", 9, "string"));
+  // Number tokens: the digits run on over several reads of the input.
+  CHECK(ErrorOf("bignum.json", R"({"version":)" + std::string(3 << 20, '1') + "}") == msg("bignum.json", 11, "number"));
+  const std::string crop = head + R"("crop_window":[0,)";
+  CHECK(ErrorOf("bignum2.json", crop + "0." + std::string(2 << 20, '5') + "]}") ==
+        msg("bignum2.json", crop.size(), "number"));
+  // 1 MiB exactly is allowed (and then refused for what it is, in one short line).
+  const std::string e = ErrorOf("mib.json", R"({"format":")" + std::string(1 << 20, 'k') + "\"}");
+  CHECK_THAT(e, Catch::StartsWith(TempPath("mib.json") + ": format: expected \"pbrt-samples\", found \"kkkk"));
+  CHECK(e.size() < 300);
+  CHECK(e.find('\n') == std::string::npos);
+  // Long runs of blanks between tokens are no token.
+  WriteFile(TempPath("blanks.json"), head + R"("color": "rgb", "samples": [)" + std::string(3 << 20, ' ') + "]}");
+  CHECK(ReadAll(TempPath("blanks.json"), 10).empty());
+}
+
+TEST_CASE("JSON: messages quoting the input stay on one short line", "[reader][json][errors]") {
+  const std::string head = R"({"format":"pbrt-samples","version":1,"resolution":[4,3],)";
+  const std::string e1 = ErrorOf("nl.json", head + R"("color":"a\nb\u0000c"})");
+  CHECK(e1 == TempPath("nl.json") + ": color: unknown colour \"a\\x0ab\\x00c\", expected \"rgb\" or \"xyz\"");
+  const std::string e2 = ErrorOf("key.json", "{\"" + std::string(5000, 'q') + "\\n\":1}");
+  CHECK_THAT(e2, Catch::StartsWith(TempPath("key.json") + ": qqqq") && Catch::Contains("...: unknown key"));
+  CHECK(e2.size() < 300);
+  const std::string e3 = ErrorOf("ctl.json", head + "\"color\":\"" + std::string(100000, 'z') + "\n\"}");
+  CHECK_THAT(e3, Catch::Contains("ctl.json:") && Catch::Contains("malformed JSON"));
+  CHECK(e3.size() < 400);
+  CHECK(e3.find('\n') == std::string::npos);
+}
+
 TEST_CASE("compressed input is recognised and named", "[reader][errors]") {
   const std::string tail = ": decompress with zcat/zstdcat and read from -";
   CHECK(ErrorOf("d.bin.gz", std::string("\x1f\x8b\x08\x00", 4) + std::string(40, '\0')) ==
