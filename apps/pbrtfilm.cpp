@@ -113,6 +113,7 @@ struct MergeArgs {
   std::vector<std::string> parts;
   std::string output;
   bool partial = false, half = false, quiet = false, fsync = false;
+  bool allowDuplicates = false, requireComplete = false;
   std::vector<std::string> aovs;
   int threads = 0;
   std::string exrCompression, nonfinite = "keep";
@@ -131,6 +132,10 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
   s->add_option("--threads", m.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
   s->add_option("--exr-compression", m.exrCompression, "EXR compression (default none)");
   AddNonfiniteOption(s, m.nonfinite);
+  s->add_flag("--allow-duplicates", m.allowDuplicates,
+              "Merge parts that hold the same records over the same pixels (refused by default: they would count twice)");
+  s->add_flag("--require-complete", m.requireComplete,
+              "An incomplete set of split shards is an error (default: a warning)");
   s->add_flag("--fsync", m.fsync, "fsync the output and its folder before exiting 0 (durable across a power loss)");
   s->add_flag("-q,--quiet", m.quiet, "No summary on stderr (warnings are still printed)");
 }
@@ -149,7 +154,8 @@ int RunMerge(const MergeArgs& m) {
   ValidateWriteOptions(fmt, wo, m.aovs.size());
   CheckOutputPaths(m.parts, {{"output", m.output}});
   OutputFile out(m.output, wo.output);
-  MergeResult r = MergePartials(m.parts);
+  MergeResult r = MergePartials(m.parts, MergeOptions{m.allowDuplicates, m.requireComplete});
+  for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   NonfiniteStats nf;
   if (m.partial) {
     WritePartial(out, *r.film, r.metadata, wo);
@@ -200,18 +206,27 @@ int RunSplit(const SplitArgs& a) {
   ReaderOptions ro;
   ro.chunkRecords = a.chunk;
   auto src = OpenDumps(a.inputs, ro);
+  // Every shard records which of how many it is and the hash of the whole
+  // input (filled in at the end), so that merge can tell a complete shard set
+  // from an incomplete one and a shard from the dump it was cut from.
+  Header h = src->GetHeader();
+  h.split = SplitInfo{true, 0, uint32_t(a.n), 0, 0};
   std::vector<std::unique_ptr<DumpWriter>> out;
-  for (auto& sh : shards) out.push_back(std::make_unique<DumpWriter>(sh.path, src->GetHeader(), OutputOptions{a.fsync}));
+  for (auto& sh : shards) out.push_back(std::make_unique<DumpWriter>(sh.path, h, OutputOptions{a.fsync}));
   SampleChunk c;
   size_t k = 0;
-  uint64_t records = 0;
+  uint64_t records = 0, hash = 0;
   while (src->Next(c)) {
     DumpWriter& w = *out[k++ % out.size()];
     w.WriteBlock(1, c.samples.data(), c.samples.size());
     w.WriteBlock(2, c.splats.data(), c.splats.size());
     records += c.Size();
+    hash += ChunkHash(c);
   }
-  for (auto& w : out) w->Close();
+  for (size_t i = 0; i < out.size(); ++i) {
+    out[i]->SetSplit(SplitInfo{true, uint32_t(i), uint32_t(a.n), hash, records});
+    out[i]->Close();
+  }
   for (auto& wmsg : src->Stats().warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", wmsg.c_str());
   if (!a.quiet)
     std::fprintf(stderr, "pbrtfilm: %llu records -> %d shards %s-*.bin\n", (unsigned long long)records, a.n,

@@ -5,10 +5,23 @@
 
 namespace pbrtfilm {
 
+namespace {
+
+void EncodeSplit(const SplitInfo& s, unsigned char* x) {
+  std::memcpy(x, "PFSPLIT1", 8);
+  std::memcpy(x + 8, &s.index, 4);
+  std::memcpy(x + 12, &s.count, 4);
+  std::memcpy(x + 16, &s.sourceHash, 8);
+  std::memcpy(x + 24, &s.sourceRecords, 8);
+  std::memset(x + 32, 0, 8);
+}
+
+}  // namespace
+
 DumpWriter::DumpWriter(const std::string& path, const Header& h, const OutputOptions& opts) : out_(path, opts) {
-  unsigned char b[48] = {};
+  unsigned char b[88] = {};
   std::memcpy(b, "PBRTSMP\0", 8);
-  const uint32_t version = 1, headerBytes = 48, color = uint32_t(h.color), reserved = 0;
+  const uint32_t version = 1, headerBytes = h.split.present ? 88 : 48, color = uint32_t(h.color), reserved = 0;
   std::memcpy(b + 8, &version, 4);
   std::memcpy(b + 12, &headerBytes, 4);
   std::memcpy(b + 16, &h.fullResolution.x, 4);
@@ -16,7 +29,14 @@ DumpWriter::DumpWriter(const std::string& path, const Header& h, const OutputOpt
   std::memcpy(b + 24, h.cropWindow.data(), 16);
   std::memcpy(b + 40, &color, 4);
   std::memcpy(b + 44, &reserved, 4);
-  out_.Write(b, 48);
+  if (h.split.present) EncodeSplit(h.split, b + 48);
+  out_.Write(b, headerBytes);
+}
+
+void DumpWriter::SetSplit(const SplitInfo& s) {
+  unsigned char x[40];
+  EncodeSplit(s, x);
+  out_.WriteAt(x, sizeof x, 48);
 }
 
 void DumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {

@@ -17,6 +17,9 @@ class DumpWriter {
   DumpWriter& operator=(const DumpWriter&) = delete;
   // One block of `kind` (1 samples, 2 splats); empty blocks are skipped.
   void WriteBlock(uint32_t kind, const Record* recs, size_t n);
+  // Fills in the shard extension (a header opened with h.split.present has
+  // room for it; the figures are known only once the whole input is read).
+  void SetSplit(const SplitInfo& s);
   void Close();  // flush, close, rename into place; throws InputError on failure
   const std::string& Path() const { return out_.Target(); }
 

@@ -17,6 +17,9 @@
 #include <sstream>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+#include <tuple>
+
 #include "errors.h"
 #include "exr_output.h"
 #include "filter_table.h"
@@ -231,14 +234,159 @@ Part ReadHeader(const std::string& path) {
 const char* kMustAgreeStrings[] = {"filter", "filter_table", "color", "invalid_policy", "negative_policy",
                                    "negative_lobes_policy"};
 const char* kMustAgreeFloats[] = {"filter_xradius", "filter_yradius", "filter_alpha", "filter_B", "filter_C",
-                                  "filter_tau", "max_sample_luminance", "splat_scale", "scale"};
+                                  "filter_tau", "max_sample_luminance", "splat_scale", "scale", "lobe_threshold"};
+
+// --------------------------------------------------------------- provenance
+
+std::string Hex(uint64_t h) { return HashHex(h); }
+
+uint64_t ParseHex(const Part& p, const std::string& s) {
+  if (s.size() != 16 || s.find_first_not_of("0123456789abcdef") != std::string::npos)
+    BadField(p, "provenance", "\"" + s + "\" is not a 16-digit hash");
+  return std::stoull(s, nullptr, 16);
+}
+
+std::vector<SourceComponent> ParseProvenance(const Part& p) {
+  std::vector<SourceComponent> v;
+  auto it = p.strings.find("provenance");
+  if (it == p.strings.end()) return v;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(it->second);
+    if (j.value("schema", "") != "pbrtfilm-provenance/1") BadField(p, "provenance", "unknown schema");
+    for (const auto& c : j.at("components")) {
+      SourceComponent sc;
+      sc.name = c.at("name").get<std::string>();
+      sc.bytes = c.at("bytes").get<uint64_t>();
+      sc.records = c.at("records").get<uint64_t>();
+      sc.hash = ParseHex(p, c.at("hash").get<std::string>());
+      const auto& w = c.at("window");
+      sc.window = {{w.at(0).get<int>(), w.at(2).get<int>()}, {w.at(1).get<int>(), w.at(3).get<int>()}};
+      if (c.contains("split")) {
+        const auto& sp = c["split"];
+        sc.split.present = true;
+        sc.split.index = sp.at("index").get<uint32_t>();
+        sc.split.count = sp.at("count").get<uint32_t>();
+        sc.split.sourceHash = ParseHex(p, sp.at("source").get<std::string>());
+        sc.split.sourceRecords = sp.at("source_records").get<uint64_t>();
+        if (sc.split.count == 0 || sc.split.index >= sc.split.count)
+          BadField(p, "provenance", "shard " + std::to_string(sc.split.index) + " of " + std::to_string(sc.split.count));
+      }
+      v.push_back(sc);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    BadField(p, "provenance", std::string("malformed: ") + e.what());
+  }
+  return v;
+}
+
+bool Overlap(const Bounds2i& a, const Bounds2i& b) {
+  return a.pMin.x < b.pMax.x && b.pMin.x < a.pMax.x && a.pMin.y < b.pMax.y && b.pMin.y < a.pMax.y;
+}
+
+std::string Describe(const SourceComponent& c) {
+  std::string s = std::to_string(c.records) + " records of " + c.name;
+  if (c.split.present) s += " (shard " + std::to_string(c.split.index) + " of " + std::to_string(c.split.count) + ")";
+  return s;
+}
+
+// The checks of merge over the components of all parts; appends warnings.
+void CheckProvenance(const std::vector<Part>& parts, const std::vector<std::vector<SourceComponent>>& comps,
+                     const MergeOptions& opts, std::vector<std::string>& warnings) {
+  for (size_t i = 0; i < parts.size(); ++i)
+    if (comps[i].empty())
+      warnings.push_back(parts[i].path + ": no provenance (written by an older pbrtfilm): duplicates cannot be detected");
+  if (!opts.allowDuplicates) {
+    for (size_t i = 0; i < parts.size(); ++i)
+      for (size_t j = i + 1; j < parts.size(); ++j)
+        for (const SourceComponent& a : comps[i])
+          for (const SourceComponent& b : comps[j]) {
+            if (!Overlap(a.window, b.window) || (a.records == 0 && b.records == 0)) continue;
+            auto refuse = [&](const std::string& why) {
+              throw InputError(parts[j].path + ": cannot be merged with " + parts[i].path + ": " + why +
+                               " over overlapping pixels, so merging would count records twice "
+                               "(--allow-duplicates merges them anyway)");
+            };
+            if (a.hash == b.hash && a.records == b.records) refuse("both hold the same " + Describe(a));
+            if (b.split.present && b.split.sourceHash == a.hash && b.split.sourceRecords == a.records)
+              refuse("it holds a shard of the records the other holds whole (" + Describe(b) + ")");
+            if (a.split.present && a.split.sourceHash == b.hash && a.split.sourceRecords == b.records)
+              refuse("the other holds a shard of the records it holds whole (" + Describe(a) + ")");
+            if (a.split.present && b.split.present && a.split.sourceHash == b.split.sourceHash &&
+                (a.split.count != b.split.count || a.split.index == b.split.index))
+              refuse("they hold shards of two different splits of one dump (" + Describe(a) + ", " + Describe(b) + ")");
+          }
+  }
+  // Shard sets: every shard of a split, over the same pixels, once.
+  struct Set {
+    uint32_t count;
+    uint64_t sourceRecords, hashSum = 0, records = 0;
+    std::vector<bool> have;
+    std::string names;
+  };
+  std::map<std::tuple<uint64_t, int, int, int, int>, Set> sets;
+  for (size_t i = 0; i < parts.size(); ++i)
+    for (const SourceComponent& c : comps[i]) {
+      if (!c.split.present) continue;
+      auto key = std::make_tuple(c.split.sourceHash, c.window.pMin.x, c.window.pMin.y, c.window.pMax.x, c.window.pMax.y);
+      auto it = sets.find(key);
+      if (it == sets.end()) it = sets.emplace(key, Set{c.split.count, c.split.sourceRecords, 0, 0, std::vector<bool>(c.split.count), ""}).first;
+      Set& s = it->second;
+      if (c.split.count != s.count) continue;  // refused above unless --allow-duplicates
+      if (!s.have[c.split.index]) {
+        s.have[c.split.index] = true;
+        s.hashSum += c.hash;
+        s.records += c.records;
+      }
+    }
+  for (auto& kv : sets) {
+    const Set& s = kv.second;
+    std::string missing;
+    int n = 0;
+    for (uint32_t k = 0; k < s.count; ++k)
+      if (!s.have[k]) {
+        if (++n <= 8) missing += (missing.empty() ? "" : ", ") + std::to_string(k);
+      }
+    if (n) {
+      const std::string msg = "incomplete shard set: " + std::to_string(s.count - uint32_t(n)) + " of " +
+                              std::to_string(s.count) + " shards of a " + std::to_string(s.sourceRecords) +
+                              "-record dump (hash " + Hex(std::get<0>(kv.first)) + "); missing shard" +
+                              (n == 1 ? " " : "s ") + missing + (n > 8 ? ", ..." : "");
+      if (opts.requireComplete) throw InputError("merge: " + msg + " (--require-complete)");
+      warnings.push_back(msg);
+    } else if (s.hashSum != std::get<0>(kv.first) || s.records != s.sourceRecords) {
+      throw InputError("merge: the " + std::to_string(s.count) + " shards of hash " + Hex(std::get<0>(kv.first)) +
+                       " do not add up to the dump they were cut from (" + std::to_string(s.records) + " of " +
+                       std::to_string(s.sourceRecords) + " records)");
+    }
+  }
+}
 
 }  // namespace
 
-MergeResult MergePartials(const std::vector<std::string>& paths) {
+std::string ProvenanceJson(const std::vector<SourceComponent>& comps) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const SourceComponent& c : comps) {
+    nlohmann::json j = {{"name", c.name},
+                        {"bytes", c.bytes},
+                        {"records", c.records},
+                        {"hash", HashHex(c.hash)},
+                        {"window", {c.window.pMin.x, c.window.pMax.x, c.window.pMin.y, c.window.pMax.y}}};
+    if (c.split.present)
+      j["split"] = {{"index", c.split.index}, {"count", c.split.count}, {"source", HashHex(c.split.sourceHash)},
+                    {"source_records", c.split.sourceRecords}};
+    list.push_back(j);
+  }
+  return nlohmann::json{{"schema", "pbrtfilm-provenance/1"}, {"components", list}}.dump();
+}
+
+MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOptions& opts) {
   if (paths.empty()) throw UsageError("merge: no partial films given");
   std::vector<Part> parts;
   for (auto& p : paths) parts.push_back(ReadHeader(p));
+  std::vector<std::vector<SourceComponent>> comps;
+  for (const Part& p : parts) comps.push_back(ParseProvenance(p));
+  MergeResult m;
+  CheckProvenance(parts, comps, opts, m.warnings);
   const Part& a = parts[0];
   Bounds2i all = a.window;
   for (size_t i = 1; i < parts.size(); ++i) {
@@ -302,6 +450,7 @@ MergeResult MergePartials(const std::vector<std::string>& paths) {
   fl("max_sample_luminance", fs.maxSampleLuminance);
   const std::string table = a.strings.count("filter_table") ? a.strings.at("filter_table") : "16";
   fs.tableSize = table == "exact" ? 0 : std::atoi(table.c_str());
+  if (a.floats.count("lobe_threshold")) fs.lobeThreshold = a.floats.at("lobe_threshold");
   fs.lobes = a.strings.count("negative_lobes_policy") && a.strings.at("negative_lobes_policy") == "positive"
                  ? LobePolicy::Positive
                  : LobePolicy::Pbrt;
@@ -309,7 +458,6 @@ MergeResult MergePartials(const std::vector<std::string>& paths) {
   fs.cropPixels = all;
   fs.crop = {float(all.pMin.x) / float(a.res.x), float(all.pMax.x) / float(a.res.x), float(all.pMin.y) / float(a.res.y),
              float(all.pMax.y) / float(a.res.y)};
-  MergeResult m;
   m.film = std::make_shared<Film>(fs);
   Film& film = *m.film;
   std::vector<std::string> names = PlaneNames(film);
@@ -372,8 +520,11 @@ MergeResult MergePartials(const std::vector<std::string>& paths) {
   m.scale = a.floats.count("scale") ? a.floats.at("scale") : 1.f;
   for (auto& kv : a.strings)
     if (kv.first != "samples" && kv.first != "splats" && kv.first != "crop_window" && kv.first != "cropped_pixel_bounds" &&
-        kv.first != "partial")
+        kv.first != "partial" && kv.first != "provenance")
       m.metadata.strings.push_back(kv);
+  std::vector<SourceComponent> allComps;
+  for (auto& c : comps) allComps.insert(allComps.end(), c.begin(), c.end());
+  if (!allComps.empty()) m.metadata.strings.push_back({"provenance", ProvenanceJson(allComps)});
   for (auto& kv : a.floats) m.metadata.floats.push_back(kv);
   m.metadata.strings.push_back({"samples", std::to_string(m.samples)});
   m.metadata.strings.push_back({"splats", std::to_string(m.splats)});

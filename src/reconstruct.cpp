@@ -133,6 +133,9 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   res.sampleBounds = film.GetSampleBounds();
   res.kernel = KernelIsaName(ActiveKernel());
   TileScheduler sched(film, res.threads);
+  res.inputs = src->Inputs();
+  res.inputHashes.assign(res.inputs.size(), 0);
+  res.inputRecords.assign(res.inputs.size(), 0);
 
   const auto t1 = Clock::now();
   double readSeconds = 0;
@@ -156,6 +159,10 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       chunk.firstSample = nSamples;
       chunk.firstSplat = nSplats;
       nSamples += chunk.samples.size();
+      if (opts.partial) {  // provenance: what each input contributed
+        res.inputHashes[chunk.input] += ChunkHash(chunk);
+        res.inputRecords[chunk.input] += chunk.Size();
+      }
       nSplats += chunk.splats.size();
       bool nextMore = false;
       sched.Process(&chunk, [&] { nextMore = read(next); });
@@ -625,6 +632,14 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.strings.push_back({"fragile_pixels", std::to_string(r.develop.fragilePixels)});
   md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.lobes)});
   md.strings.push_back({"nonfinite_policy", NonfinitePolicyName(o.nonfinite)});
+  md.floats.push_back({"lobe_threshold", float(o.lobeThreshold)});
+  if (o.partial) {
+    std::vector<SourceComponent> comps;
+    for (size_t i = 0; i < r.inputs.size(); ++i)
+      comps.push_back({r.inputs[i].name, r.inputs[i].bytes, r.inputRecords[i], r.inputHashes[i],
+                       r.croppedPixelBounds, r.inputs[i].split});
+    md.strings.push_back({"provenance", ProvenanceJson(comps)});
+  }
   AddNonfiniteMetadata(md, r.nonfinite);
   std::ostringstream crop;
   crop << r.settings.crop[0] << " " << r.settings.crop[1] << " " << r.settings.crop[2] << " " << r.settings.crop[3];

@@ -11,6 +11,7 @@
 #include "film.h"
 #include "image_writer.h"
 #include "memory_budget.h"
+#include "partial.h"
 #include "sample_reader.h"
 #include "tile_scheduler.h"
 
@@ -87,6 +88,8 @@ struct ReconstructResult {
   std::shared_ptr<Film> film;  // the accumulators, kept for --partial
   NonfiniteStats nonfinite;
   MemoryEstimate estimate;     // --dry-run
+  std::vector<InputInfo> inputs;                     // --partial: provenance
+  std::vector<uint64_t> inputHashes, inputRecords;   // per input: RecordsHash and count of its records
   bool dryRun = false;
 };
 

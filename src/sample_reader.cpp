@@ -319,8 +319,28 @@ class BinaryReader final : public SampleSource {
     std::memcpy(header_.cropWindow.data(), h + 24, 16);
     header_.color = ColorSpace(U32(h + 40));
     ValidateHeader(header_, f, false);
-    // Skip a grown header of a later minor revision.
-    for (uint64_t skip = headerBytes - 48; skip > 0;) {
+    // pbrtfilm's shard extension (samples.h SplitInfo), then skip the rest of
+    // a grown header of a later minor revision.
+    uint64_t skipFrom = 48;
+    if (headerBytes >= 88) {
+      unsigned char x[40];
+      if (in_->Read(x, 40) < 40)
+        throw InputError::AtOffset(f, in_->Offset(), "header_bytes " + std::to_string(headerBytes) +
+                                                         " runs past the end of the input");
+      skipFrom = 88;
+      if (std::memcmp(x, "PFSPLIT1", 8) == 0) {
+        SplitInfo& sp = header_.split;
+        sp.present = true;
+        std::memcpy(&sp.index, x + 8, 4);
+        std::memcpy(&sp.count, x + 12, 4);
+        std::memcpy(&sp.sourceHash, x + 16, 8);
+        std::memcpy(&sp.sourceRecords, x + 24, 8);
+        if (sp.count == 0 || sp.index >= sp.count)
+          throw InputError::AtOffset(f, 56, "shard extension: shard " + std::to_string(sp.index) + " of " +
+                                                std::to_string(sp.count) + " is not a shard");
+      }
+    }
+    for (uint64_t skip = headerBytes - skipFrom; skip > 0;) {
       unsigned char tmp[4096];
       size_t k = size_t(std::min<uint64_t>(skip, sizeof tmp));
       if (in_->Read(tmp, k) < k)
@@ -430,6 +450,11 @@ class MultiSource final : public SampleSource {
     return stats_;
   }
   std::string Name() const override { return parts_[cur_ < parts_.size() ? cur_ : 0]->Name(); }
+  std::vector<InputInfo> Inputs() const override {
+    std::vector<InputInfo> v;
+    for (auto& p : parts_) v.push_back(p->Inputs()[0]);
+    return v;
+  }
   uint64_t TotalBytes() const override {
     uint64_t t = 0;
     for (auto& p : parts_) {
@@ -445,7 +470,10 @@ class MultiSource final : public SampleSource {
   }
   bool Next(SampleChunk& chunk) override {
     while (cur_ < parts_.size()) {
-      if (parts_[cur_]->Next(chunk) && chunk.Size() > 0) return true;
+      if (parts_[cur_]->Next(chunk) && chunk.Size() > 0) {
+        chunk.input = uint32_t(cur_);
+        return true;
+      }
       if (chunk.Size() == 0) {
         ++cur_;
         continue;

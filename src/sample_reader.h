@@ -30,6 +30,13 @@ struct ReadStats {
   std::vector<std::string> warnings;
 };
 
+// One input of a stream, as the partial film's provenance records it.
+struct InputInfo {
+  std::string name;
+  uint64_t bytes = 0;  // 0 when unknown (a pipe)
+  SplitInfo split;     // when the input is a shard of `pbrtfilm split`
+};
+
 class SampleSource {
  public:
   virtual ~SampleSource() = default;
@@ -42,6 +49,8 @@ class SampleSource {
   // Total bytes of input, when known (regular files); 0 otherwise.
   virtual uint64_t TotalBytes() const { return 0; }
   virtual uint64_t BytesRead() const { return Stats().bytes; }
+  // The inputs, in stream order (SampleChunk::input indexes them).
+  virtual std::vector<InputInfo> Inputs() const { return {InputInfo{Name(), TotalBytes(), GetHeader().split}}; }
 };
 
 // Opens one dump (path or "-" for stdin) and reads and validates its header.

@@ -1,5 +1,8 @@
 #include "samples.h"
 
+#include <cstdio>
+#include <cstring>
+
 #include <sys/mman.h>
 
 #include <new>
@@ -25,6 +28,31 @@ void FreeLarge(void* p, size_t bytes) noexcept {
     return;
   }
   munmap(p, bytes);
+}
+
+static inline uint64_t Mix64(uint64_t z) {  // the splitmix64 finaliser
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+uint64_t RecordsHash(uint32_t kind, const Record* recs, size_t n) {
+  uint64_t sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t w[3];
+    std::memcpy(w, &recs[i], sizeof w);
+    uint64_t h = Mix64(w[0] + 0x9e3779b97f4a7c15ull * kind);
+    h = Mix64(h ^ w[1]);
+    h = Mix64(h ^ w[2]);
+    sum += h;
+  }
+  return sum;
+}
+
+std::string HashHex(uint64_t h) {
+  char s[17];
+  std::snprintf(s, sizeof s, "%016llx", (unsigned long long)h);
+  return s;
 }
 
 }  // namespace pbrtfilm

@@ -14,11 +14,22 @@
 
 namespace pbrtfilm {
 
+// pbrtfilm's header extension of a shard written by `pbrtfilm split` (bytes
+// 48..87 of a binary header with header_bytes >= 88, docs/SAMPLE_FORMAT.md):
+// which shard of how many, and the records hash and count of the whole input
+// it was cut from. Readers that follow the contract skip it.
+struct SplitInfo {
+  bool present = false;
+  uint32_t index = 0, count = 0;
+  uint64_t sourceHash = 0, sourceRecords = 0;
+};
+
 struct Header {
   uint32_t version = 1;
   Point2i fullResolution;                                 // pbrt xresolution, yresolution
   std::array<float, 4> cropWindow = {0.f, 1.f, 0.f, 1.f};  // x_min, x_max, y_min, y_max (NDC)
   ColorSpace color = ColorSpace::RGB;
+  SplitInfo split;                                        // binary shards only
 };
 
 // One record, exactly the 24-byte binary layout: f32 px, py, L0, L1, L2, weight.
@@ -72,12 +83,23 @@ struct SampleChunk {
   RecordVector splats;
   uint64_t firstSample = 0;
   uint64_t firstSplat = 0;
+  uint32_t input = 0;  // which input of a multi-input stream the records come from
   void Clear() {
     samples.clear();
     splats.clear();
   }
   size_t Size() const { return samples.size() + splats.size(); }
 };
+
+// An order-independent hash of records: the sum (mod 2^64) of a 64-bit mix of
+// each record's 24 bytes and its kind (1 camera sample, 2 splat). The hash of
+// a union is the sum of the hashes, whatever the order or the chunking, so the
+// shards of a dump add up to the dump (partial-film provenance, docs/MERGING.md).
+uint64_t RecordsHash(uint32_t kind, const Record* recs, size_t n);
+inline uint64_t ChunkHash(const SampleChunk& c) {
+  return RecordsHash(1, c.samples.data(), c.samples.size()) + RecordsHash(2, c.splats.data(), c.splats.size());
+}
+std::string HashHex(uint64_t h);  // 16 hex digits
 
 // Gives both vectors of an empty chunk room for `records` without copying.
 // Large buffers are lazily faulted mmaps, so unused capacity costs address

@@ -344,5 +344,42 @@ else
 fi
 expect 0 'merged 2 partial films' -- "$BIN" merge "$T/p0.exr" "$T/p1.exr" -o "$T/m-good.exr"
 
+# ------------------------------------------- partials that cannot count twice
+D=$T/dup; mkdir "$D"
+"$BIN" split "$EX" -n 3 --chunk-records 20000 -o "$D/s" -q
+for i in 0 1 2; do "$BIN" reconstruct "$D/s-$i.bin" -o "$D/p$i.exr" --partial -q 2>/dev/null; done
+"$BIN" reconstruct "$EX" -o "$D/whole.exr" --partial -q 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$D/single.pfm" -q 2>/dev/null
+cp "$D/p0.exr" "$D/copy.exr"
+"$BIN" split "$EX" -n 2 --chunk-records 20000 -o "$D/t" -q
+"$BIN" reconstruct "$D/t-1.bin" -o "$D/q1.exr" --partial -q 2>/dev/null
+expect 0 'merged 3 partial films' -- "$BIN" merge "$D/p0.exr" "$D/p1.exr" "$D/p2.exr" -o "$D/all.pfm"
+n=$((n+1)); cmp -s "$D/all.pfm" "$D/single.pfm" || fail "three shards merged differ from the single run"
+expect 1 'p0.exr: cannot be merged with .*p0.exr: both hold the same [0-9]+ records of .*s-0.bin \(shard 0 of 3\)' -- \
+  "$BIN" merge "$D/p0.exr" "$D/p0.exr" -o "$D/x.pfm"
+expect 1 'copy.exr: cannot be merged with .*p0.exr: both hold the same' -- "$BIN" merge "$D/p0.exr" "$D/copy.exr" -o "$D/x.pfm"
+expect 1 'whole.exr: cannot be merged with .*p1.exr: the other holds a shard of the records it holds whole' -- \
+  "$BIN" merge "$D/p1.exr" "$D/whole.exr" -o "$D/x.pfm"
+expect 1 'shards of two different splits of one dump' -- "$BIN" merge "$D/p0.exr" "$D/q1.exr" -o "$D/x.pfm"
+expect 0 'warning: incomplete shard set: 2 of 3 shards of a 116032-record dump .*missing shard 2' -- \
+  "$BIN" merge "$D/p0.exr" "$D/p1.exr" -o "$D/x.pfm" -q
+expect 1 'incomplete shard set: 2 of 3 .*--require-complete' -- "$BIN" merge "$D/p0.exr" "$D/p1.exr" -o "$D/x.pfm" --require-complete
+expect 0 'merged 2 partial films' -- "$BIN" merge "$D/p0.exr" "$D/copy.exr" -o "$D/x.pfm" --allow-duplicates
+# a merged partial remembers its parts
+"$BIN" merge "$D/p0.exr" "$D/p1.exr" -o "$D/m01.exr" --partial -q 2>/dev/null
+expect 1 'p1.exr: cannot be merged with .*m01.exr: both hold the same' -- "$BIN" merge "$D/m01.exr" "$D/p1.exr" -o "$D/x.pfm"
+expect 0 'merged 2 partial films' -- "$BIN" merge "$D/m01.exr" "$D/p2.exr" -o "$D/all2.pfm" --require-complete
+n=$((n+1)); cmp -s "$D/all2.pfm" "$D/single.pfm" || fail "a merged partial plus the last shard differs from the single run"
+# crop partials of one dump are not duplicates of each other (their pixels do not overlap)
+"$BIN" reconstruct "$EX" -o "$D/c0.exr" --partial --crop 0 0.5 0 1 -q 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$D/c1.exr" --partial --crop 0.5 1 0 1 -q 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$D/c2.exr" --partial --crop 0.25 0.75 0 1 -q 2>/dev/null
+expect 0 'merged 2 partial films' -- "$BIN" merge "$D/c0.exr" "$D/c1.exr" -o "$D/crops.pfm"
+n=$((n+1)); cmp -s "$D/crops.pfm" "$D/single.pfm" || fail "two crop partials merged differ from the single run"
+expect 1 'c2.exr: cannot be merged with .*c0.exr: both hold the same' -- "$BIN" merge "$D/c0.exr" "$D/c2.exr" -o "$D/x.pfm"
+# settings that change the developed image must agree
+"$BIN" reconstruct "$D/s-2.bin" -o "$D/lt.exr" --partial --lobe-threshold 0.2 -q 2>/dev/null
+expect 1 'lt.exr: cannot be merged with .*p0.exr: lobe_threshold' -- "$BIN" merge "$D/p0.exr" "$D/p1.exr" "$D/lt.exr" -o "$D/x.pfm"
+
 echo "$((n - fails))/$n robustness checks passed"
 [ "$fails" = 0 ]
