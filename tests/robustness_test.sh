@@ -129,6 +129,18 @@ for sig in INT TERM HUP; do
   n=$((n+1)); cmp -s "$d/out.exr" "$T/old-content" || fail "SIG$sig: the old output was changed"
   n=$((n+1)); [ ! -e "$d/st.json" ] || fail "SIG$sig: a stats file was left"
 done
+# a signal ignored at the start (nohup) stays ignored: the run completes
+d=$T/sig-nohup; mkdir "$d"; mkfifo "$d/in.fifo"
+(trap '' HUP; exec "$BIN" reconstruct "$d/in.fifo" -o "$d/out.exr" -q 2>"$d/err") &
+pid=$!
+exec 3>"$d/in.fifo"
+head -c 100000 "$EX" >&3
+for _ in $(seq 200); do ls -a "$d" | grep -q '^\.pbrtfilm-' && break; sleep 0.05; done
+kill -s HUP "$pid"
+tail -c +100001 "$EX" >&3
+exec 3>&-
+wait "$pid"; rc=$?
+n=$((n+1)); [ "$rc" = 0 ] && [ -s "$d/out.exr" ] || fail "an ignored SIGHUP stopped the run (rc $rc): $(cat "$d/err")"
 set +m
 
 # ------------------------------------------------------ paths, before the work
