@@ -184,17 +184,20 @@ struct SplitArgs {
   std::vector<std::string> inputs;
   std::string prefix;
   int n = 2;
-  size_t chunk = 1 << 16;
+  size_t chunk = 4096;
   bool quiet = false, fsync = false;
 };
 
 void AddSplit(CLI::App& app, SplitArgs& a) {
-  CLI::App* s = app.add_subcommand("split", "Split dumps into N binary shards (chunks dealt round-robin), for merge");
+  CLI::App* s = app.add_subcommand("split", "Split dumps into N binary shards of equal record counts, for merge");
   s->footer(kExitCodes);
   s->add_option("inputs", a.inputs, "Sample dumps (binary or JSON; - reads stdin)")->required();
   s->add_option("-n,--shards", a.n, "Number of shards (default 2)")->check(CLI::Range(1, 100000));
   s->add_option("-o,--output", a.prefix, "Shards are written as PREFIX-0.bin, PREFIX-1.bin, ...")->required();
-  s->add_option("--chunk-records", a.chunk, "Records per chunk dealt to a shard (default 65536)")->check(CLI::Range(1, 1 << 30));
+  s->add_option("--chunk-records", a.chunk,
+                "Records per piece dealt round-robin when the total is not known in advance (stdin, JSON; default "
+                "4096); binary files are cut into N contiguous runs of equal size")
+      ->check(CLI::Range(1, 1 << 30));
   s->add_flag("--fsync", a.fsync, "fsync every shard and its folder before exiting 0");
   s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
@@ -213,16 +216,57 @@ int RunSplit(const SplitArgs& a) {
   h.split = SplitInfo{true, 0, uint32_t(a.n), 0, 0};
   std::vector<std::unique_ptr<DumpWriter>> out;
   for (auto& sh : shards) out.push_back(std::make_unique<DumpWriter>(sh.path, h, OutputOptions{a.fsync}));
+  // Records are dealt, not chunks. With the total T known (binary files, from
+  // their block headers) shard s gets the records [ceil(s T / N), ceil((s+1) T / N))
+  // in dump order. Otherwise (stdin, JSON) pieces go round-robin, one record
+  // per shard in the first round and twice as many each round up to
+  // --chunk-records: every shard is within one piece of T / N and none is
+  // empty when there are at least N records.
+  const DumpCounts known = ScanCounts(a.inputs);
+  const uint64_t total = known.known ? known.samples + known.splats : 0;
+  if (known.known && total < uint64_t(a.n))
+    throw UsageError("split: " + std::to_string(total) + " record" + (total == 1 ? "" : "s") + " cannot make " +
+                     std::to_string(a.n) + " non-empty shards");
+  size_t shard = 0;
+  uint64_t piece = 1, left = 1;  // round-robin state
+  // The shard of the next record and how many records from there stay in it.
+  auto nextRun = [&](uint64_t index) -> std::pair<size_t, uint64_t> {
+    if (known.known) {
+      const uint64_t s = std::min<uint64_t>(uint64_t(a.n) - 1, index * uint64_t(a.n) / total);
+      return {size_t(s), ((s + 1) * total + uint64_t(a.n) - 1) / uint64_t(a.n) - index};
+    }
+    if (left == 0) {
+      if (++shard == out.size()) {
+        shard = 0;
+        piece = std::min<uint64_t>(piece * 2, a.chunk);
+      }
+      left = piece;
+    }
+    return {shard, left};
+  };
+  std::vector<uint64_t> perShard(out.size(), 0);
   SampleChunk c;
-  size_t k = 0;
   uint64_t records = 0, hash = 0;
   while (src->Next(c)) {
-    DumpWriter& w = *out[k++ % out.size()];
-    w.WriteBlock(1, c.samples.data(), c.samples.size());
-    w.WriteBlock(2, c.splats.data(), c.splats.size());
-    records += c.Size();
+    // the chunk's records in order: its samples, then its splats
+    for (int kind = 1; kind <= 2; ++kind) {
+      const RecordVector& v = kind == 1 ? c.samples : c.splats;
+      for (size_t i = 0; i < v.size();) {
+        const auto run = nextRun(records + i);
+        const size_t n = size_t(std::min<uint64_t>(v.size() - i, run.second));
+        out[run.first]->WriteBlock(uint32_t(kind), v.data() + i, n);
+        perShard[run.first] += n;
+        if (!known.known) left -= n;
+        i += n;
+      }
+      records += v.size();
+    }
     hash += ChunkHash(c);
   }
+  for (size_t i = 0; i < out.size(); ++i)
+    if (perShard[i] == 0)
+      throw InputError("split: shard " + std::to_string(i) + " would be empty (" + std::to_string(records) +
+                       " records for " + std::to_string(a.n) + " shards); nothing written");
   for (size_t i = 0; i < out.size(); ++i) {
     out[i]->SetSplit(SplitInfo{true, uint32_t(i), uint32_t(a.n), hash, records});
     out[i]->Close();

@@ -212,9 +212,8 @@ void CheckCrop(const Header& dump, const std::array<float, 4>& crop) {
 
 void ValidateOptions(const ReconstructOptions& o) {
   if (o.inputs.empty()) throw UsageError("no input dump given");
-  ValidateFilterParams(o.filter);
-  ValidateFilterTable(o.filter, o.tableSize);
   if (o.tableSize < 0 || o.tableSize > 65536) throw UsageError("--filter-table: expected 1..65536 or 'exact'");
+  ValidateFilterTable(o.filter, o.tableSize);
   if (o.crop) {
     const auto& c = *o.crop;
     for (float v : c)
@@ -303,7 +302,8 @@ namespace {
 std::optional<std::pair<uint64_t, uint64_t>> ScanCountsOf(const std::vector<std::string>& inputs) {
   uint64_t samples = 0, splats = 0;
   for (const std::string& p : inputs) {
-    if (p == "-") return std::nullopt;
+    struct stat ps {};
+    if (p == "-" || ::stat(p.c_str(), &ps) != 0 || !S_ISREG(ps.st_mode)) return std::nullopt;  // never open a FIFO twice
     const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) return std::nullopt;
     struct stat st {};

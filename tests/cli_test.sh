@@ -110,5 +110,18 @@ printf '\357\273\277\n' > "$T/bom.json"; cat "$SRC/data/tiny.json" >> "$T/bom.js
 expect 0 '' -- "$BIN" reconstruct "$T/bom.json" -o "$T/bom.exr" -q
 { cat "$SRC/data/tiny.json"; printf '\0'; } > "$T/nul.json"
 expect 1 "nul.json:$(wc -c < "$SRC/data/tiny.json"): trailing data after the JSON document" -- "$BIN" info "$T/nul.json"
+# split deals records, not chunks: N shards within 1 % of total / N
+for k in 2 3 4 7; do
+  "$BIN" split "$EX" -n $k -o "$T/bal$k" -q
+  for i in $(seq 0 $((k - 1))); do
+    n=$((n+1))
+    c=$("$BIN" info "$T/bal$k-$i.bin" --json | python3 -c "import json,sys; print(json.load(sys.stdin)['samples'])")
+    python3 -c "import sys; sys.exit(0 if abs($c - 116032 / $k) <= 0.01 * 116032 / $k + 1 else 1)" || { echo "FAIL: split -n $k: shard $i holds $c records"; fails=$((fails+1)); }
+  done
+done
+expect 0 'camera samples: +(3[0-9]{4}|4[0-2][0-9]{3})' -- sh -c "cat '$EX' | '$BIN' split - -n 3 -o '$T/pipe' -q && '$BIN' info '$T/pipe-2.bin'"
+expect 2 'split: 6 records cannot make 7 non-empty shards' -- sh -c "'$BIN' split '$SRC/data/tiny.json' -n 2 -o '$T/tj' -q && '$BIN' split '$T/tj-0.bin' '$T/tj-1.bin' -n 7 -o '$T/tk'"
+expect 1 'split: shard [0-9]+ would be empty \(6 records for 7 shards\); nothing written' -- "$BIN" split "$SRC/data/tiny.json" -n 7 -o "$T/tjj"
+n=$((n+1)); ! ls "$T" | grep -q '^tjj' || { echo "FAIL: a refused split left shards"; fails=$((fails+1)); }
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
