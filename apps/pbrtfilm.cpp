@@ -116,14 +116,15 @@ struct MergeArgs {
   bool allowDuplicates = false, requireComplete = false;
   std::vector<std::string> aovs;
   int threads = 0;
-  std::string exrCompression, nonfinite = "keep";
+  std::string exrCompression, nonfinite = "keep", format;
 };
 
 void AddMerge(CLI::App& app, MergeArgs& m) {
   CLI::App* s = app.add_subcommand("merge", "Sum partial films (reconstruct --partial) exactly and develop them");
   s->footer(kExitCodes);
   s->add_option("parts", m.parts, "Partial films (EXR written by reconstruct --partial or merge --partial)")->required();
-  s->add_option("-o,--output", m.output, "Output image, or a merged partial film with --partial")->required();
+  s->add_option("-o,--output", m.output, "Output image, or a merged partial film with --partial; - is stdout")->required();
+  s->add_option("--format", m.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
   s->add_flag("--partial", m.partial, "Write the merged accumulators instead of the image");
   s->add_option("--aov", m.aovs, "Extra channels: weight, count, variance")
       ->delimiter(',')
@@ -141,7 +142,7 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
 }
 
 int RunMerge(const MergeArgs& m) {
-  const ImageFormat fmt = FormatFromPath(m.output);
+  const ImageFormat fmt = OutputFormat(m.output, m.format);
   if (m.partial && fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + m.output);
   if (m.partial && (m.half || !m.aovs.empty()))
     throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
@@ -468,7 +469,11 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->footer(kExitCodes);
   r->add_option("inputs", a.o.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
       ->required();
-  r->add_option("-o,--output", a.o.output, "Output image: .exr, .png, .pfm, .tif/.tiff, .hdr")->required();
+  r->add_option("-o,--output", a.o.output,
+                "Output image: .exr, .png, .pfm, .tif/.tiff, .hdr; - is stdout (with --format); a FIFO or device is "
+                "written to")
+      ->required();
+  r->add_option("--format", a.o.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
   AddFilterOptions(r, a.filter);
   r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
   r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);

@@ -48,6 +48,23 @@ ImageFormat FormatFromPath(const std::string& path) {
                    "\", expected .exr, .png, .pfm, .tif/.tiff or .hdr");
 }
 
+ImageFormat ParseImageFormat(const std::string& name) {
+  std::string n = name;
+  for (char& c : n) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (n == "exr" || n == "openexr") return ImageFormat::EXR;
+  if (n == "png") return ImageFormat::PNG;
+  if (n == "pfm") return ImageFormat::PFM;
+  if (n == "tif" || n == "tiff") return ImageFormat::TIFF;
+  if (n == "hdr") return ImageFormat::HDR;
+  throw UsageError("--format: unknown image format \"" + name + "\", expected exr, pfm, png, tif or hdr");
+}
+
+ImageFormat OutputFormat(const std::string& path, const std::string& format) {
+  if (!format.empty()) return ParseImageFormat(format);
+  if (path == "-") throw UsageError("-o - (standard output) needs --format exr|pfm|png|tif|hdr");
+  return FormatFromPath(path);
+}
+
 const char* FormatName(ImageFormat f) {
   switch (f) {
     case ImageFormat::EXR: return "openexr";
@@ -78,22 +95,13 @@ void WritePFM(OutputFile& out, const Image& img) {
   for (int y = h - 1; y >= 0; --y) out.Write(img.rgb.data() + size_t(y) * size_t(w) * 3, sizeof(float) * size_t(w) * 3);
 }
 
-// OpenEXR's output stream over an OutputFile. A stream target (stdout, a
-// FIFO) cannot seek back for the line offset table: the file is built in
-// memory and written at the end.
+// OpenEXR's output stream over an OutputFile.
 class ExrStream final : public Imf::OStream {
  public:
   explicit ExrStream(OutputFile& out) : Imf::OStream(out.Target().c_str()), out_(out) {}
   void write(const char c[], int n) override {
     try {
-      if (out_.InPlace()) {
-        if (pos_ + uint64_t(n) > mem_.size()) mem_.resize(size_t(pos_) + size_t(n));
-        std::memcpy(&mem_[size_t(pos_)], c, size_t(n));
-      } else if (pos_ == out_.Position()) {
-        out_.Write(c, size_t(n));
-      } else {
-        out_.WriteAt(c, size_t(n), pos_);
-      }
+      out_.WriteAt(c, size_t(n), pos_);
     } catch (const std::exception& e) {
       throw Iex::IoExc(e.what());  // OpenEXR's own exception type; the OutputFile keeps the failure
     }
@@ -101,14 +109,10 @@ class ExrStream final : public Imf::OStream {
   }
   uint64_t tellp() override { return pos_; }
   void seekp(uint64_t pos) override { pos_ = pos; }
-  void Finish() {
-    if (out_.InPlace()) out_.Write(mem_.data(), mem_.size());
-  }
 
  private:
   OutputFile& out_;
   uint64_t pos_ = 0;
-  std::string mem_;
 };
 
 }  // namespace
@@ -152,10 +156,7 @@ void* OiioSymbol(const char* name, const std::string& what) {
 int SinkWrite(void* ctx, const void* data, size_t n, unsigned long long offset) {
   auto& out = *static_cast<OutputFile*>(ctx);
   try {
-    if (offset == out.Position())
-      out.Write(data, n);
-    else
-      out.WriteAt(data, n, offset);
+    out.WriteAt(data, n, offset);
     return 0;
   } catch (const std::exception&) {
     return 1;
@@ -214,12 +215,10 @@ void WriteExr(OutputFile& out, const Imf::Header& header, const Imf::FrameBuffer
   try {
     if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
     ExrStream stream(out);
-    {
-      Imf::OutputFile exr(stream, header, threads);
-      exr.setFrameBuffer(fb);
-      exr.writePixels(header.dataWindow().max.y - header.dataWindow().min.y + 1);
-    }  // the destructor writes the line offset table (its errors stay in `out`)
-    stream.Finish();
+    Imf::OutputFile exr(stream, header, threads);
+    exr.setFrameBuffer(fb);
+    exr.writePixels(header.dataWindow().max.y - header.dataWindow().min.y + 1);
+    // the destructor writes the line offset table (its errors stay in `out`)
   } catch (const std::exception& e) {
     out.ThrowIfFailed();  // the OS reason, when the write failed
     throw InputError("output " + out.Target() + ": " + e.what());

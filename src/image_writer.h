@@ -15,6 +15,11 @@ namespace pbrtfilm {
 enum class ImageFormat { EXR, PNG, PFM, TIFF, HDR };
 // Format from the file extension (case-insensitive); throws UsageError.
 ImageFormat FormatFromPath(const std::string& path);
+// --format NAME (exr, pfm, png, tif/tiff, hdr); throws UsageError.
+ImageFormat ParseImageFormat(const std::string& name);
+// The format of an output: `format` when given (--format, it overrides the
+// extension), else the extension; "-" (stdout) needs --format.
+ImageFormat OutputFormat(const std::string& path, const std::string& format);
 const char* FormatName(ImageFormat f);
 
 struct WriteOptions {

@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -67,6 +69,15 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const 
   for (int c = 0; c < img->channels; ++c) spec.channelnames.push_back(img->channelNames[c]);
   spec.alpha_channel = -1;  // extra channels are data (weight, count, variance), not alpha
   for (int i = 0; i < img->nStrings; ++i) spec.attribute(img->stringKeys[i], img->stringValues[i]);
+  // Reproducible bytes: TIFF records a DateTime (the current second unless
+  // told otherwise); SOURCE_DATE_EPOCH fixes it, as for reproducible builds.
+  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH")) {
+    const std::time_t t = std::time_t(std::strtoll(epoch, nullptr, 10));
+    std::tm tm {};
+    char when[32];
+    if (gmtime_r(&t, &tm) && std::strftime(when, sizeof when, "%Y:%m:%d %H:%M:%S", &tm))
+      spec.attribute("DateTime", when);
+  }
   for (int i = 0; i < img->nFloats; ++i) spec.attribute(img->floatKeys[i], img->floatValues[i]);
   auto out = OIIO::ImageOutput::create(format);
   if (!out) return fail(std::string("OpenImageIO has no ") + format + " writer");

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
@@ -167,7 +168,7 @@ void OutputFile::RawWrite(const char* p, size_t n, int64_t offset) {
 
 void OutputFile::Flush() {
   ThrowIfFailed();
-  if (buf_.empty()) return;
+  if (buf_.empty() || InPlace()) return;  // a stream target is written whole at Commit
   RawWrite(buf_.data(), buf_.size(), InPlace() ? -1 : int64_t(flushed_));
   flushed_ += buf_.size();
   buf_.clear();
@@ -177,7 +178,7 @@ void OutputFile::Write(const void* data, size_t n) {
   ThrowIfFailed();
   if (fd_ < 0) Fail(EBADF, "write after close");
   const char* p = static_cast<const char*>(data);
-  if (buf_.size() + n > kBufferBytes) {
+  if (!InPlace() && buf_.size() + n > kBufferBytes) {
     Flush();
     if (n >= kBufferBytes) {  // large: straight from the caller's memory
       RawWrite(p, n, InPlace() ? -1 : int64_t(flushed_));
@@ -191,7 +192,14 @@ void OutputFile::Write(const void* data, size_t n) {
 }
 
 void OutputFile::WriteAt(const void* data, size_t n, uint64_t offset) {
-  if (InPlace()) Fail(ESPIPE, "cannot seek in a stream output");
+  ThrowIfFailed();
+  if (offset == pos_ && !InPlace()) return Write(data, n);  // an append: buffered
+  if (InPlace()) {  // in memory until Commit
+    if (offset + n > buf_.size()) buf_.resize(size_t(offset + n));
+    std::memcpy(buf_.data() + offset, data, n);
+    pos_ = std::max<uint64_t>(pos_, offset + n);
+    return;
+  }
   Flush();
   RawWrite(static_cast<const char*>(data), n, int64_t(offset));
   if (offset + n > pos_) pos_ = flushed_ = offset + n;
@@ -219,6 +227,8 @@ void OutputFile::Commit() {
         if (!ok) throw InputError("output " + target_ + ": fsync of folder " + dir + " failed: " + std::strerror(err));
       }
     } else {
+      RawWrite(buf_.data(), buf_.size(), -1);
+      buf_.clear();
       if (opts_.fsync && ::fsync(fd_) != 0 && errno != EINVAL && errno != EROFS) Fail(errno, "fsync failed");
       if (ownsFd_) {
         const int fd = fd_;

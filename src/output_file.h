@@ -18,7 +18,9 @@
 //
 // Targets that are not regular files are written in place: "-" (standard
 // output), an existing FIFO or character device; there is nothing to rename
-// and nothing to remove.
+// and nothing to remove. Their bytes are held in memory and written whole at
+// Commit, so seeking writers (OpenEXR's line offsets, TIFF) work there too and
+// a run that fails writes nothing to the stream.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -49,8 +51,9 @@ class OutputFile {
   // Appends (buffered). Throws InputError on failure.
   void Write(const void* data, size_t n);
   void Write(const std::string& s) { Write(s.data(), s.size()); }
-  // Writes at an absolute offset (unbuffered; flushes the buffer first). For
-  // seeking writers (OpenEXR's line offset table). Not for in-place targets.
+  // Writes at an absolute offset, for seeking writers (OpenEXR's line offset
+  // table, TIFF): an append when offset is Position(), else unbuffered after
+  // a flush.
   void WriteAt(const void* data, size_t n, uint64_t offset);
   // Bytes appended so far (the offset of the next Write).
   uint64_t Position() const { return pos_; }

@@ -237,7 +237,7 @@ void ValidateOptions(const ReconstructOptions& o) {
   if (o.floatAccumulation && stats)
     throw UsageError("--precision float is for comparisons with pbrt-v3; it does not combine with --partial or --aov count/variance");
   if (!o.output.empty()) {
-    const ImageFormat fmt = FormatFromPath(o.output);
+    const ImageFormat fmt = OutputFormat(o.output, o.format);
     if (o.partial) {
       if (fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + o.output);
       if (o.half || !o.aovs.empty())
@@ -377,7 +377,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   } else {
     out = px * 3 * sizeof(float) + px * o.aovs.size() * sizeof(float);
     if (!o.output.empty()) {
-      const ImageFormat fmt = FormatFromPath(o.output);
+      const ImageFormat fmt = OutputFormat(o.output, o.format);
       const uint64_t nch = 3 + ((fmt == ImageFormat::EXR || fmt == ImageFormat::TIFF) ? o.aovs.size() : 0);
       if (fmt == ImageFormat::PNG)
         out += px * 3;
@@ -442,7 +442,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
   if (opts.partial)
     WritePartial(*image, *res.film, MakeMetadata(res, opts), wo);
   else
-    res.write = WriteImage(*image, FormatFromPath(opts.output), res.image, wo, MakeMetadata(res, opts), res.aovs);
+    res.write = WriteImage(*image, OutputFormat(opts.output, opts.format), res.image, wo, MakeMetadata(res, opts), res.aovs);
   res.timings.write = Seconds(t1, Clock::now());
   res.timings.total += res.timings.write;
   res.peakRssBytes = PeakRssBytes();

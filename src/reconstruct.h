@@ -32,7 +32,8 @@ struct NonfiniteStats {
 
 struct ReconstructOptions {
   std::vector<std::string> inputs;  // "-" is stdin
-  std::string output;
+  std::string output;                         // "-" = stdout
+  std::string format;                         // --format: overrides the extension ("" = from it)
   FilterParams filter;                        // default: pbrt-v3's box, radius 0.5
   int tableSize = 16;                         // 0 = exact evaluation
   std::optional<std::array<float, 4>> crop;   // overrides the dump's crop window

@@ -123,5 +123,27 @@ expect 0 'camera samples: +(3[0-9]{4}|4[0-2][0-9]{3})' -- sh -c "cat '$EX' | '$B
 expect 2 'split: 6 records cannot make 7 non-empty shards' -- sh -c "'$BIN' split '$SRC/data/tiny.json' -n 2 -o '$T/tj' -q && '$BIN' split '$T/tj-0.bin' '$T/tj-1.bin' -n 7 -o '$T/tk'"
 expect 1 'split: shard [0-9]+ would be empty \(6 records for 7 shards\); nothing written' -- "$BIN" split "$SRC/data/tiny.json" -n 7 -o "$T/tjj"
 n=$((n+1)); ! ls "$T" | grep -q '^tjj' || { echo "FAIL: a refused split left shards"; fails=$((fails+1)); }
+# -o - writes the image to stdout (--format picks the format), the same bytes as a file
+# (TIFF records the current second as its DateTime unless SOURCE_DATE_EPOCH is set)
+export SOURCE_DATE_EPOCH=1700000000
+for f in exr pfm png tif hdr; do
+  "$BIN" reconstruct "$EX" -o "$T/file.$f" -q --filter gaussian 2>/dev/null
+  "$BIN" reconstruct "$EX" -o - --format $f -q --filter gaussian 2>/dev/null > "$T/stdout.$f"
+  n=$((n+1)); cmp -s "$T/file.$f" "$T/stdout.$f" || { echo "FAIL: -o - --format $f differs from the file output"; fails=$((fails+1)); }
+done
+"$BIN" reconstruct "$EX" -o "$T/as-pfm.dat" --format pfm -q --filter gaussian 2>/dev/null
+n=$((n+1)); cmp -s "$T/as-pfm.dat" "$T/file.pfm" || { echo "FAIL: --format pfm on a .dat name"; fails=$((fails+1)); }
+expect 2 'needs --format' -- "$BIN" reconstruct "$EX" -o -
+expect 2 'unknown image format "jpg"' -- "$BIN" reconstruct "$EX" -o - --format jpg
+"$BIN" reconstruct "$EX" -o - --format exr --partial -q 2>/dev/null > "$T/part-stdout.exr"
+expect 0 'merged 1 partial' -- "$BIN" merge "$T/part-stdout.exr" -o "$T/from-stdout-part.exr"
+expect 0 '' -- sh -c "'$BIN' merge '$T/part-stdout.exr' -o - --format pfm -q > '$T/merged-stdout.pfm'"
+n=$((n+1)); [ -s "$T/merged-stdout.pfm" ] || { echo "FAIL: merge -o - wrote nothing"; fails=$((fails+1)); }
+# a FIFO as -o is written to (and stays a FIFO), not replaced by a regular file
+mkfifo "$T/out.fifo"
+cat "$T/out.fifo" > "$T/from-fifo.exr" & catpid=$!
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/out.fifo" --format exr -q --filter gaussian
+wait $catpid
+n=$((n+1)); [ -p "$T/out.fifo" ] && cmp -s "$T/from-fifo.exr" "$T/file.exr" || { echo "FAIL: FIFO output"; fails=$((fails+1)); }
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
