@@ -36,7 +36,7 @@ const char* InvalidPolicyName(InvalidPolicy p) {
 }
 
 const char* InvalidClassName(int c) {
-  static const char* n[] = {"nan", "inf", "negative", "outside"};
+  static const char* n[] = {"nan", "inf", "negative", "outside"};  // "outside": out of reach
   return c >= 0 && c < kInvalidClasses ? n[c] : "?";
 }
 

@@ -54,7 +54,9 @@ enum InvalidClass : int {
   kInvalidNaN = 0,      // NaN in pFilm, L or weight
   kInvalidInf = 1,      // +-Inf in pFilm, L or weight
   kInvalidNegative = 2, // a negative L channel or weight (splats: negative luminance)
-  kInvalidOutside = 3,  // pFilm outside the (closed) sample bounds, e.g. 1e30
+  kInvalidOutside = 3,  // out of reach, not invalid: pFilm outside the (closed) sample bounds of the chosen
+                        // filter and crop (a dump padded for a wider filter, a crop, or 1e30), so its footprint
+                        // reaches no pixel; counted, never warned about, never an --invalid error
   kInvalidClasses = 4
 };
 const char* InvalidClassName(int c);
@@ -68,7 +70,9 @@ struct InvalidStats {
     if (first[cls].size() < kFirst) first[cls].push_back(index);
   }
   void Merge(const InvalidStats& o);
-  uint64_t Total() const { return count[0] + count[1] + count[2] + count[3]; }
+  // the invalid ones: non-finite, negative (out of reach is not invalid)
+  uint64_t Total() const { return count[0] + count[1] + count[2]; }
+  uint64_t OutOfReach() const { return count[kInvalidOutside]; }
 };
 
 struct FilmSettings {

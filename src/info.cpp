@@ -121,9 +121,12 @@ std::string InfoText(const DumpInfo& d) {
       << d.wMax << "]\n";
   for (const auto* st : {&d.sampleInvalid, &d.splatInvalid}) {
     s << (st == &d.sampleInvalid ? "invalid samples:  " : "invalid splats:   ");
-    for (int c = 0; c < kInvalidClasses; ++c) s << " " << InvalidClassName(c) << " " << st->count[c];
+    for (int c = 0; c < kInvalidOutside; ++c) s << " " << InvalidClassName(c) << " " << st->count[c];
     s << "\n";
   }
+  s << "out of reach:      " << d.sampleInvalid.OutOfReach() << " camera sample"
+    << (d.sampleInvalid.OutOfReach() == 1 ? "" : "s") << " outside the sample bounds of radius " << d.radius.x << " x "
+    << d.radius.y << " (not invalid: they reach no pixel of this filter and crop)\n";
   uint64_t emptyTiles = 0;
   for (uint64_t t : d.tileCounts) emptyTiles += t == 0;
   s << "coverage:          " << d.coveredPixels << " of " << d.pixels << " cropped pixels hold a sample; "
@@ -156,6 +159,7 @@ std::string InfoJson(const DumpInfo& d) {
             {"splats", d.splats},
             {"samples_all_zero_L", d.allZeroL},
             {"samples_invalid", InvalidJson(d.sampleInvalid)},
+            {"samples_out_of_reach", d.sampleInvalid.OutOfReach()},
             {"splats_invalid", InvalidJson(d.splatInvalid)},
             {"truncated_records_lost", d.truncatedRecordsLost},
             {"covered_pixels", d.coveredPixels},

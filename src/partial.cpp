@@ -386,7 +386,6 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
   std::vector<std::vector<SourceComponent>> comps;
   for (const Part& p : parts) comps.push_back(ParseProvenance(p));
   MergeResult m;
-  CheckProvenance(parts, comps, opts, m.warnings);
   const Part& a = parts[0];
   Bounds2i all = a.window;
   for (size_t i = 1; i < parts.size(); ++i) {
@@ -422,6 +421,8 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
     all.pMax = {std::max(all.pMax.x, b.window.pMax.x), std::max(all.pMax.y, b.window.pMax.y)};
   }
 
+  // the settings agree: now whether the records would count twice
+  CheckProvenance(parts, comps, opts, m.warnings);
   {
     // the merged film over the union of the windows, and one part's buffer at a time
     MemoryEstimate e;

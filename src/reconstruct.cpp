@@ -508,6 +508,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"samples_invalid", InvalidJson(r.stats.sampleInvalid)},
         {"splats_invalid", InvalidJson(r.stats.splatInvalid)},
         {"samples_zeroed", r.stats.samplesZeroed},
+        {"samples_out_of_reach", r.stats.sampleInvalid.OutOfReach()},
         {"splats_outside_crop", r.stats.splatsOutside},
         {"zero_weight_pixels", r.develop.zeroWeightPixels},
         {"negative_weight_pixels", r.develop.negativeWeightPixels},
@@ -543,7 +544,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
 static std::string InvalidSummary(const char* what, const InvalidStats& s) {
   std::ostringstream o;
   o << s.Total() << " invalid " << what << ":";
-  for (int c = 0; c < kInvalidClasses; ++c) {
+  for (int c = 0; c < kInvalidOutside; ++c) {
     if (!s.count[c]) continue;
     o << " " << InvalidClassName(c) << " " << s.count[c] << " (first at";
     for (uint64_t i : s.first[c]) o << " " << i;
@@ -591,7 +592,10 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
     return lines;
   }
   std::ostringstream s;
-  s << r.stats.samples << " camera samples, " << r.stats.splats << " splats -> " << o.output << " ("
+  s << r.stats.samples << " camera sample" << (r.stats.samples == 1 ? "" : "s");
+  if (r.stats.sampleInvalid.OutOfReach())
+    s << " (" << r.stats.sampleInvalid.OutOfReach() << " out of reach of this filter and crop)";
+  s << ", " << r.stats.splats << " splat" << (r.stats.splats == 1 ? "" : "s") << " -> " << o.output << " ("
     << r.image.Width() << " x " << r.image.Height() << " of " << r.header.fullResolution.x << " x "
     << r.header.fullResolution.y << ", " << FilterName(o.filter.kind) << ", " << r.threads << " threads, "
     << r.timings.total << " s)";
@@ -624,9 +628,10 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.strings.push_back({"splats", std::to_string(r.stats.splats)});
   md.strings.push_back({"rejected_samples", std::to_string(r.stats.sampleInvalid.Total())});
   md.strings.push_back({"rejected_splats", std::to_string(r.stats.splatInvalid.Total())});
-  for (int c = 0; c < kInvalidClasses; ++c)
+  for (int c = 0; c < kInvalidOutside; ++c)
     md.strings.push_back({std::string("invalid_") + InvalidClassName(c),
                           std::to_string(r.stats.sampleInvalid.count[c] + r.stats.splatInvalid.count[c])});
+  md.strings.push_back({"out_of_reach_samples", std::to_string(r.stats.sampleInvalid.OutOfReach())});
   md.strings.push_back({"zero_weight_pixels", std::to_string(r.develop.zeroWeightPixels)});
   md.strings.push_back({"negative_weight_pixels", std::to_string(r.develop.negativeWeightPixels)});
   md.strings.push_back({"fragile_pixels", std::to_string(r.develop.fragilePixels)});

@@ -215,12 +215,13 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
       const int cls = ClassifySample(rec, sb);
       const uint64_t index = chunk.firstSample + i;
       segInvalid_[s].Add(cls, index);
+      if (cls == kInvalidOutside) continue;  // out of reach: adds nothing, whatever the policy
       const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
       if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("camera sample", cls, index));
       if (policy != InvalidPolicy::Keep) {
         // Only a well-placed sample can be kept, and only under "zero".
         const bool placed = cls == kInvalidNegative || (std::isfinite(rec.px) && std::isfinite(rec.py));
-        if (policy == InvalidPolicy::Drop || !placed || cls == kInvalidOutside) continue;
+        if (policy == InvalidPolicy::Drop || !placed) continue;
         rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
         rec.weight = 0.f;
         ++segZeroed_[s];

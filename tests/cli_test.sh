@@ -43,8 +43,15 @@ printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFi
 expect 1 'bad.json: samples\[0\]\.L: expected 3 numbers, found 2' -- "$BIN" reconstruct "$T/bad.json" -o "$T/a.exr"
 # validity policies
 printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1.5,1.5],"L":[1,1,1]},{"pFilm":[1e30,1],"L":[1,2,3]},{"pFilm":[2.5,1.5],"L":[-1,2,3]}]}' > "$T/dirty.json"
-expect 0 '2 invalid camera samples: negative 1 \(first at 2\) outside 1 \(first at 1\)' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr"
-expect 1 'camera sample 1 is invalid \(outside\) and --invalid error is set' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid error
+expect 0 '1 invalid camera samples: negative 1 \(first at 2\);' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr"
+expect 0 '3 camera samples \(1 out of reach of this filter and crop\)' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr"
+# out of reach is not invalid: no warning, never an --invalid error (a real pbrt-v3 dump with the box filter)
+expect 0 '' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid error -q
+out=$("$BIN" reconstruct "$EX" -o "$T/box.exr" --filter box 2>&1)
+n=$((n+1)); if grep -q warning <<<"$out" || ! grep -q '5437 out of reach' <<<"$out"; then echo "FAIL: box filter on example.bin: $out"; fails=$((fails+1)); fi
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/box.exr" --filter box --invalid error -q
+expect 0 'out of reach: +5437 camera samples' -- "$BIN" info "$EX"
+expect 0 'out of reach: +0 camera samples' -- "$BIN" info "$EX" --radius 2
 expect 1 'camera sample 2 is invalid \(negative\)' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --negative error
 expect 2 'invalid' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid keep
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/lobes.exr" --filter sinc --negative-lobes positive --aov weight -q
@@ -58,7 +65,7 @@ expect 1 'compare: .*missing.exr' -- "$BIN" compare "$T/lobes.exr" "$T/missing.e
 expect 0 'camera samples: +116032' -- "$BIN" info "$EX" --radius 2
 expect 0 'coverage: +27648 of 27648 cropped pixels' -- "$BIN" info "$EX" --radius 2
 expect 0 '"schema": "pbrtfilm-info/1"' -- "$BIN" info "$SRC/data/tiny.json" --json
-expect 0 '"outside": \{' -- "$BIN" info "$T/dirty.json" --json
+expect 0 '"samples_out_of_reach": 1' -- "$BIN" info "$T/dirty.json" --json
 expect 1 'cut.bin:[0-9]+: block' -- "$BIN" info "$T/cut.bin"
 expect 0 'records lost' -- "$BIN" info "$T/cut.bin" --allow-truncated
 # --stats-json: a stable schema with counts, timings, throughput, memory
