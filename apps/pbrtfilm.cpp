@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -551,6 +552,32 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
 }
 
+// "; did you mean \"reconstruct\"?" for the nearest name: one it starts,
+// else the smallest edit distance (at most half the word).
+std::string NearestName(const std::string& w, const std::vector<std::string>& names) {
+  std::string best;
+  size_t bestD = std::string::npos;
+  for (const std::string& n : names) {
+    if (!w.empty() && n.compare(0, w.size(), w) == 0) return "; did you mean \"" + n + "\"?";
+    std::vector<size_t> d(n.size() + 1);
+    for (size_t j = 0; j <= n.size(); ++j) d[j] = j;
+    for (size_t i = 1; i <= w.size(); ++i) {
+      size_t prev = d[0];
+      d[0] = i;
+      for (size_t j = 1; j <= n.size(); ++j) {
+        const size_t cur = d[j];
+        d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (w[i - 1] == n[j - 1] ? 0 : 1)});
+        prev = cur;
+      }
+    }
+    if (d[n.size()] < bestD) {
+      bestD = d[n.size()];
+      best = n;
+    }
+  }
+  return bestD <= std::max<size_t>(1, w.size() / 2) ? "; did you mean \"" + best + "\"?" : std::string();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -572,6 +599,42 @@ int main(int argc, char** argv) {
   AddSplit(app, split);
   SynthArgs synth;
   AddSynth(app, synth);
+  // Every error starts with "pbrtfilm: error:", CLI11's parse errors too.
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    std::string m = std::string("pbrtfilm: error: ") + e.what() + "\n";
+    if (a && a->get_name() != "pbrtfilm" && !a->get_name().empty())
+      m += "Run 'pbrtfilm help " + a->get_name() + "' for the options.\n";
+    else
+      m += "Run 'pbrtfilm help' for the subcommands.\n";
+    return m;
+  });
+  std::vector<std::string> names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+  // pbrtfilm help [SUBCOMMAND]; --version anywhere, also after a subcommand
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--version") {
+      std::printf("pbrtfilm %s\n", PBRTFILM_VERSION);
+      return kExitOk;
+    }
+  if (argc >= 2 && std::string(argv[1]) == "help") {
+    if (argc == 2) {
+      std::fputs(app.help().c_str(), stdout);
+      return kExitOk;
+    }
+    for (const std::string& n : names)
+      if (n == argv[2]) {
+        std::fputs(app.get_subcommand(n)->help().c_str(), stdout);
+        return kExitOk;
+      }
+    std::fprintf(stderr, "pbrtfilm: error: help: unknown subcommand \"%s\"%s\n", argv[2],
+                 NearestName(argv[2], names).c_str());
+    return kExitUsage;
+  }
+  if (argc >= 2 && argv[1][0] != '-' && std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+    std::fprintf(stderr, "pbrtfilm: error: unknown subcommand \"%s\"%s\nRun 'pbrtfilm help' for the subcommands.\n",
+                 argv[1], NearestName(argv[1], names).c_str());
+    return kExitUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -152,5 +152,15 @@ cat "$T/out.fifo" > "$T/from-fifo.exr" & catpid=$!
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/out.fifo" --format exr -q --filter gaussian
 wait $catpid
 n=$((n+1)); [ -p "$T/out.fifo" ] && cmp -s "$T/from-fifo.exr" "$T/file.exr" || { echo "FAIL: FIFO output"; fails=$((fails+1)); }
+# CLI habits: a near miss is named, help SUBCOMMAND, --version anywhere, one error prefix
+expect 2 '^pbrtfilm: error: unknown subcommand "recon"; did you mean "reconstruct"\?' -- "$BIN" recon "$EX" -o "$T/a.exr"
+expect 2 'unknown subcommand "mrege"; did you mean "merge"\?' -- "$BIN" mrege a b
+expect 2 'unknown subcommand "xyzzy"$' -- "$BIN" xyzzy
+expect 0 'Sum partial films' -- "$BIN" help merge
+expect 0 'reconstruct' -- "$BIN" help
+expect 2 'help: unknown subcommand "comp"; did you mean "compare"' -- "$BIN" help comp
+expect 0 '^pbrtfilm [0-9]+\.[0-9]+\.[0-9]+' -- "$BIN" reconstruct --version
+expect 2 '^pbrtfilm: error: --shards: Value 0 not in range' -- "$BIN" split "$EX" -n 0 -o "$T/z"
+expect 2 '^pbrtfilm: error: ' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --frobnicate
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
