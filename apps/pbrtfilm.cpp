@@ -602,10 +602,12 @@ int main(int argc, char** argv) {
   // Every error starts with "pbrtfilm: error:", CLI11's parse errors too.
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
     std::string m = std::string("pbrtfilm: error: ") + e.what() + "\n";
-    if (a && a->get_name() != "pbrtfilm" && !a->get_name().empty())
-      m += "Run 'pbrtfilm help " + a->get_name() + "' for the options.\n";
-    else
-      m += "Run 'pbrtfilm help' for the subcommands.\n";
+    const CLI::App* sub = nullptr;  // the subcommand being parsed, if any
+    if (a)
+      for (const CLI::App* c : a->get_subcommands([](const CLI::App*) { return true; }))
+        if (c->parsed()) sub = c;
+    m += sub ? "Run 'pbrtfilm help " + sub->get_name() + "' for its options.\n"
+             : std::string("Run 'pbrtfilm help' for the subcommands.\n");
     return m;
   });
   std::vector<std::string> names;
