@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
-# Installs the Debian packages pbrtfilm needs to build, test and benchmark.
+# Installs the Debian packages pbrtfilm needs to build, test and benchmark,
+# and those of the farm tests (scripts/test-slurm.sh: slurm-wlm, munge;
+# scripts/test-farm-ssh.sh: openssh-server, rsync). Installs only what is
+# missing; prints nothing when everything is there.
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config
       libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
       libcli11-dev nlohmann-json3-dev catch2
-      clang libclang-rt-14-dev parallel gnuplot-nox python3)
+      clang libclang-rt-14-dev parallel gnuplot-nox python3
+      slurm-wlm munge openssh-server openssh-client rsync iproute2)
+installed=$(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${pkgs[@]}" 2>/dev/null || true)
 missing=()
-for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+for p in "${pkgs[@]}"; do grep -qx "$p installed" <<<"$installed" || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  $SUDO apt-get update -qq >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
