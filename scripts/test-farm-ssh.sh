@@ -119,7 +119,7 @@ scripts/farm.sh -o "$T/ssh.pfm" -n 4 -S "2/$login" -w "$T/work" -W "$T/remote" "
   -- --filter gaussian
 cmp "$T/ssh.pfm" "$T/single.pfm" || { say "merged image differs from the single run"; exit 1; }
 for i in 1 2 3 4; do [ -s "$T/work/$i.part.exr" ] || { say "partial film $i did not come back"; exit 1; }; done
-for i in 0 1 2 3; do  # every shard holds samples (split deals 65536-record chunks)
+for i in 0 1 2 3; do  # every shard holds a share of the 270400 samples (6.5 MB)
   [ "$(stat -c %s "$T/work/shard-$i.bin")" -gt 1000000 ] || { say "shard $i is (nearly) empty"; exit 1; }
 done
 # each job ran in its own remote folder on its transferred shard

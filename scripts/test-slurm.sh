@@ -139,7 +139,7 @@ wait_for 60 ended "$merge" || { say "merge job $merge did not end: $(job_state "
 [ "$(job_state "$array")" = COMPLETED ] || { say "array job $array: $(job_state "$array")"; exit 1; }
 [ "$(job_state "$merge")" = COMPLETED ] || { say "merge job $merge: $(job_state "$merge")"; exit 1; }
 for i in 1 2 3 4; do [ -s "$T/work/part-$i.exr" ] || { say "no partial film $i"; exit 1; }; done
-for i in 0 1 2 3; do  # every shard holds samples (split deals 65536-record chunks)
+for i in 0 1 2 3; do  # every shard holds a share of the 270400 samples (6.5 MB)
   [ "$(stat -c %s "$T/work/shard-$i.bin")" -gt 1000000 ] || { say "shard $i is (nearly) empty"; exit 1; }
 done
 cmp "$T/merged.pfm" "$T/single.pfm" || { say "merged image differs from the single run"; exit 1; }
