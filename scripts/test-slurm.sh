@@ -68,11 +68,14 @@ for c in munged slurmctld slurmd sbatch scontrol sinfo squeue scancel ss; do
 done
 
 step="munge"
-mkdir -m 755 "$T/munge"           # munged wants its socket folder world-executable
+# munged refuses a socket whose folder, or any folder above, others cannot
+# enter: the socket folder 755, the temporary folder 711 (the key stays 600)
+chmod 711 "$T"
+mkdir -m 755 "$T/munge"
 dd if=/dev/urandom of="$T/munge.key" bs=1024 count=1 status=none
 chmod 600 "$T/munge.key"
 munged -F --key-file="$T/munge.key" --socket="$T/munge/munge.socket.2" --pid-file="$T/munge/munged.pid" \
-  --seed-file="$T/munge/seed" --log-file="$T/munged.log" --force >"$T/munged.log.out" 2>&1 &
+  --seed-file="$T/munge/seed" >"$T/munged.log" 2>&1 &
 pids+=($!)
 wait_for 10 test -S "$T/munge/munge.socket.2" || { say "munged did not start"; exit 1; }
 
