@@ -21,6 +21,17 @@ class InputError : public std::runtime_error {
   static InputError AtPath(const std::string& file, const std::string& path, const std::string& msg);
 };
 
+// A record refused by a validity policy set to "error". Thrown where the
+// record is classified (which knows its kind and index), completed with the
+// file and byte offset (or JSON path) by the pipeline, which knows the chunk.
+class PolicyError : public InputError {
+ public:
+  PolicyError(const std::string& msg, uint32_t recordKind, size_t index)
+      : InputError(msg), kind(recordKind), indexInChunk(index) {}
+  uint32_t kind;        // 1 camera sample, 2 splat
+  size_t indexInChunk;  // in the chunk's samples or splats
+};
+
 // Bad options or contradictory arguments.
 class UsageError : public std::runtime_error {
  public:

@@ -165,7 +165,11 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       }
       nSplats += chunk.splats.size();
       bool nextMore = false;
-      sched.Process(&chunk, [&] { nextMore = read(next); });
+      try {
+        sched.Process(&chunk, [&] { nextMore = read(next); });
+      } catch (const PolicyError& e) {  // name the file and where in it
+        throw InputError(chunk.Where(res.inputs[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
+      }
       if (chunk.samples.size() >= res.chunkRecords && res.chunkRecords < scatteredChunk &&
           sched.ActiveTiles() * 2 > size_t(film.TileCount())) {
         // takes effect from the chunk after `next`

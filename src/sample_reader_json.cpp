@@ -402,7 +402,13 @@ class Handler final : public json::json_sax_t {
   }
 
   bool Push() {
-    (topKey_ == "samples" ? cur_.samples : cur_.splats).push_back(rec_);
+    const uint32_t kind = topKey_ == "samples" ? 1 : 2;
+    RecordVector& v = kind == 1 ? cur_.samples : cur_.splats;
+    if (cur_.spans.empty() || cur_.spans.back().kind != kind ||
+        cur_.spans.back().offset + cur_.spans.back().count != index_)
+      cur_.spans.push_back(RecordSpan{kind, true, v.size(), 0, index_});
+    ++cur_.spans.back().count;
+    v.push_back(rec_);
     ++index_;
     if (cur_.Size() >= chunkRecords_) return Emit();
     return true;

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <string>
 
 #include <sys/mman.h>
 
@@ -28,6 +29,16 @@ void FreeLarge(void* p, size_t bytes) noexcept {
     return;
   }
   munmap(p, bytes);
+}
+
+std::string SampleChunk::Where(const std::string& file, uint32_t kind, size_t i) const {
+  for (const RecordSpan& sp : spans)
+    if (sp.kind == kind && i >= sp.first && i < sp.first + sp.count) {
+      const uint64_t k = i - sp.first;
+      if (sp.json) return file + ": " + (kind == 1 ? "samples[" : "splats[") + std::to_string(sp.offset + k) + "]";
+      return file + ":" + std::to_string(sp.offset + k * sizeof(Record));
+    }
+  return file;
 }
 
 static inline uint64_t Mix64(uint64_t z) {  // the splitmix64 finaliser

@@ -78,16 +78,31 @@ using RecordVector = std::vector<Record, DefaultInitAllocator<Record>>;
 
 // A bounded batch of records in dump order. Indices are 0-based positions of
 // the first record of each kind in the whole input stream (all inputs together).
+// Where a run of a chunk's records came from, for messages: records
+// [first, first + count) of the kind's vector start at byte `offset` of the
+// input (binary), or are elements offset, offset + 1, ... of the JSON array
+// "samples"/"splats" (json).
+struct RecordSpan {
+  uint32_t kind;  // 1 samples, 2 splats
+  bool json;
+  size_t first, count;
+  uint64_t offset;
+};
+
 struct SampleChunk {
   RecordVector samples;
   RecordVector splats;
+  std::vector<RecordSpan> spans;
   uint64_t firstSample = 0;
   uint64_t firstSplat = 0;
   uint32_t input = 0;  // which input of a multi-input stream the records come from
   void Clear() {
     samples.clear();
     splats.clear();
+    spans.clear();
   }
+  // "FILE:OFFSET" or "FILE: samples[12]" for record i of `kind`, or FILE alone.
+  std::string Where(const std::string& file, uint32_t kind, size_t i) const;
   size_t Size() const { return samples.size() + splats.size(); }
 };
 

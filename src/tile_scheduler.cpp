@@ -41,9 +41,13 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
   jobTemplate_.unitWeights = film.Table().UnitWeights();
 }
 
+// "camera sample (record index 12): negative L or weight, and --negative error is set"
 static std::string InvalidMessage(const char* what, int cls, uint64_t index) {
-  return std::string(what) + " " + std::to_string(index) + " is invalid (" + InvalidClassName(cls) +
-         ") and --invalid error is set";
+  const char* why = cls == kInvalidNaN ? "NaN in pFilm, L or weight"
+                    : cls == kInvalidInf ? "infinite pFilm, L or weight"
+                                         : (std::string(what) == "splat" ? "negative luminance" : "negative L or weight");
+  return std::string(what) + " (record index " + std::to_string(index) + ", 0-based over all inputs): " + why +
+         ", and " + (cls == kInvalidNegative ? "--negative" : "--invalid") + " error is set";
 }
 
 namespace {
@@ -217,7 +221,7 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
       segInvalid_[s].Add(cls, index);
       if (cls == kInvalidOutside) continue;  // out of reach: adds nothing, whatever the policy
       const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
-      if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("camera sample", cls, index));
+      if (policy == InvalidPolicy::Error) throw PolicyError(InvalidMessage("camera sample", cls, index), 1, i);
       if (policy != InvalidPolicy::Keep) {
         // Only a well-placed sample can be kept, and only under "zero".
         const bool placed = cls == kInvalidNegative || (std::isfinite(rec.px) && std::isfinite(rec.py));
@@ -408,7 +412,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
       const InvalidPolicy policy = cls != kInvalidNegative ? s.invalid
                                    : s.negative == InvalidPolicy::Error ? InvalidPolicy::Error
                                                                         : InvalidPolicy::Drop;
-      if (policy == InvalidPolicy::Error) throw InputError(InvalidMessage("splat", cls, index));
+      if (policy == InvalidPolicy::Error) throw PolicyError(InvalidMessage("splat", cls, index), 2, i);
       continue;  // pbrt-v3 drops these (film.cpp 145-156); "zero" would add nothing either
     }
     // pbrt-v3 film.cpp 159-160: Floor(p), no half-pixel shift; ignored outside the crop.

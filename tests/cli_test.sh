@@ -52,7 +52,7 @@ n=$((n+1)); if grep -q warning <<<"$out" || ! grep -q '5437 out of reach' <<<"$o
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/box.exr" --filter box --invalid error -q
 expect 0 'out of reach: +5437 camera samples' -- "$BIN" info "$EX"
 expect 0 'out of reach: +0 camera samples' -- "$BIN" info "$EX" --radius 2
-expect 1 'camera sample 2 is invalid \(negative\)' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --negative error
+expect 1 'dirty.json: samples\[2\]: camera sample \(record index 2, .*\): negative L or weight, and --negative error is set' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --negative error
 expect 2 'invalid' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid keep
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/lobes.exr" --filter sinc --negative-lobes positive --aov weight -q
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/a.hdr" --filter mitchell -q
@@ -162,5 +162,24 @@ expect 2 'help: unknown subcommand "comp"; did you mean "compare"' -- "$BIN" hel
 expect 0 '^pbrtfilm [0-9]+\.[0-9]+\.[0-9]+' -- "$BIN" reconstruct --version
 expect 2 '^pbrtfilm: error: --shards: Value 0 not in range' -- "$BIN" split "$EX" -n 0 -o "$T/z"
 expect 2 '^pbrtfilm: error: ' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --frobnicate
+# a policy error names the policy that fired, the file, the byte offset and the record index
+python3 - "$T" <<'PY'
+import struct, sys
+t = sys.argv[1]
+def header(w, h):
+    return b"PBRTSMP\0" + struct.pack("<IIii4fII", 1, 48, w, h, 0, 1, 0, 1, 0, 0)
+def block(kind, recs):
+    return struct.pack("<II", kind, len(recs)) + b"".join(struct.pack("<6f", *r) for r in recs)
+nan = float("nan")
+b1 = [(1.5, 1.5, 1, 1, 1, 1)] * 3
+b2 = [(2.5, 1.5, 1, 1, 1, 1), (2.5, 1.5, nan, 1, 1, 1), (3.5, 1.5, -1, 1, 1, 1)]
+open(t + "/pol.bin", "wb").write(header(8, 4) + block(1, b1) + block(1, b2))
+open(t + "/clean.bin", "wb").write(header(8, 4) + block(1, b1))
+open(t + "/negsplat.bin", "wb").write(header(8, 4) + block(1, b1) + block(2, [(1.5, 1.5, -2, -2, -2, 1)]))
+PY
+expect 1 'pol.bin:160: camera sample \(record index 4, .*\): NaN in pFilm, L or weight, and --invalid error is set' -- "$BIN" reconstruct "$T/pol.bin" -o "$T/p.exr" --invalid error
+expect 1 'pol.bin:184: camera sample \(record index 5, .*\): negative L or weight, and --negative error is set' -- "$BIN" reconstruct "$T/pol.bin" -o "$T/p.exr" --negative error
+expect 1 ': error: [^ ]*/pol.bin:184: camera sample \(record index 8' -- "$BIN" reconstruct "$T/clean.bin" "$T/pol.bin" -o "$T/p.exr" --negative error
+expect 1 'negsplat.bin:136: splat \(record index 0, .*\): negative luminance, and --negative error is set' -- "$BIN" reconstruct "$T/negsplat.bin" -o "$T/p.exr" --negative error
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

@@ -268,7 +268,7 @@ TEST_CASE("invalid samples are counted exactly and clean pixels are unchanged", 
 
   s.invalid = InvalidPolicy::Error;
   Film e(s);
-  CHECK_THROWS_WITH(Run(e, dirty, 2, 1000), Catch::Contains("camera sample 10 is invalid (nan)"));
+  CHECK_THROWS_WITH(Run(e, dirty, 2, 1000), Catch::Contains("camera sample (record index 10") && Catch::Contains("NaN in pFilm, L or weight, and --invalid error is set"));
 
   // Negative L is kept by default (pbrt-v3's film adds it) but counted.
   FilmSettings k = Settings(32, 32, FilterKind::Box);
