@@ -600,7 +600,8 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
   if (r.stats.sampleInvalid.OutOfReach())
     s << " (" << r.stats.sampleInvalid.OutOfReach() << " out of reach of this filter and crop)";
   s << ", " << r.stats.splats << " splat" << (r.stats.splats == 1 ? "" : "s") << " -> " << o.output << " ("
-    << r.image.Width() << " x " << r.image.Height() << " of " << r.header.fullResolution.x << " x "
+    << (o.partial ? "partial film " : "") << r.croppedPixelBounds.Width() << " x " << r.croppedPixelBounds.Height()
+    << " of " << r.header.fullResolution.x << " x "
     << r.header.fullResolution.y << ", " << FilterName(o.filter.kind) << ", " << r.threads << " threads, "
     << r.timings.total << " s)";
   lines.push_back(s.str());

@@ -181,5 +181,9 @@ expect 1 'pol.bin:160: camera sample \(record index 4, .*\): NaN in pFilm, L or 
 expect 1 'pol.bin:184: camera sample \(record index 5, .*\): negative L or weight, and --negative error is set' -- "$BIN" reconstruct "$T/pol.bin" -o "$T/p.exr" --negative error
 expect 1 ': error: [^ ]*/pol.bin:184: camera sample \(record index 8' -- "$BIN" reconstruct "$T/clean.bin" "$T/pol.bin" -o "$T/p.exr" --negative error
 expect 1 'negsplat.bin:136: splat \(record index 0, .*\): negative luminance, and --negative error is set' -- "$BIN" reconstruct "$T/negsplat.bin" -o "$T/p.exr" --negative error
+# the summary of a partial run gives the film it accumulated; singular and plural
+expect 0 '116032 camera samples .*, 0 splats -> .*part-sum.exr \(partial film 192 x 144 of 192 x 144' -- "$BIN" reconstruct "$EX" -o "$T/part-sum.exr" --partial
+printf '{"format":"pbrt-samples","version":1,"resolution":[2,2],"samples":[{"pFilm":[1,1],"L":[1,1,1]}],"splats":[{"pFilm":[0.5,0.5],"L":[1,1,1]}]}' > "$T/one.json"
+expect 0 '^pbrtfilm: 1 camera sample, 1 splat -> ' -- "$BIN" reconstruct "$T/one.json" -o "$T/one.exr"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
