@@ -91,22 +91,39 @@ NonfinitePolicy ParseNonfinite(const std::string& v) {
 
 struct CompareArgs {
   std::string a, b;
-  double failRmse = NAN, failRelMse = NAN, failMax = NAN, failPsnr = NAN;
-  double eps = 1e-2;
-  bool json = false, quiet = false;
+  double failRmse = NAN, failRelMse = NAN, failMax = NAN, failPsnr = NAN, failThreshold = NAN, failPercent = 0;
+  double warnRmse = NAN, warnRelMse = NAN, warnMax = NAN, warnPsnr = NAN, warnThreshold = NAN, warnPercent = 0;
+  double eps = 1e-2, psnrPeak = 1, diffScale = 1;
+  std::string diffImage;
+  bool json = false, quiet = false, fsync = false;
 };
 
 void AddCompare(CLI::App& app, CompareArgs& c) {
   CLI::App* s = app.add_subcommand("compare", "Error metrics between two images (B is the reference)");
-  s->footer(kExitCodes);
+  s->footer(std::string("\nThresholds: each --fail-* that is exceeded fails (exit 3); each --warn-* prints a warning "
+                        "and exits 0. A NaN or Inf in A that B does not have fails every threshold, and the verdict "
+                        "without thresholds too.\n") + kExitCodes);
   s->add_option("A", c.a, "Image to test")->required();
   s->add_option("B", c.b, "Reference image")->required();
   s->add_option("--fail-rmse", c.failRmse, "Exit 3 if RMSE exceeds this");
   s->add_option("--fail-relmse", c.failRelMse, "Exit 3 if relative MSE exceeds this");
   s->add_option("--fail-max", c.failMax, "Exit 3 if the largest absolute difference exceeds this");
-  s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, peak 1) is below this");
+  s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, see --psnr-peak) is below this");
+  s->add_option("--fail-threshold", c.failThreshold,
+                "idiff's -fail: exit 3 if more than --fail-percent of the pixels differ by more than this (any channel)");
+  s->add_option("--fail-percent", c.failPercent, "Percent of pixels allowed over --fail-threshold (default 0)");
+  s->add_option("--warn-rmse", c.warnRmse, "Warn (exit 0) if RMSE exceeds this");
+  s->add_option("--warn-relmse", c.warnRelMse, "Warn if relative MSE exceeds this");
+  s->add_option("--warn-max", c.warnMax, "Warn if the largest absolute difference exceeds this");
+  s->add_option("--warn-psnr", c.warnPsnr, "Warn if PSNR is below this");
+  s->add_option("--warn-threshold", c.warnThreshold, "idiff's -warn: warn if more than --warn-percent of the pixels differ by more than this");
+  s->add_option("--warn-percent", c.warnPercent, "Percent of pixels allowed over --warn-threshold (default 0)");
   s->add_option("--rel-eps", c.eps, "epsilon in relMSE = mean((A-B)^2 / (B^2 + eps)) (default 1e-2)");
-  s->add_flag("--json", c.json, "Print the metrics as JSON (schema pbrtfilm-compare/1, docs/COMPARE.md)");
+  s->add_option("--psnr-peak", c.psnrPeak, "PSNR = 20 log10(peak / RMSE) (default 1; OpenImageIO's idiff uses 1 too)");
+  s->add_option("--diff-image", c.diffImage, "Write |A - B| (times --diff-scale) over the union of the data windows");
+  s->add_option("--diff-scale", c.diffScale, "Scale of the difference image (default 1)");
+  s->add_flag("--fsync", c.fsync, "fsync the difference image and its folder");
+  s->add_flag("--json", c.json, "Print the metrics as JSON (schema pbrtfilm-compare/1, docs/STATS.md)");
   s->add_flag("-q,--quiet", c.quiet, "No report on stdout (the exit status is the verdict); --json still prints");
 }
 
@@ -388,30 +405,85 @@ int RunInfo(const InfoArgs& a) {
 }
 
 int RunCompare(const CompareArgs& c, CLI::App& sub) {
-  for (const char* opt : {"--fail-rmse", "--fail-relmse", "--fail-max", "--fail-psnr", "--rel-eps"}) {
-    const double v = std::string(opt) == "--fail-rmse"     ? c.failRmse
-                     : std::string(opt) == "--fail-relmse" ? c.failRelMse
-                     : std::string(opt) == "--fail-max"    ? c.failMax
-                     : std::string(opt) == "--fail-psnr"   ? c.failPsnr
-                                                           : c.eps;
-    if (sub.count(opt) && !(std::isfinite(v) && (v >= 0 || std::string(opt) == "--fail-psnr")))
-      throw UsageError(std::string(opt) + " must be a finite number" + (std::string(opt) == "--fail-psnr" ? "" : " >= 0"));
+  struct Threshold {
+    const char* name;
+    double limit;
+    double value;    // the metric it is compared with (filled after the comparison)
+    bool below;      // fails when the metric is below the limit (PSNR)
+    bool fail;       // --fail-* (else --warn-*)
+  };
+  std::vector<Threshold> ts = {
+      {"--fail-rmse", c.failRmse, 0, false, true},       {"--fail-relmse", c.failRelMse, 0, false, true},
+      {"--fail-max", c.failMax, 0, false, true},         {"--fail-psnr", c.failPsnr, 0, true, true},
+      {"--fail-threshold", c.failThreshold, 0, false, true}, {"--warn-rmse", c.warnRmse, 0, false, false},
+      {"--warn-relmse", c.warnRelMse, 0, false, false},  {"--warn-max", c.warnMax, 0, false, false},
+      {"--warn-psnr", c.warnPsnr, 0, true, false},       {"--warn-threshold", c.warnThreshold, 0, false, false}};
+  std::vector<Threshold> set;
+  for (const Threshold& t : ts) {
+    if (!sub.count(t.name)) continue;
+    if (!std::isfinite(t.limit) || (!t.below && t.limit < 0))
+      throw UsageError(std::string(t.name) + " must be a finite number" + (t.below ? "" : " >= 0"));
+    set.push_back(t);
   }
-  if (sub.count("--rel-eps") && !(c.eps > 0)) throw UsageError("--rel-eps must be > 0");
-  CompareResult r = CompareImages(c.a, c.b, c.eps);
+  for (const char* opt : {"--fail-percent", "--warn-percent"}) {
+    const double v = std::string(opt) == "--fail-percent" ? c.failPercent : c.warnPercent;
+    if (sub.count(opt) && !(v >= 0 && v <= 100)) throw UsageError(std::string(opt) + " must be in [0, 100]");
+  }
+  if (sub.count("--fail-percent") && !sub.count("--fail-threshold")) throw UsageError("--fail-percent needs --fail-threshold");
+  if (sub.count("--warn-percent") && !sub.count("--warn-threshold")) throw UsageError("--warn-percent needs --warn-threshold");
+  if (sub.count("--rel-eps") && !(c.eps > 0 && std::isfinite(c.eps))) throw UsageError("--rel-eps must be a finite number > 0");
+  if (sub.count("--psnr-peak") && !(c.psnrPeak > 0 && std::isfinite(c.psnrPeak)))
+    throw UsageError("--psnr-peak must be a finite number > 0");
+  if (sub.count("--diff-scale") && !std::isfinite(c.diffScale)) throw UsageError("--diff-scale must be finite");
+  std::optional<OutputFile> diffOut;
+  ImageFormat diffFormat = ImageFormat::EXR;
+  if (!c.diffImage.empty()) {
+    diffFormat = FormatFromPath(c.diffImage);
+    CheckOutputPaths({c.a, c.b}, {{"--diff-image", c.diffImage}});
+    diffOut.emplace(c.diffImage, OutputOptions{c.fsync});
+  }
+  CompareOptions co;
+  co.relEps = c.eps;
+  co.psnrPeak = c.psnrPeak;
+  co.thresholds[0] = sub.count("--fail-threshold") ? c.failThreshold : -1;
+  co.thresholds[1] = sub.count("--warn-threshold") ? c.warnThreshold : -1;
+  co.wantDiff = diffOut.has_value();
+  co.diffScale = c.diffScale;
+  CompareResult r = CompareImages(c.a, c.b, co);
+  const double pixels = double(std::max<uint64_t>(1, r.pixels));
   // A non-finite value in A that the reference does not have cannot be judged
   // by a metric: it fails every threshold (and the verdict without thresholds).
   const bool broken = r.nonfiniteMismatch > 0;
-  std::vector<std::string> failed;
-  auto check = [&](const char* name, bool set, bool over) {
-    if (set && (over || broken)) failed.push_back(name);
-  };
-  check("--fail-rmse", sub.count("--fail-rmse"), r.rmse > c.failRmse);
-  check("--fail-relmse", sub.count("--fail-relmse"), r.relMse > c.failRelMse);
-  check("--fail-max", sub.count("--fail-max"), r.maxAbs > c.failMax);
-  check("--fail-psnr", sub.count("--fail-psnr"), r.psnr < c.failPsnr);
+  std::vector<std::string> failed, warned;
+  char buf[160];
+  for (Threshold& t : set) {
+    const std::string n = t.name;
+    double allowed = t.limit;
+    if (n == "--fail-rmse" || n == "--warn-rmse") t.value = r.rmse;
+    if (n == "--fail-relmse" || n == "--warn-relmse") t.value = r.relMse;
+    if (n == "--fail-max" || n == "--warn-max") t.value = r.maxAbs;
+    if (n == "--fail-psnr" || n == "--warn-psnr") t.value = r.psnr;
+    bool over = t.below ? t.value < t.limit : t.value > t.limit;
+    if (n == "--fail-threshold" || n == "--warn-threshold") {
+      t.value = 100.0 * double(r.over[t.fail ? 0 : 1]) / pixels;  // percent of pixels over the threshold
+      allowed = t.fail ? c.failPercent : c.warnPercent;
+      over = t.value > allowed;
+      std::snprintf(buf, sizeof buf, "%s %g: %.4g%% of pixels over it, more than %g%%", t.name, t.limit, t.value, allowed);
+    } else {
+      std::snprintf(buf, sizeof buf, "%s %g: %.6g %s", t.name, t.limit, t.value, t.below ? "below it" : "above it");
+    }
+    if (over || broken) (t.fail ? failed : warned).push_back(broken && !over ? std::string(t.name) + ": non-finite values" : buf);
+  }
   const bool fail = !failed.empty() || broken;
-  if (broken && failed.empty()) failed.push_back("non-finite values");
+  if (broken && failed.empty()) failed.push_back("non-finite values in A that B does not have");
+  if (diffOut) {
+    Metadata md;
+    md.strings.push_back({"diff_of", c.a + " - " + c.b});
+    md.floats.push_back({"diff_scale", float(c.diffScale)});
+    WriteImage(*diffOut, diffFormat, r.diff, {}, md);
+    diffOut->Commit();
+  }
+  for (auto& w : warned) std::fprintf(stderr, "pbrtfilm: warning: compare: %s\n", w.c_str());
   if (c.json) {
     nlohmann::json j = {{"schema", "pbrtfilm-compare/1"},
                         {"a", c.a},
@@ -422,15 +494,26 @@ int RunCompare(const CompareArgs& c, CLI::App& sub) {
                         {"max_at", {r.maxX, r.maxY, r.maxC}},
                         {"mean_abs", r.meanAbs},
                         {"psnr", std::isfinite(r.psnr) ? nlohmann::json(r.psnr) : nlohmann::json(nullptr)},
+                        {"psnr_peak", c.psnrPeak},
                         {"values", r.values},
+                        {"pixels", r.pixels},
+                        {"channels", {r.channelsA, r.channelsB}},
                         {"nonfinite",
                          {{"nan_a", r.nanA}, {"inf_a", r.infA}, {"nan_b", r.nanB}, {"inf_b", r.infB},
                           {"mismatch", r.nonfiniteMismatch}}},
                         {"same_data_window", r.sameDataWindow},
                         {"failed", failed},
+                        {"warned", warned},
                         {"pass", !fail}};
+    if (co.thresholds[0] >= 0) j["pixels_over_fail_threshold"] = r.over[0];
+    if (co.thresholds[1] >= 0) j["pixels_over_warn_threshold"] = r.over[1];
     std::fputs((j.dump(2) + "\n").c_str(), stdout);
   } else if (!c.quiet) {
+    std::string notes;
+    if (!r.sameDataWindow) notes += ", data windows differ";
+    if (r.channelsA != r.channelsB)
+      notes += ", channels differ: A has " + std::to_string(r.channelsA) + ", B " + std::to_string(r.channelsB) +
+               " (R, G, B compared)";
     std::string nonfinite;
     if (r.nanA + r.infA + r.nanB + r.infB)
       nonfinite = "  non-finite: A " + std::to_string(r.nanA) + " NaN " + std::to_string(r.infA) + " Inf, B " +
@@ -439,13 +522,13 @@ int RunCompare(const CompareArgs& c, CLI::App& sub) {
     std::string verdict = fail ? "FAIL" : "PASS";
     if (fail) {
       verdict += " (";
-      for (size_t i = 0; i < failed.size(); ++i) verdict += (i ? ", " : "") + failed[i];
+      for (size_t i = 0; i < failed.size(); ++i) verdict += (i ? "; " : "") + failed[i];
       verdict += ")";
     }
     std::printf("RMSE %.6g  relMSE %.6g  max abs %.6g at (%d, %d) channel %d  mean abs %.6g  PSNR %.4g dB  "
                 "(%llu values%s)%s  %s\n",
                 r.rmse, r.relMse, r.maxAbs, r.maxX, r.maxY, r.maxC, r.meanAbs, r.psnr, (unsigned long long)r.values,
-                r.sameDataWindow ? "" : ", data windows differ", nonfinite.c_str(), verdict.c_str());
+                notes.c_str(), nonfinite.c_str(), verdict.c_str());
   }
   return fail ? kExitDiffer : kExitOk;
 }

@@ -92,27 +92,33 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const 
   return 0;
 }
 
-extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(const char* a, const char* b, double relEps,
-                                                                            unsigned long long maxBytes,
+extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(const char* a, const char* b,
+                                                                            const PbrtfilmOiioCompareRequest* req,
                                                                             PbrtfilmOiioCompare* out, char* err,
                                                                             size_t errLen) {
   namespace OIIO = OIIO_NAMESPACE;
-  auto fail = [&](const std::string& m) {
+  auto fail = [&](const std::string& m, int code = 1) {
     std::snprintf(err, errLen, "%s", m.c_str());
-    return 1;
+    return code;
   };
   OIIO::ImageBuf A(a), B(b);
   if (!A.init_spec(a, 0, 0)) return fail(std::string(a) + ": " + A.geterror());
   if (!B.init_spec(b, 0, 0)) return fail(std::string(b) + ": " + B.geterror());
+  for (const char* name : {a, b}) {
+    const OIIO::ImageBuf& im = name == a ? A : B;
+    if (!im.spec().get_string_attribute("pbrtfilm:partial").empty())
+      return fail(std::string(name) + " is a partial film (raw accumulators, not an image): develop it first with "
+                  "'pbrtfilm merge " + name + " -o image.exr' and compare that", 2);
+  }
   {
-    // Both images as float, and the union of their data windows twice (3 channels).
+    // Both images as float, and the union of their data windows twice (3 channels) and the diff.
     const OIIO::ROI u = OIIO::roi_union(A.roi(), B.roi());
     const double need = 4.0 * (double(A.spec().image_pixels()) * A.spec().nchannels +
-                               double(B.spec().image_pixels()) * B.spec().nchannels + 6.0 * double(u.npixels()));
-    if (need > double(maxBytes))
+                               double(B.spec().image_pixels()) * B.spec().nchannels + 9.0 * double(u.npixels()));
+    if (need > double(req->maxBytes))
       return fail("comparing " + std::string(a) + " and " + std::string(b) + " needs " +
                   std::to_string((unsigned long long)(need / 1048576)) + " MiB, more than the " +
-                  std::to_string(maxBytes >> 20) + " MiB this process may use");
+                  std::to_string(req->maxBytes >> 20) + " MiB this process may use");
   }
   if (!A.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(a) + ": " + A.geterror());
   if (!B.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(b) + ": " + B.geterror());
@@ -130,13 +136,16 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(cons
   std::vector<float> pa(roi.npixels() * size_t(nch)), pb(pa.size());
   if (!A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data()) || !B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data()))
     return fail("cannot read pixels: " + A.geterror() + B.geterror());
+  auto* diff = static_cast<std::vector<float>*>(req->diff);
+  if (diff) diff->assign(pa.size(), 0.f);
   // The metrics are over values finite in both images; non-finite values are
   // counted per class, and a non-finite value in A that B does not have (same
   // class at the same place) is a mismatch, which fails every threshold.
   // (ImageBufAlgo::compare has no such classes, so the sums are kept here.)
-  double sumAbs = 0, sumSq = 0, rel = 0, maxAbs = 0, peak = 0;
-  long long finite = 0, nanA = 0, infA = 0, nanB = 0, infB = 0, mismatch = 0;
+  double sumAbs = 0, sumSq = 0, rel = 0, maxAbs = 0;
+  long long finite = 0, nanA = 0, infA = 0, nanB = 0, infB = 0, mismatch = 0, over[2] = {0, 0};
   size_t maxAt = 0;
+  double pixelMax = 0;  // the largest |A-B| of the current pixel (a mismatch counts as infinite)
   for (size_t i = 0; i < pa.size(); ++i) {
     const float x = pa[i], y = pb[i];
     const bool fx = std::isfinite(x), fy = std::isfinite(y);
@@ -147,38 +156,54 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(cons
     if (!fx || !fy) {
       const bool same = (std::isnan(x) && std::isnan(y)) || (std::isinf(x) && std::isinf(y) && x == y);
       mismatch += !same;
-      continue;
+      if (!same) pixelMax = std::numeric_limits<double>::infinity();
+      if (diff && !same) (*diff)[i] = std::numeric_limits<float>::infinity();
+    } else {
+      const double d = std::abs(double(x) - double(y));
+      ++finite;
+      sumAbs += d;
+      sumSq += d * d;
+      rel += d * d / (double(y) * double(y) + req->relEps);
+      pixelMax = std::max(pixelMax, d);
+      if (diff) (*diff)[i] = float(d * req->diffScale);
+      if (d > maxAbs) {
+        maxAbs = d;
+        maxAt = i;
+      }
     }
-    const double d = std::abs(double(x) - double(y));
-    ++finite;
-    sumAbs += d;
-    sumSq += d * d;
-    rel += d * d / (double(y) * double(y) + relEps);
-    peak = std::max(peak, std::abs(double(y)));
-    if (d > maxAbs) {
-      maxAbs = d;
-      maxAt = i;
+    if (i % size_t(nch) == size_t(nch) - 1) {  // the pixel's last channel
+      for (int t = 0; t < 2; ++t) over[t] += req->thresholds[t] >= 0 && pixelMax > req->thresholds[t];
+      pixelMax = 0;
     }
   }
   const size_t px = maxAt / size_t(nch);
   out->meanAbs = finite ? sumAbs / double(finite) : 0;
   out->rmse = finite ? std::sqrt(sumSq / double(finite)) : 0;
-  out->psnr = out->rmse > 0 ? 20 * std::log10(1 / out->rmse) : std::numeric_limits<double>::infinity();
+  out->psnr = out->rmse > 0 ? 20 * std::log10(req->psnrPeak / out->rmse) : std::numeric_limits<double>::infinity();
   out->maxAbs = maxAbs;
   out->relMse = finite ? rel / double(finite) : 0;
   out->maxX = roi.xbegin + int(px % size_t(roi.width()));
   out->maxY = roi.ybegin + int(px / size_t(roi.width()));
   out->maxC = int(maxAt % size_t(nch));
   out->values = (long long)pa.size();
+  out->pixels = (long long)roi.npixels();
   out->nanA = nanA;
   out->infA = infA;
   out->nanB = nanB;
   out->infB = infB;
   out->nonfiniteMismatch = mismatch;
-  out->peak = peak;
+  out->over[0] = over[0];
+  out->over[1] = over[1];
   out->fullWidth = sa.full_width;
   out->fullHeight = sa.full_height;
   out->channels = nch;
-  out->sameDataWindow = A.roi() == B.roi();
+  out->channelsA = sa.nchannels;
+  out->channelsB = sb.nchannels;
+  out->sameDataWindow = A.roi().xbegin == B.roi().xbegin && A.roi().xend == B.roi().xend &&
+                        A.roi().ybegin == B.roi().ybegin && A.roi().yend == B.roi().yend;
+  out->roiX = roi.xbegin;
+  out->roiY = roi.ybegin;
+  out->roiW = roi.width();
+  out->roiH = roi.height();
   return 0;
 }

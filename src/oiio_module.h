@@ -42,23 +42,31 @@ int pbrtfilm_oiio_write(const char* format, const PbrtfilmOiioSink* sink, const 
 
 // Error metrics between two images over the union of their data windows
 // (pixels outside a data window count as 0), first three channels.
+struct PbrtfilmOiioCompareRequest {
+  double relEps;                // relMSE = mean((A-B)^2 / (B^2 + relEps))
+  double psnrPeak;              // PSNR = 20 log10(peak / RMSE)
+  double thresholds[2];         // count the pixels whose largest |A-B| exceeds each (< 0: not counted)
+  unsigned long long maxBytes;  // the memory it may use; beyond it, refused before the pixels are read
+  void* diff;                   // when set, a std::vector<float>* that receives |A-B| * diffScale, RGB
+  double diffScale;
+};
 struct PbrtfilmOiioCompare {
   double meanAbs, rmse, psnr, maxAbs, relMse;
   // Values that are NaN or +-Inf in A (the image tested) or B (the reference),
   // and those non-finite in A where B is finite or of another class: the
   // metrics above are over the values finite in both.
   long long nanA, infA, nanB, infB, nonfiniteMismatch;
-  double peak;  // the largest finite |B| (PSNR's peak)
+  long long over[2];  // pixels over thresholds[0], [1]
   int maxX, maxY, maxC;
-  long long values;
-  int fullWidth, fullHeight, channels;
+  long long values, pixels;
+  int fullWidth, fullHeight, channels, channelsA, channelsB;
   int sameDataWindow;
+  int roiX, roiY, roiW, roiH;  // the union of the data windows (the diff image's window)
 };
-// maxBytes: the memory the comparison may use (pixels of both images and of
-// the union of their data windows); beyond it the comparison is refused
-// before the pixels are read.
-typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, double relEps, unsigned long long maxBytes,
+// Returns 0 on success, 1 on an error (message in err), 2 when an input
+// cannot be compared as an image (a partial film: a usage error).
+typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, const PbrtfilmOiioCompareRequest* req,
                                      PbrtfilmOiioCompare* out, char* err, size_t errLen);
-int pbrtfilm_oiio_compare(const char* a, const char* b, double relEps, unsigned long long maxBytes,
+int pbrtfilm_oiio_compare(const char* a, const char* b, const PbrtfilmOiioCompareRequest* req,
                           PbrtfilmOiioCompare* out, char* err, size_t errLen);
 }

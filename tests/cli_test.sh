@@ -185,5 +185,41 @@ expect 1 'negsplat.bin:136: splat \(record index 0, .*\): negative luminance, an
 expect 0 '116032 camera samples .*, 0 splats -> .*part-sum.exr \(partial film 192 x 144 of 192 x 144' -- "$BIN" reconstruct "$EX" -o "$T/part-sum.exr" --partial
 printf '{"format":"pbrt-samples","version":1,"resolution":[2,2],"samples":[{"pFilm":[1,1],"L":[1,1,1]}],"splats":[{"pFilm":[0.5,0.5],"L":[1,1,1]}]}' > "$T/one.json"
 expect 0 '^pbrtfilm: 1 camera sample, 1 splat -> ' -- "$BIN" reconstruct "$T/one.json" -o "$T/one.exr"
+# compare as a regression tool: idiff's thresholds, warnings, the failing threshold named, a diff image
+"$BIN" reconstruct "$EX" -o "$T/cg.exr" --filter gaussian -q 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$T/cm.exr" --filter mitchell -q 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$T/cga.exr" --filter gaussian --aov weight -q 2>/dev/null
+over=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --json | python3 -c "import json,sys; d=json.load(sys.stdin); print(100 * d['pixels_over_fail_threshold'] / d['pixels'])")
+lo=$(python3 -c "print($over * 0.9)"); hi=$(python3 -c "print(min(100, $over * 1.1))")
+expect 3 "FAIL \(--fail-threshold 0.01: [0-9.]+% of pixels over it, more than [0-9.]+%\)" -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --fail-percent "$lo"
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --fail-percent "$hi"
+expect 3 'FAIL \(--fail-max 0.5: [0-9.]+ above it; --fail-psnr 60: [-0-9.]+ below it\)' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-max 0.5 --fail-psnr 60
+expect 0 'warning: compare: --warn-rmse 0.001: [0-9.]+ above it' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-rmse 0.001
+expect 0 'warning: compare: --warn-threshold' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-threshold 0.01
+expect 2 '--fail-percent needs --fail-threshold' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-percent 3
+expect 2 '--fail-percent must be in \[0, 100\]' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1 --fail-percent 300
+expect 2 '--psnr-peak must be' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --psnr-peak 0
+a=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --json | python3 -c "import json,sys; print(json.load(sys.stdin)['psnr'])")
+b=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --json --psnr-peak 10 | python3 -c "import json,sys; print(json.load(sys.stdin)['psnr'])")
+n=$((n+1)); python3 -c "import sys; sys.exit(0 if abs(($b) - ($a) - 20) < 1e-9 else 1)" || { echo "FAIL: --psnr-peak 10 should add 20 dB ($a, $b)"; fails=$((fails+1)); }
+expect 0 'channels differ: A has 4, B 3' -- "$BIN" compare "$T/cga.exr" "$T/cg.exr"
+out=$("$BIN" compare "$T/cga.exr" "$T/cg.exr"); n=$((n+1)); grep -q 'data windows differ' <<<"$out" && { echo "FAIL: same windows reported as differing"; fails=$((fails+1)); }
+"$BIN" reconstruct "$EX" -o "$T/cpart.exr" --partial -q 2>/dev/null
+expect 2 'cpart.exr is a partial film .*develop it first' -- "$BIN" compare "$T/cpart.exr" "$T/cg.exr"
+expect 3 'FAIL' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-max 0 --diff-image "$T/diff.pfm" --diff-scale 2
+"$BIN" reconstruct "$EX" -o "$T/cg.pfm" --filter gaussian -q 2>/dev/null
+"$BIN" reconstruct "$EX" -o "$T/cm.pfm" --filter mitchell -q 2>/dev/null
+n=$((n+1))
+python3 - "$T" <<'PY' || { echo "FAIL: the diff image is not 2 |A - B|"; fails=$((fails+1)); }
+import struct, sys
+t = sys.argv[1]
+def pfm(p):
+    d = open(p, "rb").read(); parts = d.split(b"\n", 3); w, h = map(int, parts[1].split())
+    return struct.unpack("<%df" % (w * h * 3), parts[3][: w * h * 12])
+a, b, d = pfm(t + "/cg.pfm"), pfm(t + "/cm.pfm"), pfm(t + "/diff.pfm")
+assert len(a) == len(d)
+assert all(abs(z - float(struct.unpack("<f", struct.pack("<f", 2 * abs(float(x) - float(y))))[0])) <= 1e-6 * max(1, z) for x, y, z in zip(a, b, d))
+PY
+expect 2 '--diff-image .*cg.exr is also an input' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --diff-image "$T/cg.exr"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
