@@ -307,8 +307,8 @@ expect 0 'warning: .*non-finite.*Inf' -- "$BIN" reconstruct "$EX" -o "$T/sc.exr"
 # ------------------------------------------------------- compare on NaN / Inf
 "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.exr" -q --nonfinite keep $F 2>/dev/null
 "$BIN" reconstruct "$T/overflow.bin" -o "$T/ofz.exr" -q --nonfinite zero $F 2>/dev/null
-expect 3 'non-finite: A 6 NaN 0 Inf, B 0 NaN 0 Inf, 6 not in B +FAIL \(non-finite values\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
-expect 3 'FAIL \(--fail-rmse\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-rmse 1e30
+expect 3 'non-finite: A 6 NaN 0 Inf, B 0 NaN 0 Inf, 6 not in B +FAIL \(non-finite values in A that B does not have\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
+expect 3 'FAIL \(--fail-rmse: non-finite values\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-rmse 1e30
 expect 3 'FAIL' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-max 1e30 --fail-psnr -100
 expect 0 'PASS' -- "$BIN" compare "$T/of.exr" "$T/of.exr"
 for pair in "of.exr ofz.exr" "of.exr of.exr" "ok/out.exr ok/out.exr"; do
@@ -323,7 +323,7 @@ assert d["schema"] == "pbrtfilm-compare/1"
 same = sys.argv[2] == sys.argv[3]
 assert d["pass"] == same, d
 if same: assert d["psnr"] is None and d["rmse"] == 0, d
-else: assert d["nonfinite"]["mismatch"] >= 1 and "--fail-rmse" in d["failed"], d
+else: assert d["nonfinite"]["mismatch"] >= 1 and any(f.startswith("--fail-rmse") for f in d["failed"]), d
 EOF
 done
 
