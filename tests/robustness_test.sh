@@ -92,6 +92,12 @@ for k in $KINDS; do
 done
 no_temps "$T/ok"
 expect 0 'PASS' -- "$BIN" compare "$T/ok/out.exr" "$T/ok/out.pfm"
+# the temporary name does not grow with the target's: a 255-byte name (the
+# longest legal one) is written, where "NAME.tmpPID" would be too long
+long=$(printf 'a%.0s' $(seq 251)).exr
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/ok/$long" -q
+n=$((n+1)); [ -s "$T/ok/$long" ] || fail "a 255-byte output name was not written"
+no_temps "$T/ok"
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/ok/durable.exr" -q --fsync --stats-json "$T/ok/durable.json"
 
 # ------------------------------------------------------------ standard output
