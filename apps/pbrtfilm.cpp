@@ -376,31 +376,49 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
 
 struct InfoArgs {
   std::vector<std::string> inputs;
-  float radius = 0.5f;
-  bool json = false, allowTruncated = false, quiet = false;
+  FilterArgs filter;
+  bool json = false, allowTruncated = false, quiet = false, total = false;
 };
 
 void AddInfo(CLI::App& app, InfoArgs& a) {
-  CLI::App* s = app.add_subcommand("info", "Describe a dump: header, counts, ranges, invalid records, coverage");
+  CLI::App* s = app.add_subcommand("info", "Describe dumps: header, counts, ranges, invalid records, coverage");
   s->footer(kExitCodes);
-  s->add_option("inputs", a.inputs, "Sample dumps (binary or JSON; - reads stdin)")->required();
-  s->add_option("--radius", a.radius, "Filter radius for the sample bounds (default 0.5, pbrt-v3's box)");
-  s->add_flag("--json", a.json, "Print JSON (schema pbrtfilm-info/1) instead of text");
+  s->add_option("inputs", a.inputs, "Sample dumps (binary or JSON; - reads stdin): one report each")->required();
+  AddFilterOptions(s, a.filter);  // the filter whose sample bounds the coverage and out-of-reach counts use
+  s->add_flag("--total", a.total, "One report for all inputs read as one stream (as reconstruct reads them)");
+  s->add_flag("--json", a.json, "Print JSON (schema pbrtfilm-info/1; an array of them for several inputs) instead of text");
   s->add_flag("--allow-truncated", a.allowTruncated, "Accept a dump cut off inside a block");
   s->add_flag("-q,--quiet", a.quiet, "No report on stdout: only check the dump (exit status); warnings still go to stderr");
 }
 
-int RunInfo(const InfoArgs& a) {
-  if (!(a.radius > 0) || !(a.radius <= 1024)) throw UsageError("--radius must be in (0, 1024]");
+int RunInfo(InfoArgs& a, CLI::App& sub) {
+  const FilterParams f = FinishFilterArgs(a.filter, sub);  // radius in (0, 1024], like reconstruct's
   ReaderOptions ro;
   ro.allowTruncated = a.allowTruncated;
-  DumpInfo d = ComputeInfo(a.inputs, ro, {a.radius, a.radius});
-  if (a.json)
-    std::fputs(InfoJson(d).c_str(), stdout);
-  else if (!a.quiet)
-    std::fputs(InfoText(d).c_str(), stdout);
+  std::vector<DumpInfo> reports;
+  if (a.total || a.inputs.size() == 1)
+    reports.push_back(ComputeInfo(a.inputs, ro, f.radius));
   else
-    for (auto& w : d.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+    for (const std::string& in : a.inputs) reports.push_back(ComputeInfo({in}, ro, f.radius));
+  if (a.json) {
+    if (reports.size() == 1) {
+      std::fputs(InfoJson(reports[0]).c_str(), stdout);
+    } else {
+      std::string all = "[\n";
+      for (size_t i = 0; i < reports.size(); ++i) {
+        std::string one = InfoJson(reports[i]);
+        one.pop_back();  // the newline
+        all += one + (i + 1 < reports.size() ? ",\n" : "\n");
+      }
+      std::fputs((all + "]\n").c_str(), stdout);
+    }
+  } else if (!a.quiet) {
+    for (size_t i = 0; i < reports.size(); ++i)
+      std::fputs(((i ? "\n" : "") + InfoText(reports[i])).c_str(), stdout);
+  } else {
+    for (const DumpInfo& d : reports)
+      for (auto& w : d.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+  }
   return kExitOk;
 }
 
@@ -743,7 +761,7 @@ int main(int argc, char** argv) {
         if (!rec.o.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
     }
     if (auto* sub = app.get_subcommand("compare"); sub->parsed()) rc = RunCompare(cmp, *sub);
-    if (app.get_subcommand("info")->parsed()) rc = RunInfo(info);
+    if (auto* sub = app.get_subcommand("info"); sub->parsed()) rc = RunInfo(info, *sub);
     if (app.get_subcommand("merge")->parsed()) rc = RunMerge(merge);
     if (app.get_subcommand("split")->parsed()) rc = RunSplit(split);
     if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);

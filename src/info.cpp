@@ -103,8 +103,17 @@ static std::string Bounds(const Bounds2i& b) {
 std::string InfoText(const DumpInfo& d) {
   std::ostringstream s;
   const Header& h = d.header;
-  s << "inputs:            ";
-  for (auto& i : d.inputs) s << i << " ";
+  s << "inputs:           ";
+  for (auto& i : d.inputs) {
+    const bool quote = i.find_first_of(" \t'\"\\") != std::string::npos;  // names with spaces are quoted
+    if (!quote) {
+      s << " " << i;
+      continue;
+    }
+    s << " '";
+    for (char c : i) s << (c == '\'' ? std::string("'\\''") : std::string(1, c));
+    s << "'";
+  }
   s << "\nformat:            pbrt sample dump v" << h.version << ", " << d.bytes << " bytes, " << d.blocks
     << " blocks\nresolution:        " << h.fullResolution.x << " x " << h.fullResolution.y << "\ncrop window:       "
     << h.cropWindow[0] << " " << h.cropWindow[1] << " " << h.cropWindow[2] << " " << h.cropWindow[3]
@@ -171,6 +180,10 @@ std::string InfoJson(const DumpInfo& d) {
     j["pFilm_range"] = {{"x", {d.pMin[0], d.pMax[0]}}, {"y", {d.pMin[1], d.pMax[1]}}};
     j["L_range"] = {{d.LMin[0], d.LMax[0]}, {d.LMin[1], d.LMax[1]}, {d.LMin[2], d.LMax[2]}};
     j["weight_range"] = {d.wMin, d.wMax};
+  } else {  // an empty dump has every key, its ranges null
+    j["pFilm_range"] = nullptr;
+    j["L_range"] = nullptr;
+    j["weight_range"] = nullptr;
   }
   return j.dump(2) + "\n";
 }

@@ -221,5 +221,16 @@ assert len(a) == len(d)
 assert all(abs(z - float(struct.unpack("<f", struct.pack("<f", 2 * abs(float(x) - float(y))))[0])) <= 1e-6 * max(1, z) for x, y, z in zip(a, b, d))
 PY
 expect 2 '--diff-image .*cg.exr is also an input' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --diff-image "$T/cg.exr"
+# info: one report per file (--total: one for the stream), the filter options, names quoted, empty dumps
+out=$("$BIN" info "$EX" "$SRC/data/tiny.json")
+n=$((n+1)); [ "$(grep -c '^inputs:' <<<"$out")" = 2 ] || { echo "FAIL: info of two dumps is not two reports"; fails=$((fails+1)); }
+expect 0 'camera samples: +232064' -- "$BIN" info "$EX" "$EX" --total
+expect 0 '^2 116032 5$' -- sh -c "'$BIN' info '$EX' '$SRC/data/tiny.json' --json | python3 -c \"import json,sys; d=json.load(sys.stdin); print(len(d), d[0]['samples'], d[1]['samples'])\""
+expect 0 'out of reach: +0 camera samples outside the sample bounds of radius 2 x 2' -- "$BIN" info "$EX" --filter gaussian
+expect 0 'out of reach: +2735 camera samples .* radius 1.5 x 1 ' -- "$BIN" info "$EX" --filter triangle --xradius 1.5 --yradius 1
+cp "$SRC/data/tiny.json" "$T/my dump.json"
+expect 0 "^inputs: +'.*/my dump.json'" -- "$BIN" info "$T/my dump.json"
+printf 'PBRTSMP\0\1\0\0\0\x30\0\0\0\4\0\0\0\3\0\0\0\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\0\0' > "$T/empty.bin"
+expect 0 '^None None None 0$' -- sh -c "'$BIN' info '$T/empty.bin' --json | python3 -c \"import json,sys; d=json.load(sys.stdin); print(d['pFilm_range'], d['L_range'], d['weight_range'], d['samples'])\""
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

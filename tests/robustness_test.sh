@@ -192,8 +192,8 @@ expect 2 '--aov|--partial' -- "$BIN" merge "$T/p0.exr" -o "$T/m.exr" --partial -
 expect 2 '--exr-compression applies to EXR output only' -- "$BIN" merge "$T/p0.exr" -o "$T/m.png" --exr-compression zip
 expect 2 '--fail-rmse must be a finite number' -- "$BIN" compare "$T/ok/out.exr" "$T/ok/out.exr" --fail-rmse nan
 expect 2 '--fail-max must be a finite number >= 0' -- "$BIN" compare "$T/ok/out.exr" "$T/ok/out.exr" --fail-max -1
-expect 2 '--radius must be in' -- "$BIN" info "$EX" --radius 3e9
-expect 2 '--radius must be in' -- "$BIN" info "$EX" --radius nan
+expect 2 'filter radius .* is unusable, expected 0 < radius <= 1024' -- "$BIN" info "$EX" --radius 3e9
+expect 2 'filter radius nan is unusable' -- "$BIN" info "$EX" --radius nan
 
 # ----------------------------------------------------------------- memory
 python3 - "$T" <<'EOF'
