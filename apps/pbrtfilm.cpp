@@ -423,24 +423,24 @@ int RunInfo(InfoArgs& a, CLI::App& sub) {
 }
 
 int RunCompare(const CompareArgs& c, CLI::App& sub) {
+  enum Metric { kRmse, kRelMse, kMax, kPsnr, kPercentOver };
   struct Threshold {
     const char* name;
     double limit;
-    double value;    // the metric it is compared with (filled after the comparison)
-    bool below;      // fails when the metric is below the limit (PSNR)
-    bool fail;       // --fail-* (else --warn-*)
+    Metric metric;
+    bool fail;  // --fail-* (else --warn-*)
   };
-  std::vector<Threshold> ts = {
-      {"--fail-rmse", c.failRmse, 0, false, true},       {"--fail-relmse", c.failRelMse, 0, false, true},
-      {"--fail-max", c.failMax, 0, false, true},         {"--fail-psnr", c.failPsnr, 0, true, true},
-      {"--fail-threshold", c.failThreshold, 0, false, true}, {"--warn-rmse", c.warnRmse, 0, false, false},
-      {"--warn-relmse", c.warnRelMse, 0, false, false},  {"--warn-max", c.warnMax, 0, false, false},
-      {"--warn-psnr", c.warnPsnr, 0, true, false},       {"--warn-threshold", c.warnThreshold, 0, false, false}};
+  const std::vector<Threshold> ts = {
+      {"--fail-rmse", c.failRmse, kRmse, true},          {"--fail-relmse", c.failRelMse, kRelMse, true},
+      {"--fail-max", c.failMax, kMax, true},             {"--fail-psnr", c.failPsnr, kPsnr, true},
+      {"--fail-threshold", c.failThreshold, kPercentOver, true}, {"--warn-rmse", c.warnRmse, kRmse, false},
+      {"--warn-relmse", c.warnRelMse, kRelMse, false},   {"--warn-max", c.warnMax, kMax, false},
+      {"--warn-psnr", c.warnPsnr, kPsnr, false},         {"--warn-threshold", c.warnThreshold, kPercentOver, false}};
   std::vector<Threshold> set;
   for (const Threshold& t : ts) {
     if (!sub.count(t.name)) continue;
-    if (!std::isfinite(t.limit) || (!t.below && t.limit < 0))
-      throw UsageError(std::string(t.name) + " must be a finite number" + (t.below ? "" : " >= 0"));
+    if (!std::isfinite(t.limit) || (t.metric != kPsnr && t.limit < 0))
+      throw UsageError(std::string(t.name) + " must be a finite number" + (t.metric == kPsnr ? "" : " >= 0"));
     set.push_back(t);
   }
   for (const char* opt : {"--fail-percent", "--warn-percent"}) {
@@ -474,21 +474,18 @@ int RunCompare(const CompareArgs& c, CLI::App& sub) {
   const bool broken = r.nonfiniteMismatch > 0;
   std::vector<std::string> failed, warned;
   char buf[160];
-  for (Threshold& t : set) {
-    const std::string n = t.name;
-    double allowed = t.limit;
-    if (n == "--fail-rmse" || n == "--warn-rmse") t.value = r.rmse;
-    if (n == "--fail-relmse" || n == "--warn-relmse") t.value = r.relMse;
-    if (n == "--fail-max" || n == "--warn-max") t.value = r.maxAbs;
-    if (n == "--fail-psnr" || n == "--warn-psnr") t.value = r.psnr;
-    bool over = t.below ? t.value < t.limit : t.value > t.limit;
-    if (n == "--fail-threshold" || n == "--warn-threshold") {
-      t.value = 100.0 * double(r.over[t.fail ? 0 : 1]) / pixels;  // percent of pixels over the threshold
-      allowed = t.fail ? c.failPercent : c.warnPercent;
-      over = t.value > allowed;
-      std::snprintf(buf, sizeof buf, "%s %g: %.4g%% of pixels over it, more than %g%%", t.name, t.limit, t.value, allowed);
+  for (const Threshold& t : set) {
+    double value = 0;
+    bool over = false;
+    if (t.metric == kPercentOver) {  // percent of the pixels over the threshold
+      value = 100.0 * double(r.over[t.fail ? 0 : 1]) / pixels;
+      const double allowed = t.fail ? c.failPercent : c.warnPercent;
+      over = value > allowed;
+      std::snprintf(buf, sizeof buf, "%s %g: %.4g%% of pixels over it, more than %g%%", t.name, t.limit, value, allowed);
     } else {
-      std::snprintf(buf, sizeof buf, "%s %g: %.6g %s", t.name, t.limit, t.value, t.below ? "below it" : "above it");
+      value = t.metric == kRmse ? r.rmse : t.metric == kRelMse ? r.relMse : t.metric == kMax ? r.maxAbs : r.psnr;
+      over = t.metric == kPsnr ? value < t.limit : value > t.limit;
+      std::snprintf(buf, sizeof buf, "%s %g: %.6g %s", t.name, t.limit, value, t.metric == kPsnr ? "below it" : "above it");
     }
     if (over || broken) (t.fail ? failed : warned).push_back(broken && !over ? std::string(t.name) + ": non-finite values" : buf);
   }

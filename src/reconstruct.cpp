@@ -79,6 +79,21 @@ class Progress {
 
 }  // namespace
 
+// The frame from the dump's header and the options (crop), and the memory
+// the whole run will hold, checked against what this process may use before
+// the film is allocated. Shared by the run and the dry run.
+static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src, ReconstructResult& res) {
+  res.header = src.GetHeader();
+  res.settings.header = res.header;
+  res.settings.crop = opts.crop ? *opts.crop : res.header.cropWindow;
+  if (opts.crop) CheckCrop(res.header, *opts.crop);
+  res.settings.filter = opts.filter;
+  res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
+  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, ScanCounts(opts.inputs));
+  CheckMemory(res.estimate, src.Name() + ": the run",
+              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
+}
+
 ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   ValidateOptions(opts);
   const auto t0 = Clock::now();
@@ -106,12 +121,8 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   ro.allowTruncated = opts.allowTruncated;
   auto src = OpenDumps(opts.inputs, ro);
 
-  res.header = src->GetHeader();
+  ResolveFrame(opts, *src, res);
   FilmSettings& fs = res.settings;
-  fs.header = res.header;
-  fs.crop = opts.crop ? *opts.crop : res.header.cropWindow;
-  if (opts.crop) CheckCrop(res.header, *opts.crop);
-  fs.filter = opts.filter;
   fs.tableSize = opts.tableSize;
   fs.maxSampleLuminance = opts.maxSampleLuminance;
   fs.invalid = opts.invalid;
@@ -121,12 +132,6 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
   fs.stats |= opts.partial;
   fs.floatAccumulation = opts.floatAccumulation;
-  res.croppedPixelBounds = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
-  // Everything the run will hold, against what this process may use, before
-  // the film is allocated.
-  res.estimate = EstimateMemory(opts, res.header, fs.crop, ScanCounts(opts.inputs));
-  CheckMemory(res.estimate, src->Name() + ": the run",
-              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
   res.film = std::make_shared<Film>(fs);
   Film& film = *res.film;
   res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
@@ -403,19 +408,10 @@ ReconstructResult DryRun(const ReconstructOptions& opts) {
   ReaderOptions ro;
   ro.allowTruncated = opts.allowTruncated;
   auto src = OpenDumps(opts.inputs, ro);
-  res.header = src->GetHeader();
-  res.settings.header = res.header;
-  res.settings.crop = opts.crop ? *opts.crop : res.header.cropWindow;
-  if (opts.crop) CheckCrop(res.header, *opts.crop);
-  res.settings.filter = opts.filter;
-  res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
+  ResolveFrame(opts, *src, res);
   res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.filter.radius);
-  const DumpCounts counts = ScanCounts(opts.inputs);
-  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, counts);
   res.dryRun = true;
   res.kernel = KernelIsaName(ActiveKernel());
-  CheckMemory(res.estimate, src->Name() + ": the run",
-              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
   return res;
 }
 

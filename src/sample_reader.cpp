@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "errors.h"
+#include "memory_budget.h"
 
 namespace pbrtfilm {
 
@@ -158,18 +159,6 @@ struct HeaderProblem {
 
 constexpr int kMaxResolution = 1 << 20;  // per axis: keeps tile indices and sizes in range
 
-std::string HumanBytes(double b) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB", "ZiB"};
-  int u = 0;
-  while (b >= 1024 && u < 7) {
-    b /= 1024;
-    ++u;
-  }
-  std::ostringstream s;
-  s.precision(3);
-  s << b << " " << units[u];
-  return s.str();
-}
 
 HeaderProblem FindHeaderProblem(const Header& h) {
   HeaderProblem p;
@@ -188,7 +177,7 @@ HeaderProblem FindHeaderProblem(const Header& h) {
   if (W > kMaxResolution || H > kMaxResolution) {
     double need = double(W) * double(H) * 32.0;  // double RGB + weight per pixel
     return bad(Field::Resolution, "resolution " + std::to_string(W) + " x " + std::to_string(H) +
-                                      " is absurd (the film would need " + HumanBytes(need) +
+                                      " is absurd (the film would need " + FormatBytes(need < 1.8e19 ? uint64_t(need) : UINT64_MAX) +
                                       "); at most " + std::to_string(kMaxResolution) + " per axis");
   }
   const auto& c = h.cropWindow;
