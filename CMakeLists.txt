@@ -65,6 +65,7 @@ add_library(pbrtfilm_core STATIC
   src/synth.cpp
   src/output_file.cpp
   src/memory_budget.cpp
+  src/pbrt_scene.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
@@ -75,7 +76,7 @@ target_link_libraries(pbrtfilm_core PUBLIC OpenEXR::OpenEXR
 add_library(pbrtfilm_oiio MODULE src/oiio_module.cpp)
 target_include_directories(pbrtfilm_oiio PRIVATE src)
 target_compile_options(pbrtfilm_oiio PRIVATE ${PBRTFILM_WARNINGS})
-target_link_libraries(pbrtfilm_oiio PRIVATE PkgConfig::OIIO)
+target_link_libraries(pbrtfilm_oiio PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json)
 set_target_properties(pbrtfilm_oiio PROPERTIES PREFIX "lib" OUTPUT_NAME pbrtfilm_oiio
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 if(PBRTFILM_NATIVE_KERNELS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <cstdio>
 #include <iostream>
 #include <limits>
@@ -21,6 +22,7 @@
 #include "info.h"
 #include "synth.h"
 #include "partial.h"
+#include "pbrt_scene.h"
 #include "reconstruct.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
@@ -40,24 +42,28 @@ constexpr int kExitDiffer = 3;
 struct FilterArgs {
   std::string filter = "box";
   float radius = 0, xradius = 0, yradius = 0;
-  float alpha = NAN, B = NAN, C = NAN, tau = NAN;
+  float alpha = NAN, B = NAN, C = NAN, tau = NAN, sigma = NAN;
 };
 
 void AddFilterOptions(CLI::App* r, FilterArgs& a) {
-  r->add_option("--filter", a.filter, "box | triangle | gaussian | mitchell | sinc (default box, as pbrt-v3)");
+  r->add_option("--filter", a.filter,
+                "box | triangle | gaussian | mitchell | sinc (lanczos: pbrt-v4's name for sinc); default box, as pbrt-v3");
   auto* rad = r->add_option("--radius", a.radius, "Filter radius in pixels, both axes (pbrt xwidth/ywidth)");
   auto* xr = r->add_option("--xradius", a.xradius, "Filter radius along x");
   auto* yr = r->add_option("--yradius", a.yradius, "Filter radius along y");
   xr->excludes(rad);
   yr->excludes(rad);
-  r->add_option("--alpha", a.alpha, "Gaussian falloff (default 2)");
+  auto* alpha = r->add_option("--alpha", a.alpha, "Gaussian falloff (default 2)");
+  r->add_option("--sigma", a.sigma, "Gaussian standard deviation, pbrt-v4's parameter: alpha = 1 / (2 sigma^2)")
+      ->excludes(alpha);
   r->add_option("--B", a.B, "Mitchell B (default 1/3)");
   r->add_option("--C", a.C, "Mitchell C (default 1/3)");
   r->add_option("--tau", a.tau, "Lanczos sinc window tau (default 3)");
 }
 
-FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub) {
-  FilterParams f = DefaultFilterParams(ParseFilterKind(a.filter));
+// The filter from the options; without --filter, `base` (a scene's) if given.
+FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub, const FilterParams* base = nullptr) {
+  FilterParams f = base && !sub.count("--filter") ? *base : DefaultFilterParams(ParseFilterKind(a.filter));
   if (sub.count("--radius")) f.radius = {a.radius, a.radius};
   if (sub.count("--xradius")) f.radius.x = a.xradius;
   if (sub.count("--yradius")) f.radius.y = a.yradius;
@@ -66,10 +72,15 @@ FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub) {
       throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
   };
   only("--alpha", FilterKind::Gaussian);
+  only("--sigma", FilterKind::Gaussian);
   only("--B", FilterKind::Mitchell);
   only("--C", FilterKind::Mitchell);
   only("--tau", FilterKind::Sinc);
   if (sub.count("--alpha")) f.alpha = a.alpha;
+  if (sub.count("--sigma")) {
+    if (!(a.sigma > 0) || !std::isfinite(a.sigma)) throw UsageError("--sigma must be positive and finite");
+    f.alpha = float(1.0 / (2.0 * double(a.sigma) * double(a.sigma)));
+  }
   if (sub.count("--B")) f.B = a.B;
   if (sub.count("--C")) f.C = a.C;
   if (sub.count("--tau")) f.tau = a.tau;
@@ -561,6 +572,7 @@ struct ReconstructArgs {
   std::string kernel = "auto";
   std::string nonfinite = "keep";
   double memoryMiB = 64;
+  std::string scene;
 };
 
 void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
@@ -574,6 +586,9 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
       ->required();
   r->add_option("--format", a.o.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
   AddFilterOptions(r, a.filter);
+  r->add_option("--pbrt-scene", a.scene,
+                "Take the film, filter and splat-scale settings from the pbrt scene the dump was rendered from "
+                "(pbrt-v3 or pbrt-v4 syntax); options given here override it");
   r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
   r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
   r->add_option("--max-sample-luminance", a.o.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
@@ -623,8 +638,24 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }
 
+// --pbrt-scene: the scene's settings where no option overrides them.
+void ApplyScene(ReconstructArgs& a, CLI::App& sub) {
+  const PbrtScene sc = ReadPbrtScene(a.scene);
+  if (!a.o.quiet)
+    for (const std::string& n : sc.notes) std::fprintf(stderr, "pbrtfilm: note: %s\n", n.c_str());
+  std::vector<std::string> given;
+  for (const char* opt : {"--filter", "--radius", "--xradius", "--yradius", "--alpha", "--sigma", "--B", "--C", "--tau",
+                          "--crop", "--max-sample-luminance", "--scale", "--splat-scale"})
+    if (sub.count(opt)) given.push_back(opt);
+  a.o.filter = FinishFilterArgs(a.filter, sub, &sc.filter);
+  ApplyPbrtScene(sc, a.scene, given, a.o);
+}
+
 void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
-  a.o.filter = FinishFilterArgs(a.filter, sub);
+  if (!a.scene.empty())
+    ApplyScene(a, sub);
+  else
+    a.o.filter = FinishFilterArgs(a.filter, sub);
   if (a.table == "exact") {
     a.o.tableSize = 0;
   } else {

@@ -23,7 +23,8 @@ FilterKind ParseFilterKind(const std::string& n) {
   for (FilterKind k : {FilterKind::Box, FilterKind::Triangle, FilterKind::Gaussian, FilterKind::Mitchell,
                        FilterKind::Sinc})
     if (n == FilterName(k)) return k;
-  throw UsageError("unknown filter \"" + n + "\", expected box, triangle, gaussian, mitchell or sinc");
+  if (n == "lanczos") return FilterKind::Sinc;  // pbrt-v4's name for the same windowed sinc
+  throw UsageError("unknown filter \"" + n + "\", expected box, triangle, gaussian, mitchell or sinc (lanczos)");
 }
 
 FilterParams DefaultFilterParams(FilterKind k) {

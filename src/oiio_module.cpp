@@ -5,6 +5,8 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -79,6 +81,26 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const 
       spec.attribute("DateTime", when);
   }
   for (int i = 0; i < img->nFloats; ++i) spec.attribute(img->floatKeys[i], img->floatValues[i]);
+  if (std::strcmp(format, "tiff") == 0) {
+    // TIFF has no tag for channel names or for arbitrary key/value metadata
+    // (OpenImageIO's TIFF writer drops both: extra channels read back as
+    // "channel3"...). pbrtfilm keeps them in the ImageDescription tag as one
+    // JSON document: {"schema": "pbrtfilm-tiff/1", "channels": [...],
+    // "metadata": {"pbrtfilm:KEY": value, ...}} (docs/STATS.md).
+    nlohmann::json md = nlohmann::json::object();
+    for (int i = 0; i < img->nStrings; ++i) md[img->stringKeys[i]] = img->stringValues[i];
+    for (int i = 0; i < img->nFloats; ++i) {
+      const float v = img->floatValues[i];
+      md[img->floatKeys[i]] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf");
+    }
+    nlohmann::json channels = nlohmann::json::array();
+    for (int c = 0; c < img->channels; ++c) channels.push_back(img->channelNames[c]);
+    const nlohmann::json desc = {{"schema", "pbrtfilm-tiff/1"}, {"channels", channels}, {"metadata", md}};
+    spec.attribute("ImageDescription", desc.dump());
+    spec.attribute("Software", md.value("pbrtfilm:version", std::string()).empty()
+                                   ? std::string("pbrtfilm")
+                                   : "pbrtfilm " + md["pbrtfilm:version"].get<std::string>());
+  }
   auto out = OIIO::ImageOutput::create(format);
   if (!out) return fail(std::string("OpenImageIO has no ") + format + " writer");
   if (!out->supports("ioproxy")) return fail(std::string("OpenImageIO's ") + format + " writer cannot write through a proxy");

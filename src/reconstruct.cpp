@@ -84,6 +84,12 @@ class Progress {
 // the film is allocated. Shared by the run and the dry run.
 static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src, ReconstructResult& res) {
   res.header = src.GetHeader();
+  if (opts.sceneResolution && (opts.sceneResolution->x != res.header.fullResolution.x ||
+                               opts.sceneResolution->y != res.header.fullResolution.y))
+    throw InputError(opts.sceneFile + ": the scene's Film resolution " + std::to_string(opts.sceneResolution->x) +
+                     " x " + std::to_string(opts.sceneResolution->y) + " differs from the dump's " +
+                     std::to_string(res.header.fullResolution.x) + " x " + std::to_string(res.header.fullResolution.y) +
+                     " (" + src.Name() + "): not the scene this dump was rendered from");
   res.settings.header = res.header;
   res.settings.crop = opts.crop ? *opts.crop : res.header.cropWindow;
   if (opts.crop) CheckCrop(res.header, *opts.crop);
@@ -496,7 +502,8 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"exr_compression", o.exrCompression.empty() ? std::string("none") : o.exrCompression},
         {"nonfinite", NonfinitePolicyName(o.nonfinite)},
         {"fsync", o.fsync},
-        {"dry_run", o.dryRun}}},
+        {"dry_run", o.dryRun},
+        {"scene", o.sceneFile.empty() ? json(nullptr) : json({{"file", o.sceneFile}, {"settings", o.sceneSettings}})}}},
       {"image",
        {{"full_resolution", {r.header.fullResolution.x, r.header.fullResolution.y}},
         {"color", ColorSpaceName(r.header.color)},
@@ -586,10 +593,20 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
       << o.filter.radius.x << " x " << o.filter.radius.y << ", table "
       << (o.tableSize ? std::to_string(o.tableSize) : std::string("exact")) << ", " << r.threads << " threads";
     lines.push_back(d.str());
+    if (!o.sceneFile.empty()) {
+      std::string l = "dry run: settings from " + o.sceneFile + ":";
+      for (size_t i = 0; i < o.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.sceneSettings[i];
+      lines.push_back(l);
+    }
     lines.push_back("dry run: estimated peak memory " + FormatBytes(r.estimate.Total()) + " (process " +
                     FormatBytes(r.estimate.baseline) + " + " + r.estimate.Describe() + "); this process may use " +
                     FormatBytes(ProcessMemoryLimit().bytes) + "; nothing written");
     return lines;
+  }
+  if (!o.sceneFile.empty()) {
+    std::string l = "settings from " + o.sceneFile + ":";
+    for (size_t i = 0; i < o.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.sceneSettings[i];
+    lines.push_back(l);
   }
   std::ostringstream s;
   s << r.stats.samples << " camera sample" << (r.stats.samples == 1 ? "" : "s");
@@ -639,6 +656,12 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.lobes)});
   md.strings.push_back({"nonfinite_policy", NonfinitePolicyName(o.nonfinite)});
   md.floats.push_back({"lobe_threshold", float(o.lobeThreshold)});
+  if (!o.sceneFile.empty()) {
+    md.strings.push_back({"scene", o.sceneFile});
+    std::string all;
+    for (size_t i = 0; i < o.sceneSettings.size(); ++i) all += (i ? "; " : "") + o.sceneSettings[i];
+    md.strings.push_back({"scene_settings", all});
+  }
   if (o.partial) {
     std::vector<SourceComponent> comps;
     for (size_t i = 0; i < r.inputs.size(); ++i)

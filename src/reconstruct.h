@@ -59,6 +59,11 @@ struct ReconstructOptions {
   NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
   bool fsync = false;                         // fsync each output and its folder before exit 0
   bool dryRun = false;                        // validate, read the headers, estimate memory; write no image
+  // --pbrt-scene: the scene file the settings came from, the resolution its
+  // Film statement gives (checked against the dump's) and what it set.
+  std::string sceneFile;
+  std::optional<Point2i> sceneResolution;
+  std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
 };
 
 struct Timings {

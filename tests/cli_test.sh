@@ -13,7 +13,7 @@ expect 2 'subcommand' -- "$BIN"
 expect 2 'unknown|extras|not expected|following argument' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --frobnicate
 expect 2 'inputs is required|required' -- "$BIN" reconstruct -o "$T/a.exr"
 expect 2 'output is required|required' -- "$BIN" reconstruct "$EX"
-expect 2 'unknown filter "lanczos"' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --filter lanczos
+expect 2 'unknown filter "lanczo"' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --filter lanczo
 expect 2 '--alpha applies to the gaussian filter, not box' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --alpha 3
 expect 2 'excludes' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --radius 1 --xradius 2
 expect 2 'filter radius 0' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --filter gaussian --radius 0
@@ -232,5 +232,53 @@ cp "$SRC/data/tiny.json" "$T/my dump.json"
 expect 0 "^inputs: +'.*/my dump.json'" -- "$BIN" info "$T/my dump.json"
 printf 'PBRTSMP\0\1\0\0\0\x30\0\0\0\4\0\0\0\3\0\0\0\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\0\0' > "$T/empty.bin"
 expect 0 '^None None None 0$' -- sh -c "'$BIN' info '$T/empty.bin' --json | python3 -c \"import json,sys; d=json.load(sys.stdin); print(d['pFilm_range'], d['L_range'], d['weight_range'], d['samples'])\""
+# --pbrt-scene: settings from the scene, options override it, the resolution must match, notes and errors name file:line
+cat > "$T/ex.pbrt" <<'PBRT'
+# the example's scene (its film settings)
+LookAt 0 0 5  0 0 0  0 1 0
+Camera "perspective" "float fov" [ 45 ]
+Film "image" "integer xresolution" [ 192 ] "integer yresolution" [144]
+    "string filename" "killeroo.exr"
+PixelFilter "mitchell" "float xwidth" 1.5 "float ywidth" [1.5]
+   "float B" [0.5] "float C" [0.25]
+Sampler "halton" "integer pixelsamples" 8
+Integrator "path"
+WorldBegin
+  Shape "sphere"
+WorldEnd
+PBRT
+"$BIN" reconstruct "$EX" -o "$T/scene-explicit.pfm" --filter mitchell --radius 1.5 --B 0.5 --C 0.25 -q
+expect 0 'settings from .*ex.pbrt: pbrt-v3 syntax; resolution 192 x 144; filter mitchell radius 1.5 x 1.5 B 0.5 C 0.25; splat scale 1' -- "$BIN" reconstruct "$EX" -o "$T/scene.pfm" --pbrt-scene "$T/ex.pbrt"
+n=$((n+1)); cmp -s "$T/scene.pfm" "$T/scene-explicit.pfm" || fail "--pbrt-scene output differs from the same options given by hand"
+expect 0 'note: .*ex.pbrt:4: Film: "string filename" ignored' -- "$BIN" reconstruct "$EX" -o "$T/scene.pfm" --pbrt-scene "$T/ex.pbrt"
+n=$((n+1)); [ -z "$("$BIN" reconstruct "$EX" -o "$T/scene.pfm" --pbrt-scene "$T/ex.pbrt" -q 2>&1)" ] || fail "-q does not silence the scene's notes"
+expect 0 'filter gaussian radius 1.5 x 1.5 alpha 2 \(--filter, --radius from the command line\)' -- "$BIN" reconstruct "$EX" -o "$T/scene.pfm" --pbrt-scene "$T/ex.pbrt" --filter gaussian --radius 1.5
+expect 0 'filter mitchell radius 2 x 2 B 0.5 C 0.25 \(--radius from the command line\)' -- "$BIN" reconstruct "$EX" -o "$T/scene.pfm" --pbrt-scene "$T/ex.pbrt" --radius 2
+expect 0 'dry run: settings from .*ex.pbrt' -- "$BIN" reconstruct "$EX" -o "$T/scene.pfm" --pbrt-scene "$T/ex.pbrt" --dry-run
+"$BIN" reconstruct "$EX" -o "$T/scene.exr" --pbrt-scene "$T/ex.pbrt" -q
+expect 0 'pbrtfilm:scene_settings.*mitchell radius 1.5' -- iinfo -v "$T/scene.exr"
+expect 0 '"scene": \{"file": ".*ex.pbrt", "settings"' -- sh -c "'$BIN' reconstruct '$EX' -o '$T/scene.pfm' --pbrt-scene '$T/ex.pbrt' -q --stats-json - | python3 -c 'import json,sys; print(json.dumps({\"scene\": json.load(sys.stdin)[\"settings\"][\"scene\"]}))'"
+sed 's/xresolution" \[ 192 \]/xresolution" [ 200 ]/' "$T/ex.pbrt" > "$T/ex200.pbrt"
+expect 1 "ex200.pbrt: the scene's Film resolution 200 x 144 differs from the dump's 192 x 144 \(.*example.bin\)" -- "$BIN" reconstruct "$EX" -o "$T/s200.pfm" --pbrt-scene "$T/ex200.pbrt"
+[ ! -e "$T/s200.pfm" ] || fail "an output was written after a scene mismatch"
+printf 'Film "image"\n  "integer xresolution" [ 192 \n' > "$T/bad.pbrt"
+expect 1 "bad.pbrt:2: Film: \"integer xresolution\": premature end of file, expected '\]'" -- "$BIN" reconstruct "$EX" -o "$T/sb.pfm" --pbrt-scene "$T/bad.pbrt"
+expect 1 'nothere.pbrt: cannot open' -- "$BIN" reconstruct "$EX" -o "$T/sb.pfm" --pbrt-scene "$T/nothere.pbrt"
+printf 'Film "image" "integer xresolution" 192 "integer yresolution" 144\nIntegrator "mlt"\n' > "$T/mlt.pbrt"
+expect 2 'mlt.pbrt: the splat scale is not in the scene: mlt: .*give --splat-scale' -- "$BIN" reconstruct "$EX" -o "$T/sb.pfm" --pbrt-scene "$T/mlt.pbrt"
+expect 0 'splat scale 0.01 from --splat-scale' -- "$BIN" reconstruct "$EX" -o "$T/sb.pfm" --pbrt-scene "$T/mlt.pbrt" --splat-scale 0.01
+# pbrt-v4 names: --sigma is the gaussian with alpha = 1 / (2 sigma^2); lanczos is sinc; xradius in a pbrt-v4 scene
+"$BIN" reconstruct "$EX" -o "$T/alpha.pfm" --filter gaussian --alpha 8 -q
+"$BIN" reconstruct "$EX" -o "$T/sigma.pfm" --filter gaussian --sigma 0.25 -q
+n=$((n+1)); cmp -s "$T/alpha.pfm" "$T/sigma.pfm" || fail "--sigma 0.25 differs from --alpha 8"
+expect 2 'excludes' -- "$BIN" reconstruct "$EX" -o "$T/a.pfm" --filter gaussian --sigma 1 --alpha 2
+expect 2 '--sigma applies to the gaussian filter, not mitchell' -- "$BIN" reconstruct "$EX" -o "$T/a.pfm" --filter mitchell --sigma 1
+"$BIN" reconstruct "$EX" -o "$T/sinc.pfm" --filter sinc --tau 2 -q
+"$BIN" reconstruct "$EX" -o "$T/lanczos.pfm" --filter lanczos --tau 2 -q
+n=$((n+1)); cmp -s "$T/sinc.pfm" "$T/lanczos.pfm" || fail "--filter lanczos differs from sinc"
+printf 'Film "rgb" "integer xresolution" 192 "integer yresolution" 144\nPixelFilter "gaussian" "float sigma" 0.25 "float xradius" 2 "float yradius" 2\n' > "$T/v4.pbrt"
+"$BIN" reconstruct "$EX" -o "$T/v4a.pfm" --filter gaussian --alpha 8 --radius 2 -q
+expect 0 'pbrt-v4 syntax; .*filter gaussian radius 2 x 2 alpha 8' -- "$BIN" reconstruct "$EX" -o "$T/v4.pfm" --pbrt-scene "$T/v4.pbrt"
+n=$((n+1)); cmp -s "$T/v4.pfm" "$T/v4a.pfm" || fail "a pbrt-v4 scene's gaussian differs from --alpha 8 --radius 2"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

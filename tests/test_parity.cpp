@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pbrt_scene.h"
 #include "reconstruct.h"
 #include "test_util.h"
 
@@ -24,6 +25,30 @@ static const std::string kData = std::string(PBRTFILM_SHARED_DATA) + "/pbrt-v3";
 static float JsonFloat(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>() == "Infinity" ? std::numeric_limits<float>::infinity() : NAN;
   return v.get<float>();
+}
+
+// Values of `ours` further than 2e-5 relative (1e-6 absolute below 1e-3)
+// from pbrt-v3's image `refPath`; prints the figures.
+static size_t PixelsOutOfTolerance(const std::string& oursPath, const std::string& refPath, const std::string& name) {
+  OIIO::ImageBuf ours(oursPath), ref(refPath);
+  REQUIRE(ours.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+  REQUIRE(ref.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+  REQUIRE(ours.spec().width == ref.spec().width);
+  REQUIRE(ours.spec().height == ref.spec().height);
+  const size_t n = size_t(ref.spec().width) * size_t(ref.spec().height) * 3;
+  const float* a = static_cast<const float*>(ours.localpixels());
+  const float* b = static_cast<const float*>(ref.localpixels());
+  size_t bad = 0;
+  double maxRel = 0, maxAbs = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double d = std::abs(double(a[i]) - double(b[i])), v = std::abs(double(b[i]));
+    maxAbs = std::max(maxAbs, d);
+    if (v >= 1e-3) maxRel = std::max(maxRel, d / v);
+    bad += v >= 1e-3 ? d > 2e-5 * v : d > 1e-6;
+  }
+  std::printf("parity %s: %zu values, max rel diff %.3g (values >= 1e-3), max abs diff %.3g, %zu out of tolerance\n",
+              name.c_str(), n, maxRel, maxAbs, bad);
+  return bad;
 }
 
 TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
@@ -57,25 +82,7 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
     CHECK(r.sampleBounds.pMin.x == c["sample_bounds"]["x"][0].get<int>());
     CHECK(r.sampleBounds.pMax.y == c["sample_bounds"]["y"][1].get<int>());
 
-    OIIO::ImageBuf ours(o.output), ref(kData + "/" + c["files"]["pfm"]["path"].get<std::string>());
-    REQUIRE(ours.read(0, 0, true, OIIO::TypeDesc::FLOAT));
-    REQUIRE(ref.read(0, 0, true, OIIO::TypeDesc::FLOAT));
-    REQUIRE(ours.spec().width == ref.spec().width);
-    REQUIRE(ours.spec().height == ref.spec().height);
-    const size_t n = size_t(ref.spec().width) * size_t(ref.spec().height) * 3;
-    const float* a = static_cast<const float*>(ours.localpixels());
-    const float* b = static_cast<const float*>(ref.localpixels());
-    size_t bad = 0;
-    double maxRel = 0, maxAbs = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const double d = std::abs(double(a[i]) - double(b[i])), v = std::abs(double(b[i]));
-      maxAbs = std::max(maxAbs, d);
-      if (v >= 1e-3) maxRel = std::max(maxRel, d / v);
-      bad += v >= 1e-3 ? d > 2e-5 * v : d > 1e-6;
-    }
-    std::printf("parity %s: %zu values, max rel diff %.3g (values >= 1e-3), max abs diff %.3g, %zu out of tolerance\n",
-                name.c_str(), n, maxRel, maxAbs, bad);
-    CHECK(bad == 0);
+    CHECK(PixelsOutOfTolerance(o.output, kData + "/" + c["files"]["pfm"]["path"].get<std::string>(), name) == 0);
 
     // The EXR's data window = croppedPixelBounds, display window = full resolution.
     o.output = test::TempPath(name + ".exr");
@@ -93,6 +100,43 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
     CHECK(s1.full_height == s2.full_height);
     CHECK(s1.x == c["cropped_pixel_bounds"]["x"][0].get<int>());
     CHECK(s1.full_width == c["resolution"][0].get<int>());
+  }
+}
+
+// --pbrt-scene: each case's scene_statements, in a scene file with a camera
+// before them and a world block after, give the settings; the image must
+// match pbrt-v3's as above.
+TEST_CASE("--pbrt-scene on every pbrt-v3 case matches pbrt-v3's image", "[parity][scene]") {
+  std::ifstream mf(kData + "/manifest.json");
+  REQUIRE(mf.good());
+  nlohmann::json m = nlohmann::json::parse(mf);
+  for (const auto& c : m["cases"]) {
+    const std::string name = c["case"];
+    CAPTURE(name);
+    const std::string scenePath = test::TempPath(name + "-scene.pbrt");
+    {
+      std::ofstream sc(scenePath);
+      sc << "# pbrt-v3 case " << name << "\nLookAt 400 20 30   0 63 -110   0 0 1\n"
+         << "Rotate -5 0 0 1\nCamera \"perspective\" \"float fov\" [39]\n";
+      for (const auto& st : c["scene_statements"]) sc << st.get<std::string>() << "\n";
+      sc << "\nWorldBegin\nAttributeBegin\n  Material \"matte\" \"rgb Kd\" [.5 .5 .8]\n"
+         << "  Shape \"sphere\" \"float radius\" 30\nAttributeEnd\nWorldEnd\n";
+    }
+    ReconstructOptions o;
+    o.inputs = {kData + "/" + c["files"]["bin"]["path"].get<std::string>()};
+    ApplyPbrtScene(ReadPbrtScene(scenePath), scenePath, {}, o);
+    // The settings the manifest states.
+    CHECK(FilterName(o.filter.kind) == c["filter"]["name"].get<std::string>());
+    if (c["filter"].contains("xwidth")) CHECK(o.filter.radius.x == c["filter"]["xwidth"].get<float>());
+    if (c["filter"].contains("ywidth")) CHECK(o.filter.radius.y == c["filter"]["ywidth"].get<float>());
+    CHECK(o.splatScale == JsonFloat(c["write_image_splat_scale"]));
+    CHECK(o.scale == JsonFloat(c["film"]["scale"]));
+    CHECK(o.maxSampleLuminance == JsonFloat(c["film"]["maxsampleluminance"]));
+    o.threads = 2;
+    o.quiet = true;
+    o.output = test::TempPath(name + "-scene.pfm");
+    RunReconstruct(o);
+    CHECK(PixelsOutOfTolerance(o.output, kData + "/" + c["files"]["pfm"]["path"].get<std::string>(), name + " --pbrt-scene") == 0);
   }
 }
 

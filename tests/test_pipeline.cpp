@@ -2,10 +2,13 @@
 
 #include <OpenImageIO/imagebuf.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <fstream>
 #include <sys/stat.h>
+
+#include <nlohmann/json.hpp>
 
 #include "color.h"
 #include "errors.h"
@@ -131,6 +134,47 @@ TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump",
   OIIO::ImageBuf bh(o.output);
   REQUIRE(bh.init_spec(o.output, 0, 0));
   CHECK(bh.spec().format == OIIO::TypeDesc::HALF);
+}
+
+TEST_CASE("TIFF keeps the AOV names and the pbrtfilm metadata of the EXR, no channel is alpha", "[output]") {
+  Header h;
+  h.fullResolution = {30, 20};
+  auto s = RandomSamples({{-2, -2}, {32, 22}}, 3000, 7);
+  WriteFile(TempPath("aov.bin"), BinaryDump(h, s));
+  auto o = Opts(TempPath("aov.bin"), TempPath("aov.tif"));
+  o.aovs = {"weight", "count", "variance"};
+  RunReconstruct(o);
+  o.output = TempPath("aov.exr");
+  RunReconstruct(o);
+  OIIO::ImageBuf t(TempPath("aov.tif")), e(TempPath("aov.exr"));
+  REQUIRE(t.init_spec(TempPath("aov.tif"), 0, 0));
+  REQUIRE(e.init_spec(TempPath("aov.exr"), 0, 0));
+  CHECK(t.spec().nchannels == 6);
+  CHECK(t.spec().alpha_channel == -1);
+  const nlohmann::json d = nlohmann::json::parse(t.spec().get_string_attribute("ImageDescription"));
+  CHECK(d["schema"] == "pbrtfilm-tiff/1");
+  CHECK(d["channels"] == nlohmann::json({"R", "G", "B", "weight", "count", "variance"}));
+  std::vector<std::string> exrNames = e.spec().channelnames;  // OpenEXR sorts them
+  std::sort(exrNames.begin(), exrNames.end());
+  CHECK(exrNames == std::vector<std::string>({"B", "G", "R", "count", "variance", "weight"}));
+  // Every pbrtfilm:* key of the EXR, with the same value (timings aside, none are stored).
+  size_t keys = 0;
+  for (const auto& p : e.spec().extra_attribs) {
+    const std::string name = p.name().string();
+    if (name.rfind("pbrtfilm:", 0) != 0) continue;
+    ++keys;
+    CAPTURE(name);
+    REQUIRE(d["metadata"].contains(name));
+    if (p.type() == OIIO::TypeDesc::FLOAT) {
+      const float v = p.get_float();
+      if (std::isfinite(v)) CHECK(d["metadata"][name].get<float>() == v);
+      else CHECK(d["metadata"][name].is_string());
+    } else {
+      CHECK(d["metadata"][name].get<std::string>() == p.get_string());
+    }
+  }
+  CHECK(keys >= 20);
+  CHECK(d["metadata"].size() == keys);
 }
 
 TEST_CASE("PFM is pbrt-v3's layout and PNG is pbrt-v3's 8-bit sRGB", "[output]") {

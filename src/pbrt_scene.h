@@ -1,0 +1,59 @@
+// The film and filter settings of a pbrt scene file (--pbrt-scene): the
+// statements before WorldBegin, tokenised and parsed as pbrt-v3's parser does
+// (src/core/parser.cpp): quoted strings with escapes, [ ] lists, # comments,
+// statements over several lines, "type name" parameters with a single value or
+// a list. The world block is not read (pbrt-v3 takes the film, filter, sampler
+// and integrator from the statements before it), and neither are the files it
+// includes. pbrt-v4 scenes (Film "rgb"/"gbuffer"/"spectral", xradius/yradius,
+// sigma, lanczos) are read with pbrt-v4's names and defaults where the filter is
+// the same function (docs/SCENE.md).
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "filters.h"
+
+namespace pbrtfilm {
+
+struct PbrtScene {
+  std::string file;
+  int pbrtVersion = 3;                            // 4 when the scene uses pbrt-v4's names
+  // Film
+  int xresolution = 1280, yresolution = 720;      // pbrt's defaults
+  bool haveResolution = false;                    // a Film statement named either
+  std::optional<std::array<float, 4>> cropWindow; // x0 x1 y0 y1, ordered and clamped as pbrt-v3 does
+  std::optional<float> maxSampleLuminance, scale;
+  // PixelFilter: the filter with pbrt's defaults for its name and the scene's parameters
+  FilterParams filter;
+  bool haveFilter = false;                        // a PixelFilter statement (else pbrt's default box)
+  std::string filterName = "box";                 // as written ("lanczos" for pbrt-v4's sinc)
+  // Sampler and Integrator, for the splat scale pbrt passes to Film::WriteImage
+  std::string sampler = "halton", integrator = "path";
+  long long samplesPerPixel = 16;                 // after the sampler's own rounding
+  std::optional<float> splatScale;                // empty: not known from the scene (mlt; bdpt of pbrt-v4)
+  std::string splatScaleWhy;                      // how it was derived, or why it is unknown
+  std::vector<std::string> notes;                 // "scene.pbrt:3: Film: \"string filename\" ignored ..."
+};
+
+// Parses the scene; throws InputError "FILE:LINE: message" for a file that
+// cannot be read or a statement that cannot be parsed, or settings pbrtfilm
+// cannot reproduce (sppm; pbrt-v4's maxcomponentvalue).
+PbrtScene ReadPbrtScene(const std::string& path);
+// The same from text in memory (tests); `name` is used in messages and
+// Include paths resolve from its folder.
+PbrtScene ParsePbrtScene(const std::string& text, const std::string& name);
+
+struct ReconstructOptions;
+// Sets the options from the scene: resolution to check, filter (unless one of
+// the filter options is in `given`: the caller has already resolved the filter
+// on top of the scene's), crop window, luminance clamp, scale and splat scale
+// (unless their option is in `given`), and the lines of sceneSettings. Throws
+// UsageError when the splat scale is not in the scene and not given.
+void ApplyPbrtScene(const PbrtScene& scene, const std::string& file, const std::vector<std::string>& given,
+                    ReconstructOptions& o);
+// "mitchell radius 1.5 x 1.5 B 0.5 C 0.25"
+std::string FilterDescription(const FilterParams& f);
+
+}  // namespace pbrtfilm
