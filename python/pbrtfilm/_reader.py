@@ -1,0 +1,419 @@
+"""Streaming dump readers: binary version 1 (one bounded read per block piece)
+and JSON, with the C++ reader's checks and messages (src/sample_reader.cpp)."""
+from __future__ import annotations
+
+import warnings
+from typing import Iterator, Optional, Tuple
+
+import numpy as np
+
+from . import _format as F
+from ._format import DumpError, DumpHeader, DumpWarning, ShardInfo
+from ._input import PEEK_MAX, ByteInput, PathLike
+
+DEFAULT_MAX_RECORDS = 1 << 20
+
+_COMPRESSIONS = (
+    ("gzip", b"\x1f\x8b", "zcat/zstdcat"),
+    ("zstd", b"\x28\xb5\x2f\xfd", "zcat/zstdcat"),
+    ("xz", b"\xfd7zXZ\0", "xzcat"),
+    ("bzip2", b"BZh", "bzcat"),  # and a block size digit
+)
+_BLANKS = b" \t\n\r"
+
+
+def _starts_with(inp: ByteInput, magic: bytes) -> bool:
+    return all(inp.peek_byte(i) == magic[i] for i in range(len(magic)))
+
+
+def _detect(inp: ByteInput) -> str:
+    """'binary' or 'json', judged from the first bytes as OpenDump does; compressed input is refused."""
+    for name, magic, tools in _COMPRESSIONS:
+        if not _starts_with(inp, magic):
+            continue
+        if name == "bzip2" and not (ord("1") <= inp.peek_byte(3) <= ord("9")):
+            continue
+        raise DumpError(inp.name, f"compressed input ({name}): decompress with {tools} and read from -", 0)
+    i = 3 if _starts_with(inp, b"\xef\xbb\xbf") else 0
+    while True:
+        if i >= PEEK_MAX:
+            return "json"
+        c = inp.peek_byte(i)
+        if c >= 0 and c in _BLANKS:
+            i += 1
+            continue
+        return "json" if c in (ord("{"), ord("[")) else "binary"
+
+
+class _BinaryReader:
+    def __init__(self, inp: ByteInput, max_records: int, allow_truncated: bool) -> None:
+        self.inp = inp
+        self.max_records = max_records
+        self.allow_truncated = allow_truncated
+        self.header = self._read_header()
+
+    def _fail(self, offset: int, message: str) -> DumpError:
+        return DumpError(self.inp.name, message, offset)
+
+    def _read_header(self) -> DumpHeader:
+        inp, f = self.inp, self.inp.name
+        for i in range(8):
+            c = inp.peek_byte(i)
+            if c < 0 and i == 0:
+                raise self._fail(0, "empty file, expected a sample dump header")
+            if c != F.MAGIC[i]:
+                raise self._fail(0, 'wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)')
+        h = inp.read(48)
+        if len(h) < 48:
+            raise self._fail(len(h), f"header cut off after {len(h)} bytes, expected 48")
+        _, version, header_bytes, w, hgt, c0, c1, c2, c3, color, _ = F._HEAD.unpack(h)
+        if version != 1:
+            raise self._fail(8, f"unknown version {version}, expected 1")
+        if header_bytes < 48:
+            raise self._fail(12, f"header_bytes {header_bytes} is smaller than the 48-byte version-1 header")
+        if inp.size is not None and header_bytes > inp.size:
+            raise self._fail(12, f"header_bytes {header_bytes} runs past the end of the file ({inp.size} bytes)")
+        crop = (c0, c1, c2, c3)
+        p = F.header_problem(version, (w, hgt), crop, color)
+        if p:
+            raise self._fail(F.FIELD_OFFSETS[p[0]], p[1])
+        shard = None
+        skip_from = 48
+        if header_bytes >= 88:
+            x = inp.read(40)
+            if len(x) < 40:
+                raise self._fail(inp.offset, f"header_bytes {header_bytes} runs past the end of the input")
+            skip_from = 88
+            magic, index, count, src_hash, src_records, _ = F._SHARD.unpack(x)
+            if magic == F.SHARD_MAGIC:
+                if count == 0 or index >= count:
+                    raise self._fail(56, f"shard extension: shard {index} of {count} is not a shard")
+                shard = ShardInfo(index, count, src_hash, src_records)
+        skip = header_bytes - skip_from
+        while skip > 0:
+            k = min(skip, 1 << 16)
+            if len(inp.read(k)) < k:
+                raise self._fail(inp.offset, f"header_bytes {header_bytes} runs past the end of the input")
+            skip -= k
+        return DumpHeader(resolution=(w, hgt), crop_window=crop, color=F.COLOR_NAMES[color],
+                          version=version, header_bytes=header_bytes, encoding="binary", shard=shard)
+
+    def blocks(self) -> Iterator[Tuple[str, np.ndarray]]:
+        inp, f = self.inp, self.inp.name
+        block = 0
+        while True:
+            at = inp.offset
+            b = inp.read(8)
+            if not b:
+                return
+            if len(b) < 8:
+                if self.allow_truncated:
+                    warnings.warn(f"{f}:{at}: {len(b)} trailing bytes after the last block ignored",
+                                  DumpWarning, stacklevel=3)
+                    return
+                raise self._fail(at, f"trailing garbage: {len(b)} bytes after the last block, "
+                                     "too short for a block header")
+            block += 1
+            kind, count = F._BLOCK.unpack(b)
+            if kind not in F.KIND_NAMES:
+                raise self._fail(at, f"block {block}: unknown kind {kind}, expected 1 (samples) or 2 (splats)")
+            if inp.size is not None:
+                need, have = count * 24, inp.size - inp.offset
+                if need > have and not self.allow_truncated:
+                    raise self._fail(at, f"block {block}: count {count} needs {need} bytes but only {have} "
+                                         "remain (truncated dump; --allow-truncated keeps the complete records)")
+            name = F.KIND_NAMES[kind]
+            left = count
+            first = True
+            while left > 0 or first:
+                first = False
+                n = min(left, self.max_records)
+                recs = np.empty(n, dtype=F.RECORD_DTYPE)
+                got = inp.readinto(memoryview(recs.view(np.uint8)))
+                if got < n * 24:
+                    whole = got // 24
+                    lost = left - whole
+                    if not self.allow_truncated:
+                        raise self._fail(inp.offset, f"block {block}: input ends inside the block, {lost} "
+                                                     "records missing (truncated dump; --allow-truncated "
+                                                     "keeps the complete records)")
+                    warnings.warn(f"{f}:{at}: block {block} is truncated: {lost} records lost",
+                                  DumpWarning, stacklevel=3)
+                    if whole:
+                        yield name, recs[:whole]
+                    return
+                left -= n
+                yield name, recs
+
+
+# ------------------------------------------------------------------- JSON
+
+class _Obj(list):
+    """A JSON object as its (key, value) pairs in document order (duplicates kept)."""
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"invalid literal {name}")
+
+
+def _type_name(v) -> str:
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, (int, float)):
+        return "number"
+    if isinstance(v, str):
+        return "string"
+    if isinstance(v, _Obj):
+        return "object"
+    return "array"
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _as_double(v) -> float:
+    try:
+        return float(v)
+    except OverflowError:  # an integer beyond double: nlohmann reads it as a float, inf
+        return float("inf") if v > 0 else float("-inf")
+
+
+def _shown(v: str, max_bytes: int = 40) -> str:
+    """A value quoted in a message: one line, at most max_bytes of it (Shown in the C++)."""
+    raw = v.encode("utf-8", "surrogatepass")
+    out = bytearray()
+    i = 0
+    while i < len(raw) and len(out) < max_bytes:
+        c = raw[i]
+        out += b"\\x%02x" % c if c < 0x20 or c == 0x7F else bytes([c])
+        i += 1
+    if i < len(raw):
+        while out and (out[-1] & 0xC0) == 0x80:
+            out.pop()
+        if out and out[-1] >= 0xC0:
+            out.pop()
+        out += b"..."
+    return out.decode("utf-8", "replace")
+
+
+_TOP_KEYS = ("format", "version", "resolution", "crop_window", "color", "samples", "splats")
+_HEADER_KEYS = _TOP_KEYS[:5]
+
+
+class _JsonReader:
+    """Parses the whole document with Python's json module (the standard library
+    has no streaming JSON parser), then checks it in document order as the C++
+    SAX reader does, and hands out records in arrays of at most max_records."""
+
+    def __init__(self, inp: ByteInput, max_records: int) -> None:
+        import json
+
+        self.file = inp.name
+        self.max_records = max_records
+        data = inp.read_all()
+        bom = 3 if data.startswith(b"\xef\xbb\xbf") else 0
+        try:
+            text = data[bom:].decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise DumpError(self.file, "malformed JSON: invalid UTF-8 byte", bom + e.start) from None
+
+        def offset(pos: int) -> int:
+            return bom + len(text[:pos].encode("utf-8"))
+
+        start = len(text) - len(text.lstrip(" \t\n\r"))
+        dec = json.JSONDecoder(object_pairs_hook=_Obj, parse_constant=_reject_constant)
+        try:
+            self.doc, end = dec.raw_decode(text, start)
+        except json.JSONDecodeError as e:
+            raise DumpError(self.file, f"malformed JSON: {e.msg}", offset(e.pos)) from None
+        except ValueError as e:  # NaN, Infinity
+            raise DumpError(self.file, f"malformed JSON: {e}", offset(start)) from None
+        rest = len(text) - len(text[end:].lstrip(" \t\n\r"))
+        self._trailing = offset(rest) if rest < len(text) else None
+        self._items = self._walk()
+        first = next(self._items)
+        assert isinstance(first, DumpHeader)
+        self.header = first
+
+    def _fail(self, path: str, message: str) -> DumpError:
+        return DumpError(self.file, message, path=path)
+
+    def _header(self, version, resolution, crop, color) -> DumpHeader:
+        p = F.header_problem(version, resolution, crop, F.COLOR_CODES[color])
+        if p:
+            raise self._fail(p[0], p[1])
+        return DumpHeader(resolution=tuple(resolution), crop_window=tuple(float(np.float32(c)) for c in crop),
+                          color=color, version=version, header_bytes=None, encoding="json")
+
+    def _walk(self):
+        """Yields the header first, then (kind, records) arrays; raises at the first fault."""
+        doc = self.doc
+        if not isinstance(doc, _Obj):
+            raise self._fail("", f"expected an object, found {_type_name(doc)}")
+        seen = set()
+        published = False
+        version, resolution, crop, color = 1, (0, 0), (0.0, 1.0, 0.0, 1.0), "rgb"
+        for key, v in doc:
+            if key not in _TOP_KEYS:
+                raise self._fail(_shown(key), "unknown key, expected one of format, version, resolution, "
+                                              "crop_window, color, samples, splats")
+            if key in seen:
+                raise self._fail(key, "duplicate key")
+            if key in _HEADER_KEYS and published:
+                raise self._fail(key, "header key after the records: header keys must come before samples/splats")
+            seen.add(key)
+            t = _type_name(v)
+            if key in ("format", "color"):
+                if not isinstance(v, str):
+                    raise self._fail(key, f"expected a string, found {t}")
+                if key == "format" and v != "pbrt-samples":
+                    raise self._fail(key, f'expected "pbrt-samples", found "{_shown(v)}"')
+                if key == "color":
+                    if v not in F.COLOR_CODES:
+                        raise self._fail(key, f'unknown colour "{_shown(v)}", expected "rgb" or "xyz"')
+                    color = v
+            elif key == "version":
+                if not _is_number(v):
+                    raise self._fail(key, f"expected an integer, found {t}")
+                if isinstance(v, float):
+                    raise self._fail(key, "expected an integer, found a fraction")
+                version = 0xFFFFFFFF if v < 0 or v > 4e9 else int(v)
+                if version != 1:
+                    raise self._fail(key, f"unknown version {version}, expected 1")
+            elif key in ("resolution", "crop_window"):
+                if not isinstance(v, list) or isinstance(v, _Obj):
+                    raise self._fail(key, f"expected an array, found {t}")
+                for i, x in enumerate(v):
+                    if not _is_number(x):
+                        raise self._fail(f"{key}[{i}]", f"expected a number, found {_type_name(x)}")
+                if key == "resolution":
+                    ints = all(isinstance(x, int) for x in v)
+                    if len(v) != 2 or not ints:
+                        raise self._fail(key, f"expected an array of 2 integers, found {len(v)} values"
+                                              + ("" if ints else ", not all integers"))
+                    resolution = tuple(_clamp_int(_as_double(x)) for x in v)
+                else:
+                    if len(v) != 4:
+                        raise self._fail(key, f"expected an array of 4 numbers, found {len(v)}")
+                    crop = tuple(_as_double(x) for x in v)
+            else:  # samples, splats
+                if not isinstance(v, list) or isinstance(v, _Obj):
+                    raise self._fail(key, f"expected an array, found {t}")
+                if not published:
+                    missing = [k for k in ("format", "version", "resolution") if k not in seen]
+                    if missing:
+                        raise self._fail(key, f"records before the header key(s) {', '.join(missing)}: "
+                                              "header keys must come before samples/splats")
+                    yield self._header(version, resolution, crop, color)
+                    published = True
+                yield from self._records(key, v)
+        for k in ("format", "version", "resolution"):
+            if k not in seen:
+                raise self._fail("", f'missing key "{k}"')
+        if not published:
+            yield self._header(version, resolution, crop, color)
+        if self._trailing is not None:
+            raise DumpError(self.file, "trailing data after the JSON document", self._trailing)
+
+    def _records(self, key: str, arr: list):
+        for start in range(0, max(len(arr), 1), self.max_records):
+            part = arr[start:start + self.max_records]
+            vals = np.empty((len(part), 6), dtype=np.float64)
+            for j, rec in enumerate(part):
+                i = start + j
+                path = f"{key}[{i}]"
+                if not isinstance(rec, _Obj):
+                    raise self._fail(path, f"expected an object, found {_type_name(rec)}")
+                got = {}
+                for k, x in rec:
+                    if k not in ("pFilm", "L", "weight"):
+                        raise self._fail(f"{path}.{_shown(k)}", "unknown key, expected pFilm, L or weight")
+                    if k in got:
+                        raise self._fail(f"{path}.{k}", "duplicate key")
+                    if k == "weight":
+                        if not _is_number(x):
+                            raise self._fail(f"{path}.{k}", f"expected a number, found {_type_name(x)}")
+                        got[k] = [_as_double(x)]
+                        continue
+                    if not isinstance(x, list) or isinstance(x, _Obj):
+                        raise self._fail(f"{path}.{k}", f"expected an array of numbers, found {_type_name(x)}")
+                    for m, y in enumerate(x):
+                        if not _is_number(y):
+                            raise self._fail(f"{path}.{k}[{m}]", f"expected a number, found {_type_name(y)}")
+                    want = 2 if k == "pFilm" else 3
+                    if len(x) != want:
+                        raise self._fail(f"{path}.{k}", f"expected {want} numbers, found {len(x)}")
+                    got[k] = [_as_double(y) for y in x]
+                for k in ("pFilm", "L"):
+                    if k not in got:
+                        raise self._fail(path, f"missing key {k}")
+                vals[j] = got["pFilm"] + got["L"] + got.get("weight", [1.0])
+            recs = np.empty(len(part), dtype=F.RECORD_DTYPE)
+            with np.errstate(over="ignore"):
+                f32 = vals.astype(np.float32)
+            recs["pFilm"] = f32[:, 0:2]
+            recs["L"] = f32[:, 2:5]
+            recs["weight"] = f32[:, 5]
+            if len(part):
+                yield F.KIND_NAMES[F.KIND_SAMPLES if key == "samples" else F.KIND_SPLATS], recs
+
+
+def _clamp_int(v: float) -> int:
+    return 2000000000 if v > 2e9 else -2000000000 if v < -2e9 else int(v)
+
+
+# ------------------------------------------------------------------ public
+
+def _open(path: PathLike, max_records: int, allow_truncated: bool):
+    if max_records < 1:
+        raise ValueError(f"max_records {max_records}, expected >= 1")
+    inp = ByteInput(path)
+    try:
+        if _detect(inp) == "json":
+            return inp, _JsonReader(inp, max_records)
+        return inp, _BinaryReader(inp, max_records, allow_truncated)
+    except BaseException:
+        inp.close()
+        raise
+
+
+def read_header(path: PathLike) -> DumpHeader:
+    """Reads and checks a dump's header (binary or JSON, detected from the content;
+    ``"-"`` is stdin). Raises DumpError with the C++ reader's message for a bad
+    header. A JSON dump is parsed whole (see read_dump)."""
+    inp, reader = _open(path, DEFAULT_MAX_RECORDS, False)
+    inp.close()
+    return reader.header
+
+
+def read_dump(path: PathLike, max_records: int = DEFAULT_MAX_RECORDS,
+              allow_truncated: bool = False) -> Iterator[Tuple[str, np.ndarray]]:
+    """Yields ``(kind, records)`` for each block of a dump, in file order: kind is
+    ``"samples"`` or ``"splats"``, records a structured array of RECORD_DTYPE
+    (fields ``pFilm`` (2 float32), ``L`` (3 float32), ``weight`` (float32)).
+
+    Binary dumps stream: one bounded read per item, so memory stays at one
+    item whatever the file size. A block of more than ``max_records`` records
+    comes as several items of at most that many; an empty block is one empty
+    item. JSON dumps are parsed whole with Python's json module (its standard
+    library has no streaming JSON parser), then handed out one array
+    (``samples``, ``splats``) at a time in items of at most ``max_records``.
+
+    Faults raise DumpError, whose text is the C++ reader's for the same fault
+    (``FILE:OFFSET: message`` / ``FILE: JSON.PATH: message``), when the
+    generator reaches them (a bad header at the first ``next``).
+    ``allow_truncated=True`` (the CLI's ``--allow-truncated``) yields the
+    complete records of a cut-off last block and warns (DumpWarning) instead.
+    Differences from the C++ for JSON: malformed JSON names Python's
+    parser's message and position (as a byte offset), a syntax error after a
+    structural fault is reported first, and the 1 MiB token limit is not applied.
+    """
+    inp, reader = _open(path, max_records, allow_truncated)
+    with inp:
+        if isinstance(reader, _JsonReader):
+            yield from reader._items
+        else:
+            yield from reader.blocks()

@@ -1,0 +1,236 @@
+"""DumpWriter: numpy arrays to a binary sample dump (version 1), block by block."""
+from __future__ import annotations
+
+import errno
+import itertools
+import numbers
+import os
+import stat
+import sys
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _format as F
+from ._input import PathLike
+
+_counter = itertools.count()
+
+
+def _check_resolution(resolution) -> Tuple[int, int]:
+    try:
+        w, h = resolution
+    except (TypeError, ValueError):
+        raise ValueError(f"resolution {resolution!r}, expected (width, height)") from None
+    for v in (w, h):
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+            raise TypeError(f"resolution {resolution!r}, expected two integers")
+    w, h = int(w), int(h)
+    if not (1 <= w <= F.MAX_RESOLUTION and 1 <= h <= F.MAX_RESOLUTION):
+        raise ValueError(f"resolution {w} x {h}, expected 1 .. {F.MAX_RESOLUTION} per axis")
+    return w, h
+
+
+def _check_crop(crop_window, res: Tuple[int, int]) -> Tuple[float, ...]:
+    if crop_window is None:
+        return (0.0, 1.0, 0.0, 1.0)
+    c = np.asarray(crop_window)
+    if c.shape != (4,) or c.dtype.kind not in "fiu":
+        raise ValueError(f"crop_window {crop_window!r}, expected 4 numbers (x_min, x_max, y_min, y_max)")
+    crop = tuple(float(np.float32(v)) for v in c)
+    p = F.header_problem(1, res, crop, 0)
+    if p:
+        raise ValueError(p[1])
+    return crop
+
+
+def _as_columns(name: str, a, cols: int, n: Optional[int]) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.dtype.kind not in "fiu":
+        raise TypeError(f"{name}: dtype {arr.dtype}, expected real numbers (cast to float32)")
+    want = (n if n is not None else "N",) + ((cols,) if cols else ())
+    if arr.ndim != len(want) or (cols and arr.shape[-1] != cols) or (n is not None and arr.shape[0] != n):
+        raise ValueError(f"{name}: shape {arr.shape}, expected ({', '.join(map(str, want))})")
+    return arr
+
+
+class DumpWriter:
+    """Writes a binary sample dump (shared/SAMPLE_FORMAT.md, version 1).
+
+    Use as a context manager::
+
+        with DumpWriter("dump.bin", resolution=(64, 48)) as w:
+            w.add_samples(pFilm, L, weight)   # N x 2, N x 3, N (or None: 1)
+            w.add_splats(pFilm2, L2)
+
+    Each ``add_*`` call writes its records at once as blocks of at most
+    ``block_records`` records, converting one block at a time to float32 (no
+    copy of the whole input). The file is written under a temporary name in the
+    target's folder (``.pbrtfilm-PID-N.tmp``) and renamed onto the target by a
+    clean ``close()`` / end of the ``with`` block; an exception inside the block,
+    ``abort()`` or a failed write removes it, leaving any old file untouched.
+    ``"-"`` (standard output), an existing FIFO or character device are written
+    in place, as the C++ tool does. Every write is checked: a failure raises
+    OSError naming the target (a full disk: ``errno.ENOSPC``).
+    """
+
+    def __init__(self, path: PathLike, resolution: Sequence[int], crop_window: Optional[Sequence[float]] = None,
+                 color: str = "rgb", *, block_records: int = 1 << 20, fsync: bool = False) -> None:
+        self.resolution = _check_resolution(resolution)
+        self.crop_window = _check_crop(crop_window, self.resolution)
+        if color not in F.COLOR_CODES:
+            raise ValueError(f"color {color!r}, expected 'rgb' or 'xyz'")
+        self.color = color
+        if not (isinstance(block_records, numbers.Integral) and 1 <= block_records <= 0xFFFFFFFF):
+            raise ValueError(f"block_records {block_records!r}, expected 1 .. 2^32-1")
+        self.block_records = int(block_records)
+        self.fsync = fsync
+        self.samples_written = 0
+        self.splats_written = 0
+        self.blocks_written = 0
+        self._closed = False
+        self._fd = -1
+        self._tmp: Optional[str] = None
+        self._owns_fd = True
+        if isinstance(path, str) and path == "-":
+            self.path = "-"
+            sys.stdout.flush()
+            self._fd = sys.stdout.fileno()
+            self._owns_fd = False
+        else:
+            self.path = os.fspath(path)
+            if not self.path:
+                raise ValueError("empty output path")
+            try:
+                st = os.stat(self.path)
+            except FileNotFoundError:
+                st = None
+            if st is not None and stat.S_ISDIR(st.st_mode):
+                raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), self.path)
+            if st is not None and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
+                self._fd = os.open(self.path, os.O_WRONLY | os.O_CLOEXEC)
+            else:
+                folder = os.path.dirname(self.path) or "."
+                while self._fd < 0:
+                    tmp = os.path.join(folder, f".pbrtfilm-{os.getpid()}-{next(_counter)}.tmp")
+                    try:
+                        self._fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+                        self._tmp = tmp
+                    except FileExistsError:
+                        continue
+        try:
+            self._write(F.pack_header(self.resolution, self.crop_window, F.COLOR_CODES[color]))
+        except BaseException:
+            self.abort()
+            raise
+
+    # -------------------------------------------------------------- writing
+    def _write(self, data) -> None:
+        view = memoryview(data).cast("B")
+        while view:
+            try:
+                k = os.write(self._fd, view)
+            except InterruptedError:
+                continue
+            except OSError as e:
+                self.abort()
+                raise OSError(e.errno, f"{e.strerror} (writing the dump)", self.path) from None
+            if k == 0:
+                self.abort()
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), self.path)
+            view = view[k:]
+
+    def _add(self, kind: int, what: str, pFilm, L, weight) -> int:
+        if self._closed:
+            raise ValueError(f"{what} on a closed DumpWriter")
+        p = _as_columns("pFilm", pFilm, 2, None)
+        n = p.shape[0]
+        lv = _as_columns("L", L, 3, n)
+        if weight is None:
+            w = None
+        elif np.ndim(weight) == 0:
+            w = float(weight)
+        else:
+            w = _as_columns("weight", weight, 0, n)
+        for start in range(0, n, self.block_records):
+            end = min(n, start + self.block_records)
+            recs = np.empty(end - start, dtype=F.RECORD_DTYPE)
+            recs["pFilm"] = p[start:end]
+            recs["L"] = lv[start:end]
+            recs["weight"] = 1.0 if w is None else (w if isinstance(w, float) else w[start:end])
+            self._write(F._BLOCK.pack(kind, end - start))
+            self._write(recs)
+            self.blocks_written += 1
+        return n
+
+    def add_samples(self, pFilm, L, weight=None) -> None:
+        """Camera samples: pFilm (N x 2, raster position in the full image), L (N x 3),
+        weight (N, or a scalar; None = 1). Any real dtype; stored as float32."""
+        self.samples_written += self._add(F.KIND_SAMPLES, "add_samples", pFilm, L, weight)
+
+    def add_splats(self, pFilm, L, weight=None) -> None:
+        """Splats (added unfiltered to the pixel floor(pFilm)): pFilm (N x 2), L (N x 3);
+        the optional weight (default 1) multiplies L as the format says."""
+        self.splats_written += self._add(F.KIND_SPLATS, "add_splats", pFilm, L, weight)
+
+    # ------------------------------------------------------------- finishing
+    def close(self) -> None:
+        """Finishes the dump: fsync (if asked), close, rename onto the target."""
+        if self._closed:
+            return
+        try:
+            if self.fsync and self._owns_fd:
+                try:
+                    os.fsync(self._fd)
+                except OSError as e:
+                    if self._tmp is not None or e.errno not in (errno.EINVAL, errno.EROFS):
+                        raise
+            fd, self._fd = self._fd, -1
+            if self._owns_fd:
+                os.close(fd)
+            if self._tmp is not None:
+                os.replace(self._tmp, self.path)
+                self._tmp = None
+                if self.fsync:
+                    dfd = os.open(os.path.dirname(self.path) or ".", os.O_RDONLY | os.O_DIRECTORY)
+                    try:
+                        os.fsync(dfd)
+                    finally:
+                        os.close(dfd)
+            self._closed = True
+        except BaseException:
+            self.abort()
+            raise
+
+    def abort(self) -> None:
+        """Gives up: closes and removes the temporary file (the target stays as it was)."""
+        if self._fd >= 0 and self._owns_fd:
+            try:
+                os.close(self._fd)
+            except OSError:
+                pass
+        self._fd = -1
+        if self._tmp is not None:
+            try:
+                os.unlink(self._tmp)
+            except FileNotFoundError:
+                pass
+            self._tmp = None
+        self._closed = True
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def __enter__(self) -> "DumpWriter":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+    def __del__(self) -> None:
+        if not getattr(self, "_closed", True):
+            self.abort()
