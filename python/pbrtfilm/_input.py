@@ -44,7 +44,7 @@ class ByteInput:
 
     def _fill(self) -> bool:
         """One read() into the look-ahead buffer (what has arrived); False at end of input."""
-        b = self._raw.read(_CHUNK)
+        b = self._raw.read(PEEK_MAX)  # look-ahead only: bulk reads go straight into their arrays
         if not b:
             return False
         self._buf += b

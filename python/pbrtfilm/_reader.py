@@ -2,6 +2,7 @@
 and JSON, with the C++ reader's checks and messages (src/sample_reader.cpp)."""
 from __future__ import annotations
 
+import re
 import warnings
 from typing import Iterator, Optional, Tuple
 
@@ -229,8 +230,13 @@ class _JsonReader:
             self.doc, end = dec.raw_decode(text, start)
         except json.JSONDecodeError as e:
             raise DumpError(self.file, f"malformed JSON: {e.msg}", offset(e.pos)) from None
-        except ValueError as e:  # NaN, Infinity
-            raise DumpError(self.file, f"malformed JSON: {e}", offset(start)) from None
+        except ValueError as e:  # NaN, Infinity: at the first such literal outside strings
+            at = start
+            for m in re.finditer(r'"(?:[^"\\]|\\.)*"|-?Infinity|NaN', text):
+                if not m.group().startswith('"'):
+                    at = m.start() + m.group().startswith("-")
+                    break
+            raise DumpError(self.file, f"malformed JSON: {e}", offset(at)) from None
         rest = len(text) - len(text[end:].lstrip(" \t\n\r"))
         self._trailing = offset(rest) if rest < len(text) else None
         self._items = self._walk()

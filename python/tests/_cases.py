@@ -1,0 +1,111 @@
+"""Faulty dumps and the C++ reader's message for each ({f} = the file name).
+test_reader checks the Python reader's text against these; test_cli checks
+that `pbrtfilm info` prints the same for the same file."""
+import struct
+
+from _util import block, header_bytes
+
+_R = (1.5, 1.5, 0.25, 0.5, 1.0, 1.0)
+_OK = header_bytes()
+_JHEAD = '"format": "pbrt-samples", "version": 1, "resolution": [4, 3]'
+
+
+def _shard(index: int, count: int) -> bytes:
+    return header_bytes(hb=88) + struct.pack("<8sIIQQ8s", b"PFSPLIT1", index, count, 1, 2, b"\0" * 8)
+
+
+BINARY_CASES = [
+    ("empty", b"", "{f}:0: empty file, expected a sample dump header"),
+    ("magic", header_bytes(magic=b"PBRTSMQ\0"),
+     '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
+    ("short_magic", b"PBRT", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
+    ("blanks", b"   \n", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
+    ("header_cut", _OK[:30], "{f}:30: header cut off after 30 bytes, expected 48"),
+    ("version", header_bytes(version=2), "{f}:8: unknown version 2, expected 1"),
+    ("header_small", header_bytes(hb=40), "{f}:12: header_bytes 40 is smaller than the 48-byte version-1 header"),
+    ("header_past_end", header_bytes(hb=1000) + block(1, [_R]),
+     "{f}:12: header_bytes 1000 runs past the end of the file (80 bytes)"),
+    ("resolution", header_bytes(resolution=(0, 3)), "{f}:16: resolution 0 x 3, expected both > 0"),
+    ("resolution_negative", header_bytes(resolution=(4, -2)), "{f}:16: resolution 4 x -2, expected both > 0"),
+    ("resolution_absurd", header_bytes(resolution=(1 << 21, 1 << 21)),
+     "{f}:16: resolution 2097152 x 2097152 is absurd (the film would need 128 TiB); at most 1048576 per axis"),
+    ("resolution_absurd2", header_bytes(resolution=(3000000, 7)),
+     "{f}:16: resolution 3000000 x 7 is absurd (the film would need 641 MiB); at most 1048576 per axis"),
+    ("crop_outside", header_bytes(crop=(0.0, 1.5, 0.0, 1.0)), "{f}:24: crop window [0 1.5 0 1] is outside [0, 1]"),
+    ("crop_negative", header_bytes(crop=(-0.125, 1.0, 0.0, 1.0)),
+     "{f}:24: crop window [-0.125 1 0 1] is outside [0, 1]"),
+    ("crop_nan", header_bytes(crop=(float("nan"), 1.0, 0.0, 1.0)), "{f}:24: crop window [nan 1 0 1] is outside [0, 1]"),
+    ("crop_inverted", header_bytes(crop=(0.5, 0.2, 0.0, 1.0)),
+     "{f}:24: crop window [0.5 0.2 0 1] is inverted or empty, expected x_min < x_max and y_min < y_max"),
+    ("crop_no_pixel", header_bytes(crop=(0.1, 0.2, 0.0, 1.0)),
+     "{f}:24: crop window [0.1 0.2 0 1] covers no pixel of the 4 x 3 image"),
+    ("color", header_bytes(color=5), "{f}:40: unknown colour code 5, expected 0 (rgb) or 1 (xyz)"),
+    ("kind", _OK + block(1, [_R]) + block(7, [_R]),
+     "{f}:80: block 2: unknown kind 7, expected 1 (samples) or 2 (splats)"),
+    ("kind0", _OK + block(0, []), "{f}:48: block 1: unknown kind 0, expected 1 (samples) or 2 (splats)"),
+    ("count_past_end", _OK + block(2, [_R, _R], count=10),
+     "{f}:48: block 1: count 10 needs 240 bytes but only 48 remain "
+     "(truncated dump; --allow-truncated keeps the complete records)"),
+    ("cut_record", _OK + block(1, [_R, _R])[:-5],
+     "{f}:48: block 1: count 2 needs 48 bytes but only 43 remain "
+     "(truncated dump; --allow-truncated keeps the complete records)"),
+    ("trailing", _OK + block(1, [_R]) + b"\1\0\0\0\0",
+     "{f}:80: trailing garbage: 5 bytes after the last block, too short for a block header"),
+    ("shard", _shard(3, 2), "{f}:56: shard extension: shard 3 of 2 is not a shard"),
+    ("shard_zero", _shard(0, 0), "{f}:56: shard extension: shard 0 of 0 is not a shard"),
+    ("gzip", b"\x1f\x8b\x08\0\0\0\0\0", "{f}:0: compressed input (gzip): decompress with zcat/zstdcat and read from -"),
+    ("zstd", b"\x28\xb5\x2f\xfd\0\0", "{f}:0: compressed input (zstd): decompress with zcat/zstdcat and read from -"),
+    ("xz", b"\xfd7zXZ\0\0\0", "{f}:0: compressed input (xz): decompress with xzcat and read from -"),
+    ("bzip2", b"BZh91AY&SY", "{f}:0: compressed input (bzip2): decompress with bzcat and read from -"),
+    ("bzip_not", b"BZhx", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
+]
+
+JSON_CASES = [
+    ("top_array", "[1, 2]", "{f}: (top level): expected an object, found array"),
+    ("unknown_key", "{" + _JHEAD + ', "size": 3}',
+     "{f}: size: unknown key, expected one of format, version, resolution, crop_window, color, samples, splats"),
+    ("duplicate", "{" + _JHEAD + ', "version": 1}', "{f}: version: duplicate key"),
+    ("format", '{"format": "pbrt-x", "version": 1}', '{f}: format: expected "pbrt-samples", found "pbrt-x"'),
+    ("format_type", '{"format": 3}', "{f}: format: expected a string, found number"),
+    ("version", '{"format": "pbrt-samples", "version": 2}', "{f}: version: unknown version 2, expected 1"),
+    ("version_fraction", '{"format": "pbrt-samples", "version": 1.0}',
+     "{f}: version: expected an integer, found a fraction"),
+    ("version_type", '{"version": "1"}', "{f}: version: expected an integer, found string"),
+    ("resolution_short", '{"resolution": [4]}', "{f}: resolution: expected an array of 2 integers, found 1 values"),
+    ("resolution_float", '{"resolution": [4.5, 3]}',
+     "{f}: resolution: expected an array of 2 integers, found 2 values, not all integers"),
+    ("resolution_elem", '{"resolution": [4, "3"]}', "{f}: resolution[1]: expected a number, found string"),
+    ("resolution_type", '{"resolution": {"x": 4}}', "{f}: resolution: expected an array, found object"),
+    ("resolution_zero", "{" + _JHEAD.replace("[4, 3]", "[0, 3]") + "}",
+     "{f}: resolution: resolution 0 x 3, expected both > 0"),
+    ("crop_short", '{"crop_window": [0, 1, 0]}', "{f}: crop_window: expected an array of 4 numbers, found 3"),
+    ("crop_outside", "{" + _JHEAD + ', "crop_window": [0, 2, 0, 1], "samples": []}',
+     "{f}: crop_window: crop window [0 2 0 1] is outside [0, 1]"),
+    ("color", '{"color": "srgb"}', '{f}: color: unknown colour "srgb", expected "rgb" or "xyz"'),
+    ("color_null", '{"color": null}', "{f}: color: expected a string, found null"),
+    ("records_first", '{"format": "pbrt-samples", "version": 1, "samples": []}',
+     "{f}: samples: records before the header key(s) resolution: header keys must come before samples/splats"),
+    ("records_first2", '{"splats": []}',
+     "{f}: splats: records before the header key(s) format, version, resolution: "
+     "header keys must come before samples/splats"),
+    ("header_after", "{" + _JHEAD + ', "samples": [], "color": "xyz"}',
+     "{f}: color: header key after the records: header keys must come before samples/splats"),
+    ("samples_type", "{" + _JHEAD + ', "samples": {}}', "{f}: samples: expected an array, found object"),
+    ("record_type", "{" + _JHEAD + ', "samples": [[1, 2]]}', "{f}: samples[0]: expected an object, found array"),
+    ("L_count", "{" + _JHEAD + ', "samples": [{"pFilm": [1, 1], "L": [1, 1, 1]}, {"pFilm": [1, 1], "L": [1, 1]}]}',
+     "{f}: samples[1].L: expected 3 numbers, found 2"),
+    ("pFilm_elem", "{" + _JHEAD + ', "samples": [{"pFilm": [1, "a"], "L": [1, 1, 1]}]}',
+     "{f}: samples[0].pFilm[1]: expected a number, found string"),
+    ("pFilm_type", "{" + _JHEAD + ', "samples": [{"pFilm": 1, "L": [1, 1, 1]}]}',
+     "{f}: samples[0].pFilm: expected an array of numbers, found number"),
+    ("missing_L", "{" + _JHEAD + ', "samples": [{"pFilm": [1, 1]}]}', "{f}: samples[0]: missing key L"),
+    ("missing_pFilm", "{" + _JHEAD + ', "splats": [{"L": [1, 1, 1]}]}', "{f}: splats[0]: missing key pFilm"),
+    ("record_key", "{" + _JHEAD + ', "samples": [{"pFilm": [1, 1], "L": [1, 1, 1], "w": 2}]}',
+     "{f}: samples[0].w: unknown key, expected pFilm, L or weight"),
+    ("record_dup", "{" + _JHEAD + ', "samples": [{"pFilm": [1, 1], "pFilm": [1, 1]}]}',
+     "{f}: samples[0].pFilm: duplicate key"),
+    ("weight_type", "{" + _JHEAD + ', "splats": [{"pFilm": [1, 1], "L": [1, 1, 1], "weight": true}]}',
+     "{f}: splats[0].weight: expected a number, found boolean"),
+    ("missing_resolution", '{"format": "pbrt-samples", "version": 1}', '{f}: (top level): missing key "resolution"'),
+    ("trailing", "{" + _JHEAD + "}\n  x", "{f}:65: trailing data after the JSON document"),
+]
