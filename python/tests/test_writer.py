@@ -1,0 +1,237 @@
+"""DumpWriter: what it writes, what it refuses, bounded blocks and memory, and the
+temporary file renamed only on a clean close (full disks included)."""
+import errno
+import os
+import subprocess
+import sys
+import tempfile
+import tracemalloc
+import unittest
+
+import numpy as np
+
+from _util import HERE  # noqa: E402 (sets sys.path)
+import pbrtfilm as pf  # noqa: E402
+
+
+def all_records(path):
+    return [(k, r.copy()) for k, r in pf.read_dump(path)]
+
+
+class Base(unittest.TestCase):
+    def setUp(self) -> None:
+        self._d = tempfile.TemporaryDirectory()
+        self.dir = self._d.name
+        self.path = os.path.join(self.dir, "dump.bin")
+        rng = np.random.default_rng(7)
+        self.p = rng.uniform(0, 16, (50, 2))
+        self.L = rng.uniform(0, 2, (50, 3))
+        self.w = rng.uniform(0.5, 1.5, 50)
+
+    def tearDown(self) -> None:
+        self._d.cleanup()
+
+    def leftovers(self):
+        return sorted(n for n in os.listdir(self.dir) if n.endswith(".tmp"))
+
+
+class Writing(Base):
+    def test_header_and_records(self) -> None:
+        with pf.DumpWriter(self.path, resolution=(16, 9), crop_window=(0.25, 0.75, 0.0, 0.5), color="xyz") as w:
+            w.add_samples(self.p, self.L, self.w)
+            w.add_splats(self.p[:3], self.L[:3])
+            w.add_samples(self.p[:2], self.L[:2])  # weight None = 1
+        self.assertEqual((w.samples_written, w.splats_written, w.blocks_written), (52, 3, 3))
+        h = pf.read_header(self.path)
+        self.assertEqual((h.resolution, h.crop_window, h.color, h.version, h.header_bytes),
+                         ((16, 9), (0.25, 0.75, 0.0, 0.5), "xyz", 1, 48))
+        got = all_records(self.path)
+        self.assertEqual([(k, len(r)) for k, r in got], [("samples", 50), ("splats", 3), ("samples", 2)])
+        np.testing.assert_array_equal(got[0][1]["pFilm"], self.p.astype(np.float32))
+        np.testing.assert_array_equal(got[0][1]["L"], self.L.astype(np.float32))
+        np.testing.assert_array_equal(got[0][1]["weight"], self.w.astype(np.float32))
+        np.testing.assert_array_equal(got[1][1]["weight"], [1, 1, 1])
+        np.testing.assert_array_equal(got[2][1]["weight"], [1, 1])
+        self.assertEqual(os.path.getsize(self.path), 48 + 3 * 8 + 55 * 24)
+        self.assertEqual(self.leftovers(), [])
+
+    def test_inputs_are_cast(self) -> None:
+        with pf.DumpWriter(self.path, (4, 4)) as w:
+            w.add_samples([[1, 2], [3, 3]], np.array([[1, 2, 3], [4, 5, 6]], dtype=np.int16), 2)
+            w.add_splats(np.float16([[0.5, 0.5]]), [[0.25, 0.5, 1.0]], weight=[4.0])
+        (_, s), (_, sp) = all_records(self.path)
+        self.assertEqual(s.dtype, pf.RECORD_DTYPE)
+        np.testing.assert_array_equal(s["L"], [[1, 2, 3], [4, 5, 6]])
+        np.testing.assert_array_equal(s["weight"], [2, 2])
+        np.testing.assert_array_equal(sp["weight"], [4])
+
+    def test_blocks_are_bounded(self) -> None:
+        with pf.DumpWriter(self.path, (16, 16), block_records=20) as w:
+            w.add_samples(self.p, self.L, self.w)
+            w.add_samples(self.p[:0], self.L[:0])  # nothing: no block
+        got = all_records(self.path)
+        self.assertEqual([len(r) for _, r in got], [20, 20, 10])
+        np.testing.assert_array_equal(np.concatenate([r["L"] for _, r in got]), self.L.astype(np.float32))
+        self.assertEqual(os.path.getsize(self.path), 48 + 3 * 8 + 50 * 24)
+
+    def test_no_copy_of_the_whole_input(self) -> None:
+        n = 300_000
+        p = np.full((n, 2), 3.5)  # float64: 4.8 MB, a float32 copy would be 7.2 MB of records
+        L = np.ones((n, 3))
+        tracemalloc.start()
+        try:
+            with pf.DumpWriter(self.path, (8, 8), block_records=4096) as w:
+                w.add_samples(p, L)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        self.assertLess(peak, 1_000_000)
+        self.assertEqual(os.path.getsize(self.path), 48 + 74 * 8 + n * 24)
+
+    def test_stdout(self) -> None:
+        code = ("import pbrtfilm as pf, sys\n"
+                "with pf.DumpWriter('-', (3, 2)) as w:\n"
+                "    w.add_splats([[0.5, 0.5]], [[1, 2, 3]])\n")
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                           env=dict(os.environ, PYTHONPATH=os.path.dirname(HERE)))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(self.path, "wb") as f:
+            f.write(r.stdout)
+        self.assertEqual([(k, len(x)) for k, x in pf.read_dump(self.path)], [("splats", 1)])
+
+
+class Refusals(Base):
+    def refused(self, exc, **kw) -> str:
+        args = dict(path=self.path, resolution=(4, 4))
+        args.update(kw)
+        with self.assertRaises(exc) as cm:
+            pf.DumpWriter(**args)
+        self.assertFalse(os.path.exists(self.path))
+        self.assertEqual(self.leftovers(), [])
+        return str(cm.exception)
+
+    def test_header_values(self) -> None:
+        self.assertIn("expected 1 .. 1048576", self.refused(ValueError, resolution=(0, 4)))
+        self.assertIn("expected 1 .. 1048576", self.refused(ValueError, resolution=(4, (1 << 20) + 1)))
+        self.refused(ValueError, resolution=(4,))
+        self.refused(TypeError, resolution=(4.0, 4))
+        self.refused(TypeError, resolution=(True, 4))
+        self.assertEqual(self.refused(ValueError, crop_window=(0, 1.5, 0, 1)), "crop window [0 1.5 0 1] is outside [0, 1]")
+        self.assertIn("inverted", self.refused(ValueError, crop_window=(0.5, 0.5, 0, 1)))
+        self.assertIn("covers no pixel of the 4 x 4 image", self.refused(ValueError, crop_window=(0.1, 0.2, 0, 1)))
+        self.assertIn("outside", self.refused(ValueError, crop_window=(float("nan"), 1, 0, 1)))
+        self.refused(ValueError, crop_window=(0, 1, 0))
+        self.assertIn("'rgb' or 'xyz'", self.refused(ValueError, color="srgb"))
+        self.refused(ValueError, block_records=0)
+        pf.DumpWriter(self.path, (1 << 20, 1)).abort()  # the largest resolution is fine
+
+    def test_record_arrays(self) -> None:
+        with pf.DumpWriter(self.path, (4, 4)) as w:
+            for args, exc in [((self.p[:, :1], self.L), ValueError), ((self.p, self.L[:, :2]), ValueError),
+                              ((self.p, self.L[:10]), ValueError), ((self.p, self.L, self.w[:3]), ValueError),
+                              ((self.p, self.L, self.w[:, None]), ValueError), ((self.p[0], self.L[0]), ValueError),
+                              ((self.p.astype(complex), self.L), TypeError), ((self.p, self.L.astype(str)), TypeError),
+                              ((self.p, self.L, self.w.astype(object)), TypeError)]:
+                with self.subTest(shapes=[np.shape(a) for a in args]):
+                    with self.assertRaises(exc):
+                        w.add_samples(*args)
+            with self.assertRaisesRegex(ValueError, r"L: shape \(50, 2\), expected \(50, 3\)"):
+                w.add_splats(self.p, self.L[:, :2])
+        self.assertEqual(all_records(self.path), [])  # the refusals wrote nothing
+        with self.assertRaisesRegex(ValueError, "closed"):
+            w.add_samples(self.p, self.L)
+
+    def test_output_path(self) -> None:
+        with self.assertRaises(IsADirectoryError):
+            pf.DumpWriter(self.dir, (4, 4))
+        with self.assertRaises(FileNotFoundError):
+            pf.DumpWriter(os.path.join(self.dir, "no", "such.bin"), (4, 4))
+
+
+class Atomic(Base):
+    OLD = b"the old file\n"
+
+    def old_file(self) -> None:
+        with open(self.path, "wb") as f:
+            f.write(self.OLD)
+
+    def test_temporary_file_beside_the_target(self) -> None:
+        self.old_file()
+        w = pf.DumpWriter(self.path, (4, 4))
+        w.add_samples(self.p, self.L)
+        [tmp] = self.leftovers()
+        self.assertTrue(tmp.startswith(f".pbrtfilm-{os.getpid()}-"))
+        with open(self.path, "rb") as f:
+            self.assertEqual(f.read(), self.OLD)  # not replaced before close
+        w.close()
+        self.assertEqual(self.leftovers(), [])
+        self.assertEqual(sum(len(r) for _, r in pf.read_dump(self.path)), 50)
+        w.close()  # twice is fine
+
+    def test_exception_in_with_keeps_the_old_file(self) -> None:
+        self.old_file()
+        with self.assertRaisesRegex(RuntimeError, "renderer died"):
+            with pf.DumpWriter(self.path, (4, 4)) as w:
+                w.add_samples(self.p, self.L)
+                raise RuntimeError("renderer died")
+        with open(self.path, "rb") as f:
+            self.assertEqual(f.read(), self.OLD)
+        self.assertEqual(self.leftovers(), [])
+        self.assertTrue(w.closed)
+
+    def test_exception_leaves_no_file(self) -> None:
+        with self.assertRaises(KeyboardInterrupt):
+            with pf.DumpWriter(self.path, (4, 4)) as w:
+                w.add_samples(self.p, self.L)
+                raise KeyboardInterrupt
+        self.assertFalse(os.path.exists(self.path))
+        self.assertEqual(self.leftovers(), [])
+
+    def test_abort(self) -> None:
+        w = pf.DumpWriter(self.path, (4, 4))
+        w.add_samples(self.p, self.L)
+        w.abort()
+        self.assertFalse(os.path.exists(self.path))
+        self.assertEqual(self.leftovers(), [])
+
+    def test_fsync(self) -> None:
+        with pf.DumpWriter(self.path, (4, 4), fsync=True) as w:
+            w.add_samples(self.p, self.L)
+        self.assertEqual(sum(len(r) for _, r in pf.read_dump(self.path)), 50)
+
+    @unittest.skipUnless(os.path.exists("/dev/full"), "no /dev/full")
+    def test_dev_full(self) -> None:
+        # A character device is written in place (as the C++ tool does): every write is checked.
+        with self.assertRaises(OSError) as cm:
+            with pf.DumpWriter("/dev/full", (4, 4)) as w:
+                w.add_samples(self.p, self.L)
+        self.assertEqual(cm.exception.errno, errno.ENOSPC)
+        self.assertEqual(cm.exception.filename, "/dev/full")
+
+    def test_full_disk(self) -> None:
+        """A 64 KiB tmpfs (root only, where mounting is allowed): ENOSPC raises, the old
+        file stays, the temporary file is gone."""
+        mnt = os.path.join(self.dir, "full")
+        os.mkdir(mnt)
+        if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", mnt],
+                                               capture_output=True).returncode != 0:
+            self.skipTest("cannot mount a tmpfs here (not root, or not allowed)")
+        try:
+            target = os.path.join(mnt, "dump.bin")
+            with open(target, "wb") as f:
+                f.write(self.OLD)
+            big = np.ones((10_000, 2))  # 240 KB of records
+            with self.assertRaises(OSError) as cm:
+                with pf.DumpWriter(target, (4, 4), block_records=1000) as w:
+                    w.add_samples(big, np.ones((10_000, 3)))
+            self.assertEqual(cm.exception.errno, errno.ENOSPC)
+            self.assertEqual(cm.exception.filename, target)
+            with open(target, "rb") as f:
+                self.assertEqual(f.read(), self.OLD)
+            self.assertEqual(os.listdir(mnt), ["dump.bin"])
+        finally:
+            subprocess.run(["umount", mnt], check=True)
+
+
+if __name__ == "__main__":
+    unittest.main()
