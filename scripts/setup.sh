@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Installs the Debian packages pbrtfilm needs to build, test and benchmark,
 # and those of the farm tests (scripts/test-slurm.sh: slurm-wlm, munge;
-# scripts/test-farm-ssh.sh: openssh-server, rsync). Installs only what is
+# scripts/test-farm-ssh.sh: openssh-server, rsync) and of the Python module
+# (python/: python3-numpy, python3-openimageio). Installs only what is
 # missing; prints nothing when everything is there.
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config
       libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
       libcli11-dev nlohmann-json3-dev catch2
-      clang libclang-rt-14-dev parallel gnuplot-nox python3
+      clang libclang-rt-14-dev parallel gnuplot-nox python3 python3-numpy python3-openimageio
       slurm-wlm munge openssh-server openssh-client rsync iproute2)
 installed=$(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${pkgs[@]}" 2>/dev/null || true)
 missing=()
