@@ -68,7 +68,8 @@ class DumpWriter:
     copy of the whole input). The file is written under a temporary name in the
     target's folder (``.pbrtfilm-PID-N.tmp``) and renamed onto the target by a
     clean ``close()`` / end of the ``with`` block; an exception inside the block,
-    ``abort()`` or a failed write removes it, leaving any old file untouched.
+    ``abort()``, a failed write or a writer dropped unclosed removes it, leaving
+    any old file untouched.
     ``"-"`` (standard output), an existing FIFO or character device are written
     in place, as the C++ tool does. Every write is checked: a failure raises
     OSError naming the target (a full disk: ``errno.ENOSPC``).
