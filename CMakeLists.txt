@@ -37,6 +37,7 @@ if(PBRTFILM_SANITIZE)
   add_link_options(-fsanitize=${PBRTFILM_SANITIZE})
 endif()
 
+include(GNUInstallDirs)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
@@ -67,7 +68,9 @@ add_library(pbrtfilm_core STATIC
   src/memory_budget.cpp
   src/pbrt_scene.cpp
 )
-target_include_directories(pbrtfilm_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(pbrtfilm_core PUBLIC src include ${CMAKE_BINARY_DIR}/generated)
+# Position-independent, so the shared library of the public API can hold it.
+set_target_properties(pbrtfilm_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm_core PUBLIC OpenEXR::OpenEXR
   nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
@@ -83,7 +86,25 @@ if(PBRTFILM_NATIVE_KERNELS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_compile_definitions(pbrtfilm_core PRIVATE PBRTFILM_HAVE_AVX2_KERNEL=1)
 endif()
 
-add_executable(pbrtfilm apps/pbrtfilm.cpp)
+# The public API (include/pbrtfilm/): libpbrtfilm.so, exporting only the API's
+# symbols (the core it holds is hidden, so it cannot clash with a renderer's).
+add_library(pbrtfilm_lib SHARED src/api.cpp)
+add_library(pbrtfilm::pbrtfilm ALIAS pbrtfilm_lib)
+target_compile_definitions(pbrtfilm_lib PRIVATE PBRTFILM_BUILDING_LIBRARY=1)
+target_compile_options(pbrtfilm_lib PRIVATE ${PBRTFILM_WARNINGS})
+target_include_directories(pbrtfilm_lib PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(pbrtfilm_lib PRIVATE pbrtfilm_core)
+target_link_options(pbrtfilm_lib PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+set_target_properties(pbrtfilm_lib PROPERTIES OUTPUT_NAME pbrtfilm EXPORT_NAME pbrtfilm
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_dependencies(pbrtfilm_lib pbrtfilm_oiio)
+
+add_executable(pbrtfilm apps/pbrtfilm.cpp apps/docgen.cpp)
 target_compile_options(pbrtfilm PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm PRIVATE pbrtfilm_core CLI11::CLI11)
 add_dependencies(pbrtfilm pbrtfilm_oiio)
@@ -114,3 +135,66 @@ if(PBRTFILM_FUZZ)
   target_link_libraries(fuzz_merge PRIVATE pbrtfilm_core)
   target_link_options(fuzz_merge PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
+
+# ---- install: cmake --install BUILD --prefix P ----
+# The OpenImageIO module goes to LIBDIR/pbrtfilm, where both the binary
+# (BINDIR/../LIBDIR/pbrtfilm) and libpbrtfilm.so (LIBDIR/pbrtfilm) look.
+file(RELATIVE_PATH _pbrtfilm_module_rel "/p/${CMAKE_INSTALL_BINDIR}" "/p/${CMAKE_INSTALL_LIBDIR}/pbrtfilm")
+target_compile_definitions(pbrtfilm_core PRIVATE PBRTFILM_MODULE_FROM_BINDIR="${_pbrtfilm_module_rel}")
+install(TARGETS pbrtfilm RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS pbrtfilm_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/pbrtfilm)
+install(TARGETS pbrtfilm_lib EXPORT pbrtfilmTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/pbrtfilm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_BINARY_DIR}/generated/pbrtfilm/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pbrtfilm)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/pbrtfilmConfig.cmake.in ${CMAKE_BINARY_DIR}/pbrtfilmConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pbrtfilm PATH_VARS CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/pbrtfilmConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(EXPORT pbrtfilmTargets NAMESPACE pbrtfilm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pbrtfilm)
+install(FILES ${CMAKE_BINARY_DIR}/pbrtfilmConfig.cmake ${CMAKE_BINARY_DIR}/pbrtfilmConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pbrtfilm)
+# pbrtfilm.pc with the prefix of the install (cmake --install --prefix P rewrites it).
+install(CODE "
+  set(CMAKE_INSTALL_PREFIX \"\${CMAKE_INSTALL_PREFIX}\")
+  set(CMAKE_INSTALL_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
+  set(CMAKE_INSTALL_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+  set(PROJECT_VERSION \"${PROJECT_VERSION}\")
+  configure_file(\"${CMAKE_SOURCE_DIR}/cmake/pbrtfilm.pc.in\" \"${CMAKE_BINARY_DIR}/install-pc/pbrtfilm.pc\" @ONLY)
+  file(INSTALL \"${CMAKE_BINARY_DIR}/install-pc/pbrtfilm.pc\"
+       DESTINATION \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig\")")
+# The man page and the bash completion, generated from the CLI's definitions.
+add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/pbrtfilm.1 ${CMAKE_BINARY_DIR}/pbrtfilm.bash-completion
+  COMMAND pbrtfilm help --man > ${CMAKE_BINARY_DIR}/pbrtfilm.1
+  COMMAND pbrtfilm help --bash-completion > ${CMAKE_BINARY_DIR}/pbrtfilm.bash-completion
+  DEPENDS pbrtfilm COMMENT "Generating the man page and the bash completion")
+add_custom_target(pbrtfilm_docs ALL DEPENDS ${CMAKE_BINARY_DIR}/pbrtfilm.1 ${CMAKE_BINARY_DIR}/pbrtfilm.bash-completion)
+install(FILES ${CMAKE_BINARY_DIR}/pbrtfilm.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${CMAKE_BINARY_DIR}/pbrtfilm.bash-completion DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+  RENAME pbrtfilm)
+# The Python module (pure Python on numpy), where Debian's python3 looks.
+set(PBRTFILM_PYTHON_DIR "lib/python3/dist-packages" CACHE STRING "Install folder of the Python module, under the prefix")
+install(DIRECTORY python/pbrtfilm DESTINATION ${PBRTFILM_PYTHON_DIR} PATTERN "__pycache__" EXCLUDE)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# ---- cpack -G DEB (in the build folder) ----
+set(CPACK_PACKAGE_NAME pbrtfilm)
+set(CPACK_PACKAGE_VENDOR "pbrtfilm")
+set(CPACK_PACKAGE_CONTACT "pbrtfilm maintainers <pbrtfilm@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Reconstructs images from renderer sample dumps, exactly as pbrt-v3's film")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION graphics)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # the libraries' packages, from dpkg-shlibdeps
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3, python3-numpy")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-openimageio")
+set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "Reconstructs images from renderer sample dumps, exactly as pbrt-v3's film
+A renderer records every camera sample its film receives; pbrtfilm turns such a
+dump into the image pbrt-v3's film would have written (EXR, PNG, PFM, TIFF,
+HDR), re-filters it after the render, merges partial films exactly and
+reports bad samples. Includes libpbrtfilm (a dump writer for renderers and
+the film in process), its CMake package and pkg-config file, and a Python
+module.")
+include(CPack)

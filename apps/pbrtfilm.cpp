@@ -18,6 +18,7 @@
 #include "errors.h"
 #include "output_file.h"
 #include "memory_budget.h"
+#include "docgen.h"
 #include "dump_writer.h"
 #include "info.h"
 #include "synth.h"
@@ -244,8 +245,8 @@ int RunSplit(const SplitArgs& a) {
   // from an incomplete one and a shard from the dump it was cut from.
   Header h = src->GetHeader();
   h.split = SplitInfo{true, 0, uint32_t(a.n), 0, 0};
-  std::vector<std::unique_ptr<DumpWriter>> out;
-  for (auto& sh : shards) out.push_back(std::make_unique<DumpWriter>(sh.path, h, OutputOptions{a.fsync}));
+  std::vector<std::unique_ptr<BinaryDumpWriter>> out;
+  for (auto& sh : shards) out.push_back(std::make_unique<BinaryDumpWriter>(sh.path, h, OutputOptions{a.fsync}));
   // Records are dealt, not chunks. With the total T known (binary files, from
   // their block headers) shard s gets the records [ceil(s T / N), ceil((s+1) T / N))
   // in dump order. Otherwise (stdin, JSON) pieces go round-robin, one record
@@ -748,6 +749,17 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
   if (argc >= 2 && std::string(argv[1]) == "help") {
+    // Generated documentation (the build installs both): the same text as --help.
+    if (argc == 3 && std::string(argv[2]) == "--man") {
+      std::fputs(ManPage(app, kExitCodes).c_str(), stdout);
+      FinishStdout();
+      return kExitOk;
+    }
+    if (argc == 3 && std::string(argv[2]) == "--bash-completion") {
+      std::fputs(BashCompletion(app).c_str(), stdout);
+      FinishStdout();
+      return kExitOk;
+    }
     if (argc == 2) {
       std::fputs(app.help().c_str(), stdout);
       return kExitOk;

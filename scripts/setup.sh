@@ -3,13 +3,15 @@
 # and those of the farm tests (scripts/test-slurm.sh: slurm-wlm, munge;
 # scripts/test-farm-ssh.sh: openssh-server, rsync) and of the Python module
 # (python/: python3-numpy, python3-openimageio). Installs only what is
-# missing; prints nothing when everything is there.
+# missing; prints nothing when everything is there. dpkg-dev gives cpack the
+# dependency list of the .deb (dpkg-shlibdeps); man-db checks the man page.
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config
       libopenimageio-dev openimageio-tools libopenexr-dev libimath-dev
       libcli11-dev nlohmann-json3-dev catch2
       clang libclang-rt-14-dev parallel gnuplot-nox python3 python3-numpy python3-openimageio
-      slurm-wlm munge openssh-server openssh-client rsync iproute2)
+      slurm-wlm munge openssh-server openssh-client rsync iproute2
+      dpkg-dev man-db)
 installed=$(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${pkgs[@]}" 2>/dev/null || true)
 missing=()
 for p in "${pkgs[@]}"; do grep -qx "$p installed" <<<"$installed" || missing+=("$p"); done

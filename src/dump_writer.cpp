@@ -18,7 +18,7 @@ void EncodeSplit(const SplitInfo& s, unsigned char* x) {
 
 }  // namespace
 
-DumpWriter::DumpWriter(const std::string& path, const Header& h, const OutputOptions& opts) : out_(path, opts) {
+BinaryDumpWriter::BinaryDumpWriter(const std::string& path, const Header& h, const OutputOptions& opts) : out_(path, opts) {
   unsigned char b[88] = {};
   std::memcpy(b, "PBRTSMP\0", 8);
   const uint32_t version = 1, headerBytes = h.split.present ? 88 : 48, color = uint32_t(h.color), reserved = 0;
@@ -33,13 +33,13 @@ DumpWriter::DumpWriter(const std::string& path, const Header& h, const OutputOpt
   out_.Write(b, headerBytes);
 }
 
-void DumpWriter::SetSplit(const SplitInfo& s) {
+void BinaryDumpWriter::SetSplit(const SplitInfo& s) {
   unsigned char x[40];
   EncodeSplit(s, x);
   out_.WriteAt(x, sizeof x, 48);
 }
 
-void DumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
+void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
   while (n > 0) {
     const uint32_t count = uint32_t(std::min<size_t>(n, 1u << 20));
     const uint32_t head[2] = {kind, count};
@@ -50,6 +50,6 @@ void DumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
   }
 }
 
-void DumpWriter::Close() { out_.Commit(); }
+void BinaryDumpWriter::Close() { out_.Commit(); }
 
 }  // namespace pbrtfilm

@@ -9,12 +9,12 @@
 
 namespace pbrtfilm {
 
-class DumpWriter {
+class BinaryDumpWriter {
  public:
   // Opens the temporary file now (so an unwritable place fails before the work).
-  DumpWriter(const std::string& path, const Header& h, const OutputOptions& opts = {});
-  DumpWriter(const DumpWriter&) = delete;
-  DumpWriter& operator=(const DumpWriter&) = delete;
+  BinaryDumpWriter(const std::string& path, const Header& h, const OutputOptions& opts = {});
+  BinaryDumpWriter(const BinaryDumpWriter&) = delete;
+  BinaryDumpWriter& operator=(const BinaryDumpWriter&) = delete;
   // One block of `kind` (1 samples, 2 splats); empty blocks are skipped.
   void WriteBlock(uint32_t kind, const Record* recs, size_t n);
   // Fills in the shard extension (a header opened with h.split.present has

@@ -119,6 +119,17 @@ class ExrStream final : public Imf::OStream {
 
 std::string OiioModulePath() {
   if (const char* e = std::getenv("PBRTFILM_OIIO_MODULE")) return e;
+  // Inside libpbrtfilm.so (a renderer using the public API): beside the library.
+  Dl_info info {};
+  if (dladdr(reinterpret_cast<void*>(&OiioModulePath), &info) && info.dli_fname) {
+    const std::string self = info.dli_fname;
+    if (self.find("libpbrtfilm.so") != std::string::npos) {
+      const std::string dir = DirOf(self);
+      struct stat st {};
+      for (const std::string& p : {dir + "/pbrtfilm/libpbrtfilm_oiio.so", dir + "/libpbrtfilm_oiio.so"})
+        if (stat(p.c_str(), &st) == 0) return p;
+    }
+  }
   char exe[4096];
   ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
   if (n > 0) {
@@ -129,7 +140,11 @@ std::string OiioModulePath() {
     if (stat(p.c_str(), &st) == 0) return p;
     p = dir + "/../libpbrtfilm_oiio.so";  // tests live one folder down
     if (stat(p.c_str(), &st) == 0) return p;
-    p = dir + "/../lib/pbrtfilm/libpbrtfilm_oiio.so";  // installed layout
+#ifdef PBRTFILM_MODULE_FROM_BINDIR
+    p = dir + "/" PBRTFILM_MODULE_FROM_BINDIR "/libpbrtfilm_oiio.so";  // installed layout
+    if (stat(p.c_str(), &st) == 0) return p;
+#endif
+    p = dir + "/../lib/pbrtfilm/libpbrtfilm_oiio.so";
     if (stat(p.c_str(), &st) == 0) return p;
   }
   return "libpbrtfilm_oiio.so";

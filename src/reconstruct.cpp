@@ -125,7 +125,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   ro.chunkRecords = res.chunkRecords;
   ro.liveChunkRecords = &liveChunk;
   ro.allowTruncated = opts.allowTruncated;
-  auto src = OpenDumps(opts.inputs, ro);
+  auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
 
   ResolveFrame(opts, *src, res);
   FilmSettings& fs = res.settings;
@@ -226,7 +226,7 @@ void CheckCrop(const Header& dump, const std::array<float, 4>& crop) {
 }
 
 void ValidateOptions(const ReconstructOptions& o) {
-  if (o.inputs.empty()) throw UsageError("no input dump given");
+  if (o.inputs.empty() && !o.source) throw UsageError("no input dump given");
   if (o.tableSize < 0 || o.tableSize > 65536) throw UsageError("--filter-table: expected 1..65536 or 'exact'");
   ValidateFilterTable(o.filter, o.tableSize);
   if (o.crop) {
@@ -413,7 +413,7 @@ ReconstructResult DryRun(const ReconstructOptions& opts) {
   res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
   ReaderOptions ro;
   ro.allowTruncated = opts.allowTruncated;
-  auto src = OpenDumps(opts.inputs, ro);
+  auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
   ResolveFrame(opts, *src, res);
   res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.filter.radius);
   res.dryRun = true;

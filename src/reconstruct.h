@@ -2,6 +2,7 @@
 // read chunks -> bin to tiles -> AddSample per tile -> splats -> develop -> write.
 #pragma once
 #include <array>
+#include <functional>
 #include <memory>
 #include <limits>
 #include <optional>
@@ -64,6 +65,9 @@ struct ReconstructOptions {
   std::string sceneFile;
   std::optional<Point2i> sceneResolution;
   std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
+  // When set, the records come from here instead of `inputs` (the public
+  // API's in-memory reconstruction).
+  std::function<std::unique_ptr<SampleSource>(const ReaderOptions&)> source;
 };
 
 struct Timings {

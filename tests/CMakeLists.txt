@@ -11,6 +11,21 @@ foreach(tag filters film reader pipeline invalid output stress merge synth scene
   add_test(NAME unit.${tag} COMMAND pbrtfilm_tests "[${tag}]")
 endforeach()
 
+# The public API, linked as a renderer links it (the shared library only).
+add_executable(pbrtfilm_api_tests test_api.cpp)
+target_link_libraries(pbrtfilm_api_tests PRIVATE pbrtfilm::pbrtfilm Threads::Threads)
+target_compile_options(pbrtfilm_api_tests PRIVATE ${PBRTFILM_WARNINGS})
+add_test(NAME api COMMAND pbrtfilm_api_tests)
+set_tests_properties(api PROPERTIES ENVIRONMENT "PBRTFILM=$<TARGET_FILE:pbrtfilm>")
+
+# The Python module (python/): Debian's python3, which sees python3-numpy.
+find_program(PBRTFILM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(PBRTFILM_PYTHON3)
+  add_test(NAME python COMMAND ${PBRTFILM_PYTHON3} -m unittest discover -s tests
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/python)
+  set_tests_properties(python PROPERTIES ENVIRONMENT "PBRTFILM=$<TARGET_FILE:pbrtfilm>")
+endif()
+
 # Parity with the images pbrt-v3 itself wrote (shared/data/pbrt-v3). Exits 4
 # (reported as skipped, loudly) only when that folder is absent.
 add_executable(pbrtfilm_parity test_parity.cpp)
@@ -29,3 +44,12 @@ add_test(NAME farm_parallel COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<T
 # Full disks, a full or closed stdout, signals, up-front path/option/memory
 # checks, non-finite pixels, compare on NaN (tests/robustness_test.sh).
 add_test(NAME robustness COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+
+# The installed tool (cmake --install into a temporary prefix): PNG and compare
+# from the prefix and a copy of it, man page, completion, pkg-config, the CMake
+# package with examples/minimal-renderer, the Python module.
+# (Not in a sanitizer build: a program built without the sanitizer cannot load
+# a sanitized libpbrtfilm.so.)
+if(NOT PBRTFILM_SANITIZE)
+  add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+endif()

@@ -11,7 +11,10 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))  # python/, so the tests run from any cwd
+# python/, so the tests run from any cwd; PBRTFILM_TEST_INSTALLED=1 tests the
+# module found on PYTHONPATH instead (an install prefix).
+if os.environ.get("PBRTFILM_TEST_INSTALLED") != "1":
+    sys.path.insert(0, os.path.dirname(HERE))
 
 PBRTFILM: Optional[str] = os.environ.get("PBRTFILM") or None
 

@@ -1,0 +1,301 @@
+// The public API (include/pbrtfilm/): thin wrappers over the tool's own
+// writer, reader and pipeline, so a renderer gets the same checks, messages
+// and bits as the command line. Internal errors become pbrtfilm::Error.
+#include <cstring>
+#include <mutex>
+
+#include "pbrtfilm/dump.h"
+#include "pbrtfilm/reconstruct.h"
+
+#include "dump_writer.h"
+#include "errors.h"
+#include "reconstruct.h"
+#include "sample_reader.h"
+
+namespace pbrtfilm {
+
+namespace {
+
+template <typename F>
+auto Translated(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw Error("out of memory");
+  } catch (const std::exception& e) {
+    throw Error(e.what());
+  }
+}
+
+Header ToHeader(const DumpOptions& o) {
+  Header h;
+  h.fullResolution = {o.width, o.height};
+  h.cropWindow = o.cropWindow;
+  h.color = o.color == DumpColor::XYZ ? ColorSpace::XYZ : ColorSpace::RGB;
+  return h;
+}
+
+static_assert(sizeof(DumpRecord) == sizeof(Record), "the public record is the internal one");
+
+}  // namespace
+
+struct DumpWriter::Impl {
+  std::mutex m;
+  std::unique_ptr<BinaryDumpWriter> w;
+  std::string path, error;  // the first failure, for Close
+  uint64_t samples = 0, splats = 0;
+  bool closed = false;
+
+  void Write(uint32_t kind, const DumpRecord* r, size_t n) {
+    if (n == 0) return;
+    std::lock_guard<std::mutex> lk(m);
+    if (closed) throw Error(path + ": the dump writer is closed");
+    if (!error.empty()) throw Error(error);
+    try {
+      w->WriteBlock(kind, reinterpret_cast<const Record*>(r), n);
+      (kind == 1 ? samples : splats) += n;
+    } catch (const std::exception& e) {
+      error = e.what();
+      throw Error(error);
+    }
+  }
+};
+
+DumpWriter::DumpWriter(const std::string& path, const DumpOptions& options) : impl_(new Impl) {
+  impl_->path = path;
+  Translated([&] {
+    const Header h = ToHeader(options);
+    ValidateHeader(h, path, false);
+    OutputOptions oo;
+    oo.fsync = options.fsync;
+    impl_->w = std::make_unique<BinaryDumpWriter>(path, h, oo);
+    return 0;
+  });
+}
+
+DumpWriter::~DumpWriter() { Abort(); }
+
+void DumpWriter::WriteSamples(const DumpRecord* r, size_t n) { impl_->Write(1, r, n); }
+void DumpWriter::WriteSplats(const DumpRecord* r, size_t n) { impl_->Write(2, r, n); }
+
+void DumpWriter::Close() {
+  std::lock_guard<std::mutex> lk(impl_->m);
+  if (impl_->closed) throw Error(impl_->path + ": the dump writer is closed");
+  impl_->closed = true;
+  if (!impl_->error.empty()) {
+    impl_->w.reset();  // removes the temporary file
+    throw Error(impl_->error);
+  }
+  Translated([&] {
+    impl_->w->Close();
+    return 0;
+  });
+}
+
+void DumpWriter::Abort() noexcept {
+  if (!impl_) return;
+  std::lock_guard<std::mutex> lk(impl_->m);
+  impl_->closed = true;
+  impl_->w.reset();  // an uncommitted OutputFile removes its temporary file
+}
+
+uint64_t DumpWriter::Samples() const {
+  std::lock_guard<std::mutex> lk(impl_->m);
+  return impl_->samples;
+}
+uint64_t DumpWriter::Splats() const {
+  std::lock_guard<std::mutex> lk(impl_->m);
+  return impl_->splats;
+}
+
+DumpWriter::Buffer DumpWriter::NewBuffer(size_t capacity) { return Buffer(this, capacity); }
+
+DumpWriter::Buffer::Buffer(DumpWriter* w, size_t capacity) : writer_(w), capacity_(capacity ? capacity : 1) {
+  samples_.reserve(std::min<size_t>(capacity_, 1 << 16));
+}
+DumpWriter::Buffer::Buffer(Buffer&& o) noexcept
+    : writer_(o.writer_), capacity_(o.capacity_), samples_(std::move(o.samples_)), splats_(std::move(o.splats_)) {
+  o.writer_ = nullptr;
+}
+DumpWriter::Buffer& DumpWriter::Buffer::operator=(Buffer&& o) noexcept {
+  if (this != &o) {
+    try {
+      if (writer_) Flush();
+    } catch (...) {
+    }
+    writer_ = o.writer_;
+    capacity_ = o.capacity_;
+    samples_ = std::move(o.samples_);
+    splats_ = std::move(o.splats_);
+    o.writer_ = nullptr;
+  }
+  return *this;
+}
+DumpWriter::Buffer::~Buffer() {
+  try {
+    if (writer_) Flush();
+  } catch (...) {
+    // kept by the writer: Close reports it
+  }
+}
+void DumpWriter::Buffer::Flush() {
+  if (!writer_) throw Error("flush of a moved-from dump buffer");
+  // Both blocks under one lock, so another thread's flush cannot land between them.
+  Impl& im = *writer_->impl_;
+  if (samples_.empty() && splats_.empty()) return;
+  {
+    std::lock_guard<std::mutex> lk(im.m);
+    if (im.closed) throw Error(im.path + ": the dump writer is closed");
+    if (!im.error.empty()) throw Error(im.error);
+    try {
+      im.w->WriteBlock(1, reinterpret_cast<const Record*>(samples_.data()), samples_.size());
+      im.w->WriteBlock(2, reinterpret_cast<const Record*>(splats_.data()), splats_.size());
+      im.samples += samples_.size();
+      im.splats += splats_.size();
+    } catch (const std::exception& e) {
+      im.error = e.what();
+      samples_.clear();
+      splats_.clear();
+      throw Error(im.error);
+    }
+  }
+  samples_.clear();
+  splats_.clear();
+}
+
+struct DumpReader::Impl {
+  std::unique_ptr<SampleSource> src;
+  DumpOptions header;
+  SampleChunk chunk;
+};
+
+DumpReader::DumpReader(const std::string& path, size_t chunkRecords) : impl_(new Impl) {
+  Translated([&] {
+    ReaderOptions ro;
+    ro.chunkRecords = chunkRecords ? chunkRecords : 1;
+    impl_->src = OpenDump(path, ro);
+    const pbrtfilm::Header& h = impl_->src->GetHeader();
+    impl_->header.width = h.fullResolution.x;
+    impl_->header.height = h.fullResolution.y;
+    impl_->header.cropWindow = h.cropWindow;
+    impl_->header.color = h.color == ColorSpace::XYZ ? DumpColor::XYZ : DumpColor::RGB;
+    return 0;
+  });
+}
+DumpReader::~DumpReader() = default;
+const DumpOptions& DumpReader::Header() const { return impl_->header; }
+
+bool DumpReader::Next(std::vector<DumpRecord>& samples, std::vector<DumpRecord>& splats) {
+  return Translated([&] {
+    samples.clear();
+    splats.clear();
+    if (!impl_->src->Next(impl_->chunk)) return false;
+    const SampleChunk& c = impl_->chunk;
+    samples.resize(c.samples.size());
+    splats.resize(c.splats.size());
+    if (!c.samples.empty()) std::memcpy(samples.data(), c.samples.data(), c.samples.size() * sizeof(Record));
+    if (!c.splats.empty()) std::memcpy(splats.data(), c.splats.data(), c.splats.size() * sizeof(Record));
+    return true;
+  });
+}
+
+namespace {
+
+ReconstructOptions ToOptions(const ReconstructSettings& s) {
+  ReconstructOptions o;
+  FilterParams f = DefaultFilterParams(ParseFilterKind(s.filter));
+  if (s.xradius) f.radius.x = *s.xradius;
+  if (s.yradius) f.radius.y = *s.yradius;
+  auto only = [&](bool given, const char* name, FilterKind k) {
+    if (given && f.kind != k)
+      throw UsageError(std::string(name) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
+  };
+  only(bool(s.alpha), "alpha", FilterKind::Gaussian);
+  only(bool(s.sigma), "sigma", FilterKind::Gaussian);
+  only(bool(s.B), "B", FilterKind::Mitchell);
+  only(bool(s.C), "C", FilterKind::Mitchell);
+  only(bool(s.tau), "tau", FilterKind::Sinc);
+  if (s.alpha && s.sigma) throw UsageError("alpha and sigma contradict each other");
+  if (s.alpha) f.alpha = *s.alpha;
+  if (s.sigma) {
+    if (!(*s.sigma > 0)) throw UsageError("sigma must be positive");
+    f.alpha = float(1.0 / (2.0 * double(*s.sigma) * double(*s.sigma)));
+  }
+  if (s.B) f.B = *s.B;
+  if (s.C) f.C = *s.C;
+  if (s.tau) f.tau = *s.tau;
+  ValidateFilterParams(f);
+  o.filter = f;
+  if (s.filterTable < 0 || s.filterTable > 65536) throw UsageError("filterTable: expected 0 (exact) .. 65536");
+  o.tableSize = s.filterTable;
+  if (s.overrideCrop) o.crop = s.cropWindow;
+  o.maxSampleLuminance = s.maxSampleLuminance;
+  o.splatScale = s.splatScale;
+  o.scale = s.scale;
+  o.threads = s.threads;
+  o.quiet = true;
+  return o;
+}
+
+FilmImage ToImage(const ReconstructResult& r) {
+  FilmImage img;
+  img.fullWidth = r.image.fullResolution.x;
+  img.fullHeight = r.image.fullResolution.y;
+  img.x = r.image.dataWindow.pMin.x;
+  img.y = r.image.dataWindow.pMin.y;
+  img.width = r.image.Width();
+  img.height = r.image.Height();
+  img.rgb.assign(r.image.rgb.begin(), r.image.rgb.end());
+  img.samples = r.stats.samples;
+  img.splats = r.stats.splats;
+  return img;
+}
+
+}  // namespace
+
+FilmImage ReconstructDump(const std::vector<std::string>& inputs, const ReconstructSettings& settings) {
+  return Translated([&] {
+    if (inputs.empty()) throw UsageError("ReconstructDump: no input");
+    ReconstructOptions o = ToOptions(settings);
+    o.inputs = inputs;
+    return ToImage(Reconstruct(o));
+  });
+}
+
+FilmImage ReconstructRecords(const DumpOptions& header, const std::vector<DumpRecord>& samples,
+                             const std::vector<DumpRecord>& splats, const ReconstructSettings& settings) {
+  return Translated([&] {
+    ReconstructOptions o = ToOptions(settings);
+    // The records as a binary dump in memory: one block of each kind, read by
+    // the same reader as a file (so every check and every bit is the same).
+    std::string bytes(48, '\0');
+    const Header h = ToHeader(header);
+    ValidateHeader(h, "records", false);
+    const uint32_t version = 1, headerBytes = 48, color = uint32_t(h.color), reserved = 0;
+    std::memcpy(&bytes[0], "PBRTSMP\0", 8);
+    std::memcpy(&bytes[8], &version, 4);
+    std::memcpy(&bytes[12], &headerBytes, 4);
+    std::memcpy(&bytes[16], &h.fullResolution.x, 4);
+    std::memcpy(&bytes[20], &h.fullResolution.y, 4);
+    std::memcpy(&bytes[24], h.cropWindow.data(), 16);
+    std::memcpy(&bytes[40], &color, 4);
+    std::memcpy(&bytes[44], &reserved, 4);
+    for (uint32_t kind : {1u, 2u}) {
+      const std::vector<DumpRecord>& v = kind == 1 ? samples : splats;
+      for (size_t i = 0; i < v.size(); i += 1u << 20) {
+        const uint32_t n = uint32_t(std::min<size_t>(v.size() - i, 1u << 20));
+        bytes.append(reinterpret_cast<const char*>(&kind), 4);
+        bytes.append(reinterpret_cast<const char*>(&n), 4);
+        bytes.append(reinterpret_cast<const char*>(v.data() + i), size_t(n) * sizeof(DumpRecord));
+      }
+    }
+    o.source = [&bytes](const ReaderOptions& ro) {
+      return OpenDump(ByteInput::FromMemory("records", bytes.data(), bytes.size()), ro);
+    };
+    return ToImage(Reconstruct(o));
+  });
+}
+
+}  // namespace pbrtfilm

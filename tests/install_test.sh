@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# The installed tool, as a user gets it: `cmake --install` into a temporary
+# prefix, then from that prefix (and from a copy of it elsewhere) PNG output
+# and compare, the man page, the bash completion, pkg-config, the CMake
+# package with the example renderer, and the Python module.
+#   install_test.sh BUILD_DIR SOURCE_DIR
+set -u
+BUILD=$(cd "$1" && pwd); SRC=$(cd "$2" && pwd)
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/test_lib.sh"
+P=$T/prefix
+cmake --install "$BUILD" --prefix "$P" >"$T/install.log" 2>&1 || { cat "$T/install.log"; fail "cmake --install"; }
+for f in bin/pbrtfilm include/pbrtfilm/pbrtfilm.h include/pbrtfilm/dump.h include/pbrtfilm/reconstruct.h \
+         include/pbrtfilm/version.h lib/pbrtfilm/libpbrtfilm_oiio.so lib/cmake/pbrtfilm/pbrtfilmConfig.cmake \
+         lib/cmake/pbrtfilm/pbrtfilmConfigVersion.cmake lib/pkgconfig/pbrtfilm.pc share/man/man1/pbrtfilm.1 \
+         share/bash-completion/completions/pbrtfilm lib/python3/dist-packages/pbrtfilm/__init__.py; do
+  n=$((n+1)); [ -e "$P/$f" ] || fail "not installed: $f"
+done
+n=$((n+1)); ls "$P"/lib/libpbrtfilm.so* >/dev/null 2>&1 || fail "not installed: lib/libpbrtfilm.so"
+EX=$SRC/data/example.bin
+# The installed binary, and a copy of the whole prefix elsewhere: PNG (OpenImageIO module) and compare.
+cp -a "$P" "$T/moved"
+for B in "$P/bin/pbrtfilm" "$T/moved/bin/pbrtfilm"; do
+  expect 0 '^pbrtfilm [0-9]' -- "$B" --version
+  expect 0 'camera samples' -- "$B" reconstruct "$EX" -o "$T/a.png" --filter gaussian
+  expect 0 'camera samples' -- "$B" reconstruct "$EX" -o "$T/a.tif" --filter gaussian
+  expect 0 'PASS' -- "$B" compare "$T/a.tif" "$T/a.tif" --fail-max 0
+done
+# The man page: renders, and names every subcommand and every option of each.
+if command -v man >/dev/null; then expect 0 'PBRTFILM' -- man -l "$P/share/man/man1/pbrtfilm.1"; fi
+for sub in reconstruct compare info merge split synth; do
+  n=$((n+1)); grep -q "^\.SH \"PBRTFILM $sub\"" "$P/share/man/man1/pbrtfilm.1" || fail "man page lacks $sub"
+  for opt in $("$P/bin/pbrtfilm" help "$sub" | grep -oE -- '--[a-z][a-z0-9-]+' | sort -u); do
+    n=$((n+1)); grep -qF -- "$(sed 's/-/\\-/g' <<<"$opt")" "$P/share/man/man1/pbrtfilm.1" || fail "man page lacks $sub $opt"
+  done
+done
+# The bash completion: subcommands, options, filter names, file names.
+comp() {  # comp WORDS... -> the completions of the last word
+  bash -c '. "$1"; shift; COMP_WORDS=("$@"); COMP_CWORD=$(($# - 1)); _pbrtfilm; echo "${COMPREPLY[*]}"' _ \
+    "$P/share/bash-completion/completions/pbrtfilm" "$@"
+}
+n=$((n+1)); [ "$(comp pbrtfilm rec)" = reconstruct ] || fail "completion of 'rec': $(comp pbrtfilm rec)"
+n=$((n+1)); [ "$(comp pbrtfilm reconstruct --pbrt)" = --pbrt-scene ] || fail "completion of --pbrt: $(comp pbrtfilm reconstruct --pbrt)"
+n=$((n+1)); [ "$(comp pbrtfilm reconstruct x.bin --filter mi)" = mitchell ] || fail "completion of a filter name"
+n=$((n+1)); [ "$(comp pbrtfilm info "$SRC/data/exa" | tr ' ' '\n' | sort)" = "$(ls -d "$SRC"/data/exa* | sort)" ] || fail "completion of a file name: $(comp pbrtfilm info "$SRC/data/exa")"
+n=$((n+1)); [ "$(comp pbrtfilm merge --requ)" = --require-complete ] || fail "completion of a merge option"
+# pkg-config: a program built with the flags it gives writes a dump the tool reads.
+cat > "$T/pc.cpp" <<'CPP'
+#include <pbrtfilm/pbrtfilm.h>
+#include <cstdio>
+int main(int, char** argv) {
+  pbrtfilm::DumpOptions o;
+  o.width = 8; o.height = 4;
+  pbrtfilm::DumpWriter w(argv[1], o);
+  auto b = w.NewBuffer();
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 8; ++x) b.AddSample(x + 0.5f, y + 0.5f, float(x), float(y), 1.f, 1.f);
+  b.Flush();
+  w.Close();
+  std::printf("%d\n", PBRTFILM_API_VERSION);
+}
+CPP
+if PKG_CONFIG_PATH=$P/lib/pkgconfig g++ -std=c++17 "$T/pc.cpp" -o "$T/pc" $(PKG_CONFIG_PATH=$P/lib/pkgconfig pkg-config --cflags --libs pbrtfilm) 2>"$T/pc.log"; then
+  expect 0 '^[0-9]+$' -- env LD_LIBRARY_PATH="$P/lib" "$T/pc" "$T/pc.bin"
+  expect 0 'camera samples: +32 ' -- "$P/bin/pbrtfilm" info "$T/pc.bin"
+else
+  n=$((n+1)); cat "$T/pc.log"; fail "g++ with pkg-config's flags"
+fi
+# The CMake package: the example renderer, built against the prefix, renders a
+# dump on several threads; the tool reconstructs it, and the renderer's
+# in-process film is the same image bit for bit.
+if cmake -S "$SRC/examples/minimal-renderer" -B "$T/ex" -DCMAKE_PREFIX_PATH="$P" >"$T/ex.log" 2>&1 &&
+   cmake --build "$T/ex" >>"$T/ex.log" 2>&1; then
+  expect 0 'minimal-renderer: 76800 camera samples, 80 splats' -- "$T/ex/minimal-renderer" "$T/mr.bin" --threads 3 --film "$T/mr-inproc.pfm"
+  expect 0 'camera samples: +76800 .*' -- "$P/bin/pbrtfilm" info "$T/mr.bin"
+  # 80 tiles' blocks (one flush each) and one splat block per thread's buffer
+  expect 0 ' 83 blocks' -- "$P/bin/pbrtfilm" info "$T/mr.bin"
+  expect 0 'camera samples, 80 splats' -- "$P/bin/pbrtfilm" reconstruct "$T/mr.bin" -o "$T/mr.pfm"
+  expect 0 'PASS' -- "$P/bin/pbrtfilm" compare "$T/mr-inproc.pfm" "$T/mr.pfm" --fail-max 0
+  expect 2 'usage: minimal-renderer' -- "$T/ex/minimal-renderer"
+  expect 1 'minimal-renderer: .*nodir' -- "$T/ex/minimal-renderer" "$T/nodir/x.bin"
+else
+  n=$((n+1)); tail -20 "$T/ex.log"; fail "the example renderer does not build against the installed package"
+fi
+# The Python module from the prefix (not the source tree): the whole suite.
+PY=/usr/bin/python3
+if [ -x "$PY" ] && "$PY" -c 'import numpy' 2>/dev/null; then
+  expect 0 "$P/lib/python3/dist-packages/pbrtfilm" -- env PYTHONPATH="$P/lib/python3/dist-packages" "$PY" -c 'import pbrtfilm; print(pbrtfilm.__file__)'
+  expect 0 'OK' -- env PYTHONPATH="$P/lib/python3/dist-packages" PBRTFILM_TEST_INSTALLED=1 PBRTFILM="$P/bin/pbrtfilm" \
+    "$PY" -m unittest discover -s "$SRC/python/tests"
+fi
+echo "$((n - fails))/$n install checks passed"
+[ "$fails" = 0 ]
