@@ -19,6 +19,12 @@ void XYZToRGB(const double x[3], double c[3]) {
   c[2] = double(0.055648f) * x[0] - double(0.204043f) * x[1] + double(1.057311f) * x[2];
 }
 
+void XYZToRGBExact(const double x[3], double c[3]) {
+  c[0] = 3.240479 * x[0] - 1.537150 * x[1] - 0.498535 * x[2];
+  c[1] = -0.969256 * x[0] + 1.875991 * x[1] + 0.041556 * x[2];
+  c[2] = 0.055648 * x[0] - 0.204043 * x[1] + 1.057311 * x[2];
+}
+
 float GammaCorrect(float v) {
   if (v <= 0.0031308f) return 12.92f * v;
   return 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;

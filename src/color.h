@@ -12,6 +12,9 @@ const char* ColorSpaceName(ColorSpace c);
 // pbrt-v3 RGBToXYZ / XYZToRGB, evaluated left to right.
 void RGBToXYZ(const double rgb[3], double xyz[3]);
 void XYZToRGB(const double xyz[3], double rgb[3]);
+// XYZ -> linear sRGB with pbrt-v3's 6-digit coefficients as decimals in double
+// (not rounded to float first): an XYZ dump's single conversion.
+void XYZToRGBExact(const double xyz[3], double rgb[3]);
 
 // Luminance as pbrt-v3 RGBSpectrum::y() (float); for XYZ input it is Y itself.
 inline float Luminance(const float L[3], ColorSpace c) {

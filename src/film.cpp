@@ -1,4 +1,5 @@
 #include "film.h"
+#include "footprint.h"
 
 #include <algorithm>
 #include <cmath>
@@ -48,7 +49,7 @@ void InvalidStats::Merge(const InvalidStats& o) {
   }
 }
 
-int ClassifySample(const Record& r, const Bounds2i& sb) {
+int ClassifySample(const Record& r, const Bounds2i& cpb, Point2f radius) {
   const float v[6] = {r.px, r.py, r.L[0], r.L[1], r.L[2], r.weight};
   bool nan = false, inf = false, neg = false;
   for (float x : v) {
@@ -57,10 +58,8 @@ int ClassifySample(const Record& r, const Bounds2i& sb) {
   }
   if (nan) return kInvalidNaN;
   if (inf) return kInvalidInf;
-  // Closed bounds: a sample exactly on the far edge still reaches the last pixel.
-  if (!(r.px >= float(sb.pMin.x) && r.px <= float(sb.pMax.x) && r.py >= float(sb.pMin.y) &&
-        r.py <= float(sb.pMax.y)))
-    return kInvalidOutside;
+  // Out of reach: pbrt-v3's float footprint (footprint.h) reaches no pixel.
+  if (SampleFootprint(r.px, r.py, radius, cpb).Empty()) return kInvalidOutside;
   for (int c = 0; c < 3; ++c) neg |= r.L[c] < 0.f;
   neg |= r.weight < 0.f;
   return neg ? kInvalidNegative : -1;
@@ -187,15 +186,18 @@ const double* Film::SplatSums(Point2i p) const {
   return splat_.data() + i * 3;
 }
 
-// Input colour space -> output RGB, through XYZ as pbrt-v3 does (its two
-// matrices are not exact inverses; keeping the round trip keeps parity).
+// Input colour space -> output RGB. An RGB dump's weighted mean is its
+// pixel, with no colour round trip (pbrt-v3 goes through XYZ with two 6-digit
+// matrices that are not inverses: white drifts by up to 9.5e-7, a primary
+// leaks into the others; --precision pbrt-v3 keeps that); an XYZ dump is
+// converted once, in double.
 static void ToOutputRGB(const double in[3], ColorSpace color, double out[3]) {
   if (color == ColorSpace::RGB) {
-    double xyz[3];
-    RGBToXYZ(in, xyz);
-    XYZToRGB(xyz, out);
+    out[0] = in[0];
+    out[1] = in[1];
+    out[2] = in[2];
   } else {
-    XYZToRGB(in, out);
+    XYZToRGBExact(in, out);
   }
 }
 

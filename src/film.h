@@ -54,9 +54,9 @@ enum InvalidClass : int {
   kInvalidNaN = 0,      // NaN in pFilm, L or weight
   kInvalidInf = 1,      // +-Inf in pFilm, L or weight
   kInvalidNegative = 2, // a negative L channel or weight (splats: negative luminance)
-  kInvalidOutside = 3,  // out of reach, not invalid: pFilm outside the (closed) sample bounds of the chosen
-                        // filter and crop (a dump padded for a wider filter, a crop, or 1e30), so its footprint
-                        // reaches no pixel; counted, never warned about, never an --invalid error
+  kInvalidOutside = 3,  // out of reach, not invalid: its footprint (pbrt-v3's float rule, footprint.h) reaches
+                        // no pixel of the chosen filter and crop (a dump padded for a wider filter, a crop, or
+                        // 1e30); counted, never warned about, never an --invalid error
   kInvalidClasses = 4
 };
 const char* InvalidClassName(int c);
@@ -92,7 +92,7 @@ struct FilmSettings {
 };
 
 // Classifies one camera sample; returns -1 if it is valid.
-int ClassifySample(const Record& r, const Bounds2i& sampleBounds);
+int ClassifySample(const Record& r, const Bounds2i& croppedPixelBounds, Point2f radius);
 // Classifies one splat (after v = L * weight) as pbrt-v3 Film::AddSplat does.
 int ClassifySplat(const Record& r, float v[3], ColorSpace color);
 

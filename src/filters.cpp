@@ -84,3 +84,33 @@ float Evaluate1D(const FilterParams& f, int axis, float d) {
 }
 
 }  // namespace pbrtfilm
+
+namespace pbrtfilm {
+
+double Evaluate1DExact(const FilterParams& f, int axis, double d) {
+  const double r = axis == 0 ? double(f.radius.x) : double(f.radius.y);
+  const double ad = std::abs(d);
+  switch (f.kind) {
+    case FilterKind::Box: return 1.0;
+    case FilterKind::Triangle: return std::max(0.0, r - ad);
+    case FilterKind::Gaussian: {
+      const double a = double(f.alpha);
+      return std::max(0.0, std::exp(-a * d * d) - std::exp(-a * r * r));
+    }
+    case FilterKind::Mitchell: {
+      const double x = std::abs(2 * d / r), B = double(f.B), C = double(f.C);
+      if (x > 1)
+        return ((-B - 6 * C) * x * x * x + (6 * B + 30 * C) * x * x + (-12 * B - 48 * C) * x + (8 * B + 24 * C)) / 6;
+      return ((12 - 9 * B - 6 * C) * x * x * x + (-18 + 12 * B + 6 * C) * x * x + (6 - 2 * B)) / 6;
+    }
+    case FilterKind::Sinc: {
+      if (ad > r) return 0.0;
+      const double pi = 3.14159265358979323846;
+      auto sinc = [&](double x) { return x == 0 ? 1.0 : std::sin(pi * x) / (pi * x); };
+      return sinc(ad) * sinc(ad / double(f.tau));
+    }
+  }
+  return 0.0;
+}
+
+}  // namespace pbrtfilm

@@ -29,6 +29,11 @@ void ValidateFilterParams(const FilterParams& f);
 
 // The 1D factor along one axis (0 = x, 1 = y) at signed distance d (pixels).
 float Evaluate1D(const FilterParams& f, int axis, float d);
+// The continuous filter in double at offset d (--filter-table exact): the
+// same functions with double arithmetic, exp and sin, d / radius for the
+// Mitchell argument (pbrt-v3 multiplies by a float reciprocal).
+double Evaluate1DExact(const FilterParams& f, int axis, double d);
+
 // pbrt-v3 Filter::Evaluate(p).
 inline float Evaluate(const FilterParams& f, Point2f p) {
   return Evaluate1D(f, 0, p.x) * Evaluate1D(f, 1, p.y);

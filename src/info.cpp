@@ -62,7 +62,7 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
   while (src->Next(c)) {
     for (size_t i = 0; i < c.samples.size(); ++i) {
       const Record& r = c.samples[i];
-      const int cls = ClassifySample(r, sb);
+      const int cls = ClassifySample(r, cb, radius);
       if (cls >= 0) d.sampleInvalid.Add(cls, d.samples + i);
       track(r);
       d.allZeroL += r.L[0] == 0 && r.L[1] == 0 && r.L[2] == 0;
@@ -134,8 +134,8 @@ std::string InfoText(const DumpInfo& d) {
     s << "\n";
   }
   s << "out of reach:      " << d.sampleInvalid.OutOfReach() << " camera sample"
-    << (d.sampleInvalid.OutOfReach() == 1 ? "" : "s") << " outside the sample bounds of radius " << d.radius.x << " x "
-    << d.radius.y << " (not invalid: they reach no pixel of this filter and crop)\n";
+    << (d.sampleInvalid.OutOfReach() == 1 ? "" : "s") << " whose footprint (radius " << d.radius.x << " x "
+    << d.radius.y << ") reaches no pixel of the crop (not invalid; pbrt-v3's float rule, docs/ACCURACY.md)\n";
   uint64_t emptyTiles = 0;
   for (uint64_t t : d.tileCounts) emptyTiles += t == 0;
   s << "coverage:          " << d.coveredPixels << " of " << d.pixels << " cropped pixels hold a sample; "

@@ -23,4 +23,5 @@ PBRTFILM_SIMD_FN v8i MinV(v8i a, v8i b) { return Select(a < b, a, b); }
 PBRTFILM_SIMD_FN v8f Keep(v8i m, v8f a) { return (v8f)((v8i)a & m); }  // a where m, else +0
 // NaN or +-Inf: all exponent bits set.
 PBRTFILM_SIMD_FN v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
+PBRTFILM_SIMD_FN v8f AbsV(v8f x) { return (v8f)((v8i)x & 0x7fffffff); }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
 #include "color.h"
 #include "errors.h"
@@ -134,7 +135,70 @@ void SetActiveKernel(KernelIsa k) {
   gKernel.store(int(k), std::memory_order_relaxed);
 }
 
+namespace {
+
+// --filter-table exact: the continuous filter in double at the double offset
+// (pixel centre - pFilm) and double 2D weights, one record at a time. Which
+// pixels a record reaches follows pbrt-v3's float rule, as in the table path.
+void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
+  const FilterParams& f = job.table->filter;
+  const size_t ps = job.planeStride;
+  const Bounds2i& tb = job.tile;
+  std::vector<double> wx, wy;
+  for (size_t k = 0; k < n; ++k) {
+    const Record& r = base[index ? index[k] : k];
+    float L[3] = {r.L[0], r.L[1], r.L[2]};
+    if (job.clampLuminance) {
+      const float y = Luminance(L, job.color);
+      if (y > job.maxSampleLuminance) {
+        const float s = job.maxSampleLuminance / y;
+        for (float& ch : L) ch *= s;
+      }
+    }
+    const double v[3] = {double(L[0]) * double(r.weight), double(L[1]) * double(r.weight),
+                         double(L[2]) * double(r.weight)};
+    const float fv[3] = {L[0] * r.weight, L[1] * r.weight, L[2] * r.weight};
+    const double vy = job.stats ? Luminance(v[0], v[1], v[2], job.color) : 0.0;
+    const float dx = r.px - 0.5f, dy = r.py - 0.5f;
+    const int x0 = std::max(CeilToInt(dx - f.radius.x), tb.pMin.x), x1 = std::min(FloorToInt(dx + f.radius.x) + 1, tb.pMax.x);
+    const int y0 = std::max(CeilToInt(dy - f.radius.y), tb.pMin.y), y1 = std::min(FloorToInt(dy + f.radius.y) + 1, tb.pMax.y);
+    if (x0 >= x1 || y0 >= y1) continue;
+    wx.resize(size_t(x1 - x0));
+    wy.resize(size_t(y1 - y0));
+    for (int x = x0; x < x1; ++x) wx[size_t(x - x0)] = Evaluate1DExact(f, 0, double(x) + 0.5 - double(r.px));
+    for (int y = y0; y < y1; ++y) wy[size_t(y - y0)] = Evaluate1DExact(f, 1, double(y) + 0.5 - double(r.py));
+    for (int y = y0; y < y1; ++y) {
+      double* row = job.pixels + size_t(y - tb.pMin.y) * kTileRowStride + size_t(x0 - tb.pMin.x);
+      for (int x = x0; x < x1; ++x, ++row) {
+        const double w = wx[size_t(x - x0)] * wy[size_t(y - y0)];
+        if (job.floatAccumulation) {
+          const float wf = float(w);
+          for (int c = 0; c < 3; ++c) row[size_t(c) * ps] = double(float(row[size_t(c) * ps]) + fv[c] * wf);
+          row[3 * ps] = double(float(row[3 * ps]) + wf);
+        } else {
+          for (int c = 0; c < 3; ++c) row[size_t(c) * ps] += v[c] * w;
+          row[3 * ps] += w;
+        }
+        const double wp = w > 0 ? w : 0.0;
+        if (job.lobePlanes > 0) row[4 * ps] += wp;
+        if (job.lobePlanes > 1)
+          for (int c = 0; c < 3; ++c) row[size_t(5 + c) * ps] += v[c] * wp;
+        if (job.stats) {
+          double* st = row + size_t(4 + job.lobePlanes) * ps;
+          st[0] += 1;
+          st[ps] += w * w;
+          st[2 * ps] += w * w * vy;
+          st[3 * ps] += w * w * (vy * vy);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void AddSamplesToTile(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
+  if (job.table->size == 0) return AddSamplesExact(job, base, index, n);
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
   if (ActiveKernel() == KernelIsa::AVX2) return avx2::AddSamples(job, base, index, n);
 #endif

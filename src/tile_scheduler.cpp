@@ -1,5 +1,7 @@
 #include "tile_scheduler.h"
 
+#include "footprint.h"
+
 
 #include <algorithm>
 #include <atomic>
@@ -59,18 +61,17 @@ constexpr uint32_t kPending = 0xfffffffeu;  // left to FinishPending
 constexpr uint32_t kMulti = 0x80000000u;    // kMulti + k: multi_[segment][k]
 
 struct BinConsts {
-  float sx0, sx1, sy0, sy1;  // closed sample bounds
   float rx, ry;
   int cx0, cx1, cy0, cy1;    // croppedPixelBounds
   int tilesX;
 };
 
 // The first pass over records [b, e), eight at a time: an ordinary record
-// (finite, L and weight >= 0, inside the closed sample bounds) whose
-// footprint lies in one tile gets that tile as its code and is counted; one
-// whose footprint misses the crop is dropped, one over several tiles goes to
-// `multi`; every other record is left (kPending) to FinishPending, in index
-// order. The tail (< 8) is left too.
+// (finite, L and weight >= 0, |pFilm| < 2^30) whose footprint lies in one
+// tile gets that tile as its code and is counted; one over several tiles goes
+// to `multi`; every other record (invalid, or out of reach: its footprint
+// misses the crop) is left (kPending) to FinishPending, in index order. The
+// tail (< 8) is left too.
 inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, const Record* recs, size_t b, size_t e,
                                                         uint32_t* codes, uint32_t* counts, uint64_t& mixed,
                                                         std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
@@ -90,7 +91,9 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
     const v8i nonFinite = NonFiniteV(px) | NonFiniteV(py) | NonFiniteV(l0) | NonFiniteV(l1) | NonFiniteV(l2) |
                           NonFiniteV(w);
     const v8i negative = (l0 < 0.f) | (l1 < 0.f) | (l2 < 0.f) | (w < 0.f);
-    const v8i inside = (px >= c.sx0) & (px <= c.sx1) & (py >= c.sy0) & (py <= c.sy1);
+    // |p| < 2^30 keeps the conversions below in range (footprint.h); an empty
+    // footprint (out of reach) goes to FinishPending, which counts it
+    const v8i inside = (AbsV(px) < kFootprintRange) & (AbsV(py) < kFootprintRange);
     const v8i ordinary = inside & ~nonFinite & ~negative;
     // only ordinary lanes are meaningful below; others are zeroed to keep the conversions in range
     const v8f dx = (v8f)((v8i)px & ordinary) - half, dy = (v8f)((v8i)py & ordinary) - half;
@@ -102,8 +105,7 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
     const v8i single = (tx0 == tx1) & (ty0 == ty1) & ~empty;
     const v8i tile = ty0 * c.tilesX + tx0;
     const v8i code = Select(ordinary & single, tile,
-                         Select(ordinary & empty, v8i{} + int(kDropped),
-                             Select(ordinary, v8i{} + int(kMulti), v8i{} + int(kPending))));
+                         Select(ordinary & ~empty, v8i{} + int(kMulti), v8i{} + int(kPending)));
     *reinterpret_cast<v8iu*>(codes + i) = code;
     const v8i same = code == code[0];
     bool all = code[0] >= 0;  // a tile (not a flag)
@@ -199,24 +201,19 @@ void ResizeDiscarding(V& v, size_t n, size_t room) {
 
 void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts) {
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
-  const Bounds2i sb = film_.GetSampleBounds();
   const Point2f r = film_.Settings().filter.radius;
   const InvalidPolicy invalidPolicy = film_.Settings().invalid;
   const InvalidPolicy negativePolicy = film_.Settings().negative;
   const int tilesX = film_.TilesX();
-  const float sx0 = float(sb.pMin.x), sx1 = float(sb.pMax.x), sy0 = float(sb.pMin.y), sy1 = float(sb.pMax.y);
   std::vector<TileRange>& multi = multi_[s];
   for (uint32_t i : pending_[s]) {
     Record& rec = chunk.samples[i];
     uint32_t& code = codes_[i];
     code = kDropped;
-    const int nonFinite = int(NonFinite(rec.px)) | int(NonFinite(rec.py)) | int(NonFinite(rec.L[0])) |
-                          int(NonFinite(rec.L[1])) | int(NonFinite(rec.L[2])) | int(NonFinite(rec.weight));
-    const int inRange = int(rec.L[0] >= 0.f) & int(rec.L[1] >= 0.f) & int(rec.L[2] >= 0.f) &
-                        int(rec.weight >= 0.f) & int(rec.px >= sx0) & int(rec.px <= sx1) & int(rec.py >= sy0) &
-                        int(rec.py <= sy1);
-    if (nonFinite || !inRange) {
-      const int cls = ClassifySample(rec, sb);
+    // Few records come here (the tail of a segment, invalid or out of reach
+    // ones, or lanes of a mixed batch): each is classified in full.
+    const int cls = ClassifySample(rec, cpb, r);
+    if (cls >= 0) {
       const uint64_t index = chunk.firstSample + i;
       segInvalid_[s].Add(cls, index);
       if (cls == kInvalidOutside) continue;  // out of reach: adds nothing, whatever the policy
@@ -231,10 +228,9 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
         ++segZeroed_[s];
       }
     }
-    const float dx = rec.px - 0.5f, dy = rec.py - 0.5f;
-    const int x0 = std::max(CeilToInt(dx - r.x), cpb.pMin.x), x1 = std::min(FloorToInt(dx + r.x) + 1, cpb.pMax.x);
-    const int y0 = std::max(CeilToInt(dy - r.y), cpb.pMin.y), y1 = std::min(FloorToInt(dy + r.y) + 1, cpb.pMax.y);
-    if (x0 >= x1 || y0 >= y1) continue;  // footprint misses the crop: contributes nothing
+    const PixelSpan fp = SampleFootprint(rec.px, rec.py, r, cpb);
+    if (fp.Empty()) continue;  // a zeroed record whose pFilm is not placed
+    const int x0 = fp.x0, x1 = fp.x1, y0 = fp.y0, y1 = fp.y1;
     const TileRange rg{(x0 - cpb.pMin.x) >> kTileShift, ((x1 - 1 - cpb.pMin.x) >> kTileShift) + 1,
                    (y0 - cpb.pMin.y) >> kTileShift, ((y1 - 1 - cpb.pMin.y) >> kTileShift) + 1};
     if (rg.tx1 - rg.tx0 == 1 && rg.ty1 - rg.ty0 == 1) {
@@ -253,10 +249,8 @@ void TileScheduler::ClassifySegment(SampleChunk& chunk, size_t s) {
   const size_t n = chunk.samples.size(), segments = segments_;
   const size_t b = n * s / segments, e = n * (s + 1) / segments;
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
-  const Bounds2i sb = film_.GetSampleBounds();
   const Point2f r = film_.Settings().filter.radius;
-  const BinConsts bc{float(sb.pMin.x), float(sb.pMax.x), float(sb.pMin.y), float(sb.pMax.y), r.x, r.y,
-                     cpb.pMin.x, cpb.pMax.x, cpb.pMin.y, cpb.pMax.y, film_.TilesX()};
+  const BinConsts bc{r.x, r.y, cpb.pMin.x, cpb.pMax.x, cpb.pMin.y, cpb.pMax.y, film_.TilesX()};
   uint32_t* counts = counts_.data() + s * size_t(film_.TileCount());  // one row per segment: no false sharing
   pending_[s].clear();
   multi_[s].clear();

@@ -51,7 +51,8 @@ out=$("$BIN" reconstruct "$EX" -o "$T/box.exr" --filter box 2>&1)
 n=$((n+1)); if grep -q warning <<<"$out" || ! grep -q '5437 out of reach' <<<"$out"; then echo "FAIL: box filter on example.bin: $out"; fails=$((fails+1)); fi
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/box.exr" --filter box --invalid error -q
 expect 0 'out of reach: +5437 camera samples' -- "$BIN" info "$EX"
-expect 0 'out of reach: +0 camera samples' -- "$BIN" info "$EX" --radius 2
+# (the dump was recorded for a radius-2 filter, but a sample at x in [-2, -1.5) reaches no pixel even then)
+expect 0 'out of reach: +1370 camera samples' -- "$BIN" info "$EX" --radius 2
 expect 1 'dirty.json: samples\[2\]: camera sample \(record index 2, .*\): negative L or weight, and --negative error is set' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --negative error
 expect 2 'invalid' -- "$BIN" reconstruct "$T/dirty.json" -o "$T/d.exr" --invalid keep
 expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/lobes.exr" --filter sinc --negative-lobes positive --aov weight -q
@@ -226,8 +227,8 @@ out=$("$BIN" info "$EX" "$SRC/data/tiny.json")
 n=$((n+1)); [ "$(grep -c '^inputs:' <<<"$out")" = 2 ] || { echo "FAIL: info of two dumps is not two reports"; fails=$((fails+1)); }
 expect 0 'camera samples: +232064' -- "$BIN" info "$EX" "$EX" --total
 expect 0 '^2 116032 5$' -- sh -c "'$BIN' info '$EX' '$SRC/data/tiny.json' --json | python3 -c \"import json,sys; d=json.load(sys.stdin); print(len(d), d[0]['samples'], d[1]['samples'])\""
-expect 0 'out of reach: +0 camera samples outside the sample bounds of radius 2 x 2' -- "$BIN" info "$EX" --filter gaussian
-expect 0 'out of reach: +2735 camera samples .* radius 1.5 x 1 ' -- "$BIN" info "$EX" --filter triangle --xradius 1.5 --yradius 1
+expect 0 'out of reach: +1370 camera samples whose footprint \(radius 2 x 2\) reaches no pixel' -- "$BIN" info "$EX" --filter gaussian
+expect 0 'out of reach: +3513 camera samples .*radius 1.5 x 1\)' -- "$BIN" info "$EX" --filter triangle --xradius 1.5 --yradius 1
 cp "$SRC/data/tiny.json" "$T/my dump.json"
 expect 0 "^inputs: +'.*/my dump.json'" -- "$BIN" info "$T/my dump.json"
 printf 'PBRTSMP\0\1\0\0\0\x30\0\0\0\4\0\0\0\3\0\0\0\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\0\0' > "$T/empty.bin"

@@ -212,8 +212,8 @@ samples = [(x + 0.5, y + 0.5, 1, 0.5, 0.25, 1) for y in range(H) for x in range(
 open(t + "/big.bin", "wb").write(header(W, H) + block(1, samples))
 open(t + "/bigsplat.bin", "wb").write(header(W, H) + block(1, samples) + block(2, samples))
 # finite samples whose pixels overflow: L = FLT_MAX with weight 2 (inf); with
-# float sums (--precision float) both pixels make NaN (inf - inf in the XYZ
-# round trip, which pbrt-v3's max(0, v) would have turned into 0 unseen)
+# float sums (--precision float) one pixel is inf and the other NaN (inf - inf,
+# which pbrt-v3's max(0, v) would have turned into 0 unseen)
 M = 3.4028234663852886e38
 recs = [(0.5, 0.5, M, M, M, 2), (2.5, 0.5, M, M, M, 2), (2.5, 0.5, -M, -M, -M, 2), (1.5, 1.5, 1, 1, 1, 1)]
 open(t + "/overflow.bin", "wb").write(header(4, 2) + block(1, recs))
@@ -290,7 +290,7 @@ EOF
 # ----------------------------------------------------- non-finite output pixels
 expect 0 'warning: 1 output pixel is non-finite.*NaN 0, Inf 1, first at \(0, 0\)' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm"
 F="--precision float"
-expect 0 'warning: 2 output pixels are non-finite.*NaN 2, Inf 0' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm" $F
+expect 0 'warning: 2 output pixels are non-finite.*NaN 1, Inf 1' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.pfm" $F
 expect 0 'warning: 2 output pixels are non-finite' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of-keep.pfm" -q $F
 expect 1 'of2.pfm: 2 pixels would be non-finite .*--nonfinite error' -- "$BIN" reconstruct "$T/overflow.bin" -o "$T/of2.pfm" --nonfinite error $F
 n=$((n+1)); [ ! -e "$T/of2.pfm" ] || fail "--nonfinite error wrote the image"
@@ -300,20 +300,20 @@ python3 - "$T" <<'EOF' || fail "non-finite counts or zeroed pixels"
 import json, struct, sys, math
 t = sys.argv[1]
 d = json.load(open(t + "/of.json"))
-assert d["counts"]["nonfinite_nan_pixels"] == 2 and d["counts"]["nonfinite_inf_pixels"] == 0, d["counts"]
+assert d["counts"]["nonfinite_nan_pixels"] == 1 and d["counts"]["nonfinite_inf_pixels"] == 1, d["counts"]
 raw = open(t + "/ofz.pfm", "rb").read()
 vals = struct.unpack("<24f", raw[-96:])
 assert all(math.isfinite(v) for v in vals), vals
 raw = open(t + "/of-keep.pfm", "rb").read()
 vals = struct.unpack("<24f", raw[-96:])
-assert sum(math.isnan(v) for v in vals) == 6, vals
+assert sum(math.isnan(v) for v in vals) == 3 and sum(math.isinf(v) for v in vals) == 3, vals
 EOF
 expect 0 'warning: .*non-finite.*Inf' -- "$BIN" reconstruct "$EX" -o "$T/sc.exr" --scale 1e38 --filter gaussian
 
 # ------------------------------------------------------- compare on NaN / Inf
 "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.exr" -q --nonfinite keep $F 2>/dev/null
 "$BIN" reconstruct "$T/overflow.bin" -o "$T/ofz.exr" -q --nonfinite zero $F 2>/dev/null
-expect 3 'non-finite: A 6 NaN 0 Inf, B 0 NaN 0 Inf, 6 not in B +FAIL \(non-finite values in A that B does not have\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
+expect 3 'non-finite: A 3 NaN 3 Inf, B 0 NaN 0 Inf, 6 not in B +FAIL \(non-finite values in A that B does not have\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
 expect 3 'FAIL \(--fail-rmse: non-finite values\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-rmse 1e30
 expect 3 'FAIL' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-max 1e30 --fail-psnr -100
 expect 0 'PASS' -- "$BIN" compare "$T/of.exr" "$T/of.exr"

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -252,10 +254,30 @@ TEST_CASE("invalid samples are counted exactly and clean pixels are unchanged", 
   CHECK(st.sampleInvalid.count[kInvalidNaN] == 2);
   CHECK(st.sampleInvalid.count[kInvalidInf] == 1);
   CHECK(st.sampleInvalid.count[kInvalidNegative] == 1);
-  CHECK(st.sampleInvalid.count[kInvalidOutside] == 1);
+  // Out of reach: far, and the samples near the edge of the (rounded-out)
+  // sample bounds whose footprint misses every pixel, found here by trying
+  // every pixel against pbrt-v3's closed support in float (pFD - r <= x <= pFD + r).
+  const Bounds2i cpb = f.GetCroppedPixelBounds();
+  const Point2f rad = s.filter.radius;
+  auto reaches = [&](const Record& q) {
+    if (!std::isfinite(q.px) || !std::isfinite(q.py) || std::abs(q.px) > 1e9f) return false;
+    const float dx = q.px - 0.5f, dy = q.py - 0.5f;
+    bool rx = false, ry = false;
+    for (int x = cpb.pMin.x; x < cpb.pMax.x; ++x) rx |= float(x) >= dx - rad.x && float(x) <= dx + rad.x;
+    for (int y = cpb.pMin.y; y < cpb.pMax.y; ++y) ry |= float(y) >= dy - rad.y && float(y) <= dy + rad.y;
+    return rx && ry;
+  };
+  std::vector<uint64_t> unreached;
+  for (size_t i = 0; i < dirty.size(); ++i)
+    if (std::isfinite(dirty[i].L[0]) && std::isfinite(dirty[i].weight) && !std::isnan(dirty[i].px) && !reaches(dirty[i]))
+      unreached.push_back(i);
+  CHECK(unreached.size() > 10);  // the random samples fill the sample bounds, edges included
+  CHECK(std::find(unreached.begin(), unreached.end(), 2000) != unreached.end());
+  CHECK(st.sampleInvalid.count[kInvalidOutside] == unreached.size());
   CHECK(st.samplesZeroed == 0);
   CHECK(st.sampleInvalid.first[kInvalidNaN] == std::vector<uint64_t>{10, 3000});
-  CHECK(st.sampleInvalid.first[kInvalidOutside] == std::vector<uint64_t>{2000});
+  unreached.resize(std::min<size_t>(unreached.size(), InvalidStats::kFirst));
+  CHECK(st.sampleInvalid.first[kInvalidOutside] == unreached);
   Image a = Develop(clean, {}), b = Develop(f, {});
   CHECK(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
 

@@ -34,13 +34,9 @@ void Feed(Film& film, const std::vector<Record>& recs, size_t chunk = 1 << 16, i
   }
 }
 
-// What develop does to a constant colour (the XYZ round trip of pbrt-v3).
-double Developed(double c) {
-  double in[3] = {c, c, c}, xyz[3], rgb[3];
-  RGBToXYZ(in, xyz);
-  XYZToRGB(xyz, rgb);
-  return rgb[0];
-}
+// What develop does to a constant colour: nothing (an RGB dump's weighted
+// mean is its pixel; no colour round trip).
+double Developed(double c) { return c; }
 
 Record R(float x, float y, float L, float w = 1.f) { return MakeRecord(x, y, L, w); }
 

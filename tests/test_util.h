@@ -141,7 +141,10 @@ struct BruteFilm {
           // closed support: ceil(d - r) <= x <= floor(d + r)
           if (x < int(std::ceil(dx - rx)) || x > int(std::floor(dx + rx))) continue;
           if (y < int(std::ceil(dy - ry)) || y > int(std::floor(dy + ry))) continue;
-          const double w = double(t.Weight(0, x, dx) * t.Weight(1, y, dy));
+          // the table's float product; exact: the double filter at the double offset
+          const double w = s.tableSize > 0 ? double(t.Weight(0, x, dx) * t.Weight(1, y, dy))
+                                           : Evaluate1DExact(s.filter, 0, double(x) + 0.5 - double(r.px)) *
+                                                 Evaluate1DExact(s.filter, 1, double(y) + 0.5 - double(r.py));
           double* p = &sums[(size_t(y - cpb.pMin.y) * size_t(cpb.Width()) + size_t(x - cpb.pMin.x)) * 4];
           for (int c = 0; c < 3; ++c) p[c] += double(r.L[c]) * double(r.weight) * w;
           p[3] += w;

@@ -53,20 +53,16 @@ def read_pfm(path: str) -> np.ndarray:
     return data.reshape(h, w, 3)[::-1].astype(np.float32)
 
 
-# pbrt-v3's matrices as pbrtfilm applies them (src/color.cpp): float constants, double sums.
-_RGB_TO_XYZ = np.array([[0.412453, 0.357580, 0.180423],
-                        [0.212671, 0.715160, 0.072169],
-                        [0.019334, 0.119193, 0.950227]], dtype=np.float32).astype(np.float64)
+# pbrt-v3's XYZ -> RGB coefficients as decimals in double (src/color.cpp XYZToRGBExact).
 _XYZ_TO_RGB = np.array([[3.240479, -1.537150, -0.498535],
                         [-0.969256, 1.875991, 0.041556],
-                        [0.055648, -0.204043, 1.057311]], dtype=np.float32).astype(np.float64)
+                        [0.055648, -0.204043, 1.057311]], dtype=np.float64)
 
 
 def to_output_rgb(v: np.ndarray, color: str) -> np.ndarray:
-    """pbrtfilm's colour step (film.cpp ToOutputRGB) on (..., 3) float64: RGB goes
-    through XYZ and back with pbrt-v3's two matrices (not exact inverses)."""
-    xyz = v @ _RGB_TO_XYZ.T if color == "rgb" else v
-    return xyz @ _XYZ_TO_RGB.T
+    """pbrtfilm's colour step (film.cpp ToOutputRGB) on (..., 3) float64: an RGB
+    dump's mean is the pixel (no colour round trip); XYZ is converted once."""
+    return v if color == "rgb" else v @ _XYZ_TO_RGB.T
 
 
 def box_means(pFilm: np.ndarray, L: np.ndarray, weight: np.ndarray, res: Tuple[int, int]

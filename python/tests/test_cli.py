@@ -20,13 +20,13 @@ except ImportError:  # read_partial's tests need it
     oiio = None
 
 # A float32 pixel that pbrtfilm develops in double and rounds once: the expected value,
-# computed in double with pbrtfilm's colour matrices, is within 1-2 ulp of it.
+# computed in double (XYZ dumps: with pbrt-v3's XYZ -> RGB coefficients), is within 1-2 ulp of it.
 RTOL = 3e-7
 
 
 def expected_image(pFilm, L, weight, res, color, splat_sum=None) -> np.ndarray:
     """pbrtfilm's box-filter image (radius 0.5): per pixel sum(L * weight) / count in the
-    dump's colour space, to RGB (via XYZ with pbrt-v3's matrices), max(0, .), + splats."""
+    dump's colour space, to RGB (XYZ dumps only; an RGB dump's mean is its pixel), max(0, .), + splats."""
     s, n = box_means(pFilm, L, weight, res)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(n[..., None] > 0, s / n[..., None], 0.0)
@@ -135,8 +135,8 @@ class RoundTrip(unittest.TestCase):
                 want = expected_image(self.pFilm, self.L, self.weight, self.RES, color)
                 np.testing.assert_allclose(img, want, rtol=RTOL, atol=0)
                 s, n = box_means(self.pFilm, self.L, self.weight, self.RES)
-                if color == "rgb":  # pbrt-v3's RGB -> XYZ -> RGB is not the identity: ~1e-6 off, beyond RTOL
-                    self.assertGreater(np.max(np.abs(img - s / n[..., None]) / (s / n[..., None])), 3 * RTOL)
+                if color == "rgb":  # the pixel is the mean itself, rounded once to float
+                    np.testing.assert_array_equal(img, (s / n[..., None]).astype(np.float32))
                 # The sample weight scales L; the filter weight alone divides (pbrt-v3's film):
                 # the weight-normalised mean sum(L w) / sum(w) is another image altogether.
                 wn = np.bincount((np.floor(self.pFilm[:, 1]) * self.RES[0] + np.floor(self.pFilm[:, 0])).astype(int),
