@@ -67,6 +67,7 @@ add_library(pbrtfilm_core STATIC
   src/output_file.cpp
   src/memory_budget.cpp
   src/pbrt_scene.cpp
+  src/replay.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src include ${CMAKE_BINARY_DIR}/generated)
 # Position-independent, so the shared library of the public API can hold it.

@@ -619,8 +619,10 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
       ->delimiter(',')
       ->check(CLI::IsMember({"weight", "count", "variance"}));
   r->add_option("--precision", a.precision,
-                "Accumulation: double (default) or float (pbrt-v3's float sums, to measure what they cost)")
-      ->check(CLI::IsMember({"double", "float"}));
+                "double (default: exact, double sums, no colour round trip), float (per-pixel float sums, to measure "
+                "what they cost) or pbrt-v3 (pbrt-v3's own float film replayed: its 16x16 FilmTiles, merge order, "
+                "colour round trip; the image a pbrt-v3 render wrote, bit for bit)")
+      ->check(CLI::IsMember({"double", "float", "pbrt-v3"}));
   r->add_flag("--partial", a.o.partial,
               "Write the raw accumulators (a partial film, EXR) for pbrtfilm merge instead of the image");
   r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
@@ -675,6 +677,7 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   a.o.lobes = a.lobes == "positive" ? LobePolicy::Positive : LobePolicy::Pbrt;
   a.o.aovs = a.aovs;
   a.o.floatAccumulation = a.precision == "float";
+  a.o.pbrtReplay = a.precision == "pbrt-v3";
   if (!(a.memoryMiB >= 1 && a.memoryMiB <= 1048576)) throw UsageError("--memory must be in [1, 1048576] MiB");
   a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
   a.o.nonfinite = ParseNonfinite(a.nonfinite);

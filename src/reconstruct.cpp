@@ -1,4 +1,5 @@
 #include "reconstruct.h"
+#include "replay.h"
 
 #include <sys/resource.h>
 #include <fcntl.h>
@@ -100,6 +101,36 @@ static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src
               "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
 }
 
+// --precision pbrt-v3: pbrt-v3's float film replayed (replay.h).
+static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource& src, ReconstructResult& res,
+                                   Clock::time_point t0) {
+  ReplayOptions ro;
+  ro.film = res.settings;
+  ro.splatScale = opts.splatScale;
+  ro.scale = opts.scale;
+  ro.threads = res.threads;
+  res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.filter.radius);
+  res.kernel = "pbrt-v3 replay";
+  res.inputs = src.Inputs();
+  const auto t1 = Clock::now();
+  ReplayResult rr;
+  try {
+    rr = ReplayPbrtV3(src, ro);
+  } catch (const PolicyError& e) {
+    throw InputError(res.inputs.size() == 1 ? res.inputs[0].name + ": " + e.what() : std::string(e.what()));
+  }
+  const auto t2 = Clock::now();
+  res.image = std::move(rr.image);
+  res.stats = rr.stats;
+  res.develop = rr.develop;
+  res.nonfinite = ApplyNonfinitePolicy(res.image, opts.nonfinite, opts.output);
+  res.read = src.Stats();
+  res.timings.setup = Seconds(t0, t1);
+  res.timings.splat = Seconds(t1, t2);
+  res.timings.total = Seconds(t0, Clock::now());
+  return std::move(res);
+}
+
 ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   ValidateOptions(opts);
   const auto t0 = Clock::now();
@@ -138,6 +169,7 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
   fs.stats |= opts.partial;
   fs.floatAccumulation = opts.floatAccumulation;
+  if (opts.pbrtReplay) return ReplayRun(opts, *src, res, t0);
   res.film = std::make_shared<Film>(fs);
   Film& film = *res.film;
   res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
@@ -251,6 +283,14 @@ void ValidateOptions(const ReconstructOptions& o) {
   }
   if (o.floatAccumulation && stats)
     throw UsageError("--precision float is for comparisons with pbrt-v3; it does not combine with --partial or --aov count/variance");
+  if (o.pbrtReplay) {
+    if (o.floatAccumulation) throw UsageError("--precision is either float or pbrt-v3");
+    if (o.partial || !o.aovs.empty())
+      throw UsageError("--precision pbrt-v3 replays pbrt-v3's float film, which has no partial films or AOVs");
+    if (o.tableSize != 16) throw UsageError("--precision pbrt-v3 uses pbrt-v3's 16-bin filter table (--filter-table 16)");
+    if (o.lobes == LobePolicy::Positive)
+      throw UsageError("--precision pbrt-v3 keeps pbrt-v3's values; --negative-lobes positive does not apply");
+  }
   if (!o.output.empty()) {
     const ImageFormat fmt = OutputFormat(o.output, o.format);
     if (o.partial) {
@@ -492,7 +532,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"invalid", InvalidPolicyName(o.invalid)},
         {"negative", InvalidPolicyName(o.negative)},
         {"negative_lobes", LobePolicyName(o.lobes)},
-        {"precision", o.floatAccumulation ? "float" : "double"},
+        {"precision", o.pbrtReplay ? "pbrt-v3" : o.floatAccumulation ? "float" : "double"},
         {"lobe_threshold", o.lobeThreshold},
         {"aov", o.aovs},
         {"threads", r.threads},
@@ -639,7 +679,7 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.floats.push_back({"max_sample_luminance", o.maxSampleLuminance});
   md.floats.push_back({"splat_scale", o.splatScale});
   md.floats.push_back({"scale", o.scale});
-  md.strings.push_back({"precision", o.floatAccumulation ? "float" : "double"});
+  md.strings.push_back({"precision", o.pbrtReplay ? "pbrt-v3" : o.floatAccumulation ? "float" : "double"});
   md.strings.push_back({"invalid_policy", InvalidPolicyName(o.invalid)});
   md.strings.push_back({"negative_policy", InvalidPolicyName(o.negative)});
   md.strings.push_back({"samples", std::to_string(r.stats.samples)});

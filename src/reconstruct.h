@@ -54,6 +54,7 @@ struct ReconstructOptions {
   bool allowTruncated = false;
   bool quiet = false;
   bool floatAccumulation = false;             // --precision float
+  bool pbrtReplay = false;                    // --precision pbrt-v3: pbrt-v3's float film, bit for bit (replay.h)
   bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
   bool progress = false;                      // progress bar on stderr (the CLI sets it on a terminal)
   std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1); "-" = stdout

@@ -261,7 +261,7 @@ class BinaryReader final : public SampleSource {
       size_t n = size_t(std::min<uint64_t>(left_, limit - chunk.Size()));
       size_t old = dst.size();
       dst.resize(old + n);
-      chunk.spans.push_back(RecordSpan{kind_, false, old, n, in_->Offset()});
+      chunk.spans.push_back(RecordSpan{kind_, false, old, n, in_->Offset(), block_});
       size_t got = in_->Read(dst.data() + old, n * sizeof(Record));
       if (got < n * sizeof(Record)) {
         size_t whole = got / sizeof(Record);

@@ -87,6 +87,7 @@ struct RecordSpan {
   bool json;
   size_t first, count;
   uint64_t offset;
+  uint64_t block = 0;  // binary: the block the records belong to (1-based in their input); JSON: 0
 };
 
 struct SampleChunk {

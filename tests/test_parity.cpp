@@ -140,6 +140,46 @@ TEST_CASE("--pbrt-scene on every pbrt-v3 case matches pbrt-v3's image", "[parity
   }
 }
 
+// --precision pbrt-v3: pbrt-v3's float film replayed gives the .pfm pbrt-v3
+// wrote, byte for byte, on every case, for any thread count.
+TEST_CASE("--precision pbrt-v3 reproduces pbrt-v3's image bit for bit on every case", "[parity][replay]") {
+  std::ifstream mf(kData + "/manifest.json");
+  REQUIRE(mf.good());
+  nlohmann::json m = nlohmann::json::parse(mf);
+  for (const auto& c : m["cases"]) {
+    const std::string name = c["case"];
+    const std::string ref = kData + "/" + c["files"]["pfm"]["path"].get<std::string>();
+    std::ifstream rf(ref, std::ios::binary);
+    const std::string want((std::istreambuf_iterator<char>(rf)), {});
+    for (int threads : {1, 2, 5}) {
+      CAPTURE(name, threads);
+      ReconstructOptions o;
+      o.inputs = {kData + "/" + c["files"]["bin"]["path"].get<std::string>()};
+      const auto& f = c["filter"];
+      o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
+      if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
+      if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
+      if (f.contains("B")) o.filter.B = f["B"].get<float>();
+      if (f.contains("C")) o.filter.C = f["C"].get<float>();
+      o.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
+      o.scale = JsonFloat(c["film"]["scale"]);
+      o.splatScale = JsonFloat(c["write_image_splat_scale"]);
+      o.pbrtReplay = true;
+      o.threads = threads;
+      o.quiet = true;
+      o.output = test::TempPath(name + "-replay.pfm");
+      RunReconstruct(o);
+      std::ifstream of(o.output, std::ios::binary);
+      const std::string got((std::istreambuf_iterator<char>(of)), {});
+      REQUIRE(got.size() == want.size());
+      size_t differ = 0;
+      for (size_t i = 0; i < got.size(); ++i) differ += got[i] != want[i];
+      if (threads == 1) std::printf("replay %s: %zu bytes, %zu differ from pbrt-v3's .pfm\n", name.c_str(), got.size(), differ);
+      CHECK(differ == 0);
+    }
+  }
+}
+
 int main(int argc, char** argv) {
   struct stat st {};
   if (stat((kData + "/manifest.json").c_str(), &st) != 0) {
