@@ -124,11 +124,8 @@ PY
 
 # 5. Configure and build the pbrt executable.
 BUILD=$WORK/build
-if [ ! -f "$BUILD/CMakeCache.txt" ]; then
-  cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$PREFIX" >&2
-else
-  cmake "$BUILD" -DCMAKE_PREFIX_PATH="$PREFIX" >&2
-fi
+# pbrtfilm_DIR every time: a second run with another prefix must not keep the cached one.
+cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -Dpbrtfilm_DIR="$PREFIX/lib/cmake/pbrtfilm" >&2
 cmake --build "$BUILD" --target pbrt_exe -j "$JOBS" >&2
 [ -x "$BUILD/pbrt" ] || die "no $BUILD/pbrt after the build"
 echo "$BUILD/pbrt"

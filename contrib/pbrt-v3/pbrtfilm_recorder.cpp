@@ -81,8 +81,9 @@ bool Recorder::LateRecordsReport(std::string *message) {
     // The dump is already in place but lacks these records: remove it.
     std::remove(path_.c_str());
     *message = path_ + ": " + std::to_string(lateRecords_) +
-               " records arrived after the dump was closed; removed the "
-               "incomplete dump";
+               (lateRecords_ == 1 ? " record" : " records") +
+               " arrived after the dump was closed; removed the incomplete "
+               "dump";
     return true;
 }
 
@@ -90,6 +91,7 @@ void Recorder::Fail(const std::string &message) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (failed_.exchange(true)) return;
     error_ = message;
+    errorShown_ = true;
     std::fprintf(stderr, "pbrtfilm recorder: %s\n", message.c_str());
 }
 
@@ -173,10 +175,16 @@ void Recorder::CloseOrExit() {
     try {
         Close();
     } catch (const std::exception &e) {
+        bool shown;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            shown = errorShown_ && error_ == e.what();
+        }
+        if (!shown) std::fprintf(stderr, "pbrtfilm recorder: %s\n", e.what());
         std::fprintf(stderr,
-                     "pbrtfilm recorder: %s\npbrtfilm recorder: the sample "
-                     "dump \"%s\" is incomplete and was not written\n",
-                     e.what(), path_.c_str());
+                     "pbrtfilm recorder: the sample dump \"%s\" is incomplete "
+                     "and was not written\n",
+                     path_.c_str());
         ExitFailure();
     }
     if (first)

@@ -100,6 +100,7 @@ class Recorder {
     std::string error_;
     uint64_t lateRecords_ = 0;  // records that arrived after Close
     bool lateReported_ = false;
+    bool errorShown_ = false;  // error_ is on stderr already
     bool LateRecordsReport(std::string *message);  // once; removes the dump
 };
 
