@@ -66,6 +66,37 @@ if PKG_CONFIG_PATH=$P/lib/pkgconfig g++ -std=c++17 "$T/pc.cpp" -o "$T/pc" $(PKG_
 else
   n=$((n+1)); cat "$T/pc.log"; fail "g++ with pkg-config's flags"
 fi
+# contrib/pbrt-v3's recorder (what pbrt-v3.patch builds into pbrt) needs only the
+# public header: compiled against the prefix with pkg-config's flags, with its
+# self-test driver (threads, tiles merged in a shuffled order, splats, close).
+# The recorder itself is C++11, as pbrt-v3 compiles.
+REC=$SRC/contrib/pbrt-v3
+if [ -f "$REC/pbrtfilm_recorder.cpp" ]; then
+  PCF=$(PKG_CONFIG_PATH=$P/lib/pkgconfig pkg-config --cflags --libs pbrtfilm)
+  n=$((n+1))
+  if g++ -std=gnu++11 -Wall -Wextra -Werror -c "$REC/pbrtfilm_recorder.cpp" -o "$T/rec11.o" $PCF 2>"$T/rec.log" &&
+     g++ -std=c++17 -Wall -Wextra -pthread "$REC/pbrtfilm_recorder.cpp" "$REC/recorder_selftest.cpp" \
+       -o "$T/rec" $PCF 2>>"$T/rec.log"; then
+    RUN=(env LD_LIBRARY_PATH="$P/lib" "$T/rec")
+    expect 0 '12327 camera samples in 23 blocks, 80000 splats in 8 blocks, 31 blocks: ok' -- "${RUN[@]}" "$T/rec.bin"
+    expect 0 'camera samples: +12327 ' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
+    expect 0 '^splats: +80000' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
+    # 23 tiles' blocks (the empty tile writes none), 2 splat blocks per thread
+    expect 0 ' 31 blocks' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
+    expect 0 'crop window: +0 1 0.25 1 ' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
+    # No silent partial dump: a write failure, a tile never merged, a record after
+    # the close, and an unwritable place all end with status 1 and leave no file.
+    expect 1 'File too large.*|incomplete and was not written' -- "${RUN[@]}" --fsize 100000 "$T/rec-fsize.bin"
+    n=$((n+1)); [ ! -e "$T/rec-fsize.bin" ] || fail "recorder: a dump that could not be written is there"
+    expect 1 'destroyed without being merged' -- "${RUN[@]}" --unmerged "$T/rec-unmerged.bin"
+    n=$((n+1)); [ ! -e "$T/rec-unmerged.bin" ] || fail "recorder: a dump lacking a tile is there"
+    expect 1 'arrived after the dump was closed' -- "${RUN[@]}" --late "$T/rec-late.bin"
+    n=$((n+1)); [ ! -e "$T/rec-late.bin" ] || fail "recorder: a dump lacking late records is there"
+    expect 1 'cannot create the sample dump' -- "${RUN[@]}" "$T/nodir/rec.bin"
+  else
+    cat "$T/rec.log"; fail "contrib/pbrt-v3 recorder does not build against the installed header"
+  fi
+fi
 # The CMake package: the example renderer, built against the prefix, renders a
 # dump on several threads; the tool reconstructs it, and the renderer's
 # in-process film is the same image bit for bit.
