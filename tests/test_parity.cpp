@@ -21,6 +21,24 @@
 
 using namespace pbrtfilm;
 static const std::string kData = std::string(PBRTFILM_SHARED_DATA) + "/pbrt-v3";
+// Recorded with contrib/pbrt-v3 (pbrt-v3 writing its own dumps), one thread.
+static const std::string kRecorded = std::string(PBRTFILM_SOURCE_DIR) + "/tests/data/pbrt-v3-recorded";
+
+struct Case {
+  std::string dir;
+  nlohmann::json c;
+};
+// Every case of both manifests.
+static std::vector<Case> AllCases() {
+  std::vector<Case> all;
+  for (const std::string& dir : {kData, kRecorded}) {
+    std::ifstream mf(dir + "/manifest.json");
+    REQUIRE(mf.good());
+    const nlohmann::json m = nlohmann::json::parse(mf);
+    for (const auto& c : m["cases"]) all.push_back({dir, c});
+  }
+  return all;
+}
 
 static float JsonFloat(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>() == "Infinity" ? std::numeric_limits<float>::infinity() : NAN;
@@ -52,16 +70,16 @@ static size_t PixelsOutOfTolerance(const std::string& oursPath, const std::strin
 }
 
 TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
-  std::ifstream mf(kData + "/manifest.json");
-  REQUIRE(mf.good());
-  nlohmann::json m = nlohmann::json::parse(mf);
-  REQUIRE(m["cases"].size() >= 3);
-  for (const auto& c : m["cases"]) {
+  const std::vector<Case> cases = AllCases();
+  REQUIRE(cases.size() >= 8);
+  for (const Case& cs : cases) {
+    const nlohmann::json& c = cs.c;
+    const std::string& dir = cs.dir;
     const std::string name = c["case"];
     CAPTURE(name);
     const auto& f = c["filter"];
     ReconstructOptions o;
-    o.inputs = {kData + "/" + c["files"]["bin"]["path"].get<std::string>()};
+    o.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
     o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
     if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
     if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
@@ -82,12 +100,13 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
     CHECK(r.sampleBounds.pMin.x == c["sample_bounds"]["x"][0].get<int>());
     CHECK(r.sampleBounds.pMax.y == c["sample_bounds"]["y"][1].get<int>());
 
-    CHECK(PixelsOutOfTolerance(o.output, kData + "/" + c["files"]["pfm"]["path"].get<std::string>(), name) == 0);
+    CHECK(PixelsOutOfTolerance(o.output, dir + "/" + c["files"]["pfm"]["path"].get<std::string>(), name) == 0);
 
     // The EXR's data window = croppedPixelBounds, display window = full resolution.
+    if (!c["files"].contains("exr")) continue;
     o.output = test::TempPath(name + ".exr");
     RunReconstruct(o);
-    OIIO::ImageBuf oe(o.output), re(kData + "/" + c["files"]["exr"]["path"].get<std::string>());
+    OIIO::ImageBuf oe(o.output), re(dir + "/" + c["files"]["exr"]["path"].get<std::string>());
     REQUIRE(oe.init_spec(o.output, 0, 0));
     const OIIO::ImageSpec &s1 = oe.spec(), &s2 = re.spec();
     CHECK(s1.x == s2.x);
@@ -107,14 +126,17 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
 // before them and a world block after, give the settings; the image must
 // match pbrt-v3's as above.
 TEST_CASE("--pbrt-scene on every pbrt-v3 case matches pbrt-v3's image", "[parity][scene]") {
-  std::ifstream mf(kData + "/manifest.json");
-  REQUIRE(mf.good());
-  nlohmann::json m = nlohmann::json::parse(mf);
-  for (const auto& c : m["cases"]) {
+  const std::vector<Case> cases = AllCases();
+  REQUIRE(cases.size() >= 8);
+  for (const Case& cs : cases) {
+    const nlohmann::json& c = cs.c;
+    const std::string& dir = cs.dir;
     const std::string name = c["case"];
     CAPTURE(name);
-    const std::string scenePath = test::TempPath(name + "-scene.pbrt");
-    {
+    std::string scenePath = test::TempPath(name + "-scene.pbrt");
+    if (c["files"].contains("scene")) {
+      scenePath = dir + "/" + c["files"]["scene"]["path"].get<std::string>();  // the real scene, Includes and all
+    } else {
       std::ofstream sc(scenePath);
       sc << "# pbrt-v3 case " << name << "\nLookAt 400 20 30   0 63 -110   0 0 1\n"
          << "Rotate -5 0 0 1\nCamera \"perspective\" \"float fov\" [39]\n";
@@ -123,7 +145,7 @@ TEST_CASE("--pbrt-scene on every pbrt-v3 case matches pbrt-v3's image", "[parity
          << "  Shape \"sphere\" \"float radius\" 30\nAttributeEnd\nWorldEnd\n";
     }
     ReconstructOptions o;
-    o.inputs = {kData + "/" + c["files"]["bin"]["path"].get<std::string>()};
+    o.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
     ApplyPbrtScene(ReadPbrtScene(scenePath), scenePath, {}, o);
     // The settings the manifest states.
     CHECK(FilterName(o.filter.kind) == c["filter"]["name"].get<std::string>());
@@ -136,25 +158,26 @@ TEST_CASE("--pbrt-scene on every pbrt-v3 case matches pbrt-v3's image", "[parity
     o.quiet = true;
     o.output = test::TempPath(name + "-scene.pfm");
     RunReconstruct(o);
-    CHECK(PixelsOutOfTolerance(o.output, kData + "/" + c["files"]["pfm"]["path"].get<std::string>(), name + " --pbrt-scene") == 0);
+    CHECK(PixelsOutOfTolerance(o.output, dir + "/" + c["files"]["pfm"]["path"].get<std::string>(), name + " --pbrt-scene") == 0);
   }
 }
 
 // --precision pbrt-v3: pbrt-v3's float film replayed gives the .pfm pbrt-v3
 // wrote, byte for byte, on every case, for any thread count.
 TEST_CASE("--precision pbrt-v3 reproduces pbrt-v3's image bit for bit on every case", "[parity][replay]") {
-  std::ifstream mf(kData + "/manifest.json");
-  REQUIRE(mf.good());
-  nlohmann::json m = nlohmann::json::parse(mf);
-  for (const auto& c : m["cases"]) {
+  const std::vector<Case> cases = AllCases();
+  REQUIRE(cases.size() >= 8);
+  for (const Case& cs : cases) {
+    const nlohmann::json& c = cs.c;
+    const std::string& dir = cs.dir;
     const std::string name = c["case"];
-    const std::string ref = kData + "/" + c["files"]["pfm"]["path"].get<std::string>();
+    const std::string ref = dir + "/" + c["files"]["pfm"]["path"].get<std::string>();
     std::ifstream rf(ref, std::ios::binary);
     const std::string want((std::istreambuf_iterator<char>(rf)), {});
     for (int threads : {1, 2, 5}) {
       CAPTURE(name, threads);
       ReconstructOptions o;
-      o.inputs = {kData + "/" + c["files"]["bin"]["path"].get<std::string>()};
+      o.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
       const auto& f = c["filter"];
       o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
       if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
