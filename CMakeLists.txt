@@ -68,6 +68,7 @@ add_library(pbrtfilm_core STATIC
   src/memory_budget.cpp
   src/pbrt_scene.cpp
   src/replay.cpp
+  src/explain.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src include ${CMAKE_BINARY_DIR}/generated)
 # Position-independent, so the shared library of the public API can hold it.

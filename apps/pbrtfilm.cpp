@@ -20,6 +20,7 @@
 #include "memory_budget.h"
 #include "docgen.h"
 #include "dump_writer.h"
+#include "explain.h"
 #include "info.h"
 #include "synth.h"
 #include "partial.h"
@@ -576,6 +577,27 @@ struct ReconstructArgs {
   std::string scene;
 };
 
+// The film and filter options, shared by reconstruct and explain.
+void AddFilmOptions(CLI::App* r, ReconstructArgs& a) {
+  AddFilterOptions(r, a.filter);
+  r->add_option("--pbrt-scene", a.scene,
+                "Take the film, filter and splat-scale settings from the pbrt scene the dump was rendered from "
+                "(pbrt-v3 or pbrt-v4 syntax); options given here override it");
+  r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
+  r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
+  r->add_option("--max-sample-luminance", a.o.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
+  r->add_option("--splat-scale", a.o.splatScale, "Scale applied to splats (default 1)");
+  r->add_option("--scale", a.o.scale, "Scale applied to the whole image (default 1)");
+  r->add_option("--invalid", a.invalid,
+                "NaN/Inf samples: drop (default), zero (pbrt-v3's integrator: L = 0, weight kept) or error (records out "
+                "of reach of the filter and crop are not invalid: counted, never an error)")
+      ->check(CLI::IsMember({"drop", "zero", "error"}));
+  r->add_option("--negative", a.negative,
+                "Samples with a negative L channel or weight: keep (default, as pbrt-v3's film), drop, zero or error")
+      ->check(CLI::IsMember({"keep", "drop", "zero", "error"}));
+  r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
+}
+
 void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   CLI::App* r = app.add_subcommand("reconstruct", "Reconstruct an image from one or more sample dumps");
   r->footer(kExitCodes);
@@ -586,27 +608,13 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
                 "written to")
       ->required();
   r->add_option("--format", a.o.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
-  AddFilterOptions(r, a.filter);
-  r->add_option("--pbrt-scene", a.scene,
-                "Take the film, filter and splat-scale settings from the pbrt scene the dump was rendered from "
-                "(pbrt-v3 or pbrt-v4 syntax); options given here override it");
-  r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
-  r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
-  r->add_option("--max-sample-luminance", a.o.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
-  r->add_option("--splat-scale", a.o.splatScale, "Scale applied to splats (default 1)");
-  r->add_option("--scale", a.o.scale, "Scale applied to the whole image (default 1)");
+  AddFilmOptions(r, a);
   r->add_option("--threads", a.o.threads, "Worker threads (default: all cores); the pixels are identical for any N")
       ->check(CLI::Range(1, 4096));
   r->add_option("--memory", a.memoryMiB, "MiB for sample chunks in flight (default 64); the film comes on top")
       ->check(CLI::Range(1.0, 1048576.0));
   r->add_option("--chunk-records", a.o.chunkRecords, "Records per chunk (overrides --memory; for testing)")
       ->check(CLI::Range(1, 1 << 30));
-  r->add_option("--invalid", a.invalid,
-                "NaN/Inf samples and samples outside the sample bounds: drop (default), zero (pbrt-v3's integrator: L = 0, weight kept) or error")
-      ->check(CLI::IsMember({"drop", "zero", "error"}));
-  r->add_option("--negative", a.negative,
-                "Samples with a negative L channel or weight: keep (default, as pbrt-v3's film), drop, zero or error")
-      ->check(CLI::IsMember({"keep", "drop", "zero", "error"}));
   r->add_option("--negative-lobes", a.lobes,
                 "Pixels whose weight sum is near zero or negative (Mitchell, sinc): pbrt (default, keep pbrt-v3's "
                 "result) or positive (develop them from the positive part of the filter)")
@@ -632,7 +640,6 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_flag("--dry-run", a.o.dryRun,
               "Validate everything and read only the headers; print the resolved settings and the memory the run "
               "will need (--stats-json: estimated_peak_bytes); write no image");
-  r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
   r->add_flag("-q,--quiet", a.o.quiet,
               "No summary and no progress bar on stderr (the bar shows only on a terminal); warnings are still printed");
   r->add_option("--stats-json", a.o.statsJson,
@@ -711,6 +718,46 @@ std::string NearestName(const std::string& w, const std::vector<std::string>& na
   return bestD <= std::max<size_t>(1, w.size() / 2) ? "; did you mean \"" + best + "\"?" : std::string();
 }
 
+struct ExplainArgs {
+  ReconstructArgs film;
+  std::vector<int> pixels;  // x y pairs
+  int top = 10, topPixels = 0;
+  bool json = false;
+};
+
+void AddExplain(CLI::App& app, ExplainArgs& a) {
+  CLI::App* s = app.add_subcommand(
+      "explain", "Which records make a pixel's value: the top contributions (fireflies) with their file offsets");
+  s->footer(kExitCodes);
+  s->add_option("inputs", a.film.o.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
+      ->required();
+  s->add_option("--pixel", a.pixels, "X Y: a pixel to explain, in image coordinates (may be given several times)")
+      ->expected(2)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  s->add_option("--top", a.top, "Records listed per pixel (default 10)")->check(CLI::Range(1, 1000000));
+  s->add_option("--top-pixels", a.topPixels,
+                "Explain the N brightest pixels of the reconstruction (reads the dump twice; not from stdin)")
+      ->check(CLI::Range(1, 100000));
+  AddFilmOptions(s, a.film);
+  s->add_flag("--json", a.json, "Print JSON (an object per pixel, an array for several)");
+  s->add_flag("-q,--quiet", a.film.o.quiet, "Warnings only on stderr");
+}
+
+int RunExplain(ExplainArgs& a, CLI::App& sub) {
+  FinishReconstructArgs(a.film, sub);
+  ExplainOptions eo;
+  eo.film = a.film.o;
+  eo.top = a.top;
+  for (size_t i = 0; i + 1 < a.pixels.size(); i += 2) eo.pixels.push_back({a.pixels[i], a.pixels[i + 1]});
+  if (a.topPixels) {
+    const std::vector<Point2i> bright = BrightestPixels(eo.film, a.topPixels);
+    eo.pixels.insert(eo.pixels.end(), bright.begin(), bright.end());
+  }
+  const std::vector<PixelExplanation> e = Explain(eo);
+  std::fputs((a.json ? ExplainJson(e) : ExplainText(e, eo)).c_str(), stdout);
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -732,6 +779,8 @@ int main(int argc, char** argv) {
   AddSplit(app, split);
   SynthArgs synth;
   AddSynth(app, synth);
+  ExplainArgs explain;
+  AddExplain(app, explain);
   // Every error starts with "pbrtfilm: error:", CLI11's parse errors too.
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
     std::string m = std::string("pbrtfilm: error: ") + e.what() + "\n";
@@ -808,6 +857,7 @@ int main(int argc, char** argv) {
     if (app.get_subcommand("merge")->parsed()) rc = RunMerge(merge);
     if (app.get_subcommand("split")->parsed()) rc = RunSplit(split);
     if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);
+    if (auto* sub = app.get_subcommand("explain"); sub->parsed()) rc = RunExplain(explain, *sub);
     FinishStdout();  // standard output is a file too: exit 0 only if it was written
     return rc;
   } catch (const UsageError& e) {

@@ -1,4 +1,4 @@
-add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp)
+add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp)
 target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
@@ -7,7 +7,7 @@ target_compile_definitions(pbrtfilm_tests PRIVATE
   PBRTFILM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # One CTest entry per Catch2 tag group keeps failures easy to read.
-foreach(tag filters film reader pipeline invalid output stress merge synth scene exact replay)
+foreach(tag filters film reader pipeline invalid output stress merge synth scene exact replay explain)
   add_test(NAME unit.${tag} COMMAND pbrtfilm_tests "[${tag}]")
 endforeach()
 

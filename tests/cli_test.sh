@@ -281,5 +281,13 @@ printf 'Film "rgb" "integer xresolution" 192 "integer yresolution" 144\nPixelFil
 "$BIN" reconstruct "$EX" -o "$T/v4a.pfm" --filter gaussian --alpha 8 --radius 2 -q
 expect 0 'pbrt-v4 syntax; .*filter gaussian radius 2 x 2 alpha 8' -- "$BIN" reconstruct "$EX" -o "$T/v4.pfm" --pbrt-scene "$T/v4.pbrt"
 n=$((n+1)); cmp -s "$T/v4.pfm" "$T/v4a.pfm" || fail "a pbrt-v4 scene's gaussian differs from --alpha 8 --radius 2"
+# explain: the top records of a pixel, with where they are; JSON schema; bad pixels and stdin with --top-pixels
+expect 0 'pixel \(100, 70\): value .* from 65 camera samples' -- "$BIN" explain "$EX" --pixel 100 70 --filter gaussian --top 3
+expect 0 '^ok 3$' -- sh -c "'$BIN' explain '$EX' --pixel 100 70 --filter gaussian --top 3 --json | python3 -c \"import json,sys; d=json.load(sys.stdin); t=d['top']; assert d['pixel']==[100,70] and len(d['value'])==3 and len(d['value_without_top'])==3; assert set(t[0])>={'index','file','offset','pFilm','L','weight','filter_weight','share'}, t[0]; assert t[0]['share']>=t[1]['share']; print('ok', len(t))\""
+expect 0 '^2$' -- sh -c "'$BIN' explain '$EX' --top-pixels 2 --top 1 --json | python3 -c \"import json,sys; print(len(json.load(sys.stdin)))\""
+expect 2 '--pixel 192 5 is outside the crop' -- "$BIN" explain "$EX" --pixel 192 5
+expect 2 'explain: no pixel given' -- "$BIN" explain "$EX"
+expect 2 'top-pixels reads the dump twice .*not from stdin' -- sh -c "cat '$EX' | '$BIN' explain - --top-pixels 1"
+expect 0 'camera sample' -- sh -c "cat '$EX' | '$BIN' explain - --pixel 3 3 --top 1"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

@@ -1,0 +1,318 @@
+#include "explain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <queue>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "errors.h"
+#include "filter_table.h"
+#include "footprint.h"
+
+namespace pbrtfilm {
+
+std::string Contribution::Where() const {
+  if (json) return file + ": " + (kind == 1 ? "samples[" : "splats[") + std::to_string(offset) + "]";
+  return file + ":" + std::to_string(offset);
+}
+
+namespace {
+
+void ToRGB(const double in[3], ColorSpace c, double out[3]) {
+  if (c == ColorSpace::XYZ) {
+    XYZToRGBExact(in, out);
+  } else {
+    for (int k = 0; k < 3; ++k) out[k] = in[k];
+  }
+}
+
+// Per pixel being explained: the sums and the top-K heap (smallest |part| on top).
+struct Target {
+  Point2i p;
+  double s[3] = {0, 0, 0}, w = 0, splat[3] = {0, 0, 0};
+  uint64_t samples = 0, splats = 0;
+  struct Entry {
+    double key;  // |luminance of L w f| (samples) or of splat scale * v (splats), in the film's units
+    Contribution c;
+  };
+  std::vector<Entry> heap;  // a min-heap on key
+};
+
+bool HeapLess(const Target::Entry& a, const Target::Entry& b) {
+  if (a.key != b.key) return a.key > b.key;  // min-heap: larger key sinks
+  return a.c.index < b.c.index;              // ties: keep the earlier record
+}
+
+}  // namespace
+
+std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
+  const ReconstructOptions& f = o.film;
+  ValidateOptions(f);
+  if (o.pixels.empty()) throw UsageError("explain: no pixel given (--pixel X Y or --top-pixels N)");
+  if (o.top < 1) throw UsageError("--top must be at least 1");
+  ReaderOptions ro;
+  ro.allowTruncated = f.allowTruncated;
+  ro.chunkRecords = 1 << 16;
+  auto src = OpenDumps(f.inputs, ro);
+  const Header& h = src->GetHeader();
+  if (f.sceneResolution && (f.sceneResolution->x != h.fullResolution.x || f.sceneResolution->y != h.fullResolution.y))
+    throw InputError(f.sceneFile + ": the scene's Film resolution differs from the dump's (" + src->Name() + ")");
+  const std::array<float, 4> crop = f.crop ? *f.crop : h.cropWindow;
+  if (f.crop) CheckCrop(h, *f.crop);
+  const Bounds2i cpb = CroppedPixelBounds(h.fullResolution, crop);
+  std::vector<Target> targets;
+  for (const Point2i& p : o.pixels) {
+    if (!cpb.InsideExclusive(p))
+      throw UsageError("--pixel " + std::to_string(p.x) + " " + std::to_string(p.y) + " is outside the crop's pixels x [" +
+                       std::to_string(cpb.pMin.x) + ", " + std::to_string(cpb.pMax.x) + ") y [" +
+                       std::to_string(cpb.pMin.y) + ", " + std::to_string(cpb.pMax.y) + ")");
+    Target t;
+    t.p = p;
+    targets.push_back(t);
+  }
+  const FilterTable table = FilterTable::Make(f.filter, f.tableSize);
+  const std::vector<InputInfo> inputs = src->Inputs();
+  const ColorSpace color = h.color;
+  const double scale = double(f.scale), splatScale = double(f.splatScale);
+  auto push = [&](Target& t, double key, Contribution&& c) {
+    const size_t k = size_t(o.top);
+    if (t.heap.size() < k) {
+      t.heap.push_back({key, std::move(c)});
+      std::push_heap(t.heap.begin(), t.heap.end(), HeapLess);
+    } else if (key > t.heap.front().key) {
+      std::pop_heap(t.heap.begin(), t.heap.end(), HeapLess);
+      t.heap.back() = {key, std::move(c)};
+      std::push_heap(t.heap.begin(), t.heap.end(), HeapLess);
+    }
+  };
+  auto locate = [&](const SampleChunk& ch, uint32_t kind, size_t i, Contribution& c) {
+    c.file = inputs[ch.input].name;
+    for (const RecordSpan& sp : ch.spans)
+      if (sp.kind == kind && i >= sp.first && i < sp.first + sp.count) {
+        c.json = sp.json;
+        c.offset = sp.json ? sp.offset + (i - sp.first) : sp.offset + (i - sp.first) * sizeof(Record);
+      }
+  };
+  SampleChunk ch;
+  uint64_t nSamples = 0, nSplats = 0;
+  while (src->Next(ch)) {
+    for (size_t i = 0; i < ch.samples.size(); ++i) {
+      Record r = ch.samples[i];
+      const int cls = ClassifySample(r, cpb, f.filter.radius);
+      if (cls == kInvalidOutside) continue;
+      if (cls >= 0) {
+        const InvalidPolicy policy = cls == kInvalidNegative ? f.negative : f.invalid;
+        if (policy == InvalidPolicy::Error) {
+          Contribution c;
+          locate(ch, 1, i, c);
+          throw InputError(c.Where() + ": camera sample (record index " + std::to_string(nSamples + i) + "): " +
+                           (cls == kInvalidNegative ? "negative L or weight, and --negative" : "not finite, and --invalid") +
+                           " error is set");
+        }
+        if (policy == InvalidPolicy::Drop) continue;
+        if (policy == InvalidPolicy::Zero) {
+          if (cls != kInvalidNegative && !(std::isfinite(r.px) && std::isfinite(r.py))) continue;
+          r.L[0] = r.L[1] = r.L[2] = 0.f;
+          r.weight = 0.f;
+        }
+      }
+      const PixelSpan fp = SampleFootprint(r.px, r.py, f.filter.radius, cpb);
+      for (Target& t : targets) {
+        if (t.p.x < fp.x0 || t.p.x >= fp.x1 || t.p.y < fp.y0 || t.p.y >= fp.y1) continue;
+        const float dx = r.px - 0.5f, dy = r.py - 0.5f;
+        const double w = f.tableSize > 0 ? double(table.Weight(0, t.p.x, dx) * table.Weight(1, t.p.y, dy))
+                                         : Evaluate1DExact(f.filter, 0, double(t.p.x) + 0.5 - double(r.px)) *
+                                               Evaluate1DExact(f.filter, 1, double(t.p.y) + 0.5 - double(r.py));
+        float L[3] = {r.L[0], r.L[1], r.L[2]};
+        const float y = Luminance(L, color);
+        if (y > f.maxSampleLuminance) {
+          const float s = f.maxSampleLuminance / y;
+          for (float& c : L) c *= s;
+        }
+        double v[3];
+        for (int k = 0; k < 3; ++k) {
+          v[k] = double(L[k]) * double(r.weight) * w;
+          t.s[k] += v[k];
+        }
+        t.w += w;
+        ++t.samples;
+        Contribution c;
+        c.kind = 1;
+        c.index = nSamples + i;
+        c.rec = ch.samples[i];
+        c.filterWeight = w;
+        for (int k = 0; k < 3; ++k) c.value[k] = v[k];  // divided by the weight sum at the end
+        const double key = std::abs(Luminance(v[0], v[1], v[2], color));
+        if (t.heap.size() < size_t(o.top) || key > t.heap.front().key) {
+          locate(ch, 1, i, c);
+          push(t, key, std::move(c));
+        }
+      }
+    }
+    for (size_t i = 0; i < ch.splats.size(); ++i) {
+      const Record& r = ch.splats[i];
+      float v[3];
+      if (ClassifySplat(r, v, color) >= 0) continue;  // dropped, as pbrt-v3 does
+      const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
+      for (Target& t : targets) {
+        if (p.x != t.p.x || p.y != t.p.y) continue;
+        const float y = Luminance(v, color);
+        if (y > f.maxSampleLuminance) {
+          const float s = f.maxSampleLuminance / y;
+          for (float& c : v) c *= s;
+        }
+        for (int k = 0; k < 3; ++k) t.splat[k] += double(v[k]);
+        ++t.splats;
+        Contribution c;
+        c.kind = 2;
+        c.index = nSplats + i;
+        c.rec = r;
+        c.filterWeight = 1;
+        for (int k = 0; k < 3; ++k) c.value[k] = double(v[k]);
+        const double key = std::abs(splatScale * Luminance(double(v[0]), double(v[1]), double(v[2]), color));
+        if (t.heap.size() < size_t(o.top) || key > t.heap.front().key) {
+          locate(ch, 2, i, c);
+          push(t, key, std::move(c));
+        }
+      }
+    }
+    nSamples += ch.samples.size();
+    nSplats += ch.splats.size();
+  }
+  // Develop as reconstruct does: max(0, S / W) (when W != 0), + splat scale * splats, * scale.
+  auto develop = [&](const double s[3], double w, const double sp[3], double out[3]) {
+    double rgb[3], srgb[3];
+    ToRGB(s, color, rgb);
+    ToRGB(sp, color, srgb);
+    for (int k = 0; k < 3; ++k) {
+      double v = rgb[k];
+      if (w != 0) v = std::isnan(v / w) ? v / w : std::max(0.0, v / w);
+      out[k] = (v + splatScale * srgb[k]) * scale;
+    }
+  };
+  std::vector<PixelExplanation> out;
+  for (Target& t : targets) {
+    PixelExplanation e;
+    e.pixel = t.p;
+    e.samples = t.samples;
+    e.splats = t.splats;
+    e.weightSum = t.w;
+    develop(t.s, t.w, t.splat, e.value);
+    double s[3] = {t.s[0], t.s[1], t.s[2]}, w = t.w, sp[3] = {t.splat[0], t.splat[1], t.splat[2]};
+    std::sort(t.heap.begin(), t.heap.end(), [](const Target::Entry& a, const Target::Entry& b) {
+      return a.key != b.key ? a.key > b.key : a.c.index < b.c.index;
+    });
+    double valueRGB[3];
+    for (int k = 0; k < 3; ++k) valueRGB[k] = e.value[k];
+    const double valueY = Luminance(valueRGB[0], valueRGB[1], valueRGB[2], ColorSpace::RGB);
+    for (Target::Entry& en : t.heap) {
+      Contribution& c = en.c;
+      double raw[3] = {c.value[0], c.value[1], c.value[2]}, rgb[3];
+      ToRGB(raw, color, rgb);
+      if (c.kind == 1) {
+        for (int k = 0; k < 3; ++k) s[k] -= raw[k];
+        w -= c.filterWeight;
+        for (int k = 0; k < 3; ++k) c.value[k] = t.w != 0 ? rgb[k] / t.w * scale : 0.0;
+      } else {
+        for (int k = 0; k < 3; ++k) sp[k] -= raw[k];
+        for (int k = 0; k < 3; ++k) c.value[k] = splatScale * rgb[k] * scale;
+      }
+      c.share = valueY != 0 ? Luminance(c.value[0], c.value[1], c.value[2], ColorSpace::RGB) / valueY : 0.0;
+      e.top.push_back(std::move(c));
+    }
+    develop(s, w, sp, e.without);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+std::vector<Point2i> BrightestPixels(const ReconstructOptions& o, int n) {
+  for (const std::string& in : o.inputs)
+    if (in == "-") throw UsageError("--top-pixels reads the dump twice (a reconstruction, then the explanation): not from stdin");
+  if (n < 1) throw UsageError("--top-pixels must be at least 1");
+  ReconstructOptions r = o;
+  r.quiet = true;
+  r.output.clear();
+  r.statsJson.clear();
+  const ReconstructResult res = Reconstruct(r);
+  const Image& img = res.image;
+  std::vector<std::pair<double, size_t>> lum;
+  for (size_t i = 0; i < img.rgb.size() / 3; ++i) {
+    const double y = Luminance(double(img.rgb[i * 3]), double(img.rgb[i * 3 + 1]), double(img.rgb[i * 3 + 2]), ColorSpace::RGB);
+    lum.push_back({std::isnan(y) ? -1.0 : y, i});
+  }
+  const size_t k = std::min(size_t(n), lum.size());
+  std::partial_sort(lum.begin(), lum.begin() + long(k), lum.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  std::vector<Point2i> px;
+  for (size_t i = 0; i < k; ++i)
+    px.push_back({img.dataWindow.pMin.x + int(lum[i].second % size_t(img.Width())),
+                  img.dataWindow.pMin.y + int(lum[i].second / size_t(img.Width()))});
+  return px;
+}
+
+std::string ExplainText(const std::vector<PixelExplanation>& all, const ExplainOptions& o) {
+  std::ostringstream s;
+  s.precision(7);
+  for (const PixelExplanation& e : all) {
+    s << "pixel (" << e.pixel.x << ", " << e.pixel.y << "): value " << e.value[0] << " " << e.value[1] << " "
+      << e.value[2] << " from " << e.samples << " camera sample" << (e.samples == 1 ? "" : "s") << " (weight sum "
+      << e.weightSum << ") and " << e.splats << " splat" << (e.splats == 1 ? "" : "s") << "\n";
+    s << "top " << e.top.size() << " of them by their part of the pixel's luminance:\n";
+    int rank = 0;
+    for (const Contribution& c : e.top) {
+      char line[512];
+      std::snprintf(line, sizeof line,
+                    "  %2d. %s %llu at %s  pFilm (%.7g, %.7g)  L (%.7g, %.7g, %.7g)  weight %.7g  filter weight %.7g  "
+                    "part (%.7g, %.7g, %.7g)  share %.4g%%\n",
+                    ++rank, c.kind == 1 ? "camera sample" : "splat", (unsigned long long)c.index, c.Where().c_str(),
+                    c.rec.px, c.rec.py, c.rec.L[0], c.rec.L[1], c.rec.L[2], c.rec.weight, c.filterWeight, c.value[0],
+                    c.value[1], c.value[2], 100 * c.share);
+      s << line;
+    }
+    s << "value without these " << e.top.size() << ": " << e.without[0] << " " << e.without[1] << " " << e.without[2]
+      << "\n";
+  }
+  (void)o;
+  return s.str();
+}
+
+static nlohmann::json Num(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+std::string ExplainJson(const std::vector<PixelExplanation>& all) {
+  using nlohmann::json;
+  json arr = json::array();
+  for (const PixelExplanation& e : all) {
+    json top = json::array();
+    for (const Contribution& c : e.top)
+      top.push_back({{"kind", c.kind == 1 ? "sample" : "splat"},
+                     {"index", c.index},
+                     {"file", c.file},
+                     {"offset", c.json ? json(std::string(c.kind == 1 ? "samples[" : "splats[") + std::to_string(c.offset) + "]")
+                                       : json(c.offset)},
+                     {"pFilm", {Num(c.rec.px), Num(c.rec.py)}},
+                     {"L", {Num(c.rec.L[0]), Num(c.rec.L[1]), Num(c.rec.L[2])}},
+                     {"weight", Num(c.rec.weight)},
+                     {"filter_weight", Num(c.filterWeight)},
+                     {"value", {Num(c.value[0]), Num(c.value[1]), Num(c.value[2])}},
+                     {"share", Num(c.share)}});
+    arr.push_back({{"pixel", {e.pixel.x, e.pixel.y}},
+                   {"value", {Num(e.value[0]), Num(e.value[1]), Num(e.value[2])}},
+                   {"value_without_top", {Num(e.without[0]), Num(e.without[1]), Num(e.without[2])}},
+                   {"samples", e.samples},
+                   {"splats", e.splats},
+                   {"weight_sum", Num(e.weightSum)},
+                   {"top", top}});
+  }
+  return (arr.size() == 1 ? arr[0] : arr).dump(2) + "\n";
+}
+
+}  // namespace pbrtfilm
