@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <sstream>
 #include <cstdio>
 #include <iostream>
@@ -42,8 +43,8 @@ constexpr int kExitDiffer = 3;
 
 // The filter options, shared by reconstruct and synth.
 struct FilterArgs {
-  std::string filter = "box";
-  float radius = 0, xradius = 0, yradius = 0;
+  std::string filter = "box";          // a comma list on reconstruct (several films)
+  std::string radius, xradius, yradius;  // comma lists of numbers
   float alpha = NAN, B = NAN, C = NAN, tau = NAN, sigma = NAN;
 };
 
@@ -63,33 +64,92 @@ void AddFilterOptions(CLI::App* r, FilterArgs& a) {
   r->add_option("--tau", a.tau, "Lanczos sinc window tau (default 3)");
 }
 
-// The filter from the options; without --filter, `base` (a scene's) if given.
-FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub, const FilterParams* base = nullptr) {
-  FilterParams f = base && !sub.count("--filter") ? *base : DefaultFilterParams(ParseFilterKind(a.filter));
-  if (sub.count("--radius")) f.radius = {a.radius, a.radius};
-  if (sub.count("--xradius")) f.radius.x = a.xradius;
-  if (sub.count("--yradius")) f.radius.y = a.yradius;
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  size_t b = 0;
+  while (true) {
+    const size_t e = s.find(',', b);
+    out.push_back(s.substr(b, e == std::string::npos ? std::string::npos : e - b));
+    if (e == std::string::npos) break;
+    b = e + 1;
+  }
+  return out;
+}
+
+std::vector<float> FloatList(const std::string& opt, const std::string& text) {
+  std::vector<float> v;
+  for (const std::string& t : SplitList(text)) {
+    char* end = nullptr;
+    const float x = std::strtof(t.c_str(), &end);
+    if (t.empty() || *end) throw UsageError(opt + ": expected a number or a comma list of numbers, found \"" + text + "\"");
+    v.push_back(x);
+  }
+  return v;
+}
+
+// The filters from the options: the combinations of the --filter and radius
+// lists (one without lists); without --filter, `base` (a scene's). A
+// parameter (--B) applies to the listed filters that have it.
+std::vector<FilterParams> FinishFilterList(const FilterArgs& a, CLI::App& sub, const FilterParams* base = nullptr) {
+  std::vector<FilterParams> kinds;
+  if (base && !sub.count("--filter")) {
+    kinds.push_back(*base);
+  } else {
+    for (const std::string& n : SplitList(a.filter)) kinds.push_back(DefaultFilterParams(ParseFilterKind(n)));
+  }
+  auto has = [&](FilterKind k) {
+    for (const FilterParams& f : kinds)
+      if (f.kind == k) return true;
+    return false;
+  };
   auto only = [&](const char* opt, FilterKind k) {
-    if (sub.count(opt) && f.kind != k)
-      throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
+    if (sub.count(opt) && !has(k))
+      throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " +
+                       FilterName(kinds[0].kind) + (kinds.size() > 1 ? " (nor the others listed)" : ""));
   };
   only("--alpha", FilterKind::Gaussian);
   only("--sigma", FilterKind::Gaussian);
   only("--B", FilterKind::Mitchell);
   only("--C", FilterKind::Mitchell);
   only("--tau", FilterKind::Sinc);
-  if (sub.count("--alpha")) f.alpha = a.alpha;
-  if (sub.count("--sigma")) {
-    if (!(a.sigma > 0) || !std::isfinite(a.sigma)) throw UsageError("--sigma must be positive and finite");
-    f.alpha = float(1.0 / (2.0 * double(a.sigma) * double(a.sigma)));
+  if (sub.count("--sigma") && (!(a.sigma > 0) || !std::isfinite(a.sigma)))
+    throw UsageError("--sigma must be positive and finite");
+  // radii: --radius R,... (both axes), or --xradius X,... x --yradius Y,...
+  std::vector<std::pair<float, float>> radii;  // NaN: the filter's own default
+  if (sub.count("--radius")) {
+    for (float r : FloatList("--radius", a.radius)) radii.push_back({r, r});
+  } else {
+    const std::vector<float> xs = sub.count("--xradius") ? FloatList("--xradius", a.xradius) : std::vector<float>{NAN};
+    const std::vector<float> ys = sub.count("--yradius") ? FloatList("--yradius", a.yradius) : std::vector<float>{NAN};
+    for (float x : xs)
+      for (float y : ys) radii.push_back({x, y});
   }
-  if (sub.count("--B")) f.B = a.B;
-  if (sub.count("--C")) f.C = a.C;
-  if (sub.count("--tau")) f.tau = a.tau;
-  ValidateFilterParams(f);
-  return f;
+  std::vector<FilterParams> out;
+  for (FilterParams f : kinds) {
+    if (f.kind == FilterKind::Gaussian && sub.count("--alpha")) f.alpha = a.alpha;
+    if (f.kind == FilterKind::Gaussian && sub.count("--sigma"))
+      f.alpha = float(1.0 / (2.0 * double(a.sigma) * double(a.sigma)));
+    if (f.kind == FilterKind::Mitchell && sub.count("--B")) f.B = a.B;
+    if (f.kind == FilterKind::Mitchell && sub.count("--C")) f.C = a.C;
+    if (f.kind == FilterKind::Sinc && sub.count("--tau")) f.tau = a.tau;
+    for (const auto& r : radii) {
+      FilterParams g = f;
+      if (!std::isnan(r.first)) g.radius.x = r.first;
+      if (!std::isnan(r.second)) g.radius.y = r.second;
+      ValidateFilterParams(g);
+      out.push_back(g);
+    }
+  }
+  return out;
 }
 
+// One filter (synth, info).
+FilterParams FinishFilterArgs(const FilterArgs& a, CLI::App& sub, const FilterParams* base = nullptr) {
+  const std::vector<FilterParams> fs = FinishFilterList(a, sub, base);
+  if (fs.size() != 1)
+    throw UsageError(sub.get_name() + " takes one filter and one radius (lists make several films on reconstruct)");
+  return fs[0];
+}
 
 void AddNonfiniteOption(CLI::App* s, std::string& v) {
   s->add_option("--nonfinite", v,
@@ -575,6 +635,8 @@ struct ReconstructArgs {
   std::string nonfinite = "keep";
   double memoryMiB = 64;
   std::string scene;
+  std::vector<FilterParams> filters;  // the --filter / radius combinations
+  std::vector<int> tables;            // --filter-table list (0 = exact)
 };
 
 // The film and filter options, shared by reconstruct and explain.
@@ -657,24 +719,31 @@ void ApplyScene(ReconstructArgs& a, CLI::App& sub) {
   for (const char* opt : {"--filter", "--radius", "--xradius", "--yradius", "--alpha", "--sigma", "--B", "--C", "--tau",
                           "--crop", "--max-sample-luminance", "--scale", "--splat-scale"})
     if (sub.count(opt)) given.push_back(opt);
-  a.o.filter = FinishFilterArgs(a.filter, sub, &sc.filter);
+  a.filters = FinishFilterList(a.filter, sub, &sc.filter);
+  a.o.filter = a.filters[0];
   ApplyPbrtScene(sc, a.scene, given, a.o);
 }
 
 void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
-  if (!a.scene.empty())
+  if (!a.scene.empty()) {
     ApplyScene(a, sub);
-  else
-    a.o.filter = FinishFilterArgs(a.filter, sub);
-  if (a.table == "exact") {
-    a.o.tableSize = 0;
   } else {
-    char* end = nullptr;
-    long n = std::strtol(a.table.c_str(), &end, 10);
-    if (a.table.empty() || *end || n < 1 || n > 65536)
-      throw UsageError("--filter-table: expected 1..65536 or 'exact', found \"" + a.table + "\"");
-    a.o.tableSize = int(n);
+    a.filters = FinishFilterList(a.filter, sub);
+    a.o.filter = a.filters[0];
   }
+  a.tables.clear();
+  for (const std::string& t : SplitList(a.table)) {
+    if (t == "exact") {
+      a.tables.push_back(0);
+      continue;
+    }
+    char* end = nullptr;
+    long n = std::strtol(t.c_str(), &end, 10);
+    if (t.empty() || *end || n < 1 || n > 65536)
+      throw UsageError("--filter-table: expected 1..65536 or 'exact' (or a comma list of them), found \"" + a.table + "\"");
+    a.tables.push_back(int(n));
+  }
+  a.o.tableSize = a.tables[0];
   if (!a.crop.empty()) a.o.crop = std::array<float, 4>{a.crop[0], a.crop[1], a.crop[2], a.crop[3]};
   auto policy = [](const std::string& p) {
     return p == "zero" ? InvalidPolicy::Zero : p == "error" ? InvalidPolicy::Error : p == "keep" ? InvalidPolicy::Keep : InvalidPolicy::Drop;
@@ -718,6 +787,61 @@ std::string NearestName(const std::string& w, const std::vector<std::string>& na
   return bestD <= std::max<size_t>(1, w.size() / 2) ? "; did you mean \"" + best + "\"?" : std::string();
 }
 
+// The shortest decimal that reads back as the same float (1.5, 0.3333333).
+std::string ShortestDecimal(float v) {
+  char buf[64];
+  for (int p = 1; p <= 9; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, double(v));
+    if (std::strtof(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+// The films of a reconstruct run: every --filter / radius combination times
+// every --filter-table entry, each with its output name from the -o template
+// ({filter}, {radius}, {xradius}, {yradius}, {table}).
+std::vector<ReconstructOptions> ExpandFilms(const ReconstructArgs& a) {
+  std::vector<ReconstructOptions> films;
+  for (const FilterParams& f : a.filters)
+    for (int table : a.tables) {
+      ReconstructOptions o = a.o;
+      o.filter = f;
+      o.tableSize = table;
+      const std::string rx = ShortestDecimal(f.radius.x), ry = ShortestDecimal(f.radius.y);
+      const std::map<std::string, std::string> subst = {{"{filter}", FilterName(f.kind)},
+                                                        {"{radius}", rx == ry ? rx : rx + "x" + ry},
+                                                        {"{xradius}", rx},
+                                                        {"{yradius}", ry},
+                                                        {"{table}", table ? std::to_string(table) : "exact"}};
+      std::string out;
+      for (size_t i = 0; i < o.output.size();) {
+        bool done = false;
+        for (const auto& kv : subst)
+          if (o.output.compare(i, kv.first.size(), kv.first) == 0) {
+            out += kv.second;
+            i += kv.first.size();
+            done = true;
+            break;
+          }
+        if (!done) out += o.output[i++];
+      }
+      o.output = out;
+      for (std::string& line : o.sceneSettings)
+        if (line.rfind("filter ", 0) == 0 && a.filters.size() > 1) line = "filter " + FilterDescription(f);
+      films.push_back(o);
+    }
+  if (films.size() > 1) {
+    std::map<std::string, size_t> seen;
+    for (size_t k = 0; k < films.size(); ++k) {
+      auto [it, fresh] = seen.insert({films[k].output, k});
+      if (!fresh)
+        throw UsageError(std::to_string(films.size()) + " films, but -o \"" + a.o.output + "\" gives two of them the name \"" +
+                         films[k].output + "\": put {filter}, {radius}, {xradius}, {yradius} or {table} in it");
+    }
+  }
+  return films;
+}
+
 struct ExplainArgs {
   ReconstructArgs film;
   std::vector<int> pixels;  // x y pairs
@@ -745,6 +869,8 @@ void AddExplain(CLI::App& app, ExplainArgs& a) {
 
 int RunExplain(ExplainArgs& a, CLI::App& sub) {
   FinishReconstructArgs(a.film, sub);
+  if (a.film.filters.size() != 1 || a.film.tables.size() != 1)
+    throw UsageError("explain takes one filter, radius and table (lists make several films on reconstruct)");
   ExplainOptions eo;
   eo.film = a.film.o;
   eo.top = a.top;
@@ -847,10 +973,12 @@ int main(int argc, char** argv) {
     if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
       FinishReconstructArgs(rec, *sub);
       rec.o.progress = !rec.o.quiet && isatty(2);
-      ReconstructResult r = RunReconstruct(rec.o);
+      const std::vector<ReconstructOptions> films = ExpandFilms(rec);
+      const std::vector<ReconstructResult> rs = RunReconstructFilms(films);
       // -q drops the summary, never a warning
-      for (auto& line : ReportLines(r, rec.o))
-        if (!rec.o.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
+      for (size_t k = 0; k < rs.size(); ++k)
+        for (auto& line : ReportLines(rs[k], films[k]))
+          if (!rec.o.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
     }
     if (auto* sub = app.get_subcommand("compare"); sub->parsed()) rc = RunCompare(cmp, *sub);
     if (auto* sub = app.get_subcommand("info"); sub->parsed()) rc = RunInfo(info, *sub);

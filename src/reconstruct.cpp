@@ -83,7 +83,8 @@ class Progress {
 // The frame from the dump's header and the options (crop), and the memory
 // the whole run will hold, checked against what this process may use before
 // the film is allocated. Shared by the run and the dry run.
-static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src, ReconstructResult& res) {
+static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src, ReconstructResult& res,
+                         bool checkMemory = true) {
   res.header = src.GetHeader();
   if (opts.sceneResolution && (opts.sceneResolution->x != res.header.fullResolution.x ||
                                opts.sceneResolution->y != res.header.fullResolution.y))
@@ -97,8 +98,9 @@ static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src
   res.settings.filter = opts.filter;
   res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
   res.estimate = EstimateMemory(opts, res.header, res.settings.crop, ScanCounts(opts.inputs));
-  CheckMemory(res.estimate, src.Name() + ": the run",
-              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
+  if (checkMemory)
+    CheckMemory(res.estimate, src.Name() + ": the run",
+                "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
 }
 
 // --precision pbrt-v3: pbrt-v3's float film replayed (replay.h).
@@ -106,6 +108,10 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
                                    Clock::time_point t0) {
   ReplayOptions ro;
   ro.film = res.settings;
+  ro.film.tableSize = opts.tableSize;
+  ro.film.maxSampleLuminance = opts.maxSampleLuminance;
+  ro.film.invalid = opts.invalid;
+  ro.film.negative = opts.negative;
   ro.splatScale = opts.splatScale;
   ro.scale = opts.scale;
   ro.threads = res.threads;
@@ -131,11 +137,27 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
   return std::move(res);
 }
 
-ReconstructResult Reconstruct(const ReconstructOptions& opts) {
-  ValidateOptions(opts);
-  const auto t0 = Clock::now();
+ReconstructResult Reconstruct(const ReconstructOptions& opts) { return std::move(ReconstructFilms({opts})[0]); }
+
+// One film of a run: its settings, accumulators and scheduler, and (with
+// several films) its own copy of each chunk, since a scheduler may keep a
+// chunk for its next call and zeroes invalid records in place.
+struct FilmRun {
+  const ReconstructOptions* opts = nullptr;
   ReconstructResult res;
-  res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
+  std::unique_ptr<TileScheduler> sched;
+  SampleChunk chunk, splatting;
+};
+
+std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films) {
+  if (films.empty()) throw UsageError("no film to reconstruct");
+  for (const ReconstructOptions& f : films) ValidateOptions(f);
+  const ReconstructOptions& opts = films[0];  // inputs, reading, threads, memory: shared by the films
+  const auto t0 = Clock::now();
+  const bool several = films.size() > 1;
+  std::vector<FilmRun> runs(films.size());
+  for (size_t k = 0; k < films.size(); ++k) runs[k].opts = &films[k];
+  const int threads = opts.threads > 0 ? opts.threads : HardwareThreads();
   // Per record in flight: 3 chunks of 24 B (one read, one classified, one
   // splatted) with a 4 B tile code and a 4 B index in the tile lists, or
   // (scattered dumps) 2 chunks, the code and a copy (~1.1 x 24 B with the
@@ -149,36 +171,59 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
   // --memory budget allows: every chunk sweeps the whole film through the
   // cache, so fewer chunks mean less memory traffic (bench/: random order
   // 1.1 s -> 0.7 s).
-  res.chunkRecords = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
+  size_t chunkRecords = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
   const size_t scatteredChunk = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 20));
-  std::atomic<size_t> liveChunk{res.chunkRecords};
+  std::atomic<size_t> liveChunk{chunkRecords};
   ReaderOptions ro;
-  ro.chunkRecords = res.chunkRecords;
+  ro.chunkRecords = chunkRecords;
   ro.liveChunkRecords = &liveChunk;
   ro.allowTruncated = opts.allowTruncated;
   auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
 
-  ResolveFrame(opts, *src, res);
-  FilmSettings& fs = res.settings;
-  fs.tableSize = opts.tableSize;
-  fs.maxSampleLuminance = opts.maxSampleLuminance;
-  fs.invalid = opts.invalid;
-  fs.negative = opts.negative;
-  fs.lobes = opts.lobes;
-  fs.lobeThreshold = opts.lobeThreshold;
-  for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
-  fs.stats |= opts.partial;
-  fs.floatAccumulation = opts.floatAccumulation;
-  if (opts.pbrtReplay) return ReplayRun(opts, *src, res, t0);
-  res.film = std::make_shared<Film>(fs);
-  Film& film = *res.film;
-  res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, film.Planes());
-  res.sampleBounds = film.GetSampleBounds();
-  res.kernel = KernelIsaName(ActiveKernel());
-  TileScheduler sched(film, res.threads);
-  res.inputs = src->Inputs();
-  res.inputHashes.assign(res.inputs.size(), 0);
-  res.inputRecords.assign(res.inputs.size(), 0);
+  MemoryEstimate all;
+  for (FilmRun& run : runs) {
+    ReconstructResult& res = run.res;
+    res.threads = threads;
+    res.chunkRecords = chunkRecords;
+    ResolveFrame(*run.opts, *src, res, !several);
+    if (several) {
+      all.baseline = res.estimate.baseline;
+      all.Add(FilterName(run.opts->filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
+    }
+  }
+  if (several)
+    CheckMemory(all, src->Name() + ": the " + std::to_string(runs.size()) + " films",
+                "fewer films per run, a crop (--crop) or a smaller --memory need less");
+  if (opts.pbrtReplay) {
+    if (several) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
+    std::vector<ReconstructResult> out;
+    out.push_back(ReplayRun(opts, *src, runs[0].res, t0));
+    return out;
+  }
+  for (FilmRun& run : runs) {
+    const ReconstructOptions& o = *run.opts;
+    ReconstructResult& res = run.res;
+    FilmSettings& fs = res.settings;
+    fs.tableSize = o.tableSize;
+    fs.maxSampleLuminance = o.maxSampleLuminance;
+    fs.invalid = o.invalid;
+    fs.negative = o.negative;
+    fs.lobes = o.lobes;
+    fs.lobeThreshold = o.lobeThreshold;
+    for (const std::string& a : o.aovs) fs.stats |= a == "count" || a == "variance";
+    fs.stats |= o.partial;
+    fs.floatAccumulation = o.floatAccumulation;
+    res.film = std::make_shared<Film>(fs);
+    res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, res.film->Planes());
+    res.sampleBounds = res.film->GetSampleBounds();
+    res.kernel = KernelIsaName(ActiveKernel());
+    run.sched = std::make_unique<TileScheduler>(*res.film, threads);
+    res.inputs = src->Inputs();
+    res.inputHashes.assign(res.inputs.size(), 0);
+    res.inputRecords.assign(res.inputs.size(), 0);
+  }
+  bool anyPartial = false;
+  for (const ReconstructOptions& f : films) anyPartial |= f.partial;
 
   const auto t1 = Clock::now();
   double readSeconds = 0;
@@ -186,7 +231,8 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
     // The next chunk is read by one of the workers while this one is
     // classified and the previous one splatted (see TileScheduler::Process):
     // reading overlaps splatting. A third buffer when the splat phase reads
-    // the previous chunk's records where they are (ordered dumps).
+    // the previous chunk's records where they are (ordered dumps). With
+    // several films each gets a copy of the chunk (read and parsed once).
     SampleChunk chunk, next, splatting;
     uint64_t nSamples = 0, nSplats = 0;
     Progress progress(opts.progress, src->TotalBytes());
@@ -202,49 +248,87 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) {
       chunk.firstSample = nSamples;
       chunk.firstSplat = nSplats;
       nSamples += chunk.samples.size();
-      if (opts.partial) {  // provenance: what each input contributed
-        res.inputHashes[chunk.input] += ChunkHash(chunk);
-        res.inputRecords[chunk.input] += chunk.Size();
+      if (anyPartial) {  // provenance: what each input contributed
+        const uint64_t hash = ChunkHash(chunk);
+        for (FilmRun& run : runs) {
+          run.res.inputHashes[chunk.input] += hash;
+          run.res.inputRecords[chunk.input] += chunk.Size();
+        }
       }
       nSplats += chunk.splats.size();
       bool nextMore = false;
-      try {
-        sched.Process(&chunk, [&] { nextMore = read(next); });
-      } catch (const PolicyError& e) {  // name the file and where in it
-        throw InputError(chunk.Where(res.inputs[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
+      for (size_t k = 0; k < runs.size(); ++k) {
+        FilmRun& run = runs[k];
+        SampleChunk* c = &chunk;
+        if (several) {
+          run.chunk.samples.assign(chunk.samples.begin(), chunk.samples.end());
+          run.chunk.splats.assign(chunk.splats.begin(), chunk.splats.end());
+          run.chunk.spans = chunk.spans;
+          run.chunk.firstSample = chunk.firstSample;
+          run.chunk.firstSplat = chunk.firstSplat;
+          run.chunk.input = chunk.input;
+          c = &run.chunk;
+        }
+        try {
+          if (k == 0)
+            run.sched->Process(c, [&] { nextMore = read(next); });
+          else
+            run.sched->Process(c);
+        } catch (const PolicyError& e) {  // name the file and where in it
+          throw InputError(chunk.Where(run.res.inputs[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
+        }
+        if (several) {
+          if (run.sched->HoldsIncoming())
+            std::swap(run.splatting, run.chunk);  // splatted from there during the next call
+          else if (run.splatting.samples.capacity() > 0)
+            run.splatting = SampleChunk();
+        }
       }
-      if (chunk.samples.size() >= res.chunkRecords && res.chunkRecords < scatteredChunk &&
-          sched.ActiveTiles() * 2 > size_t(film.TileCount())) {
+      TileScheduler& first = *runs[0].sched;
+      if (chunk.samples.size() >= chunkRecords && chunkRecords < scatteredChunk &&
+          first.ActiveTiles() * 2 > size_t(runs[0].res.film->TileCount())) {
         // takes effect from the chunk after `next`
-        res.chunkRecords = scatteredChunk;
+        chunkRecords = scatteredChunk;
+        for (FilmRun& run : runs) run.res.chunkRecords = scatteredChunk;
         liveChunk.store(scatteredChunk, std::memory_order_relaxed);
       }
-      if (sched.HoldsIncoming())
-        std::swap(splatting, chunk);  // splatted from there during the next call
-      else if (splatting.samples.capacity() > 0)
-        splatting = SampleChunk();  // copied lists: the third buffer is not needed
+      if (!several) {
+        if (first.HoldsIncoming())
+          std::swap(splatting, chunk);  // splatted from there during the next call
+        else if (splatting.samples.capacity() > 0)
+          splatting = SampleChunk();  // copied lists: the third buffer is not needed
+      }
       std::swap(chunk, next);
       more = nextMore;
     }
-    sched.Process(nullptr);
+    for (FilmRun& run : runs) run.sched->Process(nullptr);
     progress.Done();
   }
-  sched.ReleaseBuffers();
   const auto t2 = Clock::now();
-  if (!opts.partial) {
-    res.image = Develop(film, DevelopOptions{opts.splatScale, opts.scale, res.threads}, &res.develop);
-    res.nonfinite = ApplyNonfinitePolicy(res.image, opts.nonfinite, opts.output);
-    for (const std::string& a : opts.aovs) res.aovs.push_back({a, AovChannel(film, a)});
+  std::vector<ReconstructResult> out;
+  for (FilmRun& run : runs) {
+    const ReconstructOptions& o = *run.opts;
+    ReconstructResult& res = run.res;
+    const auto d0 = Clock::now();
+    run.sched->ReleaseBuffers();
+    Film& film = *res.film;
+    if (!o.partial) {
+      res.image = Develop(film, DevelopOptions{o.splatScale, o.scale, res.threads}, &res.develop);
+      res.nonfinite = ApplyNonfinitePolicy(res.image, o.nonfinite, o.output);
+      for (const std::string& a : o.aovs) res.aovs.push_back({a, AovChannel(film, a)});
+    }
+    const auto d1 = Clock::now();
+    res.stats = run.sched->Stats();
+    res.read = src->Stats();
+    res.timings.setup = Seconds(t0, t1);
+    res.timings.read = readSeconds;
+    res.timings.splat = Seconds(t1, t2);
+    res.timings.develop = Seconds(d0, d1);
+    res.timings.total = Seconds(t0, t2) + res.timings.develop;
+    run.sched.reset();
+    out.push_back(std::move(res));
   }
-  const auto t3 = Clock::now();
-  res.stats = sched.Stats();
-  res.read = src->Stats();
-  res.timings.setup = Seconds(t0, t1);
-  res.timings.read = readSeconds;
-  res.timings.splat = Seconds(t1, t2);
-  res.timings.develop = Seconds(t2, t3);
-  res.timings.total = Seconds(t0, t3);
-  return res;
+  return out;
 }
 
 void CheckCrop(const Header& dump, const std::array<float, 4>& crop) {
@@ -461,43 +545,64 @@ ReconstructResult DryRun(const ReconstructOptions& opts) {
   return res;
 }
 
-ReconstructResult RunReconstruct(const ReconstructOptions& opts) {
-  if (opts.output.empty() && !opts.dryRun) throw UsageError("no output given (-o OUT)");
+ReconstructResult RunReconstruct(const ReconstructOptions& opts) { return std::move(RunReconstructFilms({opts})[0]); }
+
+std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& films) {
+  if (films.empty()) throw UsageError("no film to reconstruct");
+  const ReconstructOptions& opts = films[0];  // inputs, stats file, dry run, fsync: shared
   std::vector<NamedPath> outputs;
-  if (!opts.dryRun) outputs.push_back({"output", opts.output});
+  for (const ReconstructOptions& f : films) {
+    if (f.output.empty() && !opts.dryRun) throw UsageError("no output given (-o OUT)");
+    if (!opts.dryRun) outputs.push_back({"output", f.output});
+  }
   if (!opts.statsJson.empty()) outputs.push_back({"--stats-json", opts.statsJson});
   CheckOutputPaths(opts.inputs, outputs);
-  ValidateOptions(opts);
+  for (const ReconstructOptions& f : films) ValidateOptions(f);
   // Every output file is opened now: an unwritable place fails before the work,
   // and a signal during the work removes them.
   const OutputOptions oo{opts.fsync};
-  std::optional<OutputFile> image, stats;
-  if (!opts.dryRun) image.emplace(opts.output, oo);
+  std::vector<std::unique_ptr<OutputFile>> images;
+  std::optional<OutputFile> stats;
+  if (!opts.dryRun)
+    for (const ReconstructOptions& f : films) images.push_back(std::make_unique<OutputFile>(f.output, oo));
   if (!opts.statsJson.empty()) stats.emplace(opts.statsJson, oo);
+  // One document: the film's own, or {"schema", "version", "films": [one per film]}.
+  auto statsDocument = [&](const std::vector<ReconstructResult>& rs) {
+    if (rs.size() == 1) return StatsJson(rs[0], films[0]);
+    nlohmann::json all = {{"schema", "pbrtfilm-stats/1"}, {"version", PBRTFILM_VERSION}, {"inputs", opts.inputs}};
+    all["films"] = nlohmann::json::array();
+    for (size_t k = 0; k < rs.size(); ++k) all["films"].push_back(nlohmann::json::parse(StatsJson(rs[k], films[k])));
+    return all.dump(2) + "\n";
+  };
   if (opts.dryRun) {
-    ReconstructResult res = DryRun(opts);
+    std::vector<ReconstructResult> rs;
+    for (const ReconstructOptions& f : films) rs.push_back(DryRun(f));
     if (stats) {
-      stats->Write(StatsJson(res, opts));
+      stats->Write(statsDocument(rs));
       stats->Commit();
     }
-    return res;
+    return rs;
   }
-  ReconstructResult res = Reconstruct(opts);
-  const auto t1 = Clock::now();
-  const WriteOptions wo = WriteOptionsFor(opts, res.threads);
-  if (opts.partial)
-    WritePartial(*image, *res.film, MakeMetadata(res, opts), wo);
-  else
-    res.write = WriteImage(*image, OutputFormat(opts.output, opts.format), res.image, wo, MakeMetadata(res, opts), res.aovs);
-  res.timings.write = Seconds(t1, Clock::now());
-  res.timings.total += res.timings.write;
-  res.peakRssBytes = PeakRssBytes();
-  if (stats) stats->Write(StatsJson(res, opts));
+  std::vector<ReconstructResult> rs = ReconstructFilms(films);
+  for (size_t k = 0; k < rs.size(); ++k) {
+    const ReconstructOptions& f = films[k];
+    ReconstructResult& res = rs[k];
+    const auto t1 = Clock::now();
+    const WriteOptions wo = WriteOptionsFor(f, res.threads);
+    if (f.partial)
+      WritePartial(*images[k], *res.film, MakeMetadata(res, f), wo);
+    else
+      res.write = WriteImage(*images[k], OutputFormat(f.output, f.format), res.image, wo, MakeMetadata(res, f), res.aovs);
+    res.timings.write = Seconds(t1, Clock::now());
+    res.timings.total += res.timings.write;
+    res.peakRssBytes = PeakRssBytes();
+  }
+  if (stats) stats->Write(statsDocument(rs));
   // A stream (stdout) first: if it fails, no image appears either.
   if (stats && stats->InPlace()) stats->Commit();
-  image->Commit();
+  for (auto& img : images) img->Commit();
   if (stats) stats->Commit();
-  return res;
+  return rs;
 }
 
 static nlohmann::json Num(float v) {

@@ -131,8 +131,17 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
 
 // Reads, accumulates and develops; writes nothing.
 ReconstructResult Reconstruct(const ReconstructOptions& opts);
+// Several films from one pass over the input (read and parsed once; each
+// film classifies and splats it with its own filter and table): the inputs,
+// reading and thread options of films[0] apply to all. Each film's result is
+// bit-identical to its own Reconstruct.
+std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films);
 // The whole command: checks the output first, reconstructs, writes atomically.
 ReconstructResult RunReconstruct(const ReconstructOptions& opts);
+// The same for several films of one pass (ReconstructFilms): every output is
+// checked and opened first; --stats-json (films[0]'s) holds one document with
+// a "films" array.
+std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& films);
 
 // Human-readable report lines (counts, invalid samples) for stderr.
 std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);

@@ -289,5 +289,23 @@ expect 2 '--pixel 192 5 is outside the crop' -- "$BIN" explain "$EX" --pixel 192
 expect 2 'explain: no pixel given' -- "$BIN" explain "$EX"
 expect 2 'top-pixels reads the dump twice .*not from stdin' -- sh -c "cat '$EX' | '$BIN' explain - --top-pixels 1"
 expect 0 'camera sample' -- sh -c "cat '$EX' | '$BIN' explain - --pixel 3 3 --top 1"
+# several films in one pass: each equals its own run byte for byte (file, stdin, --partial); templates; stats per film
+"$BIN" reconstruct "$EX" -o "$T/mf-{filter}-{radius}-{table}.pfm" --filter gaussian,mitchell,sinc --radius 1.5,2 --filter-table 16,exact --B 0.5 -q
+for f in gaussian mitchell sinc; do for r in 1.5 2; do for t in 16 exact; do
+  extra=""; [ $f = mitchell ] && extra="--B 0.5"
+  "$BIN" reconstruct "$EX" -o "$T/mf-single.pfm" --filter $f --radius $r --filter-table $t $extra -q
+  n=$((n+1)); cmp -s "$T/mf-single.pfm" "$T/mf-$f-$r-$t.pfm" || fail "film $f $r $t of one pass differs from its own run"
+done; done; done
+cat "$EX" | "$BIN" reconstruct - -o "$T/mfs-{filter}.pfm" --filter box,triangle --xradius 1.5 --yradius 1 -q
+"$BIN" reconstruct "$EX" -o "$T/mfs-single.pfm" --filter triangle --xradius 1.5 --yradius 1 -q
+n=$((n+1)); cmp -s "$T/mfs-single.pfm" "$T/mfs-triangle.pfm" || fail "a film of one pass from stdin differs from its own run"
+"$BIN" reconstruct "$EX" -o "$T/mfp-{filter}.exr" --filter gaussian,box --partial -q
+"$BIN" reconstruct "$EX" -o "$T/mfp-single.exr" --filter gaussian --partial -q
+n=$((n+1)); cmp -s "$T/mfp-single.exr" "$T/mfp-gaussian.exr" || fail "a partial film of one pass differs from its own run"
+expect 2 '2 films, but -o ".*mfx-\{filter\}.exr" gives two of them the name' -- "$BIN" reconstruct "$EX" -o "$T/mfx-{filter}.exr" --filter gaussian --radius 1,2
+expect 2 '--alpha applies to the gaussian filter, not box \(nor the others listed\)' -- "$BIN" reconstruct "$EX" -o "$T/mfz-{filter}.pfm" --filter box,triangle --alpha 3
+expect 0 "^2 mfy-gaussian-1.exr mfy-box-1.exr$" -- sh -c "'$BIN' reconstruct '$EX' -o '$T/mfy-{filter}-{radius}.exr' --filter gaussian,box --radius 1 --stats-json - -q | python3 -c \"import json,sys,os; d=json.load(sys.stdin); print(len(d['films']), *[os.path.basename(f['output']) for f in d['films']])\""
+expect 2 'explain takes one filter' -- "$BIN" explain "$EX" --pixel 1 1 --filter box,gaussian
+expect 2 'synth takes one filter' -- "$BIN" synth constant -o "$T/sy.bin" --filter box,gaussian
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
