@@ -115,14 +115,20 @@ std::vector<FilterParams> FinishFilterList(const FilterArgs& a, CLI::App& sub, c
   if (sub.count("--sigma") && (!(a.sigma > 0) || !std::isfinite(a.sigma)))
     throw UsageError("--sigma must be positive and finite");
   // radii: --radius R,... (both axes), or --xradius X,... x --yradius Y,...
-  std::vector<std::pair<float, float>> radii;  // NaN: the filter's own default
+  using R = std::optional<float>;  // empty: the filter's own default
+  std::vector<std::pair<R, R>> radii;
   if (sub.count("--radius")) {
     for (float r : FloatList("--radius", a.radius)) radii.push_back({r, r});
   } else {
-    const std::vector<float> xs = sub.count("--xradius") ? FloatList("--xradius", a.xradius) : std::vector<float>{NAN};
-    const std::vector<float> ys = sub.count("--yradius") ? FloatList("--yradius", a.yradius) : std::vector<float>{NAN};
-    for (float x : xs)
-      for (float y : ys) radii.push_back({x, y});
+    std::vector<R> xs = {R()}, ys = {R()};
+    if (sub.count("--xradius")) xs.assign(1, R()), xs.clear();
+    if (sub.count("--yradius")) ys.clear();
+    if (sub.count("--xradius"))
+      for (float x : FloatList("--xradius", a.xradius)) xs.push_back(x);
+    if (sub.count("--yradius"))
+      for (float y : FloatList("--yradius", a.yradius)) ys.push_back(y);
+    for (const R& x : xs)
+      for (const R& y : ys) radii.push_back({x, y});
   }
   std::vector<FilterParams> out;
   for (FilterParams f : kinds) {
@@ -134,8 +140,8 @@ std::vector<FilterParams> FinishFilterList(const FilterArgs& a, CLI::App& sub, c
     if (f.kind == FilterKind::Sinc && sub.count("--tau")) f.tau = a.tau;
     for (const auto& r : radii) {
       FilterParams g = f;
-      if (!std::isnan(r.first)) g.radius.x = r.first;
-      if (!std::isnan(r.second)) g.radius.y = r.second;
+      if (r.first) g.radius.x = *r.first;
+      if (r.second) g.radius.y = *r.second;
       ValidateFilterParams(g);
       out.push_back(g);
     }

@@ -43,3 +43,21 @@ row() {  # row NAME DUMP
   row "1080p binary, 8 spp (16.6M samples, tile order)" "$B/hd.bin"
   row "400K samples, JSON" "$B/k400.json"
 } | tee bench/films.md
+# The sparse case: 100000 samples in a 256 x 256 corner of an 8192 x 8192 film
+[ -f "$B/sparse.bin" ] || /usr/bin/python3 - "$B/sparse.bin" <<'PY'
+import struct, sys, random
+random.seed(1)
+h = b"PBRTSMP\0" + struct.pack("<IIii4fII", 1, 48, 8192, 8192, 0, 1, 0, 1, 0, 0)
+recs = b"".join(struct.pack("<6f", random.random() * 256, random.random() * 256, random.random(), random.random(), random.random(), 1) for _ in range(100000))
+open(sys.argv[1], "wb").write(h + struct.pack("<II", 1, 100000) + recs)
+PY
+{
+  echo
+  echo "## Sparse: 100000 samples in a 256 x 256 corner of an 8192 x 8192 film (gaussian, EXR out, 805 MB file)"
+  echo
+  echo "| | wall (s) | peak RSS (MiB) |"
+  echo "|---|--:|--:|"
+  : >"$B/sp.t"
+  for _ in $(seq "$REPS"); do /usr/bin/time -f "%e %M" -a -o "$B/sp.t" "$PF" reconstruct "$B/sparse.bin" -o "$B/sparse.exr" --filter gaussian -q; done
+  sort -n "$B/sp.t" | awk -v n="$REPS" '{w[NR]=$1; m[NR]=$2} END {printf "| pbrtfilm | %s | %.0f |\n", w[int((n+1)/2)], m[NR]/1024}'
+} | tee -a bench/films.md

@@ -110,6 +110,8 @@ Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.fil
   planes_ = 4 + lobePlanes_ + (s.stats ? 4 : 0);
   planeStride_ = PlaneStrideFor(croppedPixelBounds_);
   acc_ = HugeBuffer<double>(RequiredBytes(croppedPixelBounds_, planes_) / sizeof(double));
+  touched_.reset(new std::atomic<uint8_t>[size_t(TileCount())]);
+  for (int t = 0; t < TileCount(); ++t) touched_[size_t(t)].store(0, std::memory_order_relaxed);
 }
 
 Bounds2i Film::TileBounds(int tile) const {
@@ -134,7 +136,11 @@ std::array<double, 4> Film::PixelSums(Point2i p) const {
 
 double Film::PlaneValue(Point2i p, int k) const { return acc_[PixelOffset(p) + size_t(k) * planeStride_]; }
 
-void Film::AddToPlane(Point2i p, int k, double v) { acc_[PixelOffset(p) + size_t(k) * planeStride_] += v; }
+void Film::AddToPlane(Point2i p, int k, double v) {
+  const int lx = p.x - croppedPixelBounds_.pMin.x, ly = p.y - croppedPixelBounds_.pMin.y;
+  touched_[size_t((ly / kTileSize) * tilesX_ + lx / kTileSize)].store(1, std::memory_order_relaxed);
+  acc_[PixelOffset(p) + size_t(k) * planeStride_] += v;
+}
 
 void Film::AddToSplat(Point2i p, int c, double v) {
   if (splat_.empty()) splat_ = HugeBuffer<double>(size_t(croppedPixelBounds_.Area()) * 3);
@@ -205,14 +211,10 @@ static void ToOutputRGB(const double in[3], ColorSpace color, double out[3]) {
 // NaN, to be counted and handled by --nonfinite instead of becoming 0 unseen.
 static inline double ClampBelow(double v) { return std::isnan(v) ? v : std::max(0.0, v); }
 
-Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats) {
+void DevelopRows(const Film& film, const DevelopOptions& opts, int yBegin, int yEnd, float* outRows, DevelopStats* stats) {
   const Bounds2i& b = film.GetCroppedPixelBounds();
   const ColorSpace color = film.Settings().header.color;
-  Image img;
-  img.fullResolution = film.FullResolution();
-  img.dataWindow = b;
-  img.rgb.resize(size_t(b.Area()) * 3);
-  const size_t rows = size_t(b.Height());
+  const size_t rows = size_t(yEnd - yBegin);
   std::vector<DevelopStats> rowStats(rows);
   const bool lobes = film.HasNegativeLobes();
   const bool positive = film.LobePlanes() == 4;
@@ -220,15 +222,30 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
   const int tilesX = film.TilesX();
   const size_t ps = film.PlaneStride();
   ParallelFor(opts.threads, rows, [&](size_t r) {
-    const int y = b.pMin.y + int(r);
-    const int ly = int(r);
+    const int y = yBegin + int(r);
+    const int ly = y - b.pMin.y;
     DevelopStats& st = rowStats[r];
-    float* out = img.rgb.data() + r * size_t(b.Width()) * 3;
+    float* out = outRows + r * size_t(b.Width()) * 3;
     const double* splatRow = film.HasSplats() ? film.SplatSums({b.pMin.x, y}) : nullptr;
     // one tile's row segment at a time: the planes are read straight from the tile
     for (int tx = 0; tx < tilesX; ++tx) {
-      const double* t = film.TilePixels((ly >> kTileShift) * tilesX + tx) + (ly & (kTileSize - 1)) * kTileRowStride;
+      const int tile = (ly >> kTileShift) * tilesX + tx;
       const int n = std::min(kTileSize, b.Width() - tx * kTileSize);
+      if (!film.TileTouched(tile)) {  // no record reached it: weight 0, only splats
+        st.zeroWeightPixels += uint64_t(n);
+        for (int i = 0; i < n; ++i, out += 3) {
+          double rgb[3] = {0, 0, 0};
+          if (splatRow) {
+            double srgb[3];
+            ToOutputRGB(splatRow, color, srgb);
+            splatRow += 3;
+            for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
+          }
+          for (int c = 0; c < 3; ++c) out[c] = float(rgb[c] * double(opts.scale));
+        }
+        continue;
+      }
+      const double* t = film.TilePixels(tile) + (ly & (kTileSize - 1)) * kTileRowStride;
       for (int i = 0; i < n; ++i, out += 3) {
         const double s[3] = {t[i], t[i + ps], t[i + 2 * ps]};
         const double wsum = t[i + 3 * ps];
@@ -272,8 +289,7 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
       }
     }
   });
-  if (stats) {
-    *stats = DevelopStats{};
+  if (stats)
     for (auto& st : rowStats) {
       stats->zeroWeightPixels += st.zeroWeightPixels;
       stats->negativeWeightPixels += st.negativeWeightPixels;
@@ -281,7 +297,16 @@ Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats)
       stats->fragileRepaired += st.fragileRepaired;
       stats->fragileUnresolved += st.fragileUnresolved;
     }
-  }
+}
+
+Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats) {
+  const Bounds2i& b = film.GetCroppedPixelBounds();
+  Image img;
+  img.fullResolution = film.FullResolution();
+  img.dataWindow = b;
+  img.rgb.resize(size_t(b.Area()) * 3);
+  if (stats) *stats = DevelopStats{};
+  DevelopRows(film, opts, b.pMin.y, b.pMax.y, img.rgb.data(), stats);
   return img;
 }
 

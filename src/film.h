@@ -14,6 +14,8 @@
 // no other worker writes it: no locks and no merge step, and each pixel sums
 // its samples in dump order, whatever the thread count or chunk size.
 #pragma once
+#include <atomic>
+#include <memory>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -110,7 +112,13 @@ class Film {
   int TilesY() const { return tilesY_; }
   int TileCount() const { return tilesX_ * tilesY_; }
   Bounds2i TileBounds(int tile) const;
-  double* TilePixels(int tile) { return acc_.data() + size_t(tile) * TileDoubles(); }
+  // The write path: marks the tile as reached (develop skips the others,
+  // whose memory, an untouched anonymous mapping, is never faulted in).
+  double* TilePixels(int tile) {
+    touched_[size_t(tile)].store(1, std::memory_order_relaxed);
+    return acc_.data() + size_t(tile) * TileDoubles();
+  }
+  bool TileTouched(int tile) const { return touched_[size_t(tile)].load(std::memory_order_relaxed) != 0; }
   const double* TilePixels(int tile) const { return acc_.data() + size_t(tile) * TileDoubles(); }
   // Planes per tile: 4 (r, g, b, w), 5 (+ sum of max(w,0)) or 8 (+ positive-part r, g, b).
   int Planes() const { return planes_; }
@@ -152,6 +160,7 @@ class Film {
   size_t PixelOffset(Point2i p) const;  // plane 0 of pixel p in acc_
   HugeBuffer<double> acc_;     // tile-major, 4 doubles per pixel, zeroed, 64-byte aligned
   HugeBuffer<double> splat_;   // row-major over croppedPixelBounds, 3 per pixel; empty until a splat
+  std::unique_ptr<std::atomic<uint8_t>[]> touched_;  // per tile: a record (or a merged part) reached it
 };
 
 struct DevelopOptions {
@@ -181,6 +190,11 @@ struct DevelopStats {
 //   out = scale * (max(0, M_xyz2rgb * M_rgb2xyz * sum / wsum) + splatScale * splats)
 // with the division and clamp only when wsum != 0.
 Image Develop(const Film& film, const DevelopOptions& opts, DevelopStats* stats = nullptr);
+// Rows [y0, y1) of the developed image (image coordinates inside the cropped
+// pixel bounds) into `out` (width * 3 floats per row), the same values as
+// Develop; `stats` gets those rows' counts added. Tiles no record reached are
+// not read (their pixels are 0 plus their splats).
+void DevelopRows(const Film& film, const DevelopOptions& opts, int y0, int y1, float* out, DevelopStats* stats);
 
 // Extra channels over croppedPixelBounds, row-major: "weight" (the filter
 // weight sum), "count" (samples whose footprint reached the pixel), "variance"

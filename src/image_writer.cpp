@@ -241,6 +241,80 @@ void WriteExr(OutputFile& out, const Imf::Header& header, const Imf::FrameBuffer
   out.ThrowIfFailed();
 }
 
+WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResolution, const Bounds2i& dw,
+                          const RowSource& rows, const WriteOptions& opts, const Metadata& md) {
+  WriteStats st;
+  const int w = dw.Width(), h = dw.Height();
+  const size_t rowFloats = size_t(w) * 3;
+  const int bandRows = BandRows(w, h);
+  std::vector<float> band(rowFloats * size_t(bandRows));
+  if (fmt == ImageFormat::PFM) {
+    // pbrt-v3's layout: rows bottom to top
+    char head[64];
+    const int n = std::snprintf(head, sizeof head, "PF\n%d %d\n%f\n", w, h, -1.0);
+    out.Write(head, size_t(n));
+    for (int y1 = dw.pMax.y; y1 > dw.pMin.y;) {
+      const int y0 = std::max(dw.pMin.y, y1 - bandRows);
+      rows(y0, y1, band.data());
+      for (int y = y1 - 1; y >= y0; --y) out.Write(band.data() + size_t(y - y0) * rowFloats, sizeof(float) * rowFloats);
+      y1 = y0;
+    }
+    return st;
+  }
+  if (fmt != ImageFormat::EXR) {
+    Image img;
+    img.fullResolution = fullResolution;
+    img.dataWindow = dw;
+    img.rgb.resize(size_t(dw.Area()) * 3);
+    for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows)
+      rows(y0, std::min(dw.pMax.y, y0 + bandRows), img.rgb.data() + size_t(y0 - dw.pMin.y) * rowFloats);
+    return WriteImage(out, fmt, img, opts, md);
+  }
+  const bool half = opts.half;
+  const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(fullResolution.x - 1, fullResolution.y - 1));
+  const Imath::Box2i data(Imath::V2i(dw.pMin.x, dw.pMin.y), Imath::V2i(dw.pMax.x - 1, dw.pMax.y - 1));
+  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, ParseCompression(opts.exrCompression));
+  for (const char* n : {"R", "G", "B"}) header.channels().insert(n, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
+  for (auto& kv : md.strings) header.insert("pbrtfilm:" + kv.first, Imf::StringAttribute(kv.second));
+  for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
+  const int threads = header.compression() == Imf::NO_COMPRESSION ? 0 : std::max(1, opts.threads);
+  std::vector<Imath::half> hband(half ? band.size() : 0);
+  const size_t es = half ? sizeof(Imath::half) : sizeof(float), xs = es * 3, ys = xs * size_t(w);
+  try {
+    if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
+    ExrStream stream(out);
+    Imf::OutputFile exr(stream, header, threads);
+    for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows) {
+      const int y1 = std::min(dw.pMax.y, y0 + bandRows);
+      rows(y0, y1, band.data());
+      const size_t nv = size_t(y1 - y0) * rowFloats;
+      if (half)
+        for (size_t i = 0; i < nv; ++i) {
+          float v = band[i];
+          if (std::isfinite(v) && std::abs(v) > 65504.f) {  // inf stays inf; finite overflow is clamped
+            v = std::copysign(65504.f, v);
+            ++st.halfOverflow;
+          }
+          hband[i] = Imath::half(v);
+        }
+      // the band's frame buffer, addressed by absolute pixel coordinates
+      const char* data0 = half ? reinterpret_cast<const char*>(hband.data()) : reinterpret_cast<const char*>(band.data());
+      const char* base = data0 - ptrdiff_t(dw.pMin.x) * ptrdiff_t(xs) - ptrdiff_t(y0) * ptrdiff_t(ys);
+      Imf::FrameBuffer fb;
+      for (int c = 0; c < 3; ++c)
+        fb.insert(c == 0 ? "R" : c == 1 ? "G" : "B",
+                  Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
+      exr.setFrameBuffer(fb);
+      exr.writePixels(y1 - y0);
+    }
+  } catch (const std::exception& e) {
+    out.ThrowIfFailed();
+    throw InputError("output " + out.Target() + ": " + e.what());
+  }
+  out.ThrowIfFailed();
+  return st;
+}
+
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
                       const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
   const ImageFormat fmt = FormatFromPath(path);

@@ -3,6 +3,7 @@
 // demand, see oiio_module.h). Every byte goes through a checked OutputFile
 // (output_file.h): a failure anywhere leaves the old file and no temporary.
 #pragma once
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -52,6 +53,23 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
 // The same into an OutputFile opened before the work; the caller commits it.
 WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const WriteOptions& opts, const Metadata& md,
                       const std::vector<std::pair<std::string, std::vector<float>>>& extra = {});
+
+// An image produced band by band: fills rows [y0, y1) of the data window
+// (image coordinates), width * 3 floats per row, into `rgb`.
+using RowSource = std::function<void(int y0, int y1, float* rgb)>;
+// Writes the image `rows` produces without holding it whole: EXR (RGB, float
+// or half) in bands of 64 rows from the top, PFM in bands from the bottom;
+// the same bytes as WriteImage of the whole image. Other formats (and extra
+// channels) go through a whole image.
+WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResolution, const Bounds2i& dataWindow,
+                          const RowSource& rows, const WriteOptions& opts, const Metadata& md);
+// Rows per band: up to 64, as many as fit 8 MiB of float RGB, at least 1.
+inline int BandRows(int width, int height) {
+  const long long fit = (8ll << 20) / (12ll * (width > 0 ? width : 1));
+  long long r = fit < 64 ? fit : 64;
+  if (r > height) r = height;
+  return r < 1 ? 1 : int(r);
+}
 
 // Image comparison through OpenImageIO (ImageBufAlgo::compare), over the union
 // of the data windows; the display windows must agree.

@@ -26,6 +26,8 @@
 namespace pbrtfilm {
 
 using Clock = std::chrono::steady_clock;
+static void ScanNonfinite(float* rgb, size_t pixels, const Bounds2i& dw, int y0, bool zero, NonfiniteStats& st);
+static void CheckNonfinite(NonfiniteStats& st, NonfinitePolicy policy, const std::string& output);
 static double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -312,7 +314,20 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     const auto d0 = Clock::now();
     run.sched->ReleaseBuffers();
     Film& film = *res.film;
-    if (!o.partial) {
+    if (!o.partial && o.streamImage && o.aovs.empty()) {
+      // The counts the image's metadata needs, from a first pass over the
+      // film in bands (the writer develops the bands again as it writes).
+      const Bounds2i& b = res.croppedPixelBounds;
+      const int bandRows = BandRows(b.Width(), b.Height());
+      std::vector<float> band(size_t(b.Width()) * 3 * size_t(bandRows));
+      res.develop = DevelopStats{};
+      for (int y0 = b.pMin.y; y0 < b.pMax.y; y0 += bandRows) {
+        const int y1 = std::min(b.pMax.y, y0 + bandRows);
+        DevelopRows(film, DevelopOptions{o.splatScale, o.scale, res.threads}, y0, y1, band.data(), &res.develop);
+        ScanNonfinite(band.data(), size_t(y1 - y0) * size_t(b.Width()), b, y0, false, res.nonfinite);
+      }
+      CheckNonfinite(res.nonfinite, o.nonfinite, o.output);
+    } else if (!o.partial) {
       res.image = Develop(film, DevelopOptions{o.splatScale, o.scale, res.threads}, &res.develop);
       res.nonfinite = ApplyNonfinitePolicy(res.image, o.nonfinite, o.output);
       for (const std::string& a : o.aovs) res.aovs.push_back({a, AovChannel(film, a)});
@@ -326,6 +341,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     res.timings.develop = Seconds(d0, d1);
     res.timings.total = Seconds(t0, t2) + res.timings.develop;
     run.sched.reset();
+    if (!o.partial && !(o.streamImage && o.aovs.empty())) res.film.reset();  // the image holds it all
     out.push_back(std::move(res));
   }
   return out;
@@ -395,26 +411,36 @@ WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads) {
   return wo;
 }
 
-NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output) {
-  NonfiniteStats st;
-  const size_t n = img.rgb.size() / 3;
-  const int w = std::max(1, img.Width());
-  for (size_t p = 0; p < n; ++p) {
-    float* v = &img.rgb[p * 3];
+// Counts the non-finite pixels of rows starting at image row y0 (and zeroes
+// them when `zero`), in row order, so the first one is the first in the image.
+static void ScanNonfinite(float* rgb, size_t pixels, const Bounds2i& dw, int y0, bool zero, NonfiniteStats& st) {
+  const int w = std::max(1, dw.Width());
+  for (size_t p = 0; p < pixels; ++p) {
+    float* v = rgb + p * 3;
     const bool nan = std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2]);
     const bool inf = !nan && (std::isinf(v[0]) || std::isinf(v[1]) || std::isinf(v[2]));
     if (!nan && !inf) continue;
-    if (st.nan + st.inf == 0) st.first = {img.dataWindow.pMin.x + int(p % size_t(w)), img.dataWindow.pMin.y + int(p / size_t(w))};
+    if (st.nan + st.inf == 0) st.first = {dw.pMin.x + int(p % size_t(w)), y0 + int(p / size_t(w))};
     (nan ? st.nan : st.inf) += 1;
-    if (policy == NonfinitePolicy::Zero) v[0] = v[1] = v[2] = 0.f;
+    if (zero) v[0] = v[1] = v[2] = 0.f;
   }
+}
+
+NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output) {
+  NonfiniteStats st;
+  ScanNonfinite(img.rgb.data(), img.rgb.size() / 3, img.dataWindow, img.dataWindow.pMin.y,
+                policy == NonfinitePolicy::Zero, st);
+  CheckNonfinite(st, policy, output);
+  return st;
+}
+
+static void CheckNonfinite(NonfiniteStats& st, NonfinitePolicy policy, const std::string& output) {
   if (policy == NonfinitePolicy::Error && st.nan + st.inf)
     throw InputError("output " + output + ": " + std::to_string(st.nan + st.inf) + " pixel" +
                      (st.nan + st.inf == 1 ? "" : "s") + " would be non-finite (NaN " + std::to_string(st.nan) +
                      ", Inf " + std::to_string(st.inf) + "; first at (" + std::to_string(st.first.x) + ", " +
                      std::to_string(st.first.y) + ")) and --nonfinite error is set; --nonfinite keep writes them, zero writes 0");
   st.zeroed = policy == NonfinitePolicy::Zero;
-  return st;
 }
 
 void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st) {
@@ -513,6 +539,11 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   uint64_t out = 0;
   if (o.partial) {
     out = px * (uint64_t(planes) + 3) * 2 * sizeof(float);  // hi/lo float pairs of every plane
+  } else if (o.streamImage && o.aovs.empty() && !o.output.empty() &&
+             (OutputFormat(o.output, o.format) == ImageFormat::EXR || OutputFormat(o.output, o.format) == ImageFormat::PFM)) {
+    const Bounds2i cb = CroppedPixelBounds(h.fullResolution, crop);
+    // the band of the stats pass and the writer's band (+ its half copy)
+    out = uint64_t(cb.Width()) * uint64_t(BandRows(cb.Width(), cb.Height())) * 3 * (2 * sizeof(float) + 2);
   } else {
     out = px * 3 * sizeof(float) + px * o.aovs.size() * sizeof(float);
     if (!o.output.empty()) {
@@ -547,8 +578,11 @@ ReconstructResult DryRun(const ReconstructOptions& opts) {
 
 ReconstructResult RunReconstruct(const ReconstructOptions& opts) { return std::move(RunReconstructFilms({opts})[0]); }
 
-std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& films) {
-  if (films.empty()) throw UsageError("no film to reconstruct");
+std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& filmsIn) {
+  if (filmsIn.empty()) throw UsageError("no film to reconstruct");
+  // Images without AOVs are developed band by band into their writer.
+  std::vector<ReconstructOptions> films = filmsIn;
+  for (ReconstructOptions& f : films) f.streamImage = !f.partial && f.aovs.empty() && !f.pbrtReplay;
   const ReconstructOptions& opts = films[0];  // inputs, stats file, dry run, fsync: shared
   std::vector<NamedPath> outputs;
   for (const ReconstructOptions& f : films) {
@@ -589,10 +623,24 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
     ReconstructResult& res = rs[k];
     const auto t1 = Clock::now();
     const WriteOptions wo = WriteOptionsFor(f, res.threads);
-    if (f.partial)
+    if (f.partial) {
       WritePartial(*images[k], *res.film, MakeMetadata(res, f), wo);
-    else
+    } else if (f.streamImage && res.film) {
+      const Film& film = *res.film;
+      const DevelopOptions dopts{f.splatScale, f.scale, res.threads};
+      const Bounds2i dw = res.croppedPixelBounds;
+      const bool zero = f.nonfinite == NonfinitePolicy::Zero;
+      NonfiniteStats again;
+      res.write = WriteImageRows(
+          *images[k], OutputFormat(f.output, f.format), res.header.fullResolution, dw,
+          [&](int y0, int y1, float* rgb) {
+            DevelopRows(film, dopts, y0, y1, rgb, nullptr);
+            ScanNonfinite(rgb, size_t(y1 - y0) * size_t(dw.Width()), dw, y0, zero, again);
+          },
+          wo, MakeMetadata(res, f));
+    } else {
       res.write = WriteImage(*images[k], OutputFormat(f.output, f.format), res.image, wo, MakeMetadata(res, f), res.aovs);
+    }
     res.timings.write = Seconds(t1, Clock::now());
     res.timings.total += res.timings.write;
     res.peakRssBytes = PeakRssBytes();

@@ -66,6 +66,10 @@ struct ReconstructOptions {
   std::string sceneFile;
   std::optional<Point2i> sceneResolution;
   std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
+  // RunReconstruct sets it for an image without AOVs: the image is developed
+  // band by band into the writer (ReconstructResult::image stays empty; the
+  // develop and non-finite counts come from a first pass over the film).
+  bool streamImage = false;
   // When set, the records come from here instead of `inputs` (the public
   // API's in-memory reconstruction).
   std::function<std::unique_ptr<SampleSource>(const ReaderOptions&)> source;

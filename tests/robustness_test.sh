@@ -268,6 +268,27 @@ import json, sys
 m = json.load(sys.stdin)['memory']
 print('2^20 x 1 film: film %.1f MiB, estimate %.1f MiB, peak RSS %.1f MiB' % (m['film_bytes'] / 2**20, m['estimated_peak_bytes'] / 2**20, m['peak_rss_bytes'] / 2**20))
 sys.exit(0 if m['film_bytes'] < 200 * 2**20 and m['peak_rss_bytes'] < 400 * 2**20 else 1)" || fail "a 2^20 x 1 film costs too much"
+# Sparse: 50000 samples in a 256 x 256 corner of a 4096 x 4096 film. Tiles no
+# record reaches are never faulted in, and the image goes to the writer band by
+# band: the peak stays far below the film (537 MB of accumulators) and below the
+# image alone (201 MB); the file is the full 4096 x 4096 EXR.
+if [ "$SANITIZED" = 0 ]; then
+python3 - "$T" <<'EOF'
+import struct, sys, random
+random.seed(3)
+h = b"PBRTSMP\0" + struct.pack("<IIii4fII", 1, 48, 4096, 4096, 0, 1, 0, 1, 0, 0)
+recs = b"".join(struct.pack("<6f", random.random() * 256, random.random() * 256, 1, 0.5, 0.25, 1) for _ in range(50000))
+open(sys.argv[1] + "/sparse.bin", "wb").write(h + struct.pack("<II", 1, 50000) + recs)
+EOF
+n=$((n+1))
+"$BIN" reconstruct "$T/sparse.bin" -o "$T/sparse.exr" -q --filter gaussian --stats-json - | python3 -c "
+import json, sys
+m = json.load(sys.stdin)['memory']
+print('sparse 4096^2 film: film %.0f MiB, estimate %.0f MiB, peak RSS %.1f MiB' % (m['film_bytes'] / 2**20, m['estimated_peak_bytes'] / 2**20, m['peak_rss_bytes'] / 2**20))
+sys.exit(0 if m['peak_rss_bytes'] < 100 * 2**20 else 1)" || fail "a sparse film costs memory where no record reached"
+expect 0 ': 4096 x 4096, 3 channel, float openexr' -- iinfo "$T/sparse.exr"
+rm -f "$T/sparse.exr"
+fi
 "$BIN" reconstruct "$EX" -o "$T/rows-all.pfm" -q --filter mitchell 2>/dev/null
 "$BIN" reconstruct "$EX" -o "$T/rows-3.pfm" -q --filter mitchell --crop 0 1 0.5 0.52 2>/dev/null
 n=$((n+1))

@@ -12,6 +12,7 @@
 
 #include "color.h"
 #include "errors.h"
+#include "output_file.h"
 #include "reconstruct.h"
 #include "tile_scheduler.h"
 #include "test_util.h"
@@ -175,6 +176,42 @@ TEST_CASE("TIFF keeps the AOV names and the pbrtfilm metadata of the EXR, no cha
   }
   CHECK(keys >= 20);
   CHECK(d["metadata"].size() == keys);
+}
+
+TEST_CASE("band-by-band writing gives the bytes of the whole-image writer", "[output]") {
+  Header h;
+  h.fullResolution = {150, 140};
+  h.cropWindow = {0.1f, 0.9f, 0.05f, 0.85f};
+  auto s = RandomSamples({{-2, -2}, {152, 142}}, 20000, 31);
+  s.push_back(MakeRecord(40.5f, 40.5f, 3.4e38f, 2.f));  // an overflowing pixel (non-finite output)
+  auto sp = RandomSamples({{0, 0}, {150, 140}}, 500, 32);
+  WriteFile(TempPath("band.bin"), BinaryDump(h, s, sp));
+  for (const std::string& ext : {std::string("exr"), std::string("pfm"), std::string("png")})
+    for (int variant = 0; variant < 3; ++variant) {
+      if (ext != "exr" && variant > 0) continue;
+      CAPTURE(ext, variant);
+      auto o = Opts(TempPath("band.bin"), TempPath("band-stream." + ext), FilterKind::Mitchell);
+      o.splatScale = 0.5f;
+      o.nonfinite = NonfinitePolicy::Zero;
+      if (variant == 1) o.half = true;
+      if (variant == 2) o.exrCompression = "zip";
+      const ReconstructResult streamed = RunReconstruct(o);
+      CHECK(streamed.image.rgb.empty());  // it was never held whole
+      CHECK(streamed.nonfinite.inf + streamed.nonfinite.nan > 0);
+      // the whole image, written at once
+      ReconstructResult whole = Reconstruct(o);
+      REQUIRE(!whole.image.rgb.empty());
+      CHECK(whole.develop.zeroWeightPixels == streamed.develop.zeroWeightPixels);
+      CHECK(whole.develop.fragilePixels == streamed.develop.fragilePixels);
+      CHECK(whole.nonfinite.inf == streamed.nonfinite.inf);
+      CHECK(whole.nonfinite.nan == streamed.nonfinite.nan);
+      CHECK(whole.nonfinite.first.x == streamed.nonfinite.first.x);
+      CHECK(whole.nonfinite.first.y == streamed.nonfinite.first.y);
+      OutputFile f(TempPath("band-whole." + ext));
+      WriteImage(f, FormatFromPath(f.Target()), whole.image, WriteOptionsFor(o, whole.threads), MakeMetadata(streamed, o));
+      f.Commit();
+      CHECK(Slurp(TempPath("band-stream." + ext)) == Slurp(TempPath("band-whole." + ext)));
+    }
 }
 
 TEST_CASE("PFM is pbrt-v3's layout and PNG is pbrt-v3's 8-bit sRGB", "[output]") {
