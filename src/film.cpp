@@ -227,6 +227,16 @@ void DevelopRows(const Film& film, const DevelopOptions& opts, int yBegin, int y
     DevelopStats& st = rowStats[r];
     float* out = outRows + r * size_t(b.Width()) * 3;
     const double* splatRow = film.HasSplats() ? film.SplatSums({b.pMin.x, y}) : nullptr;
+    // + splat scale * the pixel's splats, * scale, to float
+    auto finish = [&](double rgb[3], float* o) {
+      if (splatRow) {
+        double srgb[3];
+        ToOutputRGB(splatRow, color, srgb);
+        splatRow += 3;
+        for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
+      }
+      for (int c = 0; c < 3; ++c) o[c] = float(rgb[c] * double(opts.scale));
+    };
     // one tile's row segment at a time: the planes are read straight from the tile
     for (int tx = 0; tx < tilesX; ++tx) {
       const int tile = (ly >> kTileShift) * tilesX + tx;
@@ -235,13 +245,7 @@ void DevelopRows(const Film& film, const DevelopOptions& opts, int yBegin, int y
         st.zeroWeightPixels += uint64_t(n);
         for (int i = 0; i < n; ++i, out += 3) {
           double rgb[3] = {0, 0, 0};
-          if (splatRow) {
-            double srgb[3];
-            ToOutputRGB(splatRow, color, srgb);
-            splatRow += 3;
-            for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
-          }
-          for (int c = 0; c < 3; ++c) out[c] = float(rgb[c] * double(opts.scale));
+          finish(rgb, out);
         }
         continue;
       }
@@ -279,13 +283,7 @@ void DevelopRows(const Film& film, const DevelopOptions& opts, int yBegin, int y
         } else {
           ++st.zeroWeightPixels;
         }
-        if (splatRow) {
-          double srgb[3];
-          ToOutputRGB(splatRow, color, srgb);
-          splatRow += 3;
-          for (int c = 0; c < 3; ++c) rgb[c] += double(opts.splatScale) * srgb[c];
-        }
-        for (int c = 0; c < 3; ++c) out[c] = float(rgb[c] * double(opts.scale));
+        finish(rgb, out);
       }
     }
   });
