@@ -980,7 +980,8 @@ int main(int argc, char** argv) {
       FinishReconstructArgs(rec, *sub);
       rec.o.progress = !rec.o.quiet && isatty(2);
       const std::vector<ReconstructOptions> films = ExpandFilms(rec);
-      const std::vector<ReconstructResult> rs = RunReconstructFilms(films);
+      std::vector<ReconstructResult> rs = RunReconstructFilms(films);
+      for (size_t k = 1; k < rs.size(); ++k) rs[k].read.warnings.clear();  // the input's warnings once
       // -q drops the summary, never a warning
       for (size_t k = 0; k < rs.size(); ++k)
         for (auto& line : ReportLines(rs[k], films[k]))

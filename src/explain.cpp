@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <queue>
+#include <unordered_map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -29,16 +30,19 @@ void ToRGB(const double in[3], ColorSpace c, double out[3]) {
   }
 }
 
-// Per pixel being explained: the sums and the top-K heap (smallest |part| on top).
+// Per pixel being explained: the sums and two top-K heaps (smallest key on
+// top), samples by |Y(L w f)| and splats by |splat scale Y(v)|: the samples'
+// parts of the value are those keys divided by the final weight sum, the same
+// factor for all, so each heap's order is final, and the two are merged at the end.
 struct Target {
   Point2i p;
   double s[3] = {0, 0, 0}, w = 0, splat[3] = {0, 0, 0};
   uint64_t samples = 0, splats = 0;
   struct Entry {
-    double key;  // |luminance of L w f| (samples) or of splat scale * v (splats), in the film's units
+    double key;
     Contribution c;
   };
-  std::vector<Entry> heap;  // a min-heap on key
+  std::vector<Entry> heapS, heapP;
 };
 
 bool HeapLess(const Target::Entry& a, const Target::Entry& b) {
@@ -77,17 +81,24 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
   const std::vector<InputInfo> inputs = src->Inputs();
   const ColorSpace color = h.color;
   const double scale = double(f.scale), splatScale = double(f.splatScale);
-  auto push = [&](Target& t, double key, Contribution&& c) {
-    const size_t k = size_t(o.top);
-    if (t.heap.size() < k) {
-      t.heap.push_back({key, std::move(c)});
-      std::push_heap(t.heap.begin(), t.heap.end(), HeapLess);
-    } else if (key > t.heap.front().key) {
-      std::pop_heap(t.heap.begin(), t.heap.end(), HeapLess);
-      t.heap.back() = {key, std::move(c)};
-      std::push_heap(t.heap.begin(), t.heap.end(), HeapLess);
+  auto wanted = [&](const std::vector<Target::Entry>& heap, double key) {
+    return heap.size() < size_t(o.top) || key > heap.front().key;
+  };
+  auto push = [&](std::vector<Target::Entry>& heap, double key, Contribution&& c) {
+    if (heap.size() < size_t(o.top)) {
+      heap.push_back({key, std::move(c)});
+      std::push_heap(heap.begin(), heap.end(), HeapLess);
+    } else if (key > heap.front().key) {
+      std::pop_heap(heap.begin(), heap.end(), HeapLess);
+      heap.back() = {key, std::move(c)};
+      std::push_heap(heap.begin(), heap.end(), HeapLess);
     }
   };
+  // pixel -> the targets on it, for records whose footprint is smaller than the target list
+  std::unordered_map<int64_t, std::vector<size_t>> byPixel;
+  auto pixelKey = [](int x, int y) { return (int64_t(y) << 32) | int64_t(uint32_t(x)); };
+  for (size_t k = 0; k < targets.size(); ++k) byPixel[pixelKey(targets[k].p.x, targets[k].p.y)].push_back(k);
+  std::vector<size_t> hits;
   auto locate = [&](const SampleChunk& ch, uint32_t kind, size_t i, Contribution& c) {
     c.file = inputs[ch.input].name;
     for (const RecordSpan& sp : ch.spans)
@@ -120,8 +131,23 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
         }
       }
       const PixelSpan fp = SampleFootprint(r.px, r.py, f.filter.radius, cpb);
-      for (Target& t : targets) {
-        if (t.p.x < fp.x0 || t.p.x >= fp.x1 || t.p.y < fp.y0 || t.p.y >= fp.y1) continue;
+      if (fp.Empty()) continue;
+      hits.clear();
+      if (uint64_t(targets.size()) <= uint64_t(fp.x1 - fp.x0) * uint64_t(fp.y1 - fp.y0)) {
+        for (size_t k = 0; k < targets.size(); ++k) {
+          const Point2i q = targets[k].p;
+          if (q.x >= fp.x0 && q.x < fp.x1 && q.y >= fp.y0 && q.y < fp.y1) hits.push_back(k);
+        }
+      } else {
+        for (int y = fp.y0; y < fp.y1; ++y)
+          for (int x = fp.x0; x < fp.x1; ++x) {
+            auto it = byPixel.find(pixelKey(x, y));
+            if (it != byPixel.end()) hits.insert(hits.end(), it->second.begin(), it->second.end());
+          }
+        std::sort(hits.begin(), hits.end());
+      }
+      for (size_t hk : hits) {
+        Target& t = targets[hk];
         const float dx = r.px - 0.5f, dy = r.py - 0.5f;
         const double w = f.tableSize > 0 ? double(table.Weight(0, t.p.x, dx) * table.Weight(1, t.p.y, dy))
                                          : Evaluate1DExact(f.filter, 0, double(t.p.x) + 0.5 - double(r.px)) *
@@ -146,9 +172,9 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
         c.filterWeight = w;
         for (int k = 0; k < 3; ++k) c.value[k] = v[k];  // divided by the weight sum at the end
         const double key = std::abs(Luminance(v[0], v[1], v[2], color));
-        if (t.heap.size() < size_t(o.top) || key > t.heap.front().key) {
+        if (wanted(t.heapS, key)) {
           locate(ch, 1, i, c);
-          push(t, key, std::move(c));
+          push(t.heapS, key, std::move(c));
         }
       }
     }
@@ -157,8 +183,10 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
       float v[3];
       if (ClassifySplat(r, v, color) >= 0) continue;  // dropped, as pbrt-v3 does
       const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
-      for (Target& t : targets) {
-        if (p.x != t.p.x || p.y != t.p.y) continue;
+      auto it = byPixel.find(pixelKey(p.x, p.y));
+      if (it == byPixel.end()) continue;
+      for (size_t hk : it->second) {
+        Target& t = targets[hk];
         const float y = Luminance(v, color);
         if (y > f.maxSampleLuminance) {
           const float s = f.maxSampleLuminance / y;
@@ -173,9 +201,9 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
         c.filterWeight = 1;
         for (int k = 0; k < 3; ++k) c.value[k] = double(v[k]);
         const double key = std::abs(splatScale * Luminance(double(v[0]), double(v[1]), double(v[2]), color));
-        if (t.heap.size() < size_t(o.top) || key > t.heap.front().key) {
+        if (wanted(t.heapP, key)) {
           locate(ch, 2, i, c);
-          push(t, key, std::move(c));
+          push(t.heapP, key, std::move(c));
         }
       }
     }
@@ -202,27 +230,40 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
     e.weightSum = t.w;
     develop(t.s, t.w, t.splat, e.value);
     double s[3] = {t.s[0], t.s[1], t.s[2]}, w = t.w, sp[3] = {t.splat[0], t.splat[1], t.splat[2]};
-    std::sort(t.heap.begin(), t.heap.end(), [](const Target::Entry& a, const Target::Entry& b) {
-      return a.key != b.key ? a.key > b.key : a.c.index < b.c.index;
+    // the two heaps in the units of the value (samples: / |W|), largest first, the top K
+    const double norm = t.w != 0 ? std::abs(t.w) : 1.0;
+    std::vector<Target::Entry> all;
+    for (Target::Entry& en : t.heapS) all.push_back({en.key / norm, std::move(en.c)});
+    for (Target::Entry& en : t.heapP) all.push_back({en.key, std::move(en.c)});
+    std::sort(all.begin(), all.end(), [](const Target::Entry& a, const Target::Entry& b) {
+      if (a.key != b.key) return a.key > b.key;
+      return a.c.kind != b.c.kind ? a.c.kind < b.c.kind : a.c.index < b.c.index;
     });
+    if (all.size() > size_t(o.top)) all.resize(size_t(o.top));
     double valueRGB[3];
     for (int k = 0; k < 3; ++k) valueRGB[k] = e.value[k];
     const double valueY = Luminance(valueRGB[0], valueRGB[1], valueRGB[2], ColorSpace::RGB);
-    for (Target::Entry& en : t.heap) {
+    uint64_t removedSamples = 0, removedSplats = 0;
+    for (Target::Entry& en : all) {
       Contribution& c = en.c;
       double raw[3] = {c.value[0], c.value[1], c.value[2]}, rgb[3];
       ToRGB(raw, color, rgb);
       if (c.kind == 1) {
         for (int k = 0; k < 3; ++k) s[k] -= raw[k];
         w -= c.filterWeight;
+        ++removedSamples;
         for (int k = 0; k < 3; ++k) c.value[k] = t.w != 0 ? rgb[k] / t.w * scale : 0.0;
       } else {
         for (int k = 0; k < 3; ++k) sp[k] -= raw[k];
+        ++removedSplats;
         for (int k = 0; k < 3; ++k) c.value[k] = splatScale * rgb[k] * scale;
       }
       c.share = valueY != 0 ? Luminance(c.value[0], c.value[1], c.value[2], ColorSpace::RGB) / valueY : 0.0;
       e.top.push_back(std::move(c));
     }
+    // nothing left is exactly nothing (not the rounding residue of the subtraction)
+    if (removedSamples == t.samples) s[0] = s[1] = s[2] = w = 0;
+    if (removedSplats == t.splats) sp[0] = sp[1] = sp[2] = 0;
     develop(s, w, sp, e.without);
     out.push_back(std::move(e));
   }

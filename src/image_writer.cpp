@@ -307,6 +307,10 @@ WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResoluti
       exr.setFrameBuffer(fb);
       exr.writePixels(y1 - y0);
     }
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const InputError&) {
+    throw;  // from the rows (a policy), or the output's own failure
   } catch (const std::exception& e) {
     out.ThrowIfFailed();
     throw InputError("output " + out.Target() + ": " + e.what());

@@ -278,9 +278,10 @@ class SceneParser {
       } else {
         add(v);
       }
-      // A parameter given twice: the last one counts (pbrt-v3's ParamSet::Add* erases the first).
+      // A parameter given twice with the same type: the last one counts
+      // (pbrt-v3's ParamSet::Add* erases the earlier one of its type).
       for (auto it = ps.begin(); it != ps.end(); ++it)
-        if (it->name == p.name) {
+        if (it->name == p.name && it->type == p.type) {
           ps.erase(it);
           break;
         }
@@ -359,17 +360,21 @@ class SceneParser {
 
   // --- from the statements to the settings ---
 
-  Param* Find(Stmt& st, const std::string& name) {
+  Param* Find(Stmt& st, const std::string& name, const char* type = nullptr) {
+    Param* any = nullptr;
     for (Param& p : st.params)
-      if (p.name == name) return &p;
-    return nullptr;
+      if (p.name == name) {
+        if (!type || p.type == type) return &p;
+        if (!any) any = &p;
+      }
+    return any;
   }
   // pbrt's FindOneFloat / FindOneInt: a parameter of that name and type with
   // exactly one value, else the default. Another type or count is a note
   // (pbrt-v3 ignores it and reports the parameter unused).
   template <typename T>
   std::optional<T> One(Stmt& st, const std::string& name, const std::string& type) {
-    Param* p = Find(st, name);
+    Param* p = Find(st, name, type.c_str());
     if (!p) return std::nullopt;
     p->used = true;
     if (p->type != type || p->numbers.size() != 1) {

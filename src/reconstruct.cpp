@@ -99,7 +99,7 @@ static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src
   if (opts.crop) CheckCrop(res.header, *opts.crop);
   res.settings.filter = opts.filter;
   res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
-  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, ScanCounts(opts.inputs));
+  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, opts.source ? DumpCounts{} : ScanCounts(opts.inputs));
   if (checkMemory)
     CheckMemory(res.estimate, src.Name() + ": the run",
                 "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
@@ -121,12 +121,7 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
   res.kernel = "pbrt-v3 replay";
   res.inputs = src.Inputs();
   const auto t1 = Clock::now();
-  ReplayResult rr;
-  try {
-    rr = ReplayPbrtV3(src, ro);
-  } catch (const PolicyError& e) {
-    throw InputError(res.inputs.size() == 1 ? res.inputs[0].name + ": " + e.what() : std::string(e.what()));
-  }
+  ReplayResult rr = ReplayPbrtV3(src, ro, 0, &res.inputs);
   const auto t2 = Clock::now();
   res.image = std::move(rr.image);
   res.stats = rr.stats;
@@ -582,7 +577,6 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   if (filmsIn.empty()) throw UsageError("no film to reconstruct");
   // Images without AOVs are developed band by band into their writer.
   std::vector<ReconstructOptions> films = filmsIn;
-  for (ReconstructOptions& f : films) f.streamImage = !f.partial && f.aovs.empty() && !f.pbrtReplay;
   const ReconstructOptions& opts = films[0];  // inputs, stats file, dry run, fsync: shared
   std::vector<NamedPath> outputs;
   for (const ReconstructOptions& f : films) {
@@ -591,7 +585,12 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   }
   if (!opts.statsJson.empty()) outputs.push_back({"--stats-json", opts.statsJson});
   CheckOutputPaths(opts.inputs, outputs);
-  for (const ReconstructOptions& f : films) ValidateOptions(f);
+  for (ReconstructOptions& f : films) {
+    ValidateOptions(f);
+    const bool banded = !f.output.empty() && (OutputFormat(f.output, f.format) == ImageFormat::EXR ||
+                                              OutputFormat(f.output, f.format) == ImageFormat::PFM);
+    f.streamImage = banded && !f.partial && f.aovs.empty() && !f.pbrtReplay;
+  }
   // Every output file is opened now: an unwritable place fails before the work,
   // and a signal during the work removes them.
   const OutputOptions oo{opts.fsync};
@@ -610,7 +609,27 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   };
   if (opts.dryRun) {
     std::vector<ReconstructResult> rs;
-    for (const ReconstructOptions& f : films) rs.push_back(DryRun(f));
+    if (films.size() == 1) {
+      rs.push_back(DryRun(films[0]));
+    } else {  // one reading of the headers (stdin or a FIFO can be read once); the films' sum checked
+      ReaderOptions ro;
+      ro.allowTruncated = opts.allowTruncated;
+      auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
+      MemoryEstimate all;
+      for (const ReconstructOptions& f : films) {
+        ReconstructResult res;
+        res.threads = f.threads > 0 ? f.threads : HardwareThreads();
+        ResolveFrame(f, *src, res, false);
+        res.sampleBounds = SampleBounds(res.croppedPixelBounds, f.filter.radius);
+        res.dryRun = true;
+        res.kernel = KernelIsaName(ActiveKernel());
+        all.baseline = res.estimate.baseline;
+        all.Add(FilterName(f.filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
+        rs.push_back(std::move(res));
+      }
+      CheckMemory(all, src->Name() + ": the " + std::to_string(films.size()) + " films",
+                  "fewer films per run, a crop (--crop) or a smaller --memory need less");
+    }
     if (stats) {
       stats->Write(statsDocument(rs));
       stats->Commit();

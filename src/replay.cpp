@@ -124,7 +124,6 @@ struct ReadyBlock {
 
 ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t firstSample,
                           const std::vector<InputInfo>* inputs) {
-  (void)inputs;
   const FilmSettings& fs = o.film;
   if (fs.tableSize != 16) throw UsageError("--precision pbrt-v3 uses pbrt-v3's 16-bin filter table (--filter-table 16)");
   const Bounds2i cpb = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
@@ -237,7 +236,8 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
 
   SampleChunk chunk;
   uint64_t nSamples = firstSample, nSplats = 0;
-  while (src.Next(chunk)) {
+  const std::vector<InputInfo> names = inputs ? *inputs : src.Inputs();
+  while (src.Next(chunk)) try {
     chunk.firstSample = nSamples;
     chunk.firstSplat = nSplats;
     // camera samples, span by span (a span knows its block)
@@ -311,6 +311,8 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
     nSamples += chunk.samples.size();
     nSplats += chunk.splats.size();
     flush();
+  } catch (const PolicyError& e) {  // the file and where in it
+    throw InputError(chunk.Where(names.at(chunk.input).name, e.kind, e.indexInChunk) + ": " + e.what());
   }
   close();
   flush();

@@ -307,5 +307,10 @@ expect 2 '--alpha applies to the gaussian filter, not box \(nor the others liste
 expect 0 "^2 mfy-gaussian-1.exr mfy-box-1.exr$" -- sh -c "'$BIN' reconstruct '$EX' -o '$T/mfy-{filter}-{radius}.exr' --filter gaussian,box --radius 1 --stats-json - -q | python3 -c \"import json,sys,os; d=json.load(sys.stdin); print(len(d['films']), *[os.path.basename(f['output']) for f in d['films']])\""
 expect 2 'explain takes one filter' -- "$BIN" explain "$EX" --pixel 1 1 --filter box,gaussian
 expect 2 'synth takes one filter' -- "$BIN" synth constant -o "$T/sy.bin" --filter box,gaussian
+# several films: a dry run reads the headers once (stdin), and checks the films' sum
+expect 0 'dry run: .*box.*dry run: .*gaussian' -- sh -c "cat '$EX' | '$BIN' reconstruct - -o '$T/dr-{filter}.exr' --filter box,gaussian --dry-run 2>&1 | tr '\n' ' '"
+# --precision pbrt-v3 names the file and offset of a refused record
+printf 'PBRTSMP\0\1\0\0\0\x30\0\0\0\4\0\0\0\3\0\0\0\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\0\0\1\0\0\0\1\0\0\0\0\0\xc0\x3f\0\0\xc0\x3f\0\0\xc0\x7f\0\0\x80\x3f\0\0\x80\x3f\0\0\x80\x3f' > "$T/nanrep.bin"
+expect 1 'nanrep.bin:56: camera sample \(record index 0' -- "$BIN" reconstruct "$T/nanrep.bin" -o "$T/nanrep.pfm" --precision pbrt-v3 --invalid error
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

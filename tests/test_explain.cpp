@@ -124,3 +124,39 @@ TEST_CASE("explain: --top-pixels finds the firefly; bad pixels and stdin are ref
   r.inputs = {"-"};
   CHECK_THROWS_AS(BrightestPixels(r, 1), UsageError);
 }
+
+TEST_CASE("explain ranks samples and splats by their part of the value", "[explain]") {
+  // a bdpt-like pixel: 64 camera samples (weight sum 64 under the box) and a
+  // splat scale of 1/64; the splat of luminance 10 is a tenth of the value,
+  // a sample of L = 1 one sixty-fourth of it
+  Header h;
+  h.fullResolution = {4, 4};
+  std::vector<Record> s, sp;
+  for (int i = 0; i < 64; ++i) s.push_back(MakeRecord(1.1f + 0.01f * float(i % 8), 1.1f + 0.01f * float(i / 8), 1.f, 1.f));
+  sp.push_back(MakeRecord(1.5f, 1.5f, 10.f, 1.f));
+  WriteFile(TempPath("rank.bin"), BinaryDump(h, s, sp));
+  ExplainOptions o;
+  o.film.inputs = {TempPath("rank.bin")};
+  o.film.splatScale = 1.f / 64;
+  o.pixels = {{1, 1}};
+  o.top = 1;
+  auto e = Explain(o);
+  REQUIRE(e[0].top.size() == 1);
+  CHECK(e[0].top[0].kind == 2);
+  CHECK(std::abs(e[0].top[0].share - (10.0 / 64) / (1 + 10.0 / 64)) < 1e-6);
+  // all the samples and the splat removed: nothing is left, exactly
+  o.top = 100;
+  e = Explain(o);
+  CHECK(e[0].top.size() == 65);
+  for (int c = 0; c < 3; ++c) CHECK(e[0].without[c] == 0.0);
+  // many pixels at once (the pixel map): the same answer for each
+  o.top = 1;
+  o.pixels.clear();
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) o.pixels.push_back({x, y});
+  e = Explain(o);
+  REQUIRE(e.size() == 16);
+  CHECK(e[5].pixel.x == 1);
+  CHECK(e[5].top[0].kind == 2);
+  CHECK(e[0].top.empty());
+}

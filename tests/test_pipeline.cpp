@@ -196,7 +196,7 @@ TEST_CASE("band-by-band writing gives the bytes of the whole-image writer", "[ou
       if (variant == 1) o.half = true;
       if (variant == 2) o.exrCompression = "zip";
       const ReconstructResult streamed = RunReconstruct(o);
-      CHECK(streamed.image.rgb.empty());  // it was never held whole
+      CHECK(streamed.image.rgb.empty() == (ext != "png"));  // EXR and PFM: never held whole
       CHECK(streamed.nonfinite.inf + streamed.nonfinite.nan > 0);
       // the whole image, written at once
       ReconstructResult whole = Reconstruct(o);
