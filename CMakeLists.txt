@@ -118,6 +118,7 @@ endif()
 
 add_executable(kernel_bench bench/kernel_bench.cpp)
 target_link_libraries(kernel_bench PRIVATE pbrtfilm_core)
+target_compile_options(kernel_bench PRIVATE ${PBRTFILM_WARNINGS})
 
 # libFuzzer targets (clang): CXX=clang++ cmake -B build-fuzz -DPBRTFILM_FUZZ=ON
 if(PBRTFILM_FUZZ)
@@ -129,12 +130,14 @@ if(PBRTFILM_FUZZ)
     add_executable(fuzz_${kind} tests/fuzz/fuzz_reader.cpp)
     target_compile_options(fuzz_${kind} PRIVATE -fsanitize=fuzzer,address,undefined -g)
     target_link_libraries(fuzz_${kind} PRIVATE pbrtfilm_core)
+    target_compile_options(fuzz_${kind} PRIVATE ${PBRTFILM_WARNINGS})
     target_link_options(fuzz_${kind} PRIVATE -fsanitize=fuzzer,address,undefined)
   endforeach()
   target_compile_definitions(fuzz_json PRIVATE PBRTFILM_FUZZ_JSON=1)
   add_executable(fuzz_merge tests/fuzz/fuzz_merge.cpp)
   target_compile_options(fuzz_merge PRIVATE -fsanitize=fuzzer,address,undefined -g)
   target_link_libraries(fuzz_merge PRIVATE pbrtfilm_core)
+  target_compile_options(fuzz_merge PRIVATE ${PBRTFILM_WARNINGS})
   target_link_options(fuzz_merge PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
 

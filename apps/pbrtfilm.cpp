@@ -39,7 +39,6 @@ const char* kExitCodes =
     "offset or JSON path), 2 usage error (bad or contradictory options), 3 (compare) the images\n"
     "differ beyond a --fail threshold.\n";
 
-constexpr int kExitDiffer = 3;
 
 // The filter options, shared by reconstruct and synth.
 struct FilterArgs {

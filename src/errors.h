@@ -1,7 +1,7 @@
 // Errors carry where they happened, so a user can find the bad byte:
 //   "dump.bin:1048: block 3: unknown kind 7, expected 1 or 2"
 //   "scene.json: samples[12].L: expected an array of 3 numbers, found string"
-// Exit codes (apps/pbrtfilm.cpp): 0 success, 1 bad input or I/O, 2 usage.
+// Exit codes (apps/pbrtfilm.cpp): 0 success, 1 bad input or I/O, 2 usage, 3 compare: the images differ.
 #pragma once
 #include <cstdint>
 #include <stdexcept>
@@ -9,7 +9,8 @@
 
 namespace pbrtfilm {
 
-enum ExitCode : int { kExitOk = 0, kExitInput = 1, kExitUsage = 2 };
+// 3: compare's verdict, the images differ beyond a --fail threshold.
+enum ExitCode : int { kExitOk = 0, kExitInput = 1, kExitUsage = 2, kExitDiffer = 3 };
 
 // Bad input data or a failed read/write.
 class InputError : public std::runtime_error {

@@ -30,6 +30,7 @@ endif()
 # (reported as skipped, loudly) only when that folder is absent.
 add_executable(pbrtfilm_parity test_parity.cpp)
 target_link_libraries(pbrtfilm_parity PRIVATE pbrtfilm_core PkgConfig::OIIO)
+target_compile_options(pbrtfilm_parity PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_parity PRIVATE PBRTFILM_SHARED_DATA="${PBRTFILM_SHARED_DATA}"
   PBRTFILM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME parity.pbrt_v3 COMMAND pbrtfilm_parity)
