@@ -98,6 +98,16 @@ static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src
   res.settings.crop = opts.crop ? *opts.crop : res.header.cropWindow;
   if (opts.crop) CheckCrop(res.header, *opts.crop);
   res.settings.filter = opts.filter;
+  FilmSettings& fs = res.settings;
+  fs.tableSize = opts.tableSize;
+  fs.maxSampleLuminance = opts.maxSampleLuminance;
+  fs.invalid = opts.invalid;
+  fs.negative = opts.negative;
+  fs.lobes = opts.lobes;
+  fs.lobeThreshold = opts.lobeThreshold;
+  for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
+  fs.stats |= opts.partial;
+  fs.floatAccumulation = opts.floatAccumulation;
   res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
   res.estimate = EstimateMemory(opts, res.header, res.settings.crop, opts.source ? DumpCounts{} : ScanCounts(opts.inputs));
   if (checkMemory)
@@ -110,10 +120,6 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
                                    Clock::time_point t0) {
   ReplayOptions ro;
   ro.film = res.settings;
-  ro.film.tableSize = opts.tableSize;
-  ro.film.maxSampleLuminance = opts.maxSampleLuminance;
-  ro.film.invalid = opts.invalid;
-  ro.film.negative = opts.negative;
   ro.splatScale = opts.splatScale;
   ro.scale = opts.scale;
   ro.threads = res.threads;
@@ -135,6 +141,24 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
 }
 
 ReconstructResult Reconstruct(const ReconstructOptions& opts) { return std::move(ReconstructFilms({opts})[0]); }
+
+// Every film's frame from the one source (its headers are read once: stdin
+// or a FIFO cannot be read twice), and the memory they need together checked
+// (one film: ResolveFrame's own check).
+static void ResolveFilms(const std::vector<ReconstructOptions>& films, const SampleSource& src,
+                         const std::vector<ReconstructResult*>& results) {
+  const bool several = films.size() > 1;
+  MemoryEstimate all;
+  for (size_t k = 0; k < films.size(); ++k) {
+    ReconstructResult& res = *results[k];
+    ResolveFrame(films[k], src, res, !several);
+    all.baseline = res.estimate.baseline;
+    all.Add(FilterName(films[k].filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
+  }
+  if (several)
+    CheckMemory(all, src.Name() + ": the " + std::to_string(films.size()) + " films",
+                "fewer films per run, a crop (--crop) or a smaller --memory need less");
+}
 
 // One film of a run: its settings, accumulators and scheduler, and (with
 // several films) its own copy of each chunk, since a scheduler may keep a
@@ -177,20 +201,13 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   ro.allowTruncated = opts.allowTruncated;
   auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
 
-  MemoryEstimate all;
+  std::vector<ReconstructResult*> results;
   for (FilmRun& run : runs) {
-    ReconstructResult& res = run.res;
-    res.threads = threads;
-    res.chunkRecords = chunkRecords;
-    ResolveFrame(*run.opts, *src, res, !several);
-    if (several) {
-      all.baseline = res.estimate.baseline;
-      all.Add(FilterName(run.opts->filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
-    }
+    run.res.threads = threads;
+    run.res.chunkRecords = chunkRecords;
+    results.push_back(&run.res);
   }
-  if (several)
-    CheckMemory(all, src->Name() + ": the " + std::to_string(runs.size()) + " films",
-                "fewer films per run, a crop (--crop) or a smaller --memory need less");
+  ResolveFilms(films, *src, results);
   if (opts.pbrtReplay) {
     if (several) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
     std::vector<ReconstructResult> out;
@@ -198,19 +215,8 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     return out;
   }
   for (FilmRun& run : runs) {
-    const ReconstructOptions& o = *run.opts;
     ReconstructResult& res = run.res;
-    FilmSettings& fs = res.settings;
-    fs.tableSize = o.tableSize;
-    fs.maxSampleLuminance = o.maxSampleLuminance;
-    fs.invalid = o.invalid;
-    fs.negative = o.negative;
-    fs.lobes = o.lobes;
-    fs.lobeThreshold = o.lobeThreshold;
-    for (const std::string& a : o.aovs) fs.stats |= a == "count" || a == "variance";
-    fs.stats |= o.partial;
-    fs.floatAccumulation = o.floatAccumulation;
-    res.film = std::make_shared<Film>(fs);
+    res.film = std::make_shared<Film>(res.settings);
     res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, res.film->Planes());
     res.sampleBounds = res.film->GetSampleBounds();
     res.kernel = KernelIsaName(ActiveKernel());
@@ -557,19 +563,27 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   return e;
 }
 
-ReconstructResult DryRun(const ReconstructOptions& opts) {
-  ValidateOptions(opts);
-  ReconstructResult res;
-  res.threads = opts.threads > 0 ? opts.threads : HardwareThreads();
+static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructOptions>& films) {
+  for (const ReconstructOptions& f : films) ValidateOptions(f);
+  const ReconstructOptions& opts = films[0];
   ReaderOptions ro;
   ro.allowTruncated = opts.allowTruncated;
   auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
-  ResolveFrame(opts, *src, res);
-  res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.filter.radius);
-  res.dryRun = true;
-  res.kernel = KernelIsaName(ActiveKernel());
-  return res;
+  std::vector<ReconstructResult> rs(films.size());
+  std::vector<ReconstructResult*> results;
+  for (ReconstructResult& r : rs) results.push_back(&r);
+  ResolveFilms(films, *src, results);
+  for (size_t k = 0; k < films.size(); ++k) {
+    ReconstructResult& res = rs[k];
+    res.threads = films[k].threads > 0 ? films[k].threads : HardwareThreads();
+    res.sampleBounds = SampleBounds(res.croppedPixelBounds, films[k].filter.radius);
+    res.dryRun = true;
+    res.kernel = KernelIsaName(ActiveKernel());
+  }
+  return rs;
 }
+
+ReconstructResult DryRun(const ReconstructOptions& opts) { return std::move(DryRunFilms({opts})[0]); }
 
 ReconstructResult RunReconstruct(const ReconstructOptions& opts) { return std::move(RunReconstructFilms({opts})[0]); }
 
@@ -608,28 +622,7 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
     return all.dump(2) + "\n";
   };
   if (opts.dryRun) {
-    std::vector<ReconstructResult> rs;
-    if (films.size() == 1) {
-      rs.push_back(DryRun(films[0]));
-    } else {  // one reading of the headers (stdin or a FIFO can be read once); the films' sum checked
-      ReaderOptions ro;
-      ro.allowTruncated = opts.allowTruncated;
-      auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
-      MemoryEstimate all;
-      for (const ReconstructOptions& f : films) {
-        ReconstructResult res;
-        res.threads = f.threads > 0 ? f.threads : HardwareThreads();
-        ResolveFrame(f, *src, res, false);
-        res.sampleBounds = SampleBounds(res.croppedPixelBounds, f.filter.radius);
-        res.dryRun = true;
-        res.kernel = KernelIsaName(ActiveKernel());
-        all.baseline = res.estimate.baseline;
-        all.Add(FilterName(f.filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
-        rs.push_back(std::move(res));
-      }
-      CheckMemory(all, src->Name() + ": the " + std::to_string(films.size()) + " films",
-                  "fewer films per run, a crop (--crop) or a smaller --memory need less");
-    }
+    const std::vector<ReconstructResult> rs = DryRunFilms(films);
     if (stats) {
       stats->Write(statsDocument(rs));
       stats->Commit();

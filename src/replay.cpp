@@ -257,13 +257,7 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
           if (cls == kInvalidOutside) continue;
           const InvalidPolicy policy = cls == kInvalidNegative ? fs.negative : fs.invalid;
           if (policy == InvalidPolicy::Error)
-            throw PolicyError(std::string("camera sample (record index ") + std::to_string(index) +
-                                  ", 0-based over all inputs): " +
-                                  (cls == kInvalidNaN   ? "NaN in pFilm, L or weight"
-                                   : cls == kInvalidInf ? "infinite pFilm, L or weight"
-                                                        : "negative L or weight") +
-                                  ", and " + (cls == kInvalidNegative ? "--negative" : "--invalid") + " error is set",
-                              1, i);
+            throw PolicyError(InvalidMessage("camera sample", cls, index), 1, i);
           if (policy != InvalidPolicy::Keep) {
             const bool placed = cls == kInvalidNegative || (std::isfinite(r.px) && std::isfinite(r.py));
             if (policy == InvalidPolicy::Drop || !placed) continue;
@@ -289,9 +283,7 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
         const uint64_t index = chunk.firstSplat + i;
         st.splatInvalid.Add(cls, index);
         if (fs.invalid == InvalidPolicy::Error && cls != kInvalidNegative)
-          throw PolicyError("splat (record index " + std::to_string(index) +
-                                ", 0-based over all inputs): non-finite, and --invalid error is set",
-                            2, i);
+          throw PolicyError(InvalidMessage("splat", cls, index), 2, i);
         continue;  // pbrt-v3 ignores it
       }
       const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};

@@ -44,7 +44,7 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
 }
 
 // "camera sample (record index 12): negative L or weight, and --negative error is set"
-static std::string InvalidMessage(const char* what, int cls, uint64_t index) {
+std::string InvalidMessage(const char* what, int cls, uint64_t index) {
   const char* why = cls == kInvalidNaN ? "NaN in pFilm, L or weight"
                     : cls == kInvalidInf ? "infinite pFilm, L or weight"
                                          : (std::string(what) == "splat" ? "negative luminance" : "negative L or weight");

@@ -46,6 +46,11 @@ struct SchedulerStats {
 // (Auto), or forced (tests, benchmarks; PBRTFILM_LISTING=index|copy in the
 // environment starts forced). Results are identical either way.
 enum class Listing { Auto, Index, Copy };
+
+// "camera sample (record index 12, 0-based over all inputs): negative L or
+// weight, and --negative error is set": the message of a record refused by a
+// policy (what: "camera sample" or "splat"; cls: its InvalidClass).
+std::string InvalidMessage(const char* what, int cls, uint64_t index);
 void SetListing(Listing l);
 Listing GetListing();
 

@@ -45,6 +45,24 @@ static float JsonFloat(const nlohmann::json& v) {
   return v.get<float>();
 }
 
+// The case's dump with the film and filter settings its manifest states.
+static ReconstructOptions ManifestOptions(const Case& cs) {
+  const nlohmann::json& c = cs.c;
+  const auto& f = c["filter"];
+  ReconstructOptions o;
+  o.inputs = {cs.dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
+  o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
+  if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
+  if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
+  if (f.contains("B")) o.filter.B = f["B"].get<float>();
+  if (f.contains("C")) o.filter.C = f["C"].get<float>();
+  if (f.contains("tau")) o.filter.tau = f["tau"].get<float>();
+  o.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
+  o.scale = JsonFloat(c["film"]["scale"]);
+  o.splatScale = JsonFloat(c["write_image_splat_scale"]);
+  return o;
+}
+
 // Values of `ours` further than 2e-5 relative (1e-6 absolute below 1e-3)
 // from pbrt-v3's image `refPath`; prints the figures.
 static size_t PixelsOutOfTolerance(const std::string& oursPath, const std::string& refPath, const std::string& name) {
@@ -77,18 +95,7 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
     const std::string& dir = cs.dir;
     const std::string name = c["case"];
     CAPTURE(name);
-    const auto& f = c["filter"];
-    ReconstructOptions o;
-    o.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
-    o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
-    if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
-    if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
-    if (f.contains("B")) o.filter.B = f["B"].get<float>();
-    if (f.contains("C")) o.filter.C = f["C"].get<float>();
-    if (f.contains("tau")) o.filter.tau = f["tau"].get<float>();
-    o.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
-    o.scale = JsonFloat(c["film"]["scale"]);
-    o.splatScale = JsonFloat(c["write_image_splat_scale"]);
+    ReconstructOptions o = ManifestOptions(cs);
     o.threads = 2;
     o.quiet = true;
     o.output = test::TempPath(name + ".pfm");
@@ -176,17 +183,7 @@ TEST_CASE("--precision pbrt-v3 reproduces pbrt-v3's image bit for bit on every c
     const std::string want((std::istreambuf_iterator<char>(rf)), {});
     for (int threads : {1, 2, 5}) {
       CAPTURE(name, threads);
-      ReconstructOptions o;
-      o.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
-      const auto& f = c["filter"];
-      o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
-      if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
-      if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
-      if (f.contains("B")) o.filter.B = f["B"].get<float>();
-      if (f.contains("C")) o.filter.C = f["C"].get<float>();
-      o.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
-      o.scale = JsonFloat(c["film"]["scale"]);
-      o.splatScale = JsonFloat(c["write_image_splat_scale"]);
+      ReconstructOptions o = ManifestOptions(cs);
       o.pbrtReplay = true;
       o.threads = threads;
       o.quiet = true;
