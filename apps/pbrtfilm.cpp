@@ -44,7 +44,8 @@ const char* kExitCodes =
 struct FilterArgs {
   std::string filter = "box";          // a comma list on reconstruct (several films)
   std::string radius, xradius, yradius;  // comma lists of numbers
-  float alpha = NAN, B = NAN, C = NAN, tau = NAN, sigma = NAN;
+  std::map<std::string, float> params;  // --NAME for each filter parameter (filters.h AllFilters)
+  float sigma = NAN;
 };
 
 void AddFilterOptions(CLI::App* r, FilterArgs& a) {
@@ -55,12 +56,19 @@ void AddFilterOptions(CLI::App* r, FilterArgs& a) {
   auto* yr = r->add_option("--yradius", a.yradius, "Filter radius along y");
   xr->excludes(rad);
   yr->excludes(rad);
-  auto* alpha = r->add_option("--alpha", a.alpha, "Gaussian falloff (default 2)");
+  for (const FilterSpec& s : AllFilters())
+    for (const FilterParamSpec& p : s.params)
+      if (!a.params.count(p.name)) r->add_option(std::string("--") + p.name, a.params[p.name], p.help);
   r->add_option("--sigma", a.sigma, "Gaussian standard deviation, pbrt-v4's parameter: alpha = 1 / (2 sigma^2)")
-      ->excludes(alpha);
-  r->add_option("--B", a.B, "Mitchell B (default 1/3)");
-  r->add_option("--C", a.C, "Mitchell C (default 1/3)");
-  r->add_option("--tau", a.tau, "Lanczos sinc window tau (default 3)");
+      ->excludes(r->get_option("--alpha"));
+}
+
+// The options of every filter parameter (--alpha, --B, ...) and --sigma.
+std::vector<std::string> FilterParamOptions() {
+  std::vector<std::string> o;
+  for (const std::string& n : AllFilterParamNames()) o.push_back("--" + n);
+  o.push_back("--sigma");
+  return o;
 }
 
 std::vector<std::string> SplitList(const std::string& s) {
@@ -101,16 +109,21 @@ std::vector<FilterParams> FinishFilterList(const FilterArgs& a, CLI::App& sub, c
       if (f.kind == k) return true;
     return false;
   };
-  auto only = [&](const char* opt, FilterKind k) {
-    if (sub.count(opt) && !has(k))
-      throw UsageError(std::string(opt) + " applies to the " + FilterName(k) + " filter, not " +
-                       FilterName(kinds[0].kind) + (kinds.size() > 1 ? " (nor the others listed)" : ""));
-  };
-  only("--alpha", FilterKind::Gaussian);
-  only("--sigma", FilterKind::Gaussian);
-  only("--B", FilterKind::Mitchell);
-  only("--C", FilterKind::Mitchell);
-  only("--tau", FilterKind::Sinc);
+  // a parameter option applies to the listed filters that have it
+  for (const std::string& opt : FilterParamOptions()) {
+    if (!sub.count(opt)) continue;
+    const std::string name = opt == "--sigma" ? "alpha" : opt.substr(2);
+    std::string owners;
+    bool listed = false;
+    for (const FilterSpec& s : AllFilters())
+      if (FindParam(s.kind, name)) {
+        owners += std::string(owners.empty() ? "" : " or ") + s.name;
+        listed |= has(s.kind);
+      }
+    if (!listed)
+      throw UsageError(opt + " applies to the " + owners + " filter, not " + FilterName(kinds[0].kind) +
+                       (kinds.size() > 1 ? " (nor the others listed)" : ""));
+  }
   if (sub.count("--sigma") && (!(a.sigma > 0) || !std::isfinite(a.sigma)))
     throw UsageError("--sigma must be positive and finite");
   // radii: --radius R,... (both axes), or --xradius X,... x --yradius Y,...
@@ -131,12 +144,10 @@ std::vector<FilterParams> FinishFilterList(const FilterArgs& a, CLI::App& sub, c
   }
   std::vector<FilterParams> out;
   for (FilterParams f : kinds) {
-    if (f.kind == FilterKind::Gaussian && sub.count("--alpha")) f.alpha = a.alpha;
+    for (const FilterParamSpec& p : SpecOf(f.kind).params)
+      if (sub.count(std::string("--") + p.name)) f.*p.field = a.params.at(p.name);
     if (f.kind == FilterKind::Gaussian && sub.count("--sigma"))
       f.alpha = float(1.0 / (2.0 * double(a.sigma) * double(a.sigma)));
-    if (f.kind == FilterKind::Mitchell && sub.count("--B")) f.B = a.B;
-    if (f.kind == FilterKind::Mitchell && sub.count("--C")) f.C = a.C;
-    if (f.kind == FilterKind::Sinc && sub.count("--tau")) f.tau = a.tau;
     for (const auto& r : radii) {
       FilterParams g = f;
       if (r.first) g.radius.x = *r.first;
@@ -440,8 +451,7 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
     Metadata md;
     md.strings.push_back({"reference_scene", a.scene});
     md.strings.push_back({"filter", FilterName(f.kind)});
-    md.floats.push_back({"filter_xradius", f.radius.x});
-    md.floats.push_back({"filter_yradius", f.radius.y});
+    for (auto& kv : FilterMetadataFloats(f)) md.floats.push_back(kv);
     md.strings.push_back({"quadrature", "piecewise Gauss-Legendre, " + std::to_string(a.order) + " points per smooth piece"});
     WriteImage(*ref, FormatFromPath(a.reference), img, {}, md);
     ref->Commit();
@@ -721,8 +731,10 @@ void ApplyScene(ReconstructArgs& a, CLI::App& sub) {
   if (!a.o.quiet)
     for (const std::string& n : sc.notes) std::fprintf(stderr, "pbrtfilm: note: %s\n", n.c_str());
   std::vector<std::string> given;
-  for (const char* opt : {"--filter", "--radius", "--xradius", "--yradius", "--alpha", "--sigma", "--B", "--C", "--tau",
-                          "--crop", "--max-sample-luminance", "--scale", "--splat-scale"})
+  std::vector<std::string> opts = {"--filter", "--radius", "--xradius", "--yradius"};
+  for (const std::string& o : FilterParamOptions()) opts.push_back(o);
+  opts.insert(opts.end(), {"--crop", "--max-sample-luminance", "--scale", "--splat-scale"});
+  for (const std::string& opt : opts)
     if (sub.count(opt)) given.push_back(opt);
   a.filters = FinishFilterList(a.filter, sub, &sc.filter);
   a.o.filter = a.filters[0];
@@ -832,7 +844,7 @@ std::vector<ReconstructOptions> ExpandFilms(const ReconstructArgs& a) {
       }
       o.output = out;
       for (std::string& line : o.sceneSettings)
-        if (line.rfind("filter ", 0) == 0 && a.filters.size() > 1) line = "filter " + FilterDescription(f);
+        if (line.rfind("filter ", 0) == 0 && a.filters.size() > 1) line = "filter " + DescribeFilter(f);
       films.push_back(o);
     }
   if (films.size() > 1) {

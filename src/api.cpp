@@ -208,24 +208,26 @@ ReconstructOptions ToOptions(const ReconstructSettings& s) {
   FilterParams f = DefaultFilterParams(ParseFilterKind(s.filter));
   if (s.xradius) f.radius.x = *s.xradius;
   if (s.yradius) f.radius.y = *s.yradius;
-  auto only = [&](bool given, const char* name, FilterKind k) {
-    if (given && f.kind != k)
-      throw UsageError(std::string(name) + " applies to the " + FilterName(k) + " filter, not " + FilterName(f.kind));
-  };
-  only(bool(s.alpha), "alpha", FilterKind::Gaussian);
-  only(bool(s.sigma), "sigma", FilterKind::Gaussian);
-  only(bool(s.B), "B", FilterKind::Mitchell);
-  only(bool(s.C), "C", FilterKind::Mitchell);
-  only(bool(s.tau), "tau", FilterKind::Sinc);
+  // the API's parameter fields, by their names in the filter specs (filters.h)
+  const std::pair<const char*, const std::optional<float>*> given[] = {
+      {"alpha", &s.alpha}, {"B", &s.B}, {"C", &s.C}, {"tau", &s.tau}, {"sigma", &s.sigma}};
+  for (const auto& [name, value] : given) {
+    if (!*value) continue;
+    const std::string param = std::string(name) == "sigma" ? "alpha" : name;
+    if (const FilterParamSpec* p = FindParam(f.kind, param)) {
+      if (param == name) f.*p->field = **value;
+      continue;
+    }
+    std::string owners;
+    for (const FilterSpec& spec : AllFilters())
+      if (FindParam(spec.kind, param)) owners += std::string(owners.empty() ? "" : " or ") + spec.name;
+    throw UsageError(std::string(name) + " applies to the " + owners + " filter, not " + FilterName(f.kind));
+  }
   if (s.alpha && s.sigma) throw UsageError("alpha and sigma contradict each other");
-  if (s.alpha) f.alpha = *s.alpha;
   if (s.sigma) {
     if (!(*s.sigma > 0)) throw UsageError("sigma must be positive");
     f.alpha = float(1.0 / (2.0 * double(*s.sigma) * double(*s.sigma)));
   }
-  if (s.B) f.B = *s.B;
-  if (s.C) f.C = *s.C;
-  if (s.tau) f.tau = *s.tau;
   ValidateFilterParams(f);
   o.filter = f;
   if (s.filterTable < 0 || s.filterTable > 65536) throw UsageError("filterTable: expected 0 (exact) .. 65536");

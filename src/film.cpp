@@ -104,7 +104,7 @@ Film::Film(const FilmSettings& s) : settings_(s), table_(FilterTable::Make(s.fil
     for (float v : table_.tx) negative |= v < 0;
     for (float v : table_.ty) negative |= v < 0;
   } else {
-    negative = s.filter.kind == FilterKind::Mitchell || s.filter.kind == FilterKind::Sinc;
+    negative = SpecOf(s.filter.kind).negativeLobes;
   }
   lobePlanes_ = !negative ? 0 : s.lobes == LobePolicy::Positive ? 4 : 1;
   planes_ = 4 + lobePlanes_ + (s.stats ? 4 : 0);

@@ -33,9 +33,7 @@ namespace {
 std::string Params(const FilterParams& f) {
   std::ostringstream s;
   s << FilterName(f.kind) << " filter (radius " << f.radius.x << " x " << f.radius.y;
-  if (f.kind == FilterKind::Gaussian) s << ", --alpha " << f.alpha;
-  if (f.kind == FilterKind::Mitchell) s << ", --B " << f.B << ", --C " << f.C;
-  if (f.kind == FilterKind::Sinc) s << ", --tau " << f.tau;
+  for (auto& [name, value] : FilterParamValues(f)) s << ", --" << name << " " << value;
   s << ")";
   return s.str();
 }

@@ -1,6 +1,9 @@
 #include "filters.h"
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
 
 #include "errors.h"
 
@@ -8,30 +11,94 @@ namespace pbrtfilm {
 
 static constexpr float kPi = 3.14159265358979323846f;
 
-const char* FilterName(FilterKind k) {
-  switch (k) {
-    case FilterKind::Box: return "box";
-    case FilterKind::Triangle: return "triangle";
-    case FilterKind::Gaussian: return "gaussian";
-    case FilterKind::Mitchell: return "mitchell";
-    case FilterKind::Sinc: return "sinc";
-  }
-  return "?";
+const std::vector<FilterSpec>& AllFilters() {
+  static const std::vector<FilterSpec> kFilters = {
+      {FilterKind::Box, "box", nullptr, 0.5f, {}, false},
+      {FilterKind::Triangle, "triangle", nullptr, 2.f, {}, false},
+      {FilterKind::Gaussian, "gaussian", nullptr, 2.f,
+       {{"alpha", &FilterParams::alpha, 2.f, true, "Gaussian falloff (default 2)"}}, false},
+      {FilterKind::Mitchell, "mitchell", nullptr, 2.f,
+       {{"B", &FilterParams::B, 1.f / 3.f, false, "Mitchell B (default 1/3)"},
+        {"C", &FilterParams::C, 1.f / 3.f, false, "Mitchell C (default 1/3)"}},
+       true},
+      {FilterKind::Sinc, "sinc", "lanczos", 4.f,
+       {{"tau", &FilterParams::tau, 3.f, true, "Lanczos sinc window tau (default 3)"}}, true},
+  };
+  return kFilters;
 }
 
+const FilterSpec& SpecOf(FilterKind k) {
+  for (const FilterSpec& s : AllFilters())
+    if (s.kind == k) return s;
+  throw std::logic_error("filter kind without a spec");
+}
+
+const FilterParamSpec* FindParam(FilterKind k, const std::string& name) {
+  for (const FilterParamSpec& p : SpecOf(k).params)
+    if (name == p.name) return &p;
+  return nullptr;
+}
+
+std::vector<std::string> AllFilterParamNames() {
+  std::vector<std::string> names;
+  for (const FilterSpec& s : AllFilters())
+    for (const FilterParamSpec& p : s.params)
+      if (std::find(names.begin(), names.end(), p.name) == names.end()) names.push_back(p.name);
+  return names;
+}
+
+std::vector<std::pair<std::string, float>> FilterParamValues(const FilterParams& f) {
+  std::vector<std::pair<std::string, float>> v;
+  for (const FilterParamSpec& p : SpecOf(f.kind).params) v.push_back({p.name, f.*p.field});
+  return v;
+}
+
+std::vector<std::pair<std::string, float>> FilterMetadataFloats(const FilterParams& f) {
+  std::vector<std::pair<std::string, float>> v = {{"filter_xradius", f.radius.x}, {"filter_yradius", f.radius.y}};
+  for (auto& [name, value] : FilterParamValues(f)) v.push_back({"filter_" + name, value});
+  return v;
+}
+
+std::vector<std::string> AllFilterMetadataKeys() {
+  std::vector<std::string> keys = {"filter_xradius", "filter_yradius"};
+  for (const std::string& n : AllFilterParamNames()) keys.push_back("filter_" + n);
+  return keys;
+}
+
+FilterParams FilterFromMetadata(const std::string& name, const std::function<const float*(const std::string&)>& find) {
+  FilterParams f = DefaultFilterParams(ParseFilterKind(name));
+  if (const float* v = find("filter_xradius")) f.radius.x = *v;
+  if (const float* v = find("filter_yradius")) f.radius.y = *v;
+  for (const FilterParamSpec& p : SpecOf(f.kind).params)
+    if (const float* v = find(std::string("filter_") + p.name)) f.*p.field = *v;
+  return f;
+}
+
+std::string DescribeFilter(const FilterParams& f, const char* paramPrefix) {
+  std::ostringstream d;
+  d << FilterName(f.kind) << " radius " << f.radius.x << " x " << f.radius.y;
+  for (auto& [name, value] : FilterParamValues(f)) d << " " << paramPrefix << name << " " << value;
+  return d.str();
+}
+
+const char* FilterName(FilterKind k) { return SpecOf(k).name; }
+
 FilterKind ParseFilterKind(const std::string& n) {
-  for (FilterKind k : {FilterKind::Box, FilterKind::Triangle, FilterKind::Gaussian, FilterKind::Mitchell,
-                       FilterKind::Sinc})
-    if (n == FilterName(k)) return k;
-  if (n == "lanczos") return FilterKind::Sinc;  // pbrt-v4's name for the same windowed sinc
-  throw UsageError("unknown filter \"" + n + "\", expected box, triangle, gaussian, mitchell or sinc (lanczos)");
+  std::string names;
+  for (const FilterSpec& s : AllFilters()) {
+    if (n == s.name || (s.alias && n == s.alias)) return s.kind;
+    names += std::string(names.empty() ? "" : &s == &AllFilters().back() ? " or " : ", ") + s.name +
+             (s.alias ? std::string(" (") + s.alias + ")" : "");
+  }
+  throw UsageError("unknown filter \"" + n + "\", expected " + names);
 }
 
 FilterParams DefaultFilterParams(FilterKind k) {
   FilterParams f;
   f.kind = k;
-  float r = k == FilterKind::Box ? 0.5f : k == FilterKind::Sinc ? 4.f : 2.f;
-  f.radius = {r, r};
+  const FilterSpec& s = SpecOf(k);
+  f.radius = {s.defaultRadius, s.defaultRadius};
+  for (const FilterParamSpec& p : s.params) f.*p.field = p.defaultValue;
   return f;
 }
 
@@ -39,10 +106,12 @@ void ValidateFilterParams(const FilterParams& f) {
   for (float r : {f.radius.x, f.radius.y})
     if (!(r > 0.f) || !std::isfinite(r) || r > 1024.f)
       throw UsageError("filter radius " + std::to_string(r) + " is unusable, expected 0 < radius <= 1024");
-  if (!std::isfinite(f.alpha) || !(f.alpha > 0.f))
-    throw UsageError("gaussian alpha must be a finite number > 0");
-  if (!std::isfinite(f.B) || !std::isfinite(f.C)) throw UsageError("mitchell B and C must be finite");
-  if (!std::isfinite(f.tau) || !(f.tau > 0.f)) throw UsageError("sinc tau must be a finite number > 0");
+  const FilterSpec& s = SpecOf(f.kind);
+  for (const FilterParamSpec& p : s.params) {
+    const float v = f.*p.field;
+    if (!std::isfinite(v) || (p.positive && !(v > 0.f)))
+      throw UsageError(std::string(s.name) + " " + p.name + " must be " + (p.positive ? "a finite number > 0" : "finite"));
+  }
 }
 
 namespace {

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <unistd.h>
@@ -107,6 +108,14 @@ struct Part {
   std::vector<std::string> channels;  // plane names (without .hi/.lo)
 };
 
+// Key lookup in a part's float attributes, for FilterFromMetadata.
+std::function<const float*(const std::string&)> FloatFinder(const std::map<std::string, float>& floats) {
+  return [&floats](const std::string& k) -> const float* {
+    auto it = floats.find(k);
+    return it == floats.end() ? nullptr : &it->second;
+  };
+}
+
 // The metadata of a partial film is input like any other: every field is
 // checked as strictly as the same option on the command line, and the data
 // window against the display window and the crop it claims.
@@ -174,22 +183,16 @@ void ValidatePart(const Part& p) {
     if (it == p.floats.end()) BadField(p, k, "missing");
     if (!(it->second > 0) || !(it->second <= 1024)) BadField(p, k, std::to_string(it->second) + " is not a radius in (0, 1024]");
   }
-  for (const char* k : {"filter_alpha", "filter_B", "filter_C", "filter_tau", "splat_scale", "scale"}) {
+  std::vector<std::string> finite = AllFilterMetadataKeys();
+  finite.erase(finite.begin(), finite.begin() + 2);  // the radii, checked above
+  finite.insert(finite.end(), {"splat_scale", "scale"});
+  for (const std::string& k : finite) {
     auto it = p.floats.find(k);
     if (it != p.floats.end() && !std::isfinite(it->second)) BadField(p, k, std::to_string(it->second) + " is not finite");
   }
   auto lum = p.floats.find("max_sample_luminance");
   if (lum != p.floats.end() && !(lum->second > 0)) BadField(p, "max_sample_luminance", "must be > 0");
-  FilterParams f = DefaultFilterParams(ParseFilterKind(p.strings.at("filter")));
-  auto fl = [&](const char* k, float& dst) {
-    if (p.floats.count(k)) dst = p.floats.at(k);
-  };
-  fl("filter_xradius", f.radius.x);
-  fl("filter_yradius", f.radius.y);
-  fl("filter_alpha", f.alpha);
-  fl("filter_B", f.B);
-  fl("filter_C", f.C);
-  fl("filter_tau", f.tau);
+  const FilterParams f = FilterFromMetadata(p.strings.at("filter"), FloatFinder(p.floats));
   try {
     ValidateFilterTable(f, table->second == "exact" ? 0 : std::stoi(table->second));
   } catch (const UsageError& e) {
@@ -233,8 +236,12 @@ Part ReadHeader(const std::string& path) {
 // Settings that must agree for a sum of parts to mean anything.
 const char* kMustAgreeStrings[] = {"filter", "filter_table", "color", "invalid_policy", "negative_policy",
                                    "negative_lobes_policy"};
-const char* kMustAgreeFloats[] = {"filter_xradius", "filter_yradius", "filter_alpha", "filter_B", "filter_C",
-                                  "filter_tau", "max_sample_luminance", "splat_scale", "scale", "lobe_threshold"};
+// The filter's keys (filters.h) and these.
+std::vector<std::string> MustAgreeFloats() {
+  std::vector<std::string> k = AllFilterMetadataKeys();
+  k.insert(k.end(), {"max_sample_luminance", "splat_scale", "scale", "lobe_threshold"});
+  return k;
+}
 
 // --------------------------------------------------------------- provenance
 
@@ -401,7 +408,7 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
       const std::string xa = x == a.strings.end() ? "(none)" : x->second, yb = y == b.strings.end() ? "(none)" : y->second;
       if (xa != yb) refuse(std::string(k) + " " + yb + " vs " + xa);
     }
-    for (const char* k : kMustAgreeFloats) {
+    for (const std::string& k : MustAgreeFloats()) {
       auto x = a.floats.find(k), y = b.floats.find(k);
       const bool hx = x != a.floats.end(), hy = y != b.floats.end();
       if (hx != hy || (hx && !(x->second == y->second) && !(std::isnan(x->second) && std::isnan(y->second))))
@@ -438,17 +445,8 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
   FilmSettings fs;
   fs.header.fullResolution = a.res;
   fs.header.color = a.strings.count("color") && a.strings.at("color") == "xyz" ? ColorSpace::XYZ : ColorSpace::RGB;
-  fs.filter = DefaultFilterParams(ParseFilterKind(a.strings.count("filter") ? a.strings.at("filter") : "box"));
-  auto fl = [&](const char* k, float& dst) {
-    if (a.floats.count(k)) dst = a.floats.at(k);
-  };
-  fl("filter_xradius", fs.filter.radius.x);
-  fl("filter_yradius", fs.filter.radius.y);
-  fl("filter_alpha", fs.filter.alpha);
-  fl("filter_B", fs.filter.B);
-  fl("filter_C", fs.filter.C);
-  fl("filter_tau", fs.filter.tau);
-  fl("max_sample_luminance", fs.maxSampleLuminance);
+  fs.filter = FilterFromMetadata(a.strings.count("filter") ? a.strings.at("filter") : "box", FloatFinder(a.floats));
+  if (a.floats.count("max_sample_luminance")) fs.maxSampleLuminance = a.floats.at("max_sample_luminance");
   const std::string table = a.strings.count("filter_table") ? a.strings.at("filter_table") : "16";
   fs.tableSize = table == "exact" ? 0 : std::atoi(table.c_str());
   if (a.floats.count("lobe_threshold")) fs.lobeThreshold = a.floats.at("lobe_threshold");

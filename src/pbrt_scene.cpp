@@ -584,18 +584,10 @@ PbrtScene ReadPbrtScene(const std::string& path) {
 
 namespace pbrtfilm {
 
-std::string FilterDescription(const FilterParams& f) {
-  std::ostringstream d;
-  d << FilterName(f.kind) << " radius " << f.radius.x << " x " << f.radius.y;
-  if (f.kind == FilterKind::Gaussian) d << " alpha " << f.alpha;
-  if (f.kind == FilterKind::Mitchell) d << " B " << f.B << " C " << f.C;
-  if (f.kind == FilterKind::Sinc) d << " tau " << f.tau;
-  return d.str();
-}
 
 void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vector<std::string>& given,
                     ReconstructOptions& o) {
-  auto has = [&](const char* opt) {
+  auto has = [&](const std::string& opt) {
     for (const std::string& g : given)
       if (g == opt) return true;
     return false;
@@ -613,10 +605,13 @@ void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vec
   out.push_back("resolution " + std::to_string(sc.xresolution) + " x " + std::to_string(sc.yresolution) +
                 (sc.haveResolution ? "" : " (pbrt's default)"));
   std::vector<std::string> filterOpts;
-  for (const char* opt : {"--filter", "--radius", "--xradius", "--yradius", "--alpha", "--sigma", "--B", "--C", "--tau"})
+  std::vector<std::string> opts = {"--filter", "--radius", "--xradius", "--yradius"};
+  for (const std::string& n : AllFilterParamNames()) opts.push_back("--" + n);
+  opts.push_back("--sigma");
+  for (const std::string& opt : opts)
     if (has(opt)) filterOpts.push_back(opt);
   if (filterOpts.empty()) o.filter = sc.filter;
-  std::string f = "filter " + FilterDescription(o.filter);
+  std::string f = "filter " + DescribeFilter(o.filter);
   if (!sc.haveFilter) f += " (no PixelFilter: pbrt's default box)";
   if (!filterOpts.empty()) {
     f += " (";

@@ -53,7 +53,5 @@ struct ReconstructOptions;
 // UsageError when the splat scale is not in the scene and not given.
 void ApplyPbrtScene(const PbrtScene& scene, const std::string& file, const std::vector<std::string>& given,
                     ReconstructOptions& o);
-// "mitchell radius 1.5 x 1.5 B 0.5 C 0.25"
-std::string FilterDescription(const FilterParams& f);
 
 }  // namespace pbrtfilm

@@ -517,7 +517,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   const FilterTable t = FilterTable::Make(o.filter, o.tableSize == 0 ? 64 : o.tableSize);
   for (const auto* axis : {&t.tx, &t.ty})
     for (float v : *axis) negative |= v < 0;
-  negative |= o.tableSize == 0 && (o.filter.kind == FilterKind::Mitchell || o.filter.kind == FilterKind::Sinc);
+  negative |= o.tableSize == 0 && SpecOf(o.filter.kind).negativeLobes;
   bool stats = o.partial;
   for (auto& a : o.aovs) stats |= a == "count" || a == "variance";
   const int planes = 4 + (!negative ? 0 : o.lobes == LobePolicy::Positive ? 4 : 1) + (stats ? 4 : 0);
@@ -675,12 +675,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
   using nlohmann::json;
   const FilterParams& f = o.filter;
   json filter = {{"name", FilterName(f.kind)}, {"xradius", f.radius.x}, {"yradius", f.radius.y}};
-  if (f.kind == FilterKind::Gaussian) filter["alpha"] = f.alpha;
-  if (f.kind == FilterKind::Mitchell) {
-    filter["B"] = f.B;
-    filter["C"] = f.C;
-  }
-  if (f.kind == FilterKind::Sinc) filter["tau"] = f.tau;
+  for (auto& [name, value] : FilterParamValues(f)) filter[name] = value;
   const double busy = r.timings.total > 0 ? r.timings.total : 1;
   json j = {
       {"schema", "pbrtfilm-stats/1"},
@@ -831,14 +826,7 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   const FilterParams& f = o.filter;
   md.strings.push_back({"version", PBRTFILM_VERSION});
   md.strings.push_back({"filter", FilterName(f.kind)});
-  md.floats.push_back({"filter_xradius", f.radius.x});
-  md.floats.push_back({"filter_yradius", f.radius.y});
-  if (f.kind == FilterKind::Gaussian) md.floats.push_back({"filter_alpha", f.alpha});
-  if (f.kind == FilterKind::Mitchell) {
-    md.floats.push_back({"filter_B", f.B});
-    md.floats.push_back({"filter_C", f.C});
-  }
-  if (f.kind == FilterKind::Sinc) md.floats.push_back({"filter_tau", f.tau});
+  for (auto& kv : FilterMetadataFloats(f)) md.floats.push_back(kv);
   md.strings.push_back({"filter_table", o.tableSize == 0 ? std::string("exact") : std::to_string(o.tableSize)});
   md.strings.push_back({"color", ColorSpaceName(r.header.color)});
   md.floats.push_back({"max_sample_luminance", o.maxSampleLuminance});
