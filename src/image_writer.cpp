@@ -34,47 +34,69 @@
 
 namespace pbrtfilm {
 
+const std::vector<FormatSpec>& AllFormats() {
+  // EXR and PFM have pbrtfilm's own writers; the others go through OpenImageIO.
+  //                                              8-bit  half   extra  banded
+  static const std::vector<FormatSpec> kFormats = {
+      {ImageFormat::EXR, "EXR", "openexr", {"exr"}, false, true, true, true},
+      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, true},
+      {ImageFormat::PNG, "PNG", "png", {"png"}, true, false, false, false},
+      {ImageFormat::TIFF, "TIFF", "tiff", {"tif", "tiff"}, false, false, true, false},
+      {ImageFormat::HDR, "HDR", "hdr", {"hdr"}, false, false, false, false},
+  };
+  return kFormats;
+}
+
+const FormatSpec& SpecOf(ImageFormat f) {
+  for (const FormatSpec& s : AllFormats())
+    if (s.format == f) return s;
+  throw std::logic_error("image format without a spec");
+}
+
+static std::string Lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// ".exr, .pfm, .png, .tif/.tiff or .hdr" (every extension), "exr|pfm|png|tif|hdr" (the first of each)
+static std::string FormatList(const char* dot, bool every, const char* sep = ", ", const char* last = " or ") {
+  std::string out;
+  const auto& all = AllFormats();
+  for (size_t i = 0; i < all.size(); ++i) {
+    out += i == 0 ? "" : i + 1 == all.size() ? last : sep;
+    for (size_t k = 0; k < (every ? all[i].names.size() : 1); ++k) out += std::string(k ? "/" : "") + dot + all[i].names[k];
+  }
+  return out;
+}
+
 ImageFormat FormatFromPath(const std::string& path) {
   auto dot = path.find_last_of('.');
   auto slash = path.find_last_of('/');
-  std::string ext = dot == std::string::npos || (slash != std::string::npos && dot < slash) ? "" : path.substr(dot + 1);
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == "exr") return ImageFormat::EXR;
-  if (ext == "png") return ImageFormat::PNG;
-  if (ext == "pfm") return ImageFormat::PFM;
-  if (ext == "tif" || ext == "tiff") return ImageFormat::TIFF;
-  if (ext == "hdr") return ImageFormat::HDR;
-  throw UsageError("output " + path + ": unknown image extension \"" + ext +
-                   "\", expected .exr, .png, .pfm, .tif/.tiff or .hdr");
+  const std::string ext =
+      Lower(dot == std::string::npos || (slash != std::string::npos && dot < slash) ? "" : path.substr(dot + 1));
+  for (const FormatSpec& s : AllFormats())
+    for (const char* n : s.names)
+      if (ext == n) return s.format;
+  throw UsageError("output " + path + ": unknown image extension \"" + ext + "\", expected " + FormatList(".", true));
 }
 
 ImageFormat ParseImageFormat(const std::string& name) {
-  std::string n = name;
-  for (char& c : n) c = char(std::tolower(static_cast<unsigned char>(c)));
-  if (n == "exr" || n == "openexr") return ImageFormat::EXR;
-  if (n == "png") return ImageFormat::PNG;
-  if (n == "pfm") return ImageFormat::PFM;
-  if (n == "tif" || n == "tiff") return ImageFormat::TIFF;
-  if (n == "hdr") return ImageFormat::HDR;
-  throw UsageError("--format: unknown image format \"" + name + "\", expected exr, pfm, png, tif or hdr");
+  const std::string n = Lower(name);
+  for (const FormatSpec& s : AllFormats()) {
+    if (n == s.writer) return s.format;  // "openexr"
+    for (const char* e : s.names)
+      if (n == e) return s.format;
+  }
+  throw UsageError("--format: unknown image format \"" + name + "\", expected " + FormatList("", false));
 }
 
 ImageFormat OutputFormat(const std::string& path, const std::string& format) {
   if (!format.empty()) return ParseImageFormat(format);
-  if (path == "-") throw UsageError("-o - (standard output) needs --format exr|pfm|png|tif|hdr");
+  if (path == "-") throw UsageError("-o - (standard output) needs --format " + FormatList("", false, "|", "|"));
   return FormatFromPath(path);
 }
 
-const char* FormatName(ImageFormat f) {
-  switch (f) {
-    case ImageFormat::EXR: return "openexr";
-    case ImageFormat::PNG: return "png";
-    case ImageFormat::PFM: return "pfm";
-    case ImageFormat::TIFF: return "tiff";
-    case ImageFormat::HDR: return "hdr";
-  }
-  return "?";
-}
+const char* FormatName(ImageFormat f) { return SpecOf(f).writer; }
 
 static std::string DirOf(const std::string& path) {
   auto slash = path.find_last_of('/');
@@ -261,7 +283,7 @@ WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResoluti
     }
     return st;
   }
-  if (fmt != ImageFormat::EXR) {
+  if (!SpecOf(fmt).banded) {
     Image img;
     img.fullResolution = fullResolution;
     img.dataWindow = dw;
@@ -337,8 +359,9 @@ WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const 
     return st;
   }
   const int w = img.Width(), h = img.Height();
-  const bool eightBit = fmt == ImageFormat::PNG;
-  const bool extraOk = fmt == ImageFormat::EXR || fmt == ImageFormat::TIFF;
+  const FormatSpec& spec = SpecOf(fmt);
+  const bool eightBit = spec.eightBit;
+  const bool extraOk = spec.extraChannels;
   const int nch = 3 + (extraOk ? int(extra.size()) : 0);
   std::vector<std::string> names = {"R", "G", "B"};
   if (extraOk)
@@ -415,16 +438,17 @@ WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const 
 }
 
 void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extraChannels) {
-  const char* name = fmt == ImageFormat::PNG ? "PNG" : fmt == ImageFormat::PFM ? "PFM" : fmt == ImageFormat::TIFF ? "TIFF" : fmt == ImageFormat::HDR ? "HDR" : "EXR";
-  if (fmt != ImageFormat::EXR) {
-    if (opts.half) throw UsageError(std::string("--half applies to EXR output only, not ") + name);
+  const FormatSpec& spec = SpecOf(fmt);
+  const std::string name = spec.label;
+  if (!spec.halfAndCompression) {
+    if (opts.half) throw UsageError("--half applies to EXR output only, not " + name);
     if (!opts.exrCompression.empty())
-      throw UsageError(std::string("--exr-compression applies to EXR output only, not ") + name);
+      throw UsageError("--exr-compression applies to EXR output only, not " + name);
   } else if (!opts.exrCompression.empty()) {
     ParseCompression(opts.exrCompression);
   }
-  if (extraChannels && fmt != ImageFormat::EXR && fmt != ImageFormat::TIFF)
-    throw UsageError(std::string("--aov channels need EXR or TIFF output; ") + name + " has only R, G, B");
+  if (extraChannels && !spec.extraChannels)
+    throw UsageError("--aov channels need EXR or TIFF output; " + name + " has only R, G, B");
 }
 
 CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts) {

@@ -14,6 +14,23 @@
 namespace pbrtfilm {
 
 enum class ImageFormat { EXR, PNG, PFM, TIFF, HDR };
+
+// Each output format described in one place: how it is named and recognised,
+// what it stores and how it is written. WriteImage, the option checks, the
+// band-by-band path and the memory estimate read it; a new format is a row
+// here (and, written through OpenImageIO, nothing else).
+struct FormatSpec {
+  ImageFormat format;
+  const char* label;               // "EXR", in messages
+  const char* writer;              // the OpenImageIO format name ("openexr"); FormatName
+  std::vector<const char*> names;  // file extensions and --format names (also `writer`), the usual one first
+  bool eightBit;                   // 8-bit sRGB (values clamped, NaN written as 0)
+  bool halfAndCompression;         // --half and --exr-compression apply
+  bool extraChannels;              // --aov channels after R, G, B
+  bool banded;                     // WriteImageRows writes it band by band, never whole
+};
+const std::vector<FormatSpec>& AllFormats();
+const FormatSpec& SpecOf(ImageFormat f);
 // Format from the file extension (case-insensitive); throws UsageError.
 ImageFormat FormatFromPath(const std::string& path);
 // --format NAME (exr, pfm, png, tif/tiff, hdr); throws UsageError.

@@ -540,8 +540,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   uint64_t out = 0;
   if (o.partial) {
     out = px * (uint64_t(planes) + 3) * 2 * sizeof(float);  // hi/lo float pairs of every plane
-  } else if (o.streamImage && o.aovs.empty() && !o.output.empty() &&
-             (OutputFormat(o.output, o.format) == ImageFormat::EXR || OutputFormat(o.output, o.format) == ImageFormat::PFM)) {
+  } else if (o.streamImage && o.aovs.empty() && !o.output.empty() && SpecOf(OutputFormat(o.output, o.format)).banded) {
     const Bounds2i cb = CroppedPixelBounds(h.fullResolution, crop);
     // the band of the stats pass and the writer's band (+ its half copy)
     out = uint64_t(cb.Width()) * uint64_t(BandRows(cb.Width(), cb.Height())) * 3 * (2 * sizeof(float) + 2);
@@ -549,8 +548,11 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
     out = px * 3 * sizeof(float) + px * o.aovs.size() * sizeof(float);
     if (!o.output.empty()) {
       const ImageFormat fmt = OutputFormat(o.output, o.format);
-      const uint64_t nch = 3 + ((fmt == ImageFormat::EXR || fmt == ImageFormat::TIFF) ? o.aovs.size() : 0);
-      if (fmt == ImageFormat::PNG)
+      const FormatSpec& spec = SpecOf(fmt);
+      const uint64_t nch = 3 + (spec.extraChannels ? o.aovs.size() : 0);
+      // the write buffer: 8-bit values, or interleaved floats unless the
+      // writer reads the image itself (float RGB EXR; PFM)
+      if (spec.eightBit)
         out += px * 3;
       else if (fmt != ImageFormat::PFM && !(fmt == ImageFormat::EXR && nch == 3 && !o.half))
         out += px * nch * sizeof(float) + (o.half ? px * nch * 2 : 0);
@@ -601,8 +603,7 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   CheckOutputPaths(opts.inputs, outputs);
   for (ReconstructOptions& f : films) {
     ValidateOptions(f);
-    const bool banded = !f.output.empty() && (OutputFormat(f.output, f.format) == ImageFormat::EXR ||
-                                              OutputFormat(f.output, f.format) == ImageFormat::PFM);
+    const bool banded = !f.output.empty() && SpecOf(OutputFormat(f.output, f.format)).banded;
     f.streamImage = banded && !f.partial && f.aovs.empty() && !f.pbrtReplay;
   }
   // Every output file is opened now: an unwritable place fails before the work,
