@@ -662,9 +662,9 @@ void AddFilmOptions(CLI::App* r, ReconstructArgs& a) {
                 "(pbrt-v3 or pbrt-v4 syntax); options given here override it");
   r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
   r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
-  r->add_option("--max-sample-luminance", a.o.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
-  r->add_option("--splat-scale", a.o.splatScale, "Scale applied to splats (default 1)");
-  r->add_option("--scale", a.o.scale, "Scale applied to the whole image (default 1)");
+  r->add_option("--max-sample-luminance", a.o.film.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
+  r->add_option("--splat-scale", a.o.develop.splatScale, "Scale applied to splats (default 1)");
+  r->add_option("--scale", a.o.develop.scale, "Scale applied to the whole image (default 1)");
   r->add_option("--invalid", a.invalid,
                 "NaN/Inf samples: drop (default), zero (pbrt-v3's integrator: L = 0, weight kept) or error (records out "
                 "of reach of the filter and crop are not invalid: counted, never an error)")
@@ -672,31 +672,31 @@ void AddFilmOptions(CLI::App* r, ReconstructArgs& a) {
   r->add_option("--negative", a.negative,
                 "Samples with a negative L channel or weight: keep (default, as pbrt-v3's film), drop, zero or error")
       ->check(CLI::IsMember({"keep", "drop", "zero", "error"}));
-  r->add_flag("--allow-truncated", a.o.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
+  r->add_flag("--allow-truncated", a.o.read.allowTruncated, "Accept a dump cut off inside a block, keep its complete records");
 }
 
 void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   CLI::App* r = app.add_subcommand("reconstruct", "Reconstruct an image from one or more sample dumps");
   r->footer(kExitCodes);
-  r->add_option("inputs", a.o.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
+  r->add_option("inputs", a.o.read.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
       ->required();
-  r->add_option("-o,--output", a.o.output,
+  r->add_option("-o,--output", a.o.write.output,
                 "Output image: .exr, .png, .pfm, .tif/.tiff, .hdr; - is stdout (with --format); a FIFO or device is "
                 "written to")
       ->required();
-  r->add_option("--format", a.o.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
+  r->add_option("--format", a.o.write.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
   AddFilmOptions(r, a);
-  r->add_option("--threads", a.o.threads, "Worker threads (default: all cores); the pixels are identical for any N")
+  r->add_option("--threads", a.o.read.threads, "Worker threads (default: all cores); the pixels are identical for any N")
       ->check(CLI::Range(1, 4096));
   r->add_option("--memory", a.memoryMiB, "MiB for sample chunks in flight (default 64); the film comes on top")
       ->check(CLI::Range(1.0, 1048576.0));
-  r->add_option("--chunk-records", a.o.chunkRecords, "Records per chunk (overrides --memory; for testing)")
+  r->add_option("--chunk-records", a.o.read.chunkRecords, "Records per chunk (overrides --memory; for testing)")
       ->check(CLI::Range(1, 1 << 30));
   r->add_option("--negative-lobes", a.lobes,
                 "Pixels whose weight sum is near zero or negative (Mitchell, sinc): pbrt (default, keep pbrt-v3's "
                 "result) or positive (develop them from the positive part of the filter)")
       ->check(CLI::IsMember({"pbrt", "positive"}));
-  r->add_option("--lobe-threshold", a.o.lobeThreshold,
+  r->add_option("--lobe-threshold", a.o.film.lobeThreshold,
                 "A pixel is fragile if sum w <= 0 or |sum w| < T * sum |w| (default 0.01)");
   r->add_option("--aov", a.aovs,
                 "Extra EXR/TIFF channels, comma-separated: weight (filter weight sum), count (samples whose "
@@ -708,18 +708,18 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
                 "what they cost) or pbrt-v3 (pbrt-v3's own float film replayed: its 16x16 FilmTiles, merge order, "
                 "colour round trip; the image a pbrt-v3 render wrote, bit for bit)")
       ->check(CLI::IsMember({"double", "float", "pbrt-v3"}));
-  r->add_flag("--partial", a.o.partial,
+  r->add_flag("--partial", a.o.write.partial,
               "Write the raw accumulators (a partial film, EXR) for pbrtfilm merge instead of the image");
-  r->add_flag("--half", a.o.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
-  r->add_option("--exr-compression", a.o.exrCompression, "EXR compression: none (default), zip, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
+  r->add_flag("--half", a.o.write.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
+  r->add_option("--exr-compression", a.o.write.exrCompression, "EXR compression: none (default), zip, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   AddNonfiniteOption(r, a.nonfinite);
-  r->add_flag("--fsync", a.o.fsync, "fsync the outputs and their folder before exiting 0 (durable across a power loss)");
-  r->add_flag("--dry-run", a.o.dryRun,
+  r->add_flag("--fsync", a.o.write.fsync, "fsync the outputs and their folder before exiting 0 (durable across a power loss)");
+  r->add_flag("--dry-run", a.o.report.dryRun,
               "Validate everything and read only the headers; print the resolved settings and the memory the run "
               "will need (--stats-json: estimated_peak_bytes); write no image");
-  r->add_flag("-q,--quiet", a.o.quiet,
+  r->add_flag("-q,--quiet", a.o.report.quiet,
               "No summary and no progress bar on stderr (the bar shows only on a terminal); warnings are still printed");
-  r->add_option("--stats-json", a.o.statsJson,
+  r->add_option("--stats-json", a.o.report.statsJson,
                 "Write counts, timings per phase, throughput, memory and settings as JSON (- = stdout)");
   r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
@@ -728,7 +728,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
 // --pbrt-scene: the scene's settings where no option overrides them.
 void ApplyScene(ReconstructArgs& a, CLI::App& sub) {
   const PbrtScene sc = ReadPbrtScene(a.scene);
-  if (!a.o.quiet)
+  if (!a.o.report.quiet)
     for (const std::string& n : sc.notes) std::fprintf(stderr, "pbrtfilm: note: %s\n", n.c_str());
   std::vector<std::string> given;
   std::vector<std::string> opts = {"--filter", "--radius", "--xradius", "--yradius"};
@@ -737,7 +737,7 @@ void ApplyScene(ReconstructArgs& a, CLI::App& sub) {
   for (const std::string& opt : opts)
     if (sub.count(opt)) given.push_back(opt);
   a.filters = FinishFilterList(a.filter, sub, &sc.filter);
-  a.o.filter = a.filters[0];
+  a.o.film.filter = a.filters[0];
   ApplyPbrtScene(sc, a.scene, given, a.o);
 }
 
@@ -746,7 +746,7 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
     ApplyScene(a, sub);
   } else {
     a.filters = FinishFilterList(a.filter, sub);
-    a.o.filter = a.filters[0];
+    a.o.film.filter = a.filters[0];
   }
   a.tables.clear();
   for (const std::string& t : SplitList(a.table)) {
@@ -760,21 +760,21 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
       throw UsageError("--filter-table: expected 1..65536 or 'exact' (or a comma list of them), found \"" + a.table + "\"");
     a.tables.push_back(int(n));
   }
-  a.o.tableSize = a.tables[0];
-  if (!a.crop.empty()) a.o.crop = std::array<float, 4>{a.crop[0], a.crop[1], a.crop[2], a.crop[3]};
+  a.o.film.tableSize = a.tables[0];
+  if (!a.crop.empty()) a.o.film.crop = std::array<float, 4>{a.crop[0], a.crop[1], a.crop[2], a.crop[3]};
   auto policy = [](const std::string& p) {
     return p == "zero" ? InvalidPolicy::Zero : p == "error" ? InvalidPolicy::Error : p == "keep" ? InvalidPolicy::Keep : InvalidPolicy::Drop;
   };
-  a.o.invalid = policy(a.invalid);
-  a.o.negative = policy(a.negative);
-  a.o.lobes = a.lobes == "positive" ? LobePolicy::Positive : LobePolicy::Pbrt;
-  a.o.aovs = a.aovs;
-  a.o.floatAccumulation = a.precision == "float";
-  a.o.pbrtReplay = a.precision == "pbrt-v3";
+  a.o.film.invalid = policy(a.invalid);
+  a.o.film.negative = policy(a.negative);
+  a.o.film.lobes = a.lobes == "positive" ? LobePolicy::Positive : LobePolicy::Pbrt;
+  a.o.develop.aovs = a.aovs;
+  a.o.film.floatAccumulation = a.precision == "float";
+  a.o.film.pbrtReplay = a.precision == "pbrt-v3";
   if (!(a.memoryMiB >= 1 && a.memoryMiB <= 1048576)) throw UsageError("--memory must be in [1, 1048576] MiB");
-  a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
-  a.o.nonfinite = ParseNonfinite(a.nonfinite);
-  if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
+  a.o.read.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
+  a.o.develop.nonfinite = ParseNonfinite(a.nonfinite);
+  if (a.o.read.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
   if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
 }
 
@@ -822,8 +822,8 @@ std::vector<ReconstructOptions> ExpandFilms(const ReconstructArgs& a) {
   for (const FilterParams& f : a.filters)
     for (int table : a.tables) {
       ReconstructOptions o = a.o;
-      o.filter = f;
-      o.tableSize = table;
+      o.film.filter = f;
+      o.film.tableSize = table;
       const std::string rx = ShortestDecimal(f.radius.x), ry = ShortestDecimal(f.radius.y);
       const std::map<std::string, std::string> subst = {{"{filter}", FilterName(f.kind)},
                                                         {"{radius}", rx == ry ? rx : rx + "x" + ry},
@@ -831,29 +831,29 @@ std::vector<ReconstructOptions> ExpandFilms(const ReconstructArgs& a) {
                                                         {"{yradius}", ry},
                                                         {"{table}", table ? std::to_string(table) : "exact"}};
       std::string out;
-      for (size_t i = 0; i < o.output.size();) {
+      for (size_t i = 0; i < o.write.output.size();) {
         bool done = false;
         for (const auto& kv : subst)
-          if (o.output.compare(i, kv.first.size(), kv.first) == 0) {
+          if (o.write.output.compare(i, kv.first.size(), kv.first) == 0) {
             out += kv.second;
             i += kv.first.size();
             done = true;
             break;
           }
-        if (!done) out += o.output[i++];
+        if (!done) out += o.write.output[i++];
       }
-      o.output = out;
-      for (std::string& line : o.sceneSettings)
+      o.write.output = out;
+      for (std::string& line : o.report.sceneSettings)
         if (line.rfind("filter ", 0) == 0 && a.filters.size() > 1) line = "filter " + DescribeFilter(f);
       films.push_back(o);
     }
   if (films.size() > 1) {
     std::map<std::string, size_t> seen;
     for (size_t k = 0; k < films.size(); ++k) {
-      auto [it, fresh] = seen.insert({films[k].output, k});
+      auto [it, fresh] = seen.insert({films[k].write.output, k});
       if (!fresh)
-        throw UsageError(std::to_string(films.size()) + " films, but -o \"" + a.o.output + "\" gives two of them the name \"" +
-                         films[k].output + "\": put {filter}, {radius}, {xradius}, {yradius} or {table} in it");
+        throw UsageError(std::to_string(films.size()) + " films, but -o \"" + a.o.write.output + "\" gives two of them the name \"" +
+                         films[k].write.output + "\": put {filter}, {radius}, {xradius}, {yradius} or {table} in it");
     }
   }
   return films;
@@ -870,7 +870,7 @@ void AddExplain(CLI::App& app, ExplainArgs& a) {
   CLI::App* s = app.add_subcommand(
       "explain", "Which records make a pixel's value: the top contributions (fireflies) with their file offsets");
   s->footer(kExitCodes);
-  s->add_option("inputs", a.film.o.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
+  s->add_option("inputs", a.film.o.read.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
       ->required();
   s->add_option("--pixel", a.pixels, "X Y: a pixel to explain, in image coordinates (may be given several times)")
       ->expected(2)
@@ -881,7 +881,7 @@ void AddExplain(CLI::App& app, ExplainArgs& a) {
       ->check(CLI::Range(1, 100000));
   AddFilmOptions(s, a.film);
   s->add_flag("--json", a.json, "Print JSON (an object per pixel, an array for several)");
-  s->add_flag("-q,--quiet", a.film.o.quiet, "Warnings only on stderr");
+  s->add_flag("-q,--quiet", a.film.o.report.quiet, "Warnings only on stderr");
 }
 
 int RunExplain(ExplainArgs& a, CLI::App& sub) {
@@ -889,11 +889,11 @@ int RunExplain(ExplainArgs& a, CLI::App& sub) {
   if (a.film.filters.size() != 1 || a.film.tables.size() != 1)
     throw UsageError("explain takes one filter, radius and table (lists make several films on reconstruct)");
   ExplainOptions eo;
-  eo.film = a.film.o;
+  eo.rec = a.film.o;
   eo.top = a.top;
   for (size_t i = 0; i + 1 < a.pixels.size(); i += 2) eo.pixels.push_back({a.pixels[i], a.pixels[i + 1]});
   if (a.topPixels) {
-    const std::vector<Point2i> bright = BrightestPixels(eo.film, a.topPixels);
+    const std::vector<Point2i> bright = BrightestPixels(eo.rec, a.topPixels);
     eo.pixels.insert(eo.pixels.end(), bright.begin(), bright.end());
   }
   const std::vector<PixelExplanation> e = Explain(eo);
@@ -989,14 +989,14 @@ int main(int argc, char** argv) {
     int rc = kExitOk;
     if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
       FinishReconstructArgs(rec, *sub);
-      rec.o.progress = !rec.o.quiet && isatty(2);
+      rec.o.report.progress = !rec.o.report.quiet && isatty(2);
       const std::vector<ReconstructOptions> films = ExpandFilms(rec);
       std::vector<ReconstructResult> rs = RunReconstructFilms(films);
       for (size_t k = 1; k < rs.size(); ++k) rs[k].read.warnings.clear();  // the input's warnings once
       // -q drops the summary, never a warning
       for (size_t k = 0; k < rs.size(); ++k)
         for (auto& line : ReportLines(rs[k], films[k]))
-          if (!rec.o.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
+          if (!rec.o.report.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
     }
     if (auto* sub = app.get_subcommand("compare"); sub->parsed()) rc = RunCompare(cmp, *sub);
     if (auto* sub = app.get_subcommand("info"); sub->parsed()) rc = RunInfo(info, *sub);

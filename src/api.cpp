@@ -229,15 +229,15 @@ ReconstructOptions ToOptions(const ReconstructSettings& s) {
     f.alpha = float(1.0 / (2.0 * double(*s.sigma) * double(*s.sigma)));
   }
   ValidateFilterParams(f);
-  o.filter = f;
+  o.film.filter = f;
   if (s.filterTable < 0 || s.filterTable > 65536) throw UsageError("filterTable: expected 0 (exact) .. 65536");
-  o.tableSize = s.filterTable;
-  if (s.overrideCrop) o.crop = s.cropWindow;
-  o.maxSampleLuminance = s.maxSampleLuminance;
-  o.splatScale = s.splatScale;
-  o.scale = s.scale;
-  o.threads = s.threads;
-  o.quiet = true;
+  o.film.tableSize = s.filterTable;
+  if (s.overrideCrop) o.film.crop = s.cropWindow;
+  o.film.maxSampleLuminance = s.maxSampleLuminance;
+  o.develop.splatScale = s.splatScale;
+  o.develop.scale = s.scale;
+  o.read.threads = s.threads;
+  o.report.quiet = true;
   return o;
 }
 
@@ -261,7 +261,7 @@ FilmImage ReconstructDump(const std::vector<std::string>& inputs, const Reconstr
   return Translated([&] {
     if (inputs.empty()) throw UsageError("ReconstructDump: no input");
     ReconstructOptions o = ToOptions(settings);
-    o.inputs = inputs;
+    o.read.inputs = inputs;
     return ToImage(Reconstruct(o));
   });
 }
@@ -293,7 +293,7 @@ FilmImage ReconstructRecords(const DumpOptions& header, const std::vector<DumpRe
         bytes.append(reinterpret_cast<const char*>(v.data() + i), size_t(n) * sizeof(DumpRecord));
       }
     }
-    o.source = [&bytes](const ReaderOptions& ro) {
+    o.read.source = [&bytes](const ReaderOptions& ro) {
       return OpenDump(ByteInput::FromMemory("records", bytes.data(), bytes.size()), ro);
     };
     return ToImage(Reconstruct(o));

@@ -53,19 +53,19 @@ bool HeapLess(const Target::Entry& a, const Target::Entry& b) {
 }  // namespace
 
 std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
-  const ReconstructOptions& f = o.film;
-  ValidateOptions(f);
+  const ReconstructOptions& f = o.rec;
+  f.Validate();
   if (o.pixels.empty()) throw UsageError("explain: no pixel given (--pixel X Y or --top-pixels N)");
   if (o.top < 1) throw UsageError("--top must be at least 1");
   ReaderOptions ro;
-  ro.allowTruncated = f.allowTruncated;
+  ro.allowTruncated = f.read.allowTruncated;
   ro.chunkRecords = 1 << 16;
-  auto src = OpenDumps(f.inputs, ro);
+  auto src = OpenDumps(f.read.inputs, ro);
   const Header& h = src->GetHeader();
-  if (f.sceneResolution && (f.sceneResolution->x != h.fullResolution.x || f.sceneResolution->y != h.fullResolution.y))
-    throw InputError(f.sceneFile + ": the scene's Film resolution differs from the dump's (" + src->Name() + ")");
-  const std::array<float, 4> crop = f.crop ? *f.crop : h.cropWindow;
-  if (f.crop) CheckCrop(h, *f.crop);
+  if (f.report.sceneResolution && (f.report.sceneResolution->x != h.fullResolution.x || f.report.sceneResolution->y != h.fullResolution.y))
+    throw InputError(f.report.sceneFile + ": the scene's Film resolution differs from the dump's (" + src->Name() + ")");
+  const std::array<float, 4> crop = f.film.crop ? *f.film.crop : h.cropWindow;
+  if (f.film.crop) CheckCrop(h, *f.film.crop);
   const Bounds2i cpb = CroppedPixelBounds(h.fullResolution, crop);
   std::vector<Target> targets;
   for (const Point2i& p : o.pixels) {
@@ -77,10 +77,10 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
     t.p = p;
     targets.push_back(t);
   }
-  const FilterTable table = FilterTable::Make(f.filter, f.tableSize);
+  const FilterTable table = FilterTable::Make(f.film.filter, f.film.tableSize);
   const std::vector<InputInfo> inputs = src->Inputs();
   const ColorSpace color = h.color;
-  const double scale = double(f.scale), splatScale = double(f.splatScale);
+  const double scale = double(f.develop.scale), splatScale = double(f.develop.splatScale);
   auto wanted = [&](const std::vector<Target::Entry>& heap, double key) {
     return heap.size() < size_t(o.top) || key > heap.front().key;
   };
@@ -112,10 +112,10 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
   while (src->Next(ch)) {
     for (size_t i = 0; i < ch.samples.size(); ++i) {
       Record r = ch.samples[i];
-      const int cls = ClassifySample(r, cpb, f.filter.radius);
+      const int cls = ClassifySample(r, cpb, f.film.filter.radius);
       if (cls == kInvalidOutside) continue;
       if (cls >= 0) {
-        const InvalidPolicy policy = cls == kInvalidNegative ? f.negative : f.invalid;
+        const InvalidPolicy policy = cls == kInvalidNegative ? f.film.negative : f.film.invalid;
         if (policy == InvalidPolicy::Error) {
           Contribution c;
           locate(ch, 1, i, c);
@@ -130,7 +130,7 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
           r.weight = 0.f;
         }
       }
-      const PixelSpan fp = SampleFootprint(r.px, r.py, f.filter.radius, cpb);
+      const PixelSpan fp = SampleFootprint(r.px, r.py, f.film.filter.radius, cpb);
       if (fp.Empty()) continue;
       hits.clear();
       if (uint64_t(targets.size()) <= uint64_t(fp.x1 - fp.x0) * uint64_t(fp.y1 - fp.y0)) {
@@ -149,13 +149,13 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
       for (size_t hk : hits) {
         Target& t = targets[hk];
         const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-        const double w = f.tableSize > 0 ? double(table.Weight(0, t.p.x, dx) * table.Weight(1, t.p.y, dy))
-                                         : Evaluate1DExact(f.filter, 0, double(t.p.x) + 0.5 - double(r.px)) *
-                                               Evaluate1DExact(f.filter, 1, double(t.p.y) + 0.5 - double(r.py));
+        const double w = f.film.tableSize > 0 ? double(table.Weight(0, t.p.x, dx) * table.Weight(1, t.p.y, dy))
+                                         : Evaluate1DExact(f.film.filter, 0, double(t.p.x) + 0.5 - double(r.px)) *
+                                               Evaluate1DExact(f.film.filter, 1, double(t.p.y) + 0.5 - double(r.py));
         float L[3] = {r.L[0], r.L[1], r.L[2]};
         const float y = Luminance(L, color);
-        if (y > f.maxSampleLuminance) {
-          const float s = f.maxSampleLuminance / y;
+        if (y > f.film.maxSampleLuminance) {
+          const float s = f.film.maxSampleLuminance / y;
           for (float& c : L) c *= s;
         }
         double v[3];
@@ -188,8 +188,8 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
       for (size_t hk : it->second) {
         Target& t = targets[hk];
         const float y = Luminance(v, color);
-        if (y > f.maxSampleLuminance) {
-          const float s = f.maxSampleLuminance / y;
+        if (y > f.film.maxSampleLuminance) {
+          const float s = f.film.maxSampleLuminance / y;
           for (float& c : v) c *= s;
         }
         for (int k = 0; k < 3; ++k) t.splat[k] += double(v[k]);
@@ -271,13 +271,13 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
 }
 
 std::vector<Point2i> BrightestPixels(const ReconstructOptions& o, int n) {
-  for (const std::string& in : o.inputs)
+  for (const std::string& in : o.read.inputs)
     if (in == "-") throw UsageError("--top-pixels reads the dump twice (a reconstruction, then the explanation): not from stdin");
   if (n < 1) throw UsageError("--top-pixels must be at least 1");
   ReconstructOptions r = o;
-  r.quiet = true;
-  r.output.clear();
-  r.statsJson.clear();
+  r.report.quiet = true;
+  r.write.output.clear();
+  r.report.statsJson.clear();
   const ReconstructResult res = Reconstruct(r);
   const Image& img = res.image;
   std::vector<std::pair<double, size_t>> lum;

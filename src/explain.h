@@ -10,7 +10,7 @@
 namespace pbrtfilm {
 
 struct ExplainOptions {
-  ReconstructOptions film;      // inputs, filter, table, crop, clamp, scales, policies
+  ReconstructOptions rec;       // inputs, filter, table, crop, clamp, scales, policies
   std::vector<Point2i> pixels;  // image coordinates, inside the crop
   int top = 10;
 };

@@ -597,9 +597,9 @@ void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vec
     s << v;
     return s.str();
   };
-  o.sceneFile = file;
-  o.sceneResolution = Point2i{sc.xresolution, sc.yresolution};
-  auto& out = o.sceneSettings;
+  o.report.sceneFile = file;
+  o.report.sceneResolution = Point2i{sc.xresolution, sc.yresolution};
+  auto& out = o.report.sceneSettings;
   out.clear();
   out.push_back("pbrt-v" + std::to_string(sc.pbrtVersion) + " syntax");
   out.push_back("resolution " + std::to_string(sc.xresolution) + " x " + std::to_string(sc.yresolution) +
@@ -610,8 +610,8 @@ void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vec
   opts.push_back("--sigma");
   for (const std::string& opt : opts)
     if (has(opt)) filterOpts.push_back(opt);
-  if (filterOpts.empty()) o.filter = sc.filter;
-  std::string f = "filter " + DescribeFilter(o.filter);
+  if (filterOpts.empty()) o.film.filter = sc.filter;
+  std::string f = "filter " + DescribeFilter(o.film.filter);
   if (!sc.haveFilter) f += " (no PixelFilter: pbrt's default box)";
   if (!filterOpts.empty()) {
     f += " (";
@@ -624,7 +624,7 @@ void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vec
     if (has("--crop")) {
       out.push_back("crop window: --crop overrides the scene's");
     } else {
-      o.crop = c;
+      o.film.crop = c;
       out.push_back("crop window " + fmt(c[0]) + " " + fmt(c[1]) + " " + fmt(c[2]) + " " + fmt(c[3]));
     }
   }
@@ -632,23 +632,23 @@ void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vec
     if (has("--max-sample-luminance")) {
       out.push_back("max sample luminance: --max-sample-luminance overrides the scene's");
     } else {
-      o.maxSampleLuminance = *sc.maxSampleLuminance;
-      out.push_back("max sample luminance " + fmt(o.maxSampleLuminance));
+      o.film.maxSampleLuminance = *sc.maxSampleLuminance;
+      out.push_back("max sample luminance " + fmt(o.film.maxSampleLuminance));
     }
   }
   if (sc.scale) {
     if (has("--scale")) {
       out.push_back("scale: --scale overrides the scene's");
     } else {
-      o.scale = *sc.scale;
-      out.push_back("scale " + fmt(o.scale));
+      o.develop.scale = *sc.scale;
+      out.push_back("scale " + fmt(o.develop.scale));
     }
   }
   if (has("--splat-scale")) {
-    out.push_back("splat scale " + fmt(o.splatScale) + " from --splat-scale");
+    out.push_back("splat scale " + fmt(o.develop.splatScale) + " from --splat-scale");
   } else if (sc.splatScale) {
-    o.splatScale = *sc.splatScale;
-    out.push_back("splat scale " + fmt(o.splatScale) + " = " + sc.splatScaleWhy);
+    o.develop.splatScale = *sc.splatScale;
+    out.push_back("splat scale " + fmt(o.develop.splatScale) + " = " + sc.splatScaleWhy);
   } else {
     throw UsageError(file + ": the splat scale is not in the scene: " + sc.splatScaleWhy);
   }

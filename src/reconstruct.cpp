@@ -88,28 +88,28 @@ class Progress {
 static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src, ReconstructResult& res,
                          bool checkMemory = true) {
   res.header = src.GetHeader();
-  if (opts.sceneResolution && (opts.sceneResolution->x != res.header.fullResolution.x ||
-                               opts.sceneResolution->y != res.header.fullResolution.y))
-    throw InputError(opts.sceneFile + ": the scene's Film resolution " + std::to_string(opts.sceneResolution->x) +
-                     " x " + std::to_string(opts.sceneResolution->y) + " differs from the dump's " +
+  if (opts.report.sceneResolution && (opts.report.sceneResolution->x != res.header.fullResolution.x ||
+                               opts.report.sceneResolution->y != res.header.fullResolution.y))
+    throw InputError(opts.report.sceneFile + ": the scene's Film resolution " + std::to_string(opts.report.sceneResolution->x) +
+                     " x " + std::to_string(opts.report.sceneResolution->y) + " differs from the dump's " +
                      std::to_string(res.header.fullResolution.x) + " x " + std::to_string(res.header.fullResolution.y) +
                      " (" + src.Name() + "): not the scene this dump was rendered from");
   res.settings.header = res.header;
-  res.settings.crop = opts.crop ? *opts.crop : res.header.cropWindow;
-  if (opts.crop) CheckCrop(res.header, *opts.crop);
-  res.settings.filter = opts.filter;
+  res.settings.crop = opts.film.crop ? *opts.film.crop : res.header.cropWindow;
+  if (opts.film.crop) CheckCrop(res.header, *opts.film.crop);
+  res.settings.filter = opts.film.filter;
   FilmSettings& fs = res.settings;
-  fs.tableSize = opts.tableSize;
-  fs.maxSampleLuminance = opts.maxSampleLuminance;
-  fs.invalid = opts.invalid;
-  fs.negative = opts.negative;
-  fs.lobes = opts.lobes;
-  fs.lobeThreshold = opts.lobeThreshold;
-  for (const std::string& a : opts.aovs) fs.stats |= a == "count" || a == "variance";
-  fs.stats |= opts.partial;
-  fs.floatAccumulation = opts.floatAccumulation;
+  fs.tableSize = opts.film.tableSize;
+  fs.maxSampleLuminance = opts.film.maxSampleLuminance;
+  fs.invalid = opts.film.invalid;
+  fs.negative = opts.film.negative;
+  fs.lobes = opts.film.lobes;
+  fs.lobeThreshold = opts.film.lobeThreshold;
+  for (const std::string& a : opts.develop.aovs) fs.stats |= a == "count" || a == "variance";
+  fs.stats |= opts.write.partial;
+  fs.floatAccumulation = opts.film.floatAccumulation;
   res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
-  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, opts.source ? DumpCounts{} : ScanCounts(opts.inputs));
+  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, opts.read.source ? DumpCounts{} : ScanCounts(opts.read.inputs));
   if (checkMemory)
     CheckMemory(res.estimate, src.Name() + ": the run",
                 "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
@@ -120,10 +120,10 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
                                    Clock::time_point t0) {
   ReplayOptions ro;
   ro.film = res.settings;
-  ro.splatScale = opts.splatScale;
-  ro.scale = opts.scale;
+  ro.splatScale = opts.develop.splatScale;
+  ro.scale = opts.develop.scale;
   ro.threads = res.threads;
-  res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.filter.radius);
+  res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.film.filter.radius);
   res.kernel = "pbrt-v3 replay";
   res.inputs = src.Inputs();
   const auto t1 = Clock::now();
@@ -132,7 +132,7 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
   res.image = std::move(rr.image);
   res.stats = rr.stats;
   res.develop = rr.develop;
-  res.nonfinite = ApplyNonfinitePolicy(res.image, opts.nonfinite, opts.output);
+  res.nonfinite = ApplyNonfinitePolicy(res.image, opts.develop.nonfinite, opts.write.output);
   res.read = src.Stats();
   res.timings.setup = Seconds(t0, t1);
   res.timings.splat = Seconds(t1, t2);
@@ -153,7 +153,7 @@ static void ResolveFilms(const std::vector<ReconstructOptions>& films, const Sam
     ReconstructResult& res = *results[k];
     ResolveFrame(films[k], src, res, !several);
     all.baseline = res.estimate.baseline;
-    all.Add(FilterName(films[k].filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
+    all.Add(FilterName(films[k].film.filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
   }
   if (several)
     CheckMemory(all, src.Name() + ": the " + std::to_string(films.size()) + " films",
@@ -172,19 +172,19 @@ struct FilmRun {
 
 std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films) {
   if (films.empty()) throw UsageError("no film to reconstruct");
-  for (const ReconstructOptions& f : films) ValidateOptions(f);
+  for (const ReconstructOptions& f : films) f.Validate();
   const ReconstructOptions& opts = films[0];  // inputs, reading, threads, memory: shared by the films
   const auto t0 = Clock::now();
   const bool several = films.size() > 1;
   std::vector<FilmRun> runs(films.size());
   for (size_t k = 0; k < films.size(); ++k) runs[k].opts = &films[k];
-  const int threads = opts.threads > 0 ? opts.threads : HardwareThreads();
+  const int threads = opts.read.threads > 0 ? opts.read.threads : HardwareThreads();
   // Per record in flight: 3 chunks of 24 B (one read, one classified, one
   // splatted) with a 4 B tile code and a 4 B index in the tile lists, or
   // (scattered dumps) 2 chunks, the code and a copy (~1.1 x 24 B with the
   // records copied to two tiles).
   const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
-  const uint64_t budgetRecords = std::max<uint64_t>(4096, opts.memoryBytes / perRecord);
+  const uint64_t budgetRecords = std::max<uint64_t>(4096, opts.read.memoryBytes / perRecord);
   // Chunks of ~256K records (6 MiB) keep a chunk's records and codes in the
   // last-level cache between binning and splatting (bench/: faster than 1M
   // on a tile-ordered dump). A dump whose first chunk reaches most tiles
@@ -192,14 +192,14 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   // --memory budget allows: every chunk sweeps the whole film through the
   // cache, so fewer chunks mean less memory traffic (bench/: random order
   // 1.1 s -> 0.7 s).
-  size_t chunkRecords = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
-  const size_t scatteredChunk = opts.chunkRecords ? opts.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 20));
+  size_t chunkRecords = opts.read.chunkRecords ? opts.read.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
+  const size_t scatteredChunk = opts.read.chunkRecords ? opts.read.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 20));
   std::atomic<size_t> liveChunk{chunkRecords};
   ReaderOptions ro;
   ro.chunkRecords = chunkRecords;
   ro.liveChunkRecords = &liveChunk;
-  ro.allowTruncated = opts.allowTruncated;
-  auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
+  ro.allowTruncated = opts.read.allowTruncated;
+  auto src = opts.read.source ? opts.read.source(ro) : OpenDumps(opts.read.inputs, ro);
 
   std::vector<ReconstructResult*> results;
   for (FilmRun& run : runs) {
@@ -208,7 +208,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     results.push_back(&run.res);
   }
   ResolveFilms(films, *src, results);
-  if (opts.pbrtReplay) {
+  if (opts.film.pbrtReplay) {
     if (several) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
     std::vector<ReconstructResult> out;
     out.push_back(ReplayRun(opts, *src, runs[0].res, t0));
@@ -226,7 +226,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     res.inputRecords.assign(res.inputs.size(), 0);
   }
   bool anyPartial = false;
-  for (const ReconstructOptions& f : films) anyPartial |= f.partial;
+  for (const ReconstructOptions& f : films) anyPartial |= f.write.partial;
 
   const auto t1 = Clock::now();
   double readSeconds = 0;
@@ -238,7 +238,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     // several films each gets a copy of the chunk (read and parsed once).
     SampleChunk chunk, next, splatting;
     uint64_t nSamples = 0, nSplats = 0;
-    Progress progress(opts.progress, src->TotalBytes());
+    Progress progress(opts.report.progress, src->TotalBytes());
     auto read = [&](SampleChunk& c) {
       const auto r0 = Clock::now();
       const bool more = src->Next(c);
@@ -315,7 +315,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     const auto d0 = Clock::now();
     run.sched->ReleaseBuffers();
     Film& film = *res.film;
-    if (!o.partial && o.streamImage && o.aovs.empty()) {
+    if (!o.write.partial && o.write.streamImage && o.develop.aovs.empty()) {
       // The counts the image's metadata needs, from a first pass over the
       // film in bands (the writer develops the bands again as it writes).
       const Bounds2i& b = res.croppedPixelBounds;
@@ -324,14 +324,14 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
       res.develop = DevelopStats{};
       for (int y0 = b.pMin.y; y0 < b.pMax.y; y0 += bandRows) {
         const int y1 = std::min(b.pMax.y, y0 + bandRows);
-        DevelopRows(film, DevelopOptions{o.splatScale, o.scale, res.threads}, y0, y1, band.data(), &res.develop);
+        DevelopRows(film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, y0, y1, band.data(), &res.develop);
         ScanNonfinite(band.data(), size_t(y1 - y0) * size_t(b.Width()), b, y0, false, res.nonfinite);
       }
-      CheckNonfinite(res.nonfinite, o.nonfinite, o.output);
-    } else if (!o.partial) {
-      res.image = Develop(film, DevelopOptions{o.splatScale, o.scale, res.threads}, &res.develop);
-      res.nonfinite = ApplyNonfinitePolicy(res.image, o.nonfinite, o.output);
-      for (const std::string& a : o.aovs) res.aovs.push_back({a, AovChannel(film, a)});
+      CheckNonfinite(res.nonfinite, o.develop.nonfinite, o.write.output);
+    } else if (!o.write.partial) {
+      res.image = Develop(film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);
+      res.nonfinite = ApplyNonfinitePolicy(res.image, o.develop.nonfinite, o.write.output);
+      for (const std::string& a : o.develop.aovs) res.aovs.push_back({a, AovChannel(film, a)});
     }
     const auto d1 = Clock::now();
     res.stats = run.sched->Stats();
@@ -342,7 +342,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     res.timings.develop = Seconds(d0, d1);
     res.timings.total = Seconds(t0, t2) + res.timings.develop;
     run.sched.reset();
-    if (!o.partial && !(o.streamImage && o.aovs.empty())) res.film.reset();  // the image holds it all
+    if (!o.write.partial && !(o.write.streamImage && o.develop.aovs.empty())) res.film.reset();  // the image holds it all
     out.push_back(std::move(res));
   }
   return out;
@@ -358,57 +358,58 @@ void CheckCrop(const Header& dump, const std::array<float, 4>& crop) {
   }
 }
 
-void ValidateOptions(const ReconstructOptions& o) {
-  if (o.inputs.empty() && !o.source) throw UsageError("no input dump given");
-  if (o.tableSize < 0 || o.tableSize > 65536) throw UsageError("--filter-table: expected 1..65536 or 'exact'");
-  ValidateFilterTable(o.filter, o.tableSize);
-  if (o.crop) {
-    const auto& c = *o.crop;
+void ReconstructOptions::Validate() const {
+  const ReconstructOptions& o = *this;
+  if (o.read.inputs.empty() && !o.read.source) throw UsageError("no input dump given");
+  if (o.film.tableSize < 0 || o.film.tableSize > 65536) throw UsageError("--filter-table: expected 1..65536 or 'exact'");
+  ValidateFilterTable(o.film.filter, o.film.tableSize);
+  if (o.film.crop) {
+    const auto& c = *o.film.crop;
     for (float v : c)
       if (!(v >= 0.f && v <= 1.f)) throw UsageError("--crop: crop window values must be in [0, 1]");
     if (!(c[0] < c[1]) || !(c[2] < c[3]))
       throw UsageError("--crop: crop window is inverted or empty, expected x0 < x1 and y0 < y1");
   }
-  if (!(o.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0 (inf: no clamp)");
-  if (!std::isfinite(o.splatScale)) throw UsageError("--splat-scale must be finite");
-  if (!std::isfinite(o.scale)) throw UsageError("--scale must be finite");
-  if (!(o.lobeThreshold >= 0 && o.lobeThreshold < 1)) throw UsageError("--lobe-threshold must be in [0, 1)");
-  if (o.invalid == InvalidPolicy::Keep) throw UsageError("--invalid keep is not a policy; NaN/Inf cannot be kept");
-  if (o.memoryBytes < (1u << 20)) throw UsageError("--memory must be at least 1 MiB");
-  if (o.threads < 0) throw UsageError("--threads must be >= 1");
-  bool stats = o.partial;
-  for (const std::string& a : o.aovs) {
+  if (!(o.film.maxSampleLuminance > 0)) throw UsageError("--max-sample-luminance must be > 0 (inf: no clamp)");
+  if (!std::isfinite(o.develop.splatScale)) throw UsageError("--splat-scale must be finite");
+  if (!std::isfinite(o.develop.scale)) throw UsageError("--scale must be finite");
+  if (!(o.film.lobeThreshold >= 0 && o.film.lobeThreshold < 1)) throw UsageError("--lobe-threshold must be in [0, 1)");
+  if (o.film.invalid == InvalidPolicy::Keep) throw UsageError("--invalid keep is not a policy; NaN/Inf cannot be kept");
+  if (o.read.memoryBytes < (1u << 20)) throw UsageError("--memory must be at least 1 MiB");
+  if (o.read.threads < 0) throw UsageError("--threads must be >= 1");
+  bool stats = o.write.partial;
+  for (const std::string& a : o.develop.aovs) {
     if (a != "weight" && a != "count" && a != "variance")
       throw UsageError("--aov: unknown channel \"" + a + "\", expected weight, count or variance");
     stats |= a == "count" || a == "variance";
   }
-  if (o.floatAccumulation && stats)
+  if (o.film.floatAccumulation && stats)
     throw UsageError("--precision float is for comparisons with pbrt-v3; it does not combine with --partial or --aov count/variance");
-  if (o.pbrtReplay) {
-    if (o.floatAccumulation) throw UsageError("--precision is either float or pbrt-v3");
-    if (o.partial || !o.aovs.empty())
+  if (o.film.pbrtReplay) {
+    if (o.film.floatAccumulation) throw UsageError("--precision is either float or pbrt-v3");
+    if (o.write.partial || !o.develop.aovs.empty())
       throw UsageError("--precision pbrt-v3 replays pbrt-v3's float film, which has no partial films or AOVs");
-    if (o.tableSize != 16) throw UsageError("--precision pbrt-v3 uses pbrt-v3's 16-bin filter table (--filter-table 16)");
-    if (o.lobes == LobePolicy::Positive)
+    if (o.film.tableSize != 16) throw UsageError("--precision pbrt-v3 uses pbrt-v3's 16-bin filter table (--filter-table 16)");
+    if (o.film.lobes == LobePolicy::Positive)
       throw UsageError("--precision pbrt-v3 keeps pbrt-v3's values; --negative-lobes positive does not apply");
   }
-  if (!o.output.empty()) {
-    const ImageFormat fmt = OutputFormat(o.output, o.format);
-    if (o.partial) {
-      if (fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + o.output);
-      if (o.half || !o.aovs.empty())
+  if (!o.write.output.empty()) {
+    const ImageFormat fmt = OutputFormat(o.write.output, o.write.format);
+    if (o.write.partial) {
+      if (fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + o.write.output);
+      if (o.write.half || !o.develop.aovs.empty())
         throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
     }
-    ValidateWriteOptions(fmt, WriteOptionsFor(o, 1), o.aovs.size());
+    ValidateWriteOptions(fmt, WriteOptionsFor(o, 1), o.develop.aovs.size());
   }
 }
 
 WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads) {
   WriteOptions wo;
-  wo.half = o.half;
+  wo.half = o.write.half;
   wo.threads = threads;
-  wo.exrCompression = o.exrCompression;
-  wo.output.fsync = o.fsync;
+  wo.exrCompression = o.write.exrCompression;
+  wo.output.fsync = o.write.fsync;
   return wo;
 }
 
@@ -514,20 +515,20 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   const uint64_t px = uint64_t(std::max(0, cpb.Width())) * uint64_t(std::max(0, cpb.Height()));
   // The film's planes as Film allocates them (tile padding included).
   bool negative = false;
-  const FilterTable t = FilterTable::Make(o.filter, o.tableSize == 0 ? 64 : o.tableSize);
+  const FilterTable t = FilterTable::Make(o.film.filter, o.film.tableSize == 0 ? 64 : o.film.tableSize);
   for (const auto* axis : {&t.tx, &t.ty})
     for (float v : *axis) negative |= v < 0;
-  negative |= o.tableSize == 0 && SpecOf(o.filter.kind).negativeLobes;
-  bool stats = o.partial;
-  for (auto& a : o.aovs) stats |= a == "count" || a == "variance";
-  const int planes = 4 + (!negative ? 0 : o.lobes == LobePolicy::Positive ? 4 : 1) + (stats ? 4 : 0);
+  negative |= o.film.tableSize == 0 && SpecOf(o.film.filter.kind).negativeLobes;
+  bool stats = o.write.partial;
+  for (auto& a : o.develop.aovs) stats |= a == "count" || a == "variance";
+  const int planes = 4 + (!negative ? 0 : o.film.lobes == LobePolicy::Positive ? 4 : 1) + (stats ? 4 : 0);
   e.Add("film", Film::RequiredBytes(cpb, planes));
   if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));
   // Records in flight: the chunks (three buffers), tile codes and lists.
   // Up to three chunk buffers of 24-byte records (one read, one classified,
   // one splatted), with 4 + ~5 bytes per record of tile codes and lists.
   const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
-  uint64_t chunk = o.chunkRecords ? o.chunkRecords : std::min<uint64_t>(o.memoryBytes / perRecord, 1u << 18);
+  uint64_t chunk = o.read.chunkRecords ? o.read.chunkRecords : std::min<uint64_t>(o.read.memoryBytes / perRecord, 1u << 18);
   uint64_t buffers = 3;
   if (counts.known) {
     const uint64_t total = counts.samples + counts.splats;
@@ -538,47 +539,47 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   // The chunks are released before develop: the peak is the larger of the
   // splat phase (chunks) and the write phase (image and write buffers).
   uint64_t out = 0;
-  if (o.partial) {
+  if (o.write.partial) {
     out = px * (uint64_t(planes) + 3) * 2 * sizeof(float);  // hi/lo float pairs of every plane
-  } else if (o.streamImage && o.aovs.empty() && !o.output.empty() && SpecOf(OutputFormat(o.output, o.format)).banded) {
+  } else if (o.write.streamImage && o.develop.aovs.empty() && !o.write.output.empty() && SpecOf(OutputFormat(o.write.output, o.write.format)).banded) {
     const Bounds2i cb = CroppedPixelBounds(h.fullResolution, crop);
     // the band of the stats pass and the writer's band (+ its half copy)
     out = uint64_t(cb.Width()) * uint64_t(BandRows(cb.Width(), cb.Height())) * 3 * (2 * sizeof(float) + 2);
   } else {
-    out = px * 3 * sizeof(float) + px * o.aovs.size() * sizeof(float);
-    if (!o.output.empty()) {
-      const ImageFormat fmt = OutputFormat(o.output, o.format);
+    out = px * 3 * sizeof(float) + px * o.develop.aovs.size() * sizeof(float);
+    if (!o.write.output.empty()) {
+      const ImageFormat fmt = OutputFormat(o.write.output, o.write.format);
       const FormatSpec& spec = SpecOf(fmt);
-      const uint64_t nch = 3 + (spec.extraChannels ? o.aovs.size() : 0);
+      const uint64_t nch = 3 + (spec.extraChannels ? o.develop.aovs.size() : 0);
       // the write buffer: 8-bit values, or interleaved floats unless the
       // writer reads the image itself (float RGB EXR; PFM)
       if (spec.eightBit)
         out += px * 3;
-      else if (fmt != ImageFormat::PFM && !(fmt == ImageFormat::EXR && nch == 3 && !o.half))
-        out += px * nch * sizeof(float) + (o.half ? px * nch * 2 : 0);
+      else if (fmt != ImageFormat::PFM && !(fmt == ImageFormat::EXR && nch == 3 && !o.write.half))
+        out += px * nch * sizeof(float) + (o.write.half ? px * nch * 2 : 0);
     }
   }
   if (chunks >= out)
     e.Add("chunks", chunks);
   else
-    e.Add(o.partial ? "partial film buffer" : "image and write buffers", out);
+    e.Add(o.write.partial ? "partial film buffer" : "image and write buffers", out);
   return e;
 }
 
 static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructOptions>& films) {
-  for (const ReconstructOptions& f : films) ValidateOptions(f);
+  for (const ReconstructOptions& f : films) f.Validate();
   const ReconstructOptions& opts = films[0];
   ReaderOptions ro;
-  ro.allowTruncated = opts.allowTruncated;
-  auto src = opts.source ? opts.source(ro) : OpenDumps(opts.inputs, ro);
+  ro.allowTruncated = opts.read.allowTruncated;
+  auto src = opts.read.source ? opts.read.source(ro) : OpenDumps(opts.read.inputs, ro);
   std::vector<ReconstructResult> rs(films.size());
   std::vector<ReconstructResult*> results;
   for (ReconstructResult& r : rs) results.push_back(&r);
   ResolveFilms(films, *src, results);
   for (size_t k = 0; k < films.size(); ++k) {
     ReconstructResult& res = rs[k];
-    res.threads = films[k].threads > 0 ? films[k].threads : HardwareThreads();
-    res.sampleBounds = SampleBounds(res.croppedPixelBounds, films[k].filter.radius);
+    res.threads = films[k].read.threads > 0 ? films[k].read.threads : HardwareThreads();
+    res.sampleBounds = SampleBounds(res.croppedPixelBounds, films[k].film.filter.radius);
     res.dryRun = true;
     res.kernel = KernelIsaName(ActiveKernel());
   }
@@ -596,33 +597,33 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   const ReconstructOptions& opts = films[0];  // inputs, stats file, dry run, fsync: shared
   std::vector<NamedPath> outputs;
   for (const ReconstructOptions& f : films) {
-    if (f.output.empty() && !opts.dryRun) throw UsageError("no output given (-o OUT)");
-    if (!opts.dryRun) outputs.push_back({"output", f.output});
+    if (f.write.output.empty() && !opts.report.dryRun) throw UsageError("no output given (-o OUT)");
+    if (!opts.report.dryRun) outputs.push_back({"output", f.write.output});
   }
-  if (!opts.statsJson.empty()) outputs.push_back({"--stats-json", opts.statsJson});
-  CheckOutputPaths(opts.inputs, outputs);
+  if (!opts.report.statsJson.empty()) outputs.push_back({"--stats-json", opts.report.statsJson});
+  CheckOutputPaths(opts.read.inputs, outputs);
   for (ReconstructOptions& f : films) {
-    ValidateOptions(f);
-    const bool banded = !f.output.empty() && SpecOf(OutputFormat(f.output, f.format)).banded;
-    f.streamImage = banded && !f.partial && f.aovs.empty() && !f.pbrtReplay;
+    f.Validate();
+    const bool banded = !f.write.output.empty() && SpecOf(OutputFormat(f.write.output, f.write.format)).banded;
+    f.write.streamImage = banded && !f.write.partial && f.develop.aovs.empty() && !f.film.pbrtReplay;
   }
   // Every output file is opened now: an unwritable place fails before the work,
   // and a signal during the work removes them.
-  const OutputOptions oo{opts.fsync};
+  const OutputOptions oo{opts.write.fsync};
   std::vector<std::unique_ptr<OutputFile>> images;
   std::optional<OutputFile> stats;
-  if (!opts.dryRun)
-    for (const ReconstructOptions& f : films) images.push_back(std::make_unique<OutputFile>(f.output, oo));
-  if (!opts.statsJson.empty()) stats.emplace(opts.statsJson, oo);
+  if (!opts.report.dryRun)
+    for (const ReconstructOptions& f : films) images.push_back(std::make_unique<OutputFile>(f.write.output, oo));
+  if (!opts.report.statsJson.empty()) stats.emplace(opts.report.statsJson, oo);
   // One document: the film's own, or {"schema", "version", "films": [one per film]}.
   auto statsDocument = [&](const std::vector<ReconstructResult>& rs) {
     if (rs.size() == 1) return StatsJson(rs[0], films[0]);
-    nlohmann::json all = {{"schema", "pbrtfilm-stats/1"}, {"version", PBRTFILM_VERSION}, {"inputs", opts.inputs}};
+    nlohmann::json all = {{"schema", "pbrtfilm-stats/1"}, {"version", PBRTFILM_VERSION}, {"inputs", opts.read.inputs}};
     all["films"] = nlohmann::json::array();
     for (size_t k = 0; k < rs.size(); ++k) all["films"].push_back(nlohmann::json::parse(StatsJson(rs[k], films[k])));
     return all.dump(2) + "\n";
   };
-  if (opts.dryRun) {
+  if (opts.report.dryRun) {
     const std::vector<ReconstructResult> rs = DryRunFilms(films);
     if (stats) {
       stats->Write(statsDocument(rs));
@@ -636,23 +637,23 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
     ReconstructResult& res = rs[k];
     const auto t1 = Clock::now();
     const WriteOptions wo = WriteOptionsFor(f, res.threads);
-    if (f.partial) {
+    if (f.write.partial) {
       WritePartial(*images[k], *res.film, MakeMetadata(res, f), wo);
-    } else if (f.streamImage && res.film) {
+    } else if (f.write.streamImage && res.film) {
       const Film& film = *res.film;
-      const DevelopOptions dopts{f.splatScale, f.scale, res.threads};
+      const DevelopOptions dopts{f.develop.splatScale, f.develop.scale, res.threads};
       const Bounds2i dw = res.croppedPixelBounds;
-      const bool zero = f.nonfinite == NonfinitePolicy::Zero;
+      const bool zero = f.develop.nonfinite == NonfinitePolicy::Zero;
       NonfiniteStats again;
       res.write = WriteImageRows(
-          *images[k], OutputFormat(f.output, f.format), res.header.fullResolution, dw,
+          *images[k], OutputFormat(f.write.output, f.write.format), res.header.fullResolution, dw,
           [&](int y0, int y1, float* rgb) {
             DevelopRows(film, dopts, y0, y1, rgb, nullptr);
             ScanNonfinite(rgb, size_t(y1 - y0) * size_t(dw.Width()), dw, y0, zero, again);
           },
           wo, MakeMetadata(res, f));
     } else {
-      res.write = WriteImage(*images[k], OutputFormat(f.output, f.format), res.image, wo, MakeMetadata(res, f), res.aovs);
+      res.write = WriteImage(*images[k], OutputFormat(f.write.output, f.write.format), res.image, wo, MakeMetadata(res, f), res.aovs);
     }
     res.timings.write = Seconds(t1, Clock::now());
     res.timings.total += res.timings.write;
@@ -674,37 +675,37 @@ static nlohmann::json Num(float v) {
 
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
   using nlohmann::json;
-  const FilterParams& f = o.filter;
+  const FilterParams& f = o.film.filter;
   json filter = {{"name", FilterName(f.kind)}, {"xradius", f.radius.x}, {"yradius", f.radius.y}};
   for (auto& [name, value] : FilterParamValues(f)) filter[name] = value;
   const double busy = r.timings.total > 0 ? r.timings.total : 1;
   json j = {
       {"schema", "pbrtfilm-stats/1"},
       {"version", PBRTFILM_VERSION},
-      {"inputs", o.inputs},
-      {"output", o.output},
+      {"inputs", o.read.inputs},
+      {"output", o.write.output},
       {"settings",
        {{"filter", filter},
-        {"filter_table", o.tableSize == 0 ? json("exact") : json(o.tableSize)},
+        {"filter_table", o.film.tableSize == 0 ? json("exact") : json(o.film.tableSize)},
         {"crop_window", r.settings.crop},
-        {"max_sample_luminance", Num(o.maxSampleLuminance)},
-        {"splat_scale", o.splatScale},
-        {"scale", o.scale},
-        {"invalid", InvalidPolicyName(o.invalid)},
-        {"negative", InvalidPolicyName(o.negative)},
-        {"negative_lobes", LobePolicyName(o.lobes)},
-        {"precision", o.pbrtReplay ? "pbrt-v3" : o.floatAccumulation ? "float" : "double"},
-        {"lobe_threshold", o.lobeThreshold},
-        {"aov", o.aovs},
+        {"max_sample_luminance", Num(o.film.maxSampleLuminance)},
+        {"splat_scale", o.develop.splatScale},
+        {"scale", o.develop.scale},
+        {"invalid", InvalidPolicyName(o.film.invalid)},
+        {"negative", InvalidPolicyName(o.film.negative)},
+        {"negative_lobes", LobePolicyName(o.film.lobes)},
+        {"precision", o.film.pbrtReplay ? "pbrt-v3" : o.film.floatAccumulation ? "float" : "double"},
+        {"lobe_threshold", o.film.lobeThreshold},
+        {"aov", o.develop.aovs},
         {"threads", r.threads},
         {"chunk_records", r.chunkRecords},
         {"kernel", r.kernel},
-        {"half", o.half},
-        {"exr_compression", o.exrCompression.empty() ? std::string("none") : o.exrCompression},
-        {"nonfinite", NonfinitePolicyName(o.nonfinite)},
-        {"fsync", o.fsync},
-        {"dry_run", o.dryRun},
-        {"scene", o.sceneFile.empty() ? json(nullptr) : json({{"file", o.sceneFile}, {"settings", o.sceneSettings}})}}},
+        {"half", o.write.half},
+        {"exr_compression", o.write.exrCompression.empty() ? std::string("none") : o.write.exrCompression},
+        {"nonfinite", NonfinitePolicyName(o.develop.nonfinite)},
+        {"fsync", o.write.fsync},
+        {"dry_run", o.report.dryRun},
+        {"scene", o.report.sceneFile.empty() ? json(nullptr) : json({{"file", o.report.sceneFile}, {"settings", o.report.sceneSettings}})}}},
       {"image",
        {{"full_resolution", {r.header.fullResolution.x, r.header.fullResolution.y}},
         {"color", ColorSpaceName(r.header.color)},
@@ -766,21 +767,21 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
   for (auto& w : r.read.warnings) lines.push_back("warning: " + w);
   if (r.stats.sampleInvalid.Total())
     lines.push_back("warning: " + InvalidSummary("camera samples", r.stats.sampleInvalid) + "; --invalid " +
-                    InvalidPolicyName(o.invalid) + ", --negative " + InvalidPolicyName(o.negative) + " (" +
+                    InvalidPolicyName(o.film.invalid) + ", --negative " + InvalidPolicyName(o.film.negative) + " (" +
                     std::to_string(r.stats.samplesZeroed) + " kept with L = 0)");
   if (r.stats.splatInvalid.Total())
     lines.push_back("warning: " + InvalidSummary("splats", r.stats.splatInvalid) + " (dropped, as pbrt-v3 does)");
   if (r.develop.fragilePixels)
     lines.push_back("warning: " + std::to_string(r.develop.fragilePixels) +
                     " pixels have a weight sum near zero or negative (negative filter lobes); " +
-                    (o.lobes == LobePolicy::Positive
+                    (o.film.lobes == LobePolicy::Positive
                          ? std::to_string(r.develop.fragileRepaired) + " developed from the positive part of the filter, " +
                                std::to_string(r.develop.fragileUnresolved) + " had no positive weight (written as 0)"
                          : std::string("kept as pbrt-v3 does (--negative-lobes positive repairs them)")));
   if (r.write.halfOverflow)
     lines.push_back("warning: " + std::to_string(r.write.halfOverflow) + " values above 65504 clamped for half output");
   if (r.nonfinite.nan + r.nonfinite.inf)
-    lines.push_back("warning: " + NonfiniteWarning(r.nonfinite, NonfinitePolicyName(o.nonfinite)));
+    lines.push_back("warning: " + NonfiniteWarning(r.nonfinite, NonfinitePolicyName(o.develop.nonfinite)));
   if (r.write.nanWritten)
     lines.push_back("warning: " + std::to_string(r.write.nanWritten) + " NaN values written as 0");
   if (r.dryRun) {
@@ -790,13 +791,13 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
       << r.settings.crop[2] << " " << r.settings.crop[3] << "] -> pixels x [" << r.croppedPixelBounds.pMin.x << ", "
       << r.croppedPixelBounds.pMax.x << ") y [" << r.croppedPixelBounds.pMin.y << ", " << r.croppedPixelBounds.pMax.y
       << "), sample bounds x [" << r.sampleBounds.pMin.x << ", " << r.sampleBounds.pMax.x << ") y ["
-      << r.sampleBounds.pMin.y << ", " << r.sampleBounds.pMax.y << "); " << FilterName(o.filter.kind) << " radius "
-      << o.filter.radius.x << " x " << o.filter.radius.y << ", table "
-      << (o.tableSize ? std::to_string(o.tableSize) : std::string("exact")) << ", " << r.threads << " threads";
+      << r.sampleBounds.pMin.y << ", " << r.sampleBounds.pMax.y << "); " << FilterName(o.film.filter.kind) << " radius "
+      << o.film.filter.radius.x << " x " << o.film.filter.radius.y << ", table "
+      << (o.film.tableSize ? std::to_string(o.film.tableSize) : std::string("exact")) << ", " << r.threads << " threads";
     lines.push_back(d.str());
-    if (!o.sceneFile.empty()) {
-      std::string l = "dry run: settings from " + o.sceneFile + ":";
-      for (size_t i = 0; i < o.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.sceneSettings[i];
+    if (!o.report.sceneFile.empty()) {
+      std::string l = "dry run: settings from " + o.report.sceneFile + ":";
+      for (size_t i = 0; i < o.report.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.report.sceneSettings[i];
       lines.push_back(l);
     }
     lines.push_back("dry run: estimated peak memory " + FormatBytes(r.estimate.Total()) + " (process " +
@@ -804,19 +805,19 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
                     FormatBytes(ProcessMemoryLimit().bytes) + "; nothing written");
     return lines;
   }
-  if (!o.sceneFile.empty()) {
-    std::string l = "settings from " + o.sceneFile + ":";
-    for (size_t i = 0; i < o.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.sceneSettings[i];
+  if (!o.report.sceneFile.empty()) {
+    std::string l = "settings from " + o.report.sceneFile + ":";
+    for (size_t i = 0; i < o.report.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.report.sceneSettings[i];
     lines.push_back(l);
   }
   std::ostringstream s;
   s << r.stats.samples << " camera sample" << (r.stats.samples == 1 ? "" : "s");
   if (r.stats.sampleInvalid.OutOfReach())
     s << " (" << r.stats.sampleInvalid.OutOfReach() << " out of reach of this filter and crop)";
-  s << ", " << r.stats.splats << " splat" << (r.stats.splats == 1 ? "" : "s") << " -> " << o.output << " ("
-    << (o.partial ? "partial film " : "") << r.croppedPixelBounds.Width() << " x " << r.croppedPixelBounds.Height()
+  s << ", " << r.stats.splats << " splat" << (r.stats.splats == 1 ? "" : "s") << " -> " << o.write.output << " ("
+    << (o.write.partial ? "partial film " : "") << r.croppedPixelBounds.Width() << " x " << r.croppedPixelBounds.Height()
     << " of " << r.header.fullResolution.x << " x "
-    << r.header.fullResolution.y << ", " << FilterName(o.filter.kind) << ", " << r.threads << " threads, "
+    << r.header.fullResolution.y << ", " << FilterName(o.film.filter.kind) << ", " << r.threads << " threads, "
     << r.timings.total << " s)";
   lines.push_back(s.str());
   return lines;
@@ -824,18 +825,18 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
 
 Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   Metadata md;
-  const FilterParams& f = o.filter;
+  const FilterParams& f = o.film.filter;
   md.strings.push_back({"version", PBRTFILM_VERSION});
   md.strings.push_back({"filter", FilterName(f.kind)});
   for (auto& kv : FilterMetadataFloats(f)) md.floats.push_back(kv);
-  md.strings.push_back({"filter_table", o.tableSize == 0 ? std::string("exact") : std::to_string(o.tableSize)});
+  md.strings.push_back({"filter_table", o.film.tableSize == 0 ? std::string("exact") : std::to_string(o.film.tableSize)});
   md.strings.push_back({"color", ColorSpaceName(r.header.color)});
-  md.floats.push_back({"max_sample_luminance", o.maxSampleLuminance});
-  md.floats.push_back({"splat_scale", o.splatScale});
-  md.floats.push_back({"scale", o.scale});
-  md.strings.push_back({"precision", o.pbrtReplay ? "pbrt-v3" : o.floatAccumulation ? "float" : "double"});
-  md.strings.push_back({"invalid_policy", InvalidPolicyName(o.invalid)});
-  md.strings.push_back({"negative_policy", InvalidPolicyName(o.negative)});
+  md.floats.push_back({"max_sample_luminance", o.film.maxSampleLuminance});
+  md.floats.push_back({"splat_scale", o.develop.splatScale});
+  md.floats.push_back({"scale", o.develop.scale});
+  md.strings.push_back({"precision", o.film.pbrtReplay ? "pbrt-v3" : o.film.floatAccumulation ? "float" : "double"});
+  md.strings.push_back({"invalid_policy", InvalidPolicyName(o.film.invalid)});
+  md.strings.push_back({"negative_policy", InvalidPolicyName(o.film.negative)});
   md.strings.push_back({"samples", std::to_string(r.stats.samples)});
   md.strings.push_back({"splats", std::to_string(r.stats.splats)});
   md.strings.push_back({"rejected_samples", std::to_string(r.stats.sampleInvalid.Total())});
@@ -847,16 +848,16 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.strings.push_back({"zero_weight_pixels", std::to_string(r.develop.zeroWeightPixels)});
   md.strings.push_back({"negative_weight_pixels", std::to_string(r.develop.negativeWeightPixels)});
   md.strings.push_back({"fragile_pixels", std::to_string(r.develop.fragilePixels)});
-  md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.lobes)});
-  md.strings.push_back({"nonfinite_policy", NonfinitePolicyName(o.nonfinite)});
-  md.floats.push_back({"lobe_threshold", float(o.lobeThreshold)});
-  if (!o.sceneFile.empty()) {
-    md.strings.push_back({"scene", o.sceneFile});
+  md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.film.lobes)});
+  md.strings.push_back({"nonfinite_policy", NonfinitePolicyName(o.develop.nonfinite)});
+  md.floats.push_back({"lobe_threshold", float(o.film.lobeThreshold)});
+  if (!o.report.sceneFile.empty()) {
+    md.strings.push_back({"scene", o.report.sceneFile});
     std::string all;
-    for (size_t i = 0; i < o.sceneSettings.size(); ++i) all += (i ? "; " : "") + o.sceneSettings[i];
+    for (size_t i = 0; i < o.report.sceneSettings.size(); ++i) all += (i ? "; " : "") + o.report.sceneSettings[i];
     md.strings.push_back({"scene_settings", all});
   }
-  if (o.partial) {
+  if (o.write.partial) {
     std::vector<SourceComponent> comps;
     for (size_t i = 0; i < r.inputs.size(); ++i)
       comps.push_back({r.inputs[i].name, r.inputs[i].bytes, r.inputRecords[i], r.inputHashes[i],

@@ -31,48 +31,75 @@ struct NonfiniteStats {
   bool zeroed = false;
 };
 
-struct ReconstructOptions {
-  std::vector<std::string> inputs;  // "-" is stdin
-  std::string output;                         // "-" = stdout
-  std::string format;                         // --format: overrides the extension ("" = from it)
+// The options of a reconstruction, grouped by the stage that reads them.
+// Validate() checks everything that can be checked without the dump, once;
+// the stages read their group and copy nothing back.
+struct ReadOptions {
+  std::vector<std::string> inputs;            // "-" is stdin
+  bool allowTruncated = false;
+  int threads = 0;                            // 0 = all cores
+  uint64_t memoryBytes = 64ull << 20;         // budget for chunks in flight
+  size_t chunkRecords = 0;                    // 0 = from memoryBytes (tests set it)
+  // When set, the records come from here instead of `inputs` (the public
+  // API's in-memory reconstruction).
+  std::function<std::unique_ptr<SampleSource>(const ReaderOptions&)> source;
+};
+
+struct FilmOptions {
   FilterParams filter;                        // default: pbrt-v3's box, radius 0.5
   int tableSize = 16;                         // 0 = exact evaluation
   std::optional<std::array<float, 4>> crop;   // overrides the dump's crop window
   float maxSampleLuminance = std::numeric_limits<float>::infinity();
-  float splatScale = 1.f;
-  float scale = 1.f;
-  int threads = 0;                            // 0 = all cores
-  uint64_t memoryBytes = 64ull << 20;         // budget for chunks in flight
-  size_t chunkRecords = 0;                    // 0 = from memoryBytes (tests set it)
   InvalidPolicy invalid = InvalidPolicy::Drop;
   InvalidPolicy negative = InvalidPolicy::Keep;
   LobePolicy lobes = LobePolicy::Pbrt;
   double lobeThreshold = 1e-2;
-  std::vector<std::string> aovs;              // extra channels: "weight"
-  bool half = false;
-  std::string exrCompression;                 // "" = none
-  bool allowTruncated = false;
-  bool quiet = false;
   bool floatAccumulation = false;             // --precision float
   bool pbrtReplay = false;                    // --precision pbrt-v3: pbrt-v3's float film, bit for bit (replay.h)
+};
+
+struct DevelopSettings {
+  float splatScale = 1.f;
+  float scale = 1.f;
+  NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
+  std::vector<std::string> aovs;              // extra channels: weight, count, variance
+};
+
+struct OutputSettings {
+  std::string output;                         // "-" = stdout
+  std::string format;                         // --format: overrides the extension ("" = from it)
+  bool half = false;
+  std::string exrCompression;                 // "" = none
   bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
+  bool fsync = false;                         // fsync each output and its folder before exit 0
+  // RunReconstruct sets it for an image without AOVs: the image is developed
+  // band by band into the writer (ReconstructResult::image stays empty; the
+  // develop and non-finite counts come from a first pass over the film).
+  bool streamImage = false;
+};
+
+struct ReportSettings {
+  bool quiet = false;
   bool progress = false;                      // progress bar on stderr (the CLI sets it on a terminal)
   std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1); "-" = stdout
-  NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
-  bool fsync = false;                         // fsync each output and its folder before exit 0
   bool dryRun = false;                        // validate, read the headers, estimate memory; write no image
   // --pbrt-scene: the scene file the settings came from, the resolution its
   // Film statement gives (checked against the dump's) and what it set.
   std::string sceneFile;
   std::optional<Point2i> sceneResolution;
   std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
-  // RunReconstruct sets it for an image without AOVs: the image is developed
-  // band by band into the writer (ReconstructResult::image stays empty; the
-  // develop and non-finite counts come from a first pass over the film).
-  bool streamImage = false;
-  // When set, the records come from here instead of `inputs` (the public
-  // API's in-memory reconstruction).
-  std::function<std::unique_ptr<SampleSource>(const ReaderOptions&)> source;
+};
+
+struct ReconstructOptions {
+  ReadOptions read;
+  FilmOptions film;
+  DevelopSettings develop;
+  OutputSettings write;
+  ReportSettings report;
+  // Every option that can be checked without the dump (filter, table,
+  // policies, crop values, scales, NaN anywhere, output format combinations):
+  // throws UsageError naming the option.
+  void Validate() const;
 };
 
 struct Timings {
@@ -108,10 +135,6 @@ struct ReconstructResult {
   bool dryRun = false;
 };
 
-// Every option that can be checked without the dump (filter, table, policies,
-// crop values, scales, NaN anywhere, output format combinations): throws
-// UsageError naming the option.
-void ValidateOptions(const ReconstructOptions& o);
 // The crop window against the dump's resolution (it must cover a pixel).
 void CheckCrop(const Header& dump, const std::array<float, 4>& crop);
 WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);

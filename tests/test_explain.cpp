@@ -19,10 +19,10 @@ namespace {
 
 float Pixel(const std::string& in, FilterKind k, Point2i p, int c, float splatScale) {
   ReconstructOptions o;
-  o.inputs = {in};
-  o.filter = DefaultFilterParams(k);
-  o.quiet = true;
-  o.splatScale = splatScale;
+  o.read.inputs = {in};
+  o.film.filter = DefaultFilterParams(k);
+  o.report.quiet = true;
+  o.develop.splatScale = splatScale;
   const ReconstructResult r = Reconstruct(o);
   return r.image.rgb[(size_t(p.y - r.image.dataWindow.pMin.y) * size_t(r.image.Width()) +
                       size_t(p.x - r.image.dataWindow.pMin.x)) * 3 + size_t(c)];
@@ -53,9 +53,9 @@ TEST_CASE("explain finds planted fireflies in binary and JSON dumps", "[explain]
   for (const std::string& in : {TempPath("ff.bin"), TempPath("ff.json")}) {
     CAPTURE(in);
     ExplainOptions o;
-    o.film.inputs = {in};
-    o.film.filter = DefaultFilterParams(FilterKind::Gaussian);
-    o.film.splatScale = 0.25f;
+    o.rec.read.inputs = {in};
+    o.rec.film.filter = DefaultFilterParams(FilterKind::Gaussian);
+    o.rec.develop.splatScale = 0.25f;
     o.pixels = {target};
     o.top = 4;
     const std::vector<PixelExplanation> e = Explain(o);
@@ -106,14 +106,14 @@ TEST_CASE("explain: --top-pixels finds the firefly; bad pixels and stdin are ref
   samples[4321] = MakeRecord(6.5f, 9.5f, 1e6f, 1.f);
   WriteFile(TempPath("tp.bin"), BinaryDump(h, samples));
   ReconstructOptions r;
-  r.inputs = {TempPath("tp.bin")};
-  r.filter = DefaultFilterParams(FilterKind::Box);
+  r.read.inputs = {TempPath("tp.bin")};
+  r.film.filter = DefaultFilterParams(FilterKind::Box);
   const std::vector<Point2i> px = BrightestPixels(r, 1);
   REQUIRE(px.size() == 1);
   CHECK(px[0].x == 6);
   CHECK(px[0].y == 9);
   ExplainOptions o;
-  o.film = r;
+  o.rec = r;
   o.pixels = {{20, 3}};
   CHECK_THROWS_AS(Explain(o), UsageError);
   o.pixels = {{6, 9}};
@@ -121,7 +121,7 @@ TEST_CASE("explain: --top-pixels finds the firefly; bad pixels and stdin are ref
   const auto e = Explain(o);
   CHECK(e[0].top[0].index == 4321);
   CHECK(e[0].top[0].share > 0.99);
-  r.inputs = {"-"};
+  r.read.inputs = {"-"};
   CHECK_THROWS_AS(BrightestPixels(r, 1), UsageError);
 }
 
@@ -136,8 +136,8 @@ TEST_CASE("explain ranks samples and splats by their part of the value", "[expla
   sp.push_back(MakeRecord(1.5f, 1.5f, 10.f, 1.f));
   WriteFile(TempPath("rank.bin"), BinaryDump(h, s, sp));
   ExplainOptions o;
-  o.film.inputs = {TempPath("rank.bin")};
-  o.film.splatScale = 1.f / 64;
+  o.rec.read.inputs = {TempPath("rank.bin")};
+  o.rec.develop.splatScale = 1.f / 64;
   o.pixels = {{1, 1}};
   o.top = 1;
   auto e = Explain(o);

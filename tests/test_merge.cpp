@@ -24,11 +24,11 @@ int64_t Ulps(float a, float b) {
 
 ReconstructOptions Opts(std::vector<std::string> in, const std::string& out) {
   ReconstructOptions o;
-  o.inputs = std::move(in);
-  o.output = out;
-  o.filter = DefaultFilterParams(FilterKind::Mitchell);
-  o.quiet = true;
-  o.threads = 2;
+  o.read.inputs = std::move(in);
+  o.write.output = out;
+  o.film.filter = DefaultFilterParams(FilterKind::Mitchell);
+  o.report.quiet = true;
+  o.read.threads = 2;
   return o;
 }
 
@@ -50,9 +50,9 @@ TEST_CASE("four shards merged equal the single run within 1 ulp", "[merge]") {
     std::vector<Record> b(sp.begin() + long(k * 200), sp.begin() + long((k + 1) * 200));
     WriteFile(TempPath("shard" + std::to_string(k) + ".bin"), BinaryDump(H(), a, b, 999));
     auto o = Opts({TempPath("shard" + std::to_string(k) + ".bin")}, TempPath("part" + std::to_string(k) + ".exr"));
-    o.partial = true;
+    o.write.partial = true;
     RunReconstruct(o);
-    parts.push_back(o.output);
+    parts.push_back(o.write.output);
   }
   Image single = Reconstruct(Opts({TempPath("all.bin")}, "")).image;
   MergeResult m = MergePartials(parts);
@@ -74,10 +74,10 @@ TEST_CASE("a frame split into 4 crop windows merges into the full frame with no 
   const std::array<float, 4> crops[] = {{0, 0.4f, 0, 0.55f}, {0.4f, 1, 0, 0.55f}, {0, 0.4f, 0.55f, 1}, {0.4f, 1, 0.55f, 1}};
   for (int k = 0; k < 4; ++k) {
     auto o = Opts({TempPath("frame.bin")}, TempPath("crop" + std::to_string(k) + ".exr"));
-    o.crop = crops[k];
-    o.partial = true;
+    o.film.crop = crops[k];
+    o.write.partial = true;
     RunReconstruct(o);
-    parts.push_back(o.output);
+    parts.push_back(o.write.output);
   }
   MergeResult m = MergePartials(parts);
   CHECK(m.film->GetCroppedPixelBounds() == Bounds2i{{0, 0}, {61, 43}});
@@ -101,22 +101,22 @@ TEST_CASE("incompatible partial films are refused", "[merge]") {
   h2.fullResolution = {62, 43};
   WriteFile(TempPath("i2.bin"), BinaryDump(h2, s));
   auto base = Opts({TempPath("i.bin")}, TempPath("ia.exr"));
-  base.partial = true;
+  base.write.partial = true;
   RunReconstruct(base);
   auto other = base;
-  other.output = TempPath("ib.exr");
-  other.filter.radius = {1.5f, 1.5f};
+  other.write.output = TempPath("ib.exr");
+  other.film.filter.radius = {1.5f, 1.5f};
   RunReconstruct(other);
   CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("ib.exr")}),
                     Catch::Contains("cannot be merged with") && Catch::Contains("filter_xradius"));
   other = base;
-  other.output = TempPath("ic.exr");
-  other.filter = DefaultFilterParams(FilterKind::Gaussian);
+  other.write.output = TempPath("ic.exr");
+  other.film.filter = DefaultFilterParams(FilterKind::Gaussian);
   RunReconstruct(other);
   CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("ic.exr")}), Catch::Contains("filter gaussian vs mitchell"));
   other = base;
-  other.inputs = {TempPath("i2.bin")};
-  other.output = TempPath("id.exr");
+  other.read.inputs = {TempPath("i2.bin")};
+  other.write.output = TempPath("id.exr");
   RunReconstruct(other);
   CHECK_THROWS_WITH(MergePartials({TempPath("ia.exr"), TempPath("id.exr")}), Catch::Contains("resolution 62 x 43 vs 61 x 43"));
   // a normal image is not a partial film

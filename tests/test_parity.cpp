@@ -50,16 +50,16 @@ static ReconstructOptions ManifestOptions(const Case& cs) {
   const nlohmann::json& c = cs.c;
   const auto& f = c["filter"];
   ReconstructOptions o;
-  o.inputs = {cs.dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
-  o.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
-  if (f.contains("xwidth")) o.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
-  if (f.contains("alpha")) o.filter.alpha = f["alpha"].get<float>();
-  if (f.contains("B")) o.filter.B = f["B"].get<float>();
-  if (f.contains("C")) o.filter.C = f["C"].get<float>();
-  if (f.contains("tau")) o.filter.tau = f["tau"].get<float>();
-  o.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
-  o.scale = JsonFloat(c["film"]["scale"]);
-  o.splatScale = JsonFloat(c["write_image_splat_scale"]);
+  o.read.inputs = {cs.dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
+  o.film.filter = DefaultFilterParams(ParseFilterKind(f["name"]));
+  if (f.contains("xwidth")) o.film.filter.radius = {f["xwidth"].get<float>(), f["ywidth"].get<float>()};
+  if (f.contains("alpha")) o.film.filter.alpha = f["alpha"].get<float>();
+  if (f.contains("B")) o.film.filter.B = f["B"].get<float>();
+  if (f.contains("C")) o.film.filter.C = f["C"].get<float>();
+  if (f.contains("tau")) o.film.filter.tau = f["tau"].get<float>();
+  o.film.maxSampleLuminance = JsonFloat(c["film"]["maxsampleluminance"]);
+  o.develop.scale = JsonFloat(c["film"]["scale"]);
+  o.develop.splatScale = JsonFloat(c["write_image_splat_scale"]);
   return o;
 }
 
@@ -96,9 +96,9 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
     const std::string name = c["case"];
     CAPTURE(name);
     ReconstructOptions o = ManifestOptions(cs);
-    o.threads = 2;
-    o.quiet = true;
-    o.output = test::TempPath(name + ".pfm");
+    o.read.threads = 2;
+    o.report.quiet = true;
+    o.write.output = test::TempPath(name + ".pfm");
     ReconstructResult r = RunReconstruct(o);
     CHECK(r.stats.samples == c["camera_samples"]["count"].get<uint64_t>());
     CHECK(r.stats.splats == c["splats"]["count"].get<uint64_t>());
@@ -107,14 +107,14 @@ TEST_CASE("reconstruct matches every pbrt-v3 reference case", "[parity]") {
     CHECK(r.sampleBounds.pMin.x == c["sample_bounds"]["x"][0].get<int>());
     CHECK(r.sampleBounds.pMax.y == c["sample_bounds"]["y"][1].get<int>());
 
-    CHECK(PixelsOutOfTolerance(o.output, dir + "/" + c["files"]["pfm"]["path"].get<std::string>(), name) == 0);
+    CHECK(PixelsOutOfTolerance(o.write.output, dir + "/" + c["files"]["pfm"]["path"].get<std::string>(), name) == 0);
 
     // The EXR's data window = croppedPixelBounds, display window = full resolution.
     if (!c["files"].contains("exr")) continue;
-    o.output = test::TempPath(name + ".exr");
+    o.write.output = test::TempPath(name + ".exr");
     RunReconstruct(o);
-    OIIO::ImageBuf oe(o.output), re(dir + "/" + c["files"]["exr"]["path"].get<std::string>());
-    REQUIRE(oe.init_spec(o.output, 0, 0));
+    OIIO::ImageBuf oe(o.write.output), re(dir + "/" + c["files"]["exr"]["path"].get<std::string>());
+    REQUIRE(oe.init_spec(o.write.output, 0, 0));
     const OIIO::ImageSpec &s1 = oe.spec(), &s2 = re.spec();
     CHECK(s1.x == s2.x);
     CHECK(s1.y == s2.y);
@@ -152,20 +152,20 @@ TEST_CASE("--pbrt-scene on every pbrt-v3 case matches pbrt-v3's image", "[parity
          << "  Shape \"sphere\" \"float radius\" 30\nAttributeEnd\nWorldEnd\n";
     }
     ReconstructOptions o;
-    o.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
+    o.read.inputs = {dir + "/" + c["files"]["bin"]["path"].get<std::string>()};
     ApplyPbrtScene(ReadPbrtScene(scenePath), scenePath, {}, o);
     // The settings the manifest states.
-    CHECK(FilterName(o.filter.kind) == c["filter"]["name"].get<std::string>());
-    if (c["filter"].contains("xwidth")) CHECK(o.filter.radius.x == c["filter"]["xwidth"].get<float>());
-    if (c["filter"].contains("ywidth")) CHECK(o.filter.radius.y == c["filter"]["ywidth"].get<float>());
-    CHECK(o.splatScale == JsonFloat(c["write_image_splat_scale"]));
-    CHECK(o.scale == JsonFloat(c["film"]["scale"]));
-    CHECK(o.maxSampleLuminance == JsonFloat(c["film"]["maxsampleluminance"]));
-    o.threads = 2;
-    o.quiet = true;
-    o.output = test::TempPath(name + "-scene.pfm");
+    CHECK(FilterName(o.film.filter.kind) == c["filter"]["name"].get<std::string>());
+    if (c["filter"].contains("xwidth")) CHECK(o.film.filter.radius.x == c["filter"]["xwidth"].get<float>());
+    if (c["filter"].contains("ywidth")) CHECK(o.film.filter.radius.y == c["filter"]["ywidth"].get<float>());
+    CHECK(o.develop.splatScale == JsonFloat(c["write_image_splat_scale"]));
+    CHECK(o.develop.scale == JsonFloat(c["film"]["scale"]));
+    CHECK(o.film.maxSampleLuminance == JsonFloat(c["film"]["maxsampleluminance"]));
+    o.read.threads = 2;
+    o.report.quiet = true;
+    o.write.output = test::TempPath(name + "-scene.pfm");
     RunReconstruct(o);
-    CHECK(PixelsOutOfTolerance(o.output, dir + "/" + c["files"]["pfm"]["path"].get<std::string>(), name + " --pbrt-scene") == 0);
+    CHECK(PixelsOutOfTolerance(o.write.output, dir + "/" + c["files"]["pfm"]["path"].get<std::string>(), name + " --pbrt-scene") == 0);
   }
 }
 
@@ -184,12 +184,12 @@ TEST_CASE("--precision pbrt-v3 reproduces pbrt-v3's image bit for bit on every c
     for (int threads : {1, 2, 5}) {
       CAPTURE(name, threads);
       ReconstructOptions o = ManifestOptions(cs);
-      o.pbrtReplay = true;
-      o.threads = threads;
-      o.quiet = true;
-      o.output = test::TempPath(name + "-replay.pfm");
+      o.film.pbrtReplay = true;
+      o.read.threads = threads;
+      o.report.quiet = true;
+      o.write.output = test::TempPath(name + "-replay.pfm");
       RunReconstruct(o);
-      std::ifstream of(o.output, std::ios::binary);
+      std::ifstream of(o.write.output, std::ios::binary);
       const std::string got((std::istreambuf_iterator<char>(of)), {});
       REQUIRE(got.size() == want.size());
       size_t differ = 0;

@@ -34,10 +34,10 @@ std::string Slurp(const std::string& p) {
 
 ReconstructOptions Opts(const std::string& in, const std::string& out, FilterKind k = FilterKind::Gaussian) {
   ReconstructOptions o;
-  o.inputs = {in};
-  o.output = out;
-  o.filter = DefaultFilterParams(k);
-  o.quiet = true;
+  o.read.inputs = {in};
+  o.write.output = out;
+  o.film.filter = DefaultFilterParams(k);
+  o.report.quiet = true;
   return o;
 }
 
@@ -53,19 +53,19 @@ TEST_CASE("binary and JSON encodings give identical images; threads and chunks d
   WriteFile(TempPath("e.bin"), BinaryDump(h, s, sp, 517));
   WriteFile(TempPath("e.json"), JsonDump(h, s, sp));
   auto o = Opts(TempPath("e.bin"), "", FilterKind::Mitchell);
-  o.threads = 1;
+  o.read.threads = 1;
   Image a = Reconstruct(o).image;
-  o.inputs = {TempPath("e.json")};
-  o.threads = 2;
-  o.chunkRecords = 1000;
+  o.read.inputs = {TempPath("e.json")};
+  o.read.threads = 2;
+  o.read.chunkRecords = 1000;
   ReconstructResult rj = Reconstruct(o);
   REQUIRE(a.rgb.size() == rj.image.rgb.size());
   CHECK(std::memcmp(a.rgb.data(), rj.image.rgb.data(), a.rgb.size() * 4) == 0);
   CHECK(rj.stats.samples == 9000);
   CHECK(rj.stats.splats == 200);
-  o.inputs = {TempPath("e.bin")};
-  o.threads = 3;
-  o.chunkRecords = 77;
+  o.read.inputs = {TempPath("e.bin")};
+  o.read.threads = 3;
+  o.read.chunkRecords = 77;
   Image c = Reconstruct(o).image;
   CHECK(std::memcmp(a.rgb.data(), c.rgb.data(), a.rgb.size() * 4) == 0);
 }
@@ -90,15 +90,15 @@ TEST_CASE("an ordered dump (tile lists of indices, three chunk buffers) gives th
   }
   WriteFile(TempPath("ord.bin"), BinaryDump(h, s, {}, 333));
   auto o = Opts(TempPath("ord.bin"), "", FilterKind::Gaussian);
-  o.threads = 1;
-  o.chunkRecords = s.size();
+  o.read.threads = 1;
+  o.read.chunkRecords = s.size();
   Image a = Reconstruct(o).image;
   for (Listing listing : {Listing::Auto, Listing::Index, Listing::Copy})
     for (size_t chunk : {size_t(4096), size_t(1000), size_t(77)}) {
       CAPTURE(int(listing), chunk);
       SetListing(listing);
-      o.threads = 2;
-      o.chunkRecords = chunk;
+      o.read.threads = 2;
+      o.read.chunkRecords = chunk;
       Image b = Reconstruct(o).image;
       SetListing(Listing::Auto);
       REQUIRE(a.rgb.size() == b.rgb.size());
@@ -112,7 +112,7 @@ TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump",
   auto s = RandomSamples({{-2, -2}, {52, 42}}, 5000, 1);
   WriteFile(TempPath("w.bin"), BinaryDump(h, s));
   auto o = Opts(TempPath("w.bin"), TempPath("w.exr"));
-  o.crop = std::array<float, 4>{0.2f, 0.7f, 0.3f, 0.9f};
+  o.film.crop = std::array<float, 4>{0.2f, 0.7f, 0.3f, 0.9f};
   RunReconstruct(o);
   OIIO::ImageBuf b(TempPath("w.exr"));
   REQUIRE(b.init_spec(TempPath("w.exr"), 0, 0));
@@ -129,11 +129,11 @@ TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump",
   CHECK(sp.get_string_attribute("pbrtfilm:filter_table") == "16");
   CHECK(sp.get_string_attribute("pbrtfilm:samples") == "5000");
   CHECK(sp.get_string_attribute("pbrtfilm:version") != "");
-  o.half = true;
-  o.output = TempPath("wh.exr");
+  o.write.half = true;
+  o.write.output = TempPath("wh.exr");
   RunReconstruct(o);
-  OIIO::ImageBuf bh(o.output);
-  REQUIRE(bh.init_spec(o.output, 0, 0));
+  OIIO::ImageBuf bh(o.write.output);
+  REQUIRE(bh.init_spec(o.write.output, 0, 0));
   CHECK(bh.spec().format == OIIO::TypeDesc::HALF);
 }
 
@@ -143,9 +143,9 @@ TEST_CASE("TIFF keeps the AOV names and the pbrtfilm metadata of the EXR, no cha
   auto s = RandomSamples({{-2, -2}, {32, 22}}, 3000, 7);
   WriteFile(TempPath("aov.bin"), BinaryDump(h, s));
   auto o = Opts(TempPath("aov.bin"), TempPath("aov.tif"));
-  o.aovs = {"weight", "count", "variance"};
+  o.develop.aovs = {"weight", "count", "variance"};
   RunReconstruct(o);
-  o.output = TempPath("aov.exr");
+  o.write.output = TempPath("aov.exr");
   RunReconstruct(o);
   OIIO::ImageBuf t(TempPath("aov.tif")), e(TempPath("aov.exr"));
   REQUIRE(t.init_spec(TempPath("aov.tif"), 0, 0));
@@ -191,10 +191,10 @@ TEST_CASE("band-by-band writing gives the bytes of the whole-image writer", "[ou
       if (ext != "exr" && variant > 0) continue;
       CAPTURE(ext, variant);
       auto o = Opts(TempPath("band.bin"), TempPath("band-stream." + ext), FilterKind::Mitchell);
-      o.splatScale = 0.5f;
-      o.nonfinite = NonfinitePolicy::Zero;
-      if (variant == 1) o.half = true;
-      if (variant == 2) o.exrCompression = "zip";
+      o.develop.splatScale = 0.5f;
+      o.develop.nonfinite = NonfinitePolicy::Zero;
+      if (variant == 1) o.write.half = true;
+      if (variant == 2) o.write.exrCompression = "zip";
       const ReconstructResult streamed = RunReconstruct(o);
       CHECK(streamed.image.rgb.empty() == (ext != "png"));  // EXR and PFM: never held whole
       CHECK(streamed.nonfinite.inf + streamed.nonfinite.nan > 0);
@@ -253,16 +253,16 @@ TEST_CASE("a failed run leaves no partial image and never touches an existing on
   WriteFile(TempPath("keep.exr"), "precious");
   CHECK_THROWS_AS(RunReconstruct(o), InputError);
   CHECK(Slurp(TempPath("keep.exr")) == "precious");
-  o.output = TempPath("never.exr");
+  o.write.output = TempPath("never.exr");
   CHECK_THROWS_AS(RunReconstruct(o), InputError);
-  CHECK_FALSE(Exists(o.output));
+  CHECK_FALSE(Exists(o.write.output));
   WriteFile(TempPath("good.bin"), BinaryDump(h, s));
-  o.output = TempPath("nodir/x.exr");
-  o.inputs = {TempPath("good.bin")};
+  o.write.output = TempPath("nodir/x.exr");
+  o.read.inputs = {TempPath("good.bin")};
   CHECK_THROWS_AS(RunReconstruct(o), InputError);
-  o.output = TempPath("x.jpg2");
+  o.write.output = TempPath("x.jpg2");
   CHECK_THROWS_AS(RunReconstruct(o), UsageError);
-  o.output = TempPath("bad.bin");
-  o.inputs = {TempPath("bad.bin")};
+  o.write.output = TempPath("bad.bin");
+  o.read.inputs = {TempPath("bad.bin")};
   CHECK_THROWS_AS(RunReconstruct(o), UsageError);
 }

@@ -18,13 +18,13 @@ namespace {
 
 std::vector<float> Replay(const std::string& in, int threads, size_t chunk, FilterKind k) {
   ReconstructOptions o;
-  o.inputs = {in};
-  o.filter = DefaultFilterParams(k);
-  o.pbrtReplay = true;
-  o.threads = threads;
-  o.chunkRecords = chunk;
-  o.quiet = true;
-  o.splatScale = 0.5f;
+  o.read.inputs = {in};
+  o.film.filter = DefaultFilterParams(k);
+  o.film.pbrtReplay = true;
+  o.read.threads = threads;
+  o.read.chunkRecords = chunk;
+  o.report.quiet = true;
+  o.develop.splatScale = 0.5f;
   ReconstructResult r = Reconstruct(o);
   return std::vector<float>(r.image.rgb.begin(), r.image.rgb.end());
 }
@@ -70,10 +70,10 @@ TEST_CASE("replay: tile blocks, one block and JSON agree bit for bit", "[replay]
         }
     // and it is pbrt-v3's float film, not the exact default: they differ in the last bits
     ReconstructOptions d;
-    d.inputs = {TempPath("replay-tiles.bin")};
-    d.filter = DefaultFilterParams(k);
-    d.quiet = true;
-    d.splatScale = 0.5f;
+    d.read.inputs = {TempPath("replay-tiles.bin")};
+    d.film.filter = DefaultFilterParams(k);
+    d.report.quiet = true;
+    d.develop.splatScale = 0.5f;
     const ReconstructResult e = Reconstruct(d);
     size_t differ = 0;
     double worst = 0;
@@ -88,11 +88,11 @@ TEST_CASE("replay: tile blocks, one block and JSON agree bit for bit", "[replay]
 
 TEST_CASE("replay: options it does not have are refused", "[replay]") {
   ReconstructOptions o;
-  o.inputs = {"x.bin"};
-  o.pbrtReplay = true;
-  o.partial = true;
-  CHECK_THROWS_WITH(ValidateOptions(o), Catch::Contains("no partial films"));
-  o.partial = false;
-  o.tableSize = 0;
-  CHECK_THROWS_WITH(ValidateOptions(o), Catch::Contains("16-bin"));
+  o.read.inputs = {"x.bin"};
+  o.film.pbrtReplay = true;
+  o.write.partial = true;
+  CHECK_THROWS_WITH(o.Validate(), Catch::Contains("no partial films"));
+  o.write.partial = false;
+  o.film.tableSize = 0;
+  CHECK_THROWS_WITH(o.Validate(), Catch::Contains("16-bin"));
 }

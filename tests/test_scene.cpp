@@ -174,9 +174,9 @@ TEST_CASE("scene: Sampler and Integrator give the splat scale", "[scene]") {
 
   ReconstructOptions o;
   CHECK_THROWS_AS(ApplyPbrtScene(mlt, "s.pbrt", {}, o), UsageError);
-  o.splatScale = 0.01f;
+  o.develop.splatScale = 0.01f;
   ApplyPbrtScene(mlt, "s.pbrt", {"--splat-scale"}, o);
-  CHECK(o.splatScale == 0.01f);
+  CHECK(o.develop.splatScale == 0.01f);
 }
 
 TEST_CASE("scene: the world block is not read; Include before it is", "[scene]") {
@@ -242,21 +242,21 @@ TEST_CASE("scene: options given on the command line override the scene", "[scene
       "s.pbrt");
   ReconstructOptions o;
   ApplyPbrtScene(s, "s.pbrt", {}, o);
-  CHECK(o.filter.kind == FilterKind::Mitchell);
-  CHECK(o.scale == 3.f);
-  CHECK(o.maxSampleLuminance == 7.f);
-  CHECK(o.splatScale == 1.f / 16);
-  REQUIRE(o.crop);
-  CHECK((*o.crop)[1] == 0.5f);
-  REQUIRE(o.sceneResolution);
-  CHECK(o.sceneResolution->x == 100);
+  CHECK(o.film.filter.kind == FilterKind::Mitchell);
+  CHECK(o.develop.scale == 3.f);
+  CHECK(o.film.maxSampleLuminance == 7.f);
+  CHECK(o.develop.splatScale == 1.f / 16);
+  REQUIRE(o.film.crop);
+  CHECK((*o.film.crop)[1] == 0.5f);
+  REQUIRE(o.report.sceneResolution);
+  CHECK(o.report.sceneResolution->x == 100);
 
   ReconstructOptions p;
-  p.scale = 1.f;
-  p.filter = DefaultFilterParams(FilterKind::Box);
+  p.develop.scale = 1.f;
+  p.film.filter = DefaultFilterParams(FilterKind::Box);
   ApplyPbrtScene(s, "s.pbrt", {"--scale", "--filter", "--crop"}, p);
-  CHECK(p.scale == 1.f);
-  CHECK(p.filter.kind == FilterKind::Box);
-  CHECK_FALSE(p.crop);
-  CHECK(p.maxSampleLuminance == 7.f);
+  CHECK(p.develop.scale == 1.f);
+  CHECK(p.film.filter.kind == FilterKind::Box);
+  CHECK_FALSE(p.film.crop);
+  CHECK(p.film.maxSampleLuminance == 7.f);
 }

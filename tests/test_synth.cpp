@@ -27,12 +27,12 @@ double RunError(SceneKind scene, FilterKind f, int table, int spp, int res) {
   const std::string dump = TempPath(std::string(SceneName(scene)) + std::to_string(spp) + ".bin");
   WriteSyntheticDump(dump, o);
   ReconstructOptions ro;
-  ro.inputs = {dump};
-  ro.filter = DefaultFilterParams(f);
-  ro.tableSize = table;
-  ro.quiet = true;
+  ro.read.inputs = {dump};
+  ro.film.filter = DefaultFilterParams(f);
+  ro.film.tableSize = table;
+  ro.report.quiet = true;
   Image img = Reconstruct(ro).image;
-  return Rmse(img, ReferenceImage(o.scene, ro.filter, 12, 2));
+  return Rmse(img, ReferenceImage(o.scene, ro.film.filter, 12, 2));
 }
 
 }  // namespace
