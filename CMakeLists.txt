@@ -60,6 +60,8 @@ add_library(pbrtfilm_core STATIC
   src/tile_scheduler.cpp
   src/image_writer.cpp
   src/reconstruct.cpp
+  src/chunk_feed.cpp
+  src/film_output.cpp
   src/info.cpp
   src/partial.cpp
   src/dump_writer.cpp

@@ -25,6 +25,7 @@
 #include "info.h"
 #include "synth.h"
 #include "partial.h"
+#include "film_output.h"
 #include "pbrt_scene.h"
 #include "reconstruct.h"
 #include "splat_kernel.h"
@@ -264,19 +265,17 @@ int RunMerge(const MergeArgs& m) {
   OutputFile out(m.output, wo.output);
   MergeResult r = MergePartials(m.parts, MergeOptions{m.allowDuplicates, m.requireComplete});
   for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
-  NonfiniteStats nf;
-  if (m.partial) {
-    WritePartial(out, *r.film, r.metadata, wo);
-  } else {
-    DevelopStats st;
-    Image img = Develop(*r.film, DevelopOptions{r.splatScale, r.scale, threads}, &st);
-    nf = ApplyNonfinitePolicy(img, ParseNonfinite(m.nonfinite), m.output);
-    std::vector<std::pair<std::string, std::vector<float>>> aovs;
-    for (auto& a : m.aovs) aovs.push_back({a, AovChannel(*r.film, a)});
-    r.metadata.strings.push_back({"fragile_pixels", std::to_string(st.fragilePixels)});
-    AddNonfiniteMetadata(r.metadata, nf);
-    WriteImage(out, fmt, img, wo, r.metadata, aovs);
-  }
+  const FilmOutputJob job{fmt, wo, DevelopOptions{r.splatScale, r.scale, threads}, ParseNonfinite(m.nonfinite), m.aovs,
+                          m.partial};
+  const FilmOutputResult w = WriteFilm(out, *r.film, job, [&](const DevelopStats& st, const NonfiniteStats& nf) {
+    Metadata md = r.metadata;
+    if (!m.partial) {
+      md.strings.push_back({"fragile_pixels", std::to_string(st.fragilePixels)});
+      AddNonfiniteMetadata(md, nf);
+    }
+    return md;
+  });
+  const NonfiniteStats& nf = w.nonfinite;
   out.Commit();
   if (nf.nan + nf.inf) std::fprintf(stderr, "pbrtfilm: warning: %s\n", NonfiniteWarning(nf, m.nonfinite).c_str());
   if (!m.quiet) {

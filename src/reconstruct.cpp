@@ -20,14 +20,14 @@
 #include "errors.h"
 #include "json_util.h"
 #include "partial.h"
+#include "chunk_feed.h"
+#include "film_output.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
 
 using Clock = std::chrono::steady_clock;
-static void ScanNonfinite(float* rgb, size_t pixels, const Bounds2i& dw, int y0, bool zero, NonfiniteStats& st);
-static void CheckNonfinite(NonfiniteStats& st, NonfinitePolicy policy, const std::string& output);
 static double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -41,46 +41,6 @@ uint64_t PeakRssBytes() {
 }
 
 
-namespace {
-
-// A one-line progress bar on stderr: records, rate, and (when the input size
-// is known) percentage and ETA. Redrawn at most 5 times a second.
-class Progress {
- public:
-  Progress(bool on, uint64_t totalBytes) : on_(on), total_(totalBytes), t0_(Clock::now()), last_(t0_) {}
-  void Update(uint64_t records, uint64_t bytes) {
-    if (!on_) return;
-    const auto now = Clock::now();
-    if (Seconds(last_, now) < 0.2) return;
-    last_ = now;
-    const double t = Seconds(t0_, now), rate = t > 0 ? double(records) / t : 0;
-    char line[160];
-    if (total_ > 0) {
-      const double f = std::min(1.0, double(bytes) / double(total_));
-      const int w = 24, filled = int(f * w);
-      std::string bar(size_t(filled), '=');
-      bar += std::string(size_t(w - filled), ' ');
-      const double eta = f > 0 ? t * (1 - f) / f : 0;
-      std::snprintf(line, sizeof line, "\rpbrtfilm: [%s] %3.0f%%  %.1fM records  %.1fM/s  ETA %.0fs ", bar.c_str(),
-                    100 * f, double(records) / 1e6, rate / 1e6, eta);
-    } else {
-      std::snprintf(line, sizeof line, "\rpbrtfilm: %.1fM records  %.1fM/s ", double(records) / 1e6, rate / 1e6);
-    }
-    std::fputs(line, stderr);
-    drawn_ = true;
-  }
-  void Done() {
-    if (drawn_) std::fputs("\r\033[K", stderr);
-  }
-
- private:
-  bool on_;
-  uint64_t total_;
-  Clock::time_point t0_, last_;
-  bool drawn_ = false;
-};
-
-}  // namespace
 
 // The frame from the dump's header and the options (crop), and the memory
 // the whole run will hold, checked against what this process may use before
@@ -160,191 +120,96 @@ static void ResolveFilms(const std::vector<ReconstructOptions>& films, const Sam
                 "fewer films per run, a crop (--crop) or a smaller --memory need less");
 }
 
-// One film of a run: its settings, accumulators and scheduler, and (with
-// several films) its own copy of each chunk, since a scheduler may keep a
-// chunk for its next call and zeroes invalid records in place.
+// One film of a run: its options, result (settings, film, counts) and scheduler.
 struct FilmRun {
   const ReconstructOptions* opts = nullptr;
   ReconstructResult res;
   std::unique_ptr<TileScheduler> sched;
-  SampleChunk chunk, splatting;
 };
 
-std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films) {
-  if (films.empty()) throw UsageError("no film to reconstruct");
-  for (const ReconstructOptions& f : films) f.Validate();
-  const ReconstructOptions& opts = films[0];  // inputs, reading, threads, memory: shared by the films
-  const auto t0 = Clock::now();
-  const bool several = films.size() > 1;
+// Every film's frame, memory check, accumulators and scheduler.
+static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& films, const SampleSource& src,
+                                        const ChunkFeed& feed) {
   std::vector<FilmRun> runs(films.size());
-  for (size_t k = 0; k < films.size(); ++k) runs[k].opts = &films[k];
-  const int threads = opts.read.threads > 0 ? opts.read.threads : HardwareThreads();
-  // Per record in flight: 3 chunks of 24 B (one read, one classified, one
-  // splatted) with a 4 B tile code and a 4 B index in the tile lists, or
-  // (scattered dumps) 2 chunks, the code and a copy (~1.1 x 24 B with the
-  // records copied to two tiles).
-  const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
-  const uint64_t budgetRecords = std::max<uint64_t>(4096, opts.read.memoryBytes / perRecord);
-  // Chunks of ~256K records (6 MiB) keep a chunk's records and codes in the
-  // last-level cache between binning and splatting (bench/: faster than 1M
-  // on a tile-ordered dump). A dump whose first chunk reaches most tiles
-  // (scattered, e.g. random order) instead gets chunks as large as the
-  // --memory budget allows: every chunk sweeps the whole film through the
-  // cache, so fewer chunks mean less memory traffic (bench/: random order
-  // 1.1 s -> 0.7 s).
-  size_t chunkRecords = opts.read.chunkRecords ? opts.read.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
-  const size_t scatteredChunk = opts.read.chunkRecords ? opts.read.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 20));
-  std::atomic<size_t> liveChunk{chunkRecords};
-  ReaderOptions ro;
-  ro.chunkRecords = chunkRecords;
-  ro.liveChunkRecords = &liveChunk;
-  ro.allowTruncated = opts.read.allowTruncated;
-  auto src = opts.read.source ? opts.read.source(ro) : OpenDumps(opts.read.inputs, ro);
-
   std::vector<ReconstructResult*> results;
-  for (FilmRun& run : runs) {
-    run.res.threads = threads;
-    run.res.chunkRecords = chunkRecords;
-    results.push_back(&run.res);
+  for (size_t k = 0; k < films.size(); ++k) {
+    runs[k].opts = &films[k];
+    runs[k].res.threads = films[0].read.threads > 0 ? films[0].read.threads : HardwareThreads();
+    runs[k].res.chunkRecords = feed.ChunkRecords();
+    runs[k].res.inputs = src.Inputs();
+    results.push_back(&runs[k].res);
   }
-  ResolveFilms(films, *src, results);
-  if (opts.film.pbrtReplay) {
-    if (several) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
-    std::vector<ReconstructResult> out;
-    out.push_back(ReplayRun(opts, *src, runs[0].res, t0));
-    return out;
-  }
+  ResolveFilms(films, src, results);
+  if (films[0].film.pbrtReplay) return runs;  // pbrt-v3's float film instead (ReplayRun)
   for (FilmRun& run : runs) {
     ReconstructResult& res = run.res;
     res.film = std::make_shared<Film>(res.settings);
     res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, res.film->Planes());
     res.sampleBounds = res.film->GetSampleBounds();
     res.kernel = KernelIsaName(ActiveKernel());
-    run.sched = std::make_unique<TileScheduler>(*res.film, threads);
-    res.inputs = src->Inputs();
+    run.sched = std::make_unique<TileScheduler>(*res.film, res.threads);
     res.inputHashes.assign(res.inputs.size(), 0);
     res.inputRecords.assign(res.inputs.size(), 0);
   }
-  bool anyPartial = false;
-  for (const ReconstructOptions& f : films) anyPartial |= f.write.partial;
+  return runs;
+}
 
-  const auto t1 = Clock::now();
-  double readSeconds = 0;
-  {
-    // The next chunk is read by one of the workers while this one is
-    // classified and the previous one splatted (see TileScheduler::Process):
-    // reading overlaps splatting. A third buffer when the splat phase reads
-    // the previous chunk's records where they are (ordered dumps). With
-    // several films each gets a copy of the chunk (read and parsed once).
-    SampleChunk chunk, next, splatting;
-    uint64_t nSamples = 0, nSplats = 0;
-    Progress progress(opts.report.progress, src->TotalBytes());
-    auto read = [&](SampleChunk& c) {
-      const auto r0 = Clock::now();
-      const bool more = src->Next(c);
-      readSeconds += Seconds(r0, Clock::now());
-      return more;
-    };
-    bool more = read(chunk);
-    while (more) {
-      progress.Update(nSamples + nSplats, src->BytesRead());
-      chunk.firstSample = nSamples;
-      chunk.firstSplat = nSplats;
-      nSamples += chunk.samples.size();
-      if (anyPartial) {  // provenance: what each input contributed
-        const uint64_t hash = ChunkHash(chunk);
-        for (FilmRun& run : runs) {
-          run.res.inputHashes[chunk.input] += hash;
-          run.res.inputRecords[chunk.input] += chunk.Size();
-        }
-      }
-      nSplats += chunk.splats.size();
-      bool nextMore = false;
-      for (size_t k = 0; k < runs.size(); ++k) {
-        FilmRun& run = runs[k];
-        SampleChunk* c = &chunk;
-        if (several) {
-          run.chunk.samples.assign(chunk.samples.begin(), chunk.samples.end());
-          run.chunk.splats.assign(chunk.splats.begin(), chunk.splats.end());
-          run.chunk.spans = chunk.spans;
-          run.chunk.firstSample = chunk.firstSample;
-          run.chunk.firstSplat = chunk.firstSplat;
-          run.chunk.input = chunk.input;
-          c = &run.chunk;
-        }
-        try {
-          if (k == 0)
-            run.sched->Process(c, [&] { nextMore = read(next); });
-          else
-            run.sched->Process(c);
-        } catch (const PolicyError& e) {  // name the file and where in it
-          throw InputError(chunk.Where(run.res.inputs[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
-        }
-        if (several) {
-          if (run.sched->HoldsIncoming())
-            std::swap(run.splatting, run.chunk);  // splatted from there during the next call
-          else if (run.splatting.samples.capacity() > 0)
-            run.splatting = SampleChunk();
-        }
-      }
-      TileScheduler& first = *runs[0].sched;
-      if (chunk.samples.size() >= chunkRecords && chunkRecords < scatteredChunk &&
-          first.ActiveTiles() * 2 > size_t(runs[0].res.film->TileCount())) {
-        // takes effect from the chunk after `next`
-        chunkRecords = scatteredChunk;
-        for (FilmRun& run : runs) run.res.chunkRecords = scatteredChunk;
-        liveChunk.store(scatteredChunk, std::memory_order_relaxed);
-      }
-      if (!several) {
-        if (first.HoldsIncoming())
-          std::swap(splatting, chunk);  // splatted from there during the next call
-        else if (splatting.samples.capacity() > 0)
-          splatting = SampleChunk();  // copied lists: the third buffer is not needed
-      }
-      std::swap(chunk, next);
-      more = nextMore;
-    }
-    for (FilmRun& run : runs) run.sched->Process(nullptr);
-    progress.Done();
+// A film after the last chunk: its counts and timings, and (unless the caller
+// develops it into its writer, OutputSettings::deferDevelop) its image.
+static ReconstructResult FinishRun(FilmRun& run, const SampleSource& src, const ChunkFeed& feed,
+                                   Clock::time_point t0, Clock::time_point t1, Clock::time_point t2) {
+  const ReconstructOptions& o = *run.opts;
+  ReconstructResult& res = run.res;
+  run.sched->ReleaseBuffers();
+  res.stats = run.sched->Stats();
+  run.sched.reset();
+  res.read = src.Stats();
+  res.chunkRecords = feed.ChunkRecords();
+  res.timings.setup = Seconds(t0, t1);
+  res.timings.read = feed.ReadSeconds();
+  res.timings.splat = Seconds(t1, t2);
+  const auto d0 = Clock::now();
+  if (!o.write.partial && !o.write.deferDevelop) {
+    res.image = Develop(*res.film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);
+    res.nonfinite = ApplyNonfinitePolicy(res.image, o.develop.nonfinite, o.write.output);
+    for (const std::string& a : o.develop.aovs) res.aovs.push_back({a, AovChannel(*res.film, a)});
+    res.film.reset();  // the image holds it all
   }
+  res.timings.develop = Seconds(d0, Clock::now());
+  res.timings.total = Seconds(t0, t2) + res.timings.develop;
+  res.peakRssBytes = PeakRssBytes();
+  return std::move(res);
+}
+
+// pbrt-v3's SamplerIntegrator::Render, for a dump: open, prepare the films,
+// feed them every chunk, finish them.
+std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films) {
+  if (films.empty()) throw UsageError("no film to reconstruct");
+  for (const ReconstructOptions& f : films) f.Validate();
+  const ReconstructOptions& opts = films[0];  // inputs, reading, threads, memory: shared by the films
+  const auto t0 = Clock::now();
+  ChunkFeed feed(opts.read);
+  const std::unique_ptr<SampleSource> src = feed.Open(opts.read);
+  std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
+  if (opts.film.pbrtReplay) {
+    if (films.size() > 1) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
+    return {ReplayRun(opts, *src, runs[0].res, t0)};
+  }
+  std::vector<TileScheduler*> schedulers;
+  for (FilmRun& run : runs) schedulers.push_back(run.sched.get());
+  const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
+  const auto t1 = Clock::now();
+  feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, [&](const SampleChunk& chunk) {
+    if (!provenance) return;  // what each input contributed (partial films)
+    const uint64_t hash = ChunkHash(chunk);
+    for (FilmRun& run : runs) {
+      run.res.inputHashes[chunk.input] += hash;
+      run.res.inputRecords[chunk.input] += chunk.Size();
+    }
+  });
   const auto t2 = Clock::now();
   std::vector<ReconstructResult> out;
-  for (FilmRun& run : runs) {
-    const ReconstructOptions& o = *run.opts;
-    ReconstructResult& res = run.res;
-    const auto d0 = Clock::now();
-    run.sched->ReleaseBuffers();
-    Film& film = *res.film;
-    if (!o.write.partial && o.write.streamImage && o.develop.aovs.empty()) {
-      // The counts the image's metadata needs, from a first pass over the
-      // film in bands (the writer develops the bands again as it writes).
-      const Bounds2i& b = res.croppedPixelBounds;
-      const int bandRows = BandRows(b.Width(), b.Height());
-      std::vector<float> band(size_t(b.Width()) * 3 * size_t(bandRows));
-      res.develop = DevelopStats{};
-      for (int y0 = b.pMin.y; y0 < b.pMax.y; y0 += bandRows) {
-        const int y1 = std::min(b.pMax.y, y0 + bandRows);
-        DevelopRows(film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, y0, y1, band.data(), &res.develop);
-        ScanNonfinite(band.data(), size_t(y1 - y0) * size_t(b.Width()), b, y0, false, res.nonfinite);
-      }
-      CheckNonfinite(res.nonfinite, o.develop.nonfinite, o.write.output);
-    } else if (!o.write.partial) {
-      res.image = Develop(film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);
-      res.nonfinite = ApplyNonfinitePolicy(res.image, o.develop.nonfinite, o.write.output);
-      for (const std::string& a : o.develop.aovs) res.aovs.push_back({a, AovChannel(film, a)});
-    }
-    const auto d1 = Clock::now();
-    res.stats = run.sched->Stats();
-    res.read = src->Stats();
-    res.timings.setup = Seconds(t0, t1);
-    res.timings.read = readSeconds;
-    res.timings.splat = Seconds(t1, t2);
-    res.timings.develop = Seconds(d0, d1);
-    res.timings.total = Seconds(t0, t2) + res.timings.develop;
-    run.sched.reset();
-    if (!o.write.partial && !(o.write.streamImage && o.develop.aovs.empty())) res.film.reset();  // the image holds it all
-    out.push_back(std::move(res));
-  }
+  for (FilmRun& run : runs) out.push_back(FinishRun(run, *src, feed, t0, t1, t2));
   return out;
 }
 
@@ -411,38 +276,6 @@ WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads) {
   wo.exrCompression = o.write.exrCompression;
   wo.output.fsync = o.write.fsync;
   return wo;
-}
-
-// Counts the non-finite pixels of rows starting at image row y0 (and zeroes
-// them when `zero`), in row order, so the first one is the first in the image.
-static void ScanNonfinite(float* rgb, size_t pixels, const Bounds2i& dw, int y0, bool zero, NonfiniteStats& st) {
-  const int w = std::max(1, dw.Width());
-  for (size_t p = 0; p < pixels; ++p) {
-    float* v = rgb + p * 3;
-    const bool nan = std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2]);
-    const bool inf = !nan && (std::isinf(v[0]) || std::isinf(v[1]) || std::isinf(v[2]));
-    if (!nan && !inf) continue;
-    if (st.nan + st.inf == 0) st.first = {dw.pMin.x + int(p % size_t(w)), y0 + int(p / size_t(w))};
-    (nan ? st.nan : st.inf) += 1;
-    if (zero) v[0] = v[1] = v[2] = 0.f;
-  }
-}
-
-NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output) {
-  NonfiniteStats st;
-  ScanNonfinite(img.rgb.data(), img.rgb.size() / 3, img.dataWindow, img.dataWindow.pMin.y,
-                policy == NonfinitePolicy::Zero, st);
-  CheckNonfinite(st, policy, output);
-  return st;
-}
-
-static void CheckNonfinite(NonfiniteStats& st, NonfinitePolicy policy, const std::string& output) {
-  if (policy == NonfinitePolicy::Error && st.nan + st.inf)
-    throw InputError("output " + output + ": " + std::to_string(st.nan + st.inf) + " pixel" +
-                     (st.nan + st.inf == 1 ? "" : "s") + " would be non-finite (NaN " + std::to_string(st.nan) +
-                     ", Inf " + std::to_string(st.inf) + "; first at (" + std::to_string(st.first.x) + ", " +
-                     std::to_string(st.first.y) + ")) and --nonfinite error is set; --nonfinite keep writes them, zero writes 0");
-  st.zeroed = policy == NonfinitePolicy::Zero;
 }
 
 void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st) {
@@ -541,7 +374,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   uint64_t out = 0;
   if (o.write.partial) {
     out = px * (uint64_t(planes) + 3) * 2 * sizeof(float);  // hi/lo float pairs of every plane
-  } else if (o.write.streamImage && o.develop.aovs.empty() && !o.write.output.empty() && SpecOf(OutputFormat(o.write.output, o.write.format)).banded) {
+  } else if (o.write.deferDevelop && o.develop.aovs.empty() && !o.write.output.empty() && SpecOf(OutputFormat(o.write.output, o.write.format)).banded) {
     const Bounds2i cb = CroppedPixelBounds(h.fullResolution, crop);
     // the band of the stats pass and the writer's band (+ its half copy)
     out = uint64_t(cb.Width()) * uint64_t(BandRows(cb.Width(), cb.Height())) * 3 * (2 * sizeof(float) + 2);
@@ -604,8 +437,7 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   CheckOutputPaths(opts.read.inputs, outputs);
   for (ReconstructOptions& f : films) {
     f.Validate();
-    const bool banded = !f.write.output.empty() && SpecOf(OutputFormat(f.write.output, f.write.format)).banded;
-    f.write.streamImage = banded && !f.write.partial && f.develop.aovs.empty() && !f.film.pbrtReplay;
+    f.write.deferDevelop = true;  // developed by WriteFilm, into the writer
   }
   // Every output file is opened now: an unwritable place fails before the work,
   // and a signal during the work removes them.
@@ -635,27 +467,26 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   for (size_t k = 0; k < rs.size(); ++k) {
     const ReconstructOptions& f = films[k];
     ReconstructResult& res = rs[k];
-    const auto t1 = Clock::now();
     const WriteOptions wo = WriteOptionsFor(f, res.threads);
-    if (f.write.partial) {
-      WritePartial(*images[k], *res.film, MakeMetadata(res, f), wo);
-    } else if (f.write.streamImage && res.film) {
-      const Film& film = *res.film;
-      const DevelopOptions dopts{f.develop.splatScale, f.develop.scale, res.threads};
-      const Bounds2i dw = res.croppedPixelBounds;
-      const bool zero = f.develop.nonfinite == NonfinitePolicy::Zero;
-      NonfiniteStats again;
-      res.write = WriteImageRows(
-          *images[k], OutputFormat(f.write.output, f.write.format), res.header.fullResolution, dw,
-          [&](int y0, int y1, float* rgb) {
-            DevelopRows(film, dopts, y0, y1, rgb, nullptr);
-            ScanNonfinite(rgb, size_t(y1 - y0) * size_t(dw.Width()), dw, y0, zero, again);
-          },
-          wo, MakeMetadata(res, f));
+    const ImageFormat fmt = OutputFormat(f.write.output, f.write.format);
+    if (!res.film) {  // --precision pbrt-v3: the replay's image
+      const auto t1 = Clock::now();
+      res.write = WriteImage(*images[k], fmt, res.image, wo, MakeMetadata(res, f), res.aovs);
+      res.timings.write = Seconds(t1, Clock::now());
     } else {
-      res.write = WriteImage(*images[k], OutputFormat(f.write.output, f.write.format), res.image, wo, MakeMetadata(res, f), res.aovs);
+      const FilmOutputJob job{fmt, wo, DevelopOptions{f.develop.splatScale, f.develop.scale, res.threads},
+                              f.develop.nonfinite, f.develop.aovs, f.write.partial};
+      const FilmOutputResult w = WriteFilm(*images[k], *res.film, job, [&](const DevelopStats& d, const NonfiniteStats& n) {
+        res.develop = d;
+        res.nonfinite = n;
+        return MakeMetadata(res, f);
+      });
+      res.write = w.write;
+      res.timings.develop += w.developSeconds;
+      res.timings.write = w.writeSeconds;
+      res.timings.total += w.developSeconds;
+      res.film.reset();
     }
-    res.timings.write = Seconds(t1, Clock::now());
     res.timings.total += res.timings.write;
     res.peakRssBytes = PeakRssBytes();
   }

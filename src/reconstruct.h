@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "film.h"
+#include "reconstruct_options.h"
 #include "image_writer.h"
 #include "memory_budget.h"
 #include "partial.h"
@@ -17,90 +18,6 @@
 #include "tile_scheduler.h"
 
 namespace pbrtfilm {
-
-// What happens to output pixels that come out NaN or infinite although every
-// sample was finite (L = FLT_MAX with weight 2, +FLT_MAX and -FLT_MAX in one
-// pixel, --scale 1e38): written as they are (counted and reported), set to 0,
-// or an error.
-enum class NonfinitePolicy { Keep, Zero, Error };
-const char* NonfinitePolicyName(NonfinitePolicy p);
-
-struct NonfiniteStats {
-  uint64_t nan = 0, inf = 0;  // pixels with a NaN channel; with an infinite one (and no NaN)
-  Point2i first;              // the first of them, in image coordinates
-  bool zeroed = false;
-};
-
-// The options of a reconstruction, grouped by the stage that reads them.
-// Validate() checks everything that can be checked without the dump, once;
-// the stages read their group and copy nothing back.
-struct ReadOptions {
-  std::vector<std::string> inputs;            // "-" is stdin
-  bool allowTruncated = false;
-  int threads = 0;                            // 0 = all cores
-  uint64_t memoryBytes = 64ull << 20;         // budget for chunks in flight
-  size_t chunkRecords = 0;                    // 0 = from memoryBytes (tests set it)
-  // When set, the records come from here instead of `inputs` (the public
-  // API's in-memory reconstruction).
-  std::function<std::unique_ptr<SampleSource>(const ReaderOptions&)> source;
-};
-
-struct FilmOptions {
-  FilterParams filter;                        // default: pbrt-v3's box, radius 0.5
-  int tableSize = 16;                         // 0 = exact evaluation
-  std::optional<std::array<float, 4>> crop;   // overrides the dump's crop window
-  float maxSampleLuminance = std::numeric_limits<float>::infinity();
-  InvalidPolicy invalid = InvalidPolicy::Drop;
-  InvalidPolicy negative = InvalidPolicy::Keep;
-  LobePolicy lobes = LobePolicy::Pbrt;
-  double lobeThreshold = 1e-2;
-  bool floatAccumulation = false;             // --precision float
-  bool pbrtReplay = false;                    // --precision pbrt-v3: pbrt-v3's float film, bit for bit (replay.h)
-};
-
-struct DevelopSettings {
-  float splatScale = 1.f;
-  float scale = 1.f;
-  NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
-  std::vector<std::string> aovs;              // extra channels: weight, count, variance
-};
-
-struct OutputSettings {
-  std::string output;                         // "-" = stdout
-  std::string format;                         // --format: overrides the extension ("" = from it)
-  bool half = false;
-  std::string exrCompression;                 // "" = none
-  bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
-  bool fsync = false;                         // fsync each output and its folder before exit 0
-  // RunReconstruct sets it for an image without AOVs: the image is developed
-  // band by band into the writer (ReconstructResult::image stays empty; the
-  // develop and non-finite counts come from a first pass over the film).
-  bool streamImage = false;
-};
-
-struct ReportSettings {
-  bool quiet = false;
-  bool progress = false;                      // progress bar on stderr (the CLI sets it on a terminal)
-  std::string statsJson;                      // write run statistics here (schema pbrtfilm-stats/1); "-" = stdout
-  bool dryRun = false;                        // validate, read the headers, estimate memory; write no image
-  // --pbrt-scene: the scene file the settings came from, the resolution its
-  // Film statement gives (checked against the dump's) and what it set.
-  std::string sceneFile;
-  std::optional<Point2i> sceneResolution;
-  std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
-};
-
-struct ReconstructOptions {
-  ReadOptions read;
-  FilmOptions film;
-  DevelopSettings develop;
-  OutputSettings write;
-  ReportSettings report;
-  // Every option that can be checked without the dump (filter, table,
-  // policies, crop values, scales, NaN anywhere, output format combinations):
-  // throws UsageError naming the option.
-  void Validate() const;
-};
 
 struct Timings {
   double setup = 0;    // open inputs, read headers, allocate the film
@@ -138,8 +55,6 @@ struct ReconstructResult {
 // The crop window against the dump's resolution (it must cover a pixel).
 void CheckCrop(const Header& dump, const std::array<float, 4>& crop);
 WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);
-// Counts (and with Zero clears, with Error refuses) non-finite pixels.
-NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output);
 
 // The metadata keys and the warning line for non-finite output pixels.
 void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st);

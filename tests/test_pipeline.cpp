@@ -196,7 +196,7 @@ TEST_CASE("band-by-band writing gives the bytes of the whole-image writer", "[ou
       if (variant == 1) o.write.half = true;
       if (variant == 2) o.write.exrCompression = "zip";
       const ReconstructResult streamed = RunReconstruct(o);
-      CHECK(streamed.image.rgb.empty() == (ext != "png"));  // EXR and PFM: never held whole
+      CHECK(streamed.image.rgb.empty());  // developed into the writer (EXR and PFM band by band), not kept
       CHECK(streamed.nonfinite.inf + streamed.nonfinite.nan > 0);
       // the whole image, written at once
       ReconstructResult whole = Reconstruct(o);

@@ -1,0 +1,139 @@
+#include "chunk_feed.h"
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "errors.h"
+
+namespace pbrtfilm {
+
+using Clock = std::chrono::steady_clock;
+static double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+namespace {
+
+// A one-line progress bar on stderr: records, rate, and (when the input size
+// is known) percentage and ETA. Redrawn at most 5 times a second.
+class Progress {
+ public:
+  Progress(bool on, uint64_t totalBytes) : on_(on), total_(totalBytes), t0_(Clock::now()), last_(t0_) {}
+  void Update(uint64_t records, uint64_t bytes) {
+    if (!on_) return;
+    const auto now = Clock::now();
+    if (Seconds(last_, now) < 0.2) return;
+    last_ = now;
+    const double t = Seconds(t0_, now), rate = t > 0 ? double(records) / t : 0;
+    char line[160];
+    if (total_ > 0) {
+      const double f = std::min(1.0, double(bytes) / double(total_));
+      const int w = 24, filled = int(f * w);
+      std::string bar(size_t(filled), '=');
+      bar += std::string(size_t(w - filled), ' ');
+      const double eta = f > 0 ? t * (1 - f) / f : 0;
+      std::snprintf(line, sizeof line, "\rpbrtfilm: [%s] %3.0f%%  %.1fM records  %.1fM/s  ETA %.0fs ", bar.c_str(),
+                    100 * f, double(records) / 1e6, rate / 1e6, eta);
+    } else {
+      std::snprintf(line, sizeof line, "\rpbrtfilm: %.1fM records  %.1fM/s ", double(records) / 1e6, rate / 1e6);
+    }
+    std::fputs(line, stderr);
+    drawn_ = true;
+  }
+  void Done() {
+    if (drawn_) std::fputs("\r\033[K", stderr);
+  }
+
+ private:
+  bool on_;
+  uint64_t total_;
+  Clock::time_point t0_, last_;
+  bool drawn_ = false;
+};
+
+void CopyChunk(const SampleChunk& from, SampleChunk& to) {
+  to.samples.assign(from.samples.begin(), from.samples.end());
+  to.splats.assign(from.splats.begin(), from.splats.end());
+  to.spans = from.spans;
+  to.firstSample = from.firstSample;
+  to.firstSplat = from.firstSplat;
+  to.input = from.input;
+}
+
+}  // namespace
+
+ChunkFeed::ChunkFeed(const ReadOptions& o) {
+  const uint64_t budgetRecords = std::max<uint64_t>(4096, o.memoryBytes / kBytesPerRecord);
+  chunkRecords_ = o.chunkRecords ? o.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 18));
+  scatteredChunk_ = o.chunkRecords ? o.chunkRecords : size_t(std::min<uint64_t>(budgetRecords, 1u << 20));
+  live_.store(chunkRecords_);
+}
+
+std::unique_ptr<SampleSource> ChunkFeed::Open(const ReadOptions& o) const {
+  ReaderOptions ro;
+  ro.chunkRecords = chunkRecords_;
+  ro.liveChunkRecords = &live_;
+  ro.allowTruncated = o.allowTruncated;
+  return o.source ? o.source(ro) : OpenDumps(o.inputs, ro);
+}
+
+void ChunkFeed::Run(SampleSource& src, const std::vector<TileScheduler*>& films, int tileCount, bool progressOn,
+                    const std::function<void(const SampleChunk&)>& onChunk) {
+  const bool several = films.size() > 1;
+  SampleChunk chunk, next, splatting;                   // one film: its buffers
+  std::vector<SampleChunk> copies(several ? films.size() : 0), held(copies.size());  // several: each film's
+  uint64_t nSamples = 0, nSplats = 0;
+  Progress progress(progressOn, src.TotalBytes());
+  auto read = [&](SampleChunk& c) {
+    const auto r0 = Clock::now();
+    const bool more = src.Next(c);
+    readSeconds_ += Seconds(r0, Clock::now());
+    return more;
+  };
+  bool more = read(chunk);
+  while (more) {
+    progress.Update(nSamples + nSplats, src.BytesRead());
+    chunk.firstSample = nSamples;
+    chunk.firstSplat = nSplats;
+    nSamples += chunk.samples.size();
+    nSplats += chunk.splats.size();
+    if (onChunk) onChunk(chunk);
+    const size_t records = chunk.samples.size();
+    bool nextMore = false;
+    for (size_t k = 0; k < films.size(); ++k) {
+      SampleChunk* c = &chunk;
+      if (several) {
+        CopyChunk(chunk, copies[k]);
+        c = &copies[k];
+      }
+      try {
+        if (k == 0)
+          films[k]->Process(c, [&] { nextMore = read(next); });
+        else
+          films[k]->Process(c);
+      } catch (const PolicyError& e) {  // name the file and where in it
+        throw InputError(chunk.Where(src.Inputs()[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
+      }
+      // A scheduler that splats from the chunk during its next call keeps it;
+      // one that copied its lists does not need a third buffer.
+      SampleChunk& mine = several ? copies[k] : chunk;
+      SampleChunk& keep = several ? held[k] : splatting;
+      if (films[k]->HoldsIncoming())
+        std::swap(keep, mine);
+      else if (keep.samples.capacity() > 0)
+        keep = SampleChunk();
+    }
+    if (records >= chunkRecords_ && chunkRecords_ < scatteredChunk_ &&
+        films[0]->ActiveTiles() * 2 > size_t(tileCount)) {
+      chunkRecords_ = scatteredChunk_;  // takes effect from the chunk after `next`
+      live_.store(scatteredChunk_, std::memory_order_relaxed);
+    }
+    std::swap(chunk, next);
+    more = nextMore;
+  }
+  for (TileScheduler* s : films) s->Process(nullptr);
+  progress.Done();
+}
+
+}  // namespace pbrtfilm

@@ -1,0 +1,96 @@
+#include "film_output.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "errors.h"
+#include "partial.h"
+
+namespace pbrtfilm {
+
+using Clock = std::chrono::steady_clock;
+static double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// Counts the non-finite pixels of rows starting at image row y0 (and zeroes
+// them when `zero`), in row order, so the first one is the first in the image.
+static void ScanNonfinite(float* rgb, size_t pixels, const Bounds2i& dw, int y0, bool zero, NonfiniteStats& st) {
+  const int w = std::max(1, dw.Width());
+  for (size_t p = 0; p < pixels; ++p) {
+    float* v = rgb + p * 3;
+    const bool nan = std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2]);
+    const bool inf = !nan && (std::isinf(v[0]) || std::isinf(v[1]) || std::isinf(v[2]));
+    if (!nan && !inf) continue;
+    if (st.nan + st.inf == 0) st.first = {dw.pMin.x + int(p % size_t(w)), y0 + int(p / size_t(w))};
+    (nan ? st.nan : st.inf) += 1;
+    if (zero) v[0] = v[1] = v[2] = 0.f;
+  }
+}
+
+static void CheckNonfinite(NonfiniteStats& st, NonfinitePolicy policy, const std::string& output) {
+  if (policy == NonfinitePolicy::Error && st.nan + st.inf)
+    throw InputError("output " + output + ": " + std::to_string(st.nan + st.inf) + " pixel" +
+                     (st.nan + st.inf == 1 ? "" : "s") + " would be non-finite (NaN " + std::to_string(st.nan) +
+                     ", Inf " + std::to_string(st.inf) + "; first at (" + std::to_string(st.first.x) + ", " +
+                     std::to_string(st.first.y) + ")) and --nonfinite error is set; --nonfinite keep writes them, zero writes 0");
+  st.zeroed = policy == NonfinitePolicy::Zero;
+}
+
+NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output) {
+  NonfiniteStats st;
+  ScanNonfinite(img.rgb.data(), img.rgb.size() / 3, img.dataWindow, img.dataWindow.pMin.y,
+                policy == NonfinitePolicy::Zero, st);
+  CheckNonfinite(st, policy, output);
+  return st;
+}
+
+FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJob& job, const MetadataFn& metadata) {
+  FilmOutputResult r;
+  const auto t0 = Clock::now();
+  if (job.partial) {
+    const Metadata md = metadata(r.develop, r.nonfinite);
+    WritePartial(out, film, md, job.write);
+    r.writeSeconds = Seconds(t0, Clock::now());
+    return r;
+  }
+  const Bounds2i dw = film.GetCroppedPixelBounds();
+  if (SpecOf(job.format).banded && job.aovs.empty()) {
+    // the counts the metadata needs, from a first pass in bands; the writer
+    // develops the bands again as it writes them
+    const int bandRows = BandRows(dw.Width(), dw.Height());
+    std::vector<float> band(size_t(dw.Width()) * 3 * size_t(bandRows));
+    for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows) {
+      const int y1 = std::min(dw.pMax.y, y0 + bandRows);
+      DevelopRows(film, job.develop, y0, y1, band.data(), &r.develop);
+      ScanNonfinite(band.data(), size_t(y1 - y0) * size_t(dw.Width()), dw, y0, false, r.nonfinite);
+    }
+    CheckNonfinite(r.nonfinite, job.nonfinite, out.Target());
+    const Metadata md = metadata(r.develop, r.nonfinite);
+    const auto t1 = Clock::now();
+    r.developSeconds = Seconds(t0, t1);
+    const bool zero = job.nonfinite == NonfinitePolicy::Zero;
+    NonfiniteStats again;
+    r.write = WriteImageRows(
+        out, job.format, film.FullResolution(), dw,
+        [&](int y0, int y1, float* rgb) {
+          DevelopRows(film, job.develop, y0, y1, rgb, nullptr);
+          ScanNonfinite(rgb, size_t(y1 - y0) * size_t(dw.Width()), dw, y0, zero, again);
+        },
+        job.write, md);
+    r.writeSeconds = Seconds(t1, Clock::now());
+    return r;
+  }
+  Image img = Develop(film, job.develop, &r.develop);
+  r.nonfinite = ApplyNonfinitePolicy(img, job.nonfinite, out.Target());
+  std::vector<std::pair<std::string, std::vector<float>>> aovs;
+  for (const std::string& a : job.aovs) aovs.push_back({a, AovChannel(film, a)});
+  const Metadata md = metadata(r.develop, r.nonfinite);
+  const auto t1 = Clock::now();
+  r.developSeconds = Seconds(t0, t1);
+  r.write = WriteImage(out, job.format, img, job.write, md, aovs);
+  r.writeSeconds = Seconds(t1, Clock::now());
+  return r;
+}
+
+}  // namespace pbrtfilm

@@ -1,0 +1,44 @@
+// The develop-and-write tail shared by reconstruct and merge: a film's
+// accumulators or its developed image, into an output opened before the work.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "film.h"
+#include "image_writer.h"
+#include "reconstruct_options.h"
+
+namespace pbrtfilm {
+
+struct FilmOutputJob {
+  ImageFormat format = ImageFormat::EXR;
+  WriteOptions write;
+  DevelopOptions develop;              // splat scale, scale, threads
+  NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
+  std::vector<std::string> aovs;
+  bool partial = false;                // the accumulators (docs/MERGING.md), not an image
+};
+
+struct FilmOutputResult {
+  DevelopStats develop;
+  NonfiniteStats nonfinite;
+  WriteStats write;
+  double developSeconds = 0, writeSeconds = 0;
+};
+
+// The image's metadata, from the develop and non-finite counts (known before
+// the first byte is written).
+using MetadataFn = std::function<Metadata(const DevelopStats&, const NonfiniteStats&)>;
+
+// Writes `film` to `out` (not committed): its accumulators (partial); band by
+// band for a banded format without AOVs (the counts come from a first pass
+// over the film, so the whole image is never held); else the whole image and
+// its AOVs. The non-finite policy applies to the image (an error throws
+// before anything is written).
+FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJob& job, const MetadataFn& metadata);
+
+// Counts (and with Zero clears, with Error refuses) non-finite pixels.
+NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output);
+
+}  // namespace pbrtfilm
