@@ -62,6 +62,7 @@ add_library(pbrtfilm_core STATIC
   src/reconstruct.cpp
   src/chunk_feed.cpp
   src/film_output.cpp
+  src/report.cpp
   src/info.cpp
   src/partial.cpp
   src/dump_writer.cpp

@@ -28,6 +28,7 @@
 #include "film_output.h"
 #include "pbrt_scene.h"
 #include "reconstruct.h"
+#include "report.h"
 #include "splat_kernel.h"
 #include "pbrtfilm/version.h"
 

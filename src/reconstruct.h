@@ -56,9 +56,6 @@ struct ReconstructResult {
 void CheckCrop(const Header& dump, const std::array<float, 4>& crop);
 WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);
 
-// The metadata keys and the warning line for non-finite output pixels.
-void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st);
-std::string NonfiniteWarning(const NonfiniteStats& st, const std::string& policy);
 
 // Record counts of binary dumps on regular files, read from the block headers.
 struct DumpCounts {
@@ -85,14 +82,9 @@ ReconstructResult RunReconstruct(const ReconstructOptions& opts);
 // a "films" array.
 std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& films);
 
-// Human-readable report lines (counts, invalid samples) for stderr.
-std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
-// The --stats-json document (schema "pbrtfilm-stats/1", documented in docs/STATS.md).
-std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
-// The metadata stored in the output image.
-Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
 
 int HardwareThreads();
 uint64_t PeakRssBytes();
 
 }  // namespace pbrtfilm
+

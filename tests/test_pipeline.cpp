@@ -14,6 +14,7 @@
 #include "errors.h"
 #include "output_file.h"
 #include "reconstruct.h"
+#include "report.h"
 #include "tile_scheduler.h"
 #include "test_util.h"
 

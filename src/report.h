@@ -1,0 +1,23 @@
+// What a reconstruction says about itself: the summary and warning lines on
+// stderr, the --stats-json document (docs/STATS.md) and the image metadata.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "image_writer.h"
+#include "reconstruct.h"
+
+namespace pbrtfilm {
+
+// Human-readable report lines (counts, invalid samples) for stderr.
+std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
+// The --stats-json document (schema "pbrtfilm-stats/1", documented in docs/STATS.md).
+std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
+// The metadata stored in the output image.
+Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
+
+// The metadata keys and the warning line for non-finite output pixels.
+void AddNonfiniteMetadata(Metadata& md, const NonfiniteStats& st);
+std::string NonfiniteWarning(const NonfiniteStats& st, const std::string& policy);
+
+}  // namespace pbrtfilm
