@@ -63,6 +63,7 @@ add_library(pbrtfilm_core STATIC
   src/chunk_feed.cpp
   src/film_output.cpp
   src/report.cpp
+  src/reference_error.cpp
   src/info.cpp
   src/partial.cpp
   src/dump_writer.cpp

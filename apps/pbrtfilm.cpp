@@ -267,7 +267,7 @@ int RunMerge(const MergeArgs& m) {
   MergeResult r = MergePartials(m.parts, MergeOptions{m.allowDuplicates, m.requireComplete});
   for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   const FilmOutputJob job{fmt, wo, DevelopOptions{r.splatScale, r.scale, threads}, ParseNonfinite(m.nonfinite), m.aovs,
-                          m.partial};
+                          m.partial, nullptr, ""};
   const FilmOutputResult w = WriteFilm(out, *r.film, job, [&](const DevelopStats& st, const NonfiniteStats& nf) {
     Metadata md = r.metadata;
     if (!m.partial) {
@@ -721,6 +721,9 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
               "No summary and no progress bar on stderr (the bar shows only on a terminal); warnings are still printed");
   r->add_option("--stats-json", a.o.report.statsJson,
                 "Write counts, timings per phase, throughput, memory and settings as JSON (- = stdout)");
+  r->add_option("--reference", a.o.report.reference,
+                "A reference image (EXR or PFM, e.g. a high-spp render of the scene): each film's RMSE, relMSE and "
+                "max error against it in the summary and --stats-json (error)");
   r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }

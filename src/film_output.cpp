@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "errors.h"
 #include "partial.h"
@@ -60,11 +61,17 @@ FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJo
     // develops the bands again as it writes them
     const int bandRows = BandRows(dw.Width(), dw.Height());
     std::vector<float> band(size_t(dw.Width()) * 3 * size_t(bandRows));
+    std::optional<ErrorAccumulator> err;
+    if (job.reference) err.emplace(*job.reference, job.referencePath, film.FullResolution(), dw);
     for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows) {
       const int y1 = std::min(dw.pMax.y, y0 + bandRows);
       DevelopRows(film, job.develop, y0, y1, band.data(), &r.develop);
-      ScanNonfinite(band.data(), size_t(y1 - y0) * size_t(dw.Width()), dw, y0, false, r.nonfinite);
+      // counted, then zeroed as they will be written (the error is the written image's)
+      ScanNonfinite(band.data(), size_t(y1 - y0) * size_t(dw.Width()), dw, y0, job.nonfinite == NonfinitePolicy::Zero,
+                    r.nonfinite);
+      if (err) err->AddRows(y0, y1, band.data());
     }
+    if (err) r.error = err->Finish();
     CheckNonfinite(r.nonfinite, job.nonfinite, out.Target());
     const Metadata md = metadata(r.develop, r.nonfinite);
     const auto t1 = Clock::now();
@@ -83,6 +90,7 @@ FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJo
   }
   Image img = Develop(film, job.develop, &r.develop);
   r.nonfinite = ApplyNonfinitePolicy(img, job.nonfinite, out.Target());
+  if (job.reference) r.error = ImageError(img, *job.reference, job.referencePath);
   std::vector<std::pair<std::string, std::vector<float>>> aovs;
   for (const std::string& a : job.aovs) aovs.push_back({a, AovChannel(film, a)});
   const Metadata md = metadata(r.develop, r.nonfinite);

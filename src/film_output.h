@@ -8,6 +8,7 @@
 #include "film.h"
 #include "image_writer.h"
 #include "reconstruct_options.h"
+#include "reference_error.h"
 
 namespace pbrtfilm {
 
@@ -18,12 +19,15 @@ struct FilmOutputJob {
   NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
   std::vector<std::string> aovs;
   bool partial = false;                // the accumulators (docs/MERGING.md), not an image
+  const Image* reference = nullptr;    // --reference: the error of the written image against it
+  std::string referencePath;
 };
 
 struct FilmOutputResult {
   DevelopStats develop;
   NonfiniteStats nonfinite;
   WriteStats write;
+  ErrorStats error;                    // against job.reference
   double developSeconds = 0, writeSeconds = 0;
 };
 

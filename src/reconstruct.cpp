@@ -94,6 +94,7 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
   res.stats = rr.stats;
   res.develop = rr.develop;
   res.nonfinite = ApplyNonfinitePolicy(res.image, opts.develop.nonfinite, opts.write.output);
+  if (res.reference) res.error = ImageError(res.image, *res.reference, opts.report.reference);
   res.read = src.Stats();
   res.timings.setup = Seconds(t0, t1);
   res.timings.splat = Seconds(t1, t2);
@@ -174,6 +175,7 @@ static ReconstructResult FinishRun(FilmRun& run, const SampleSource& src, const 
     res.image = Develop(*res.film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);
     res.nonfinite = ApplyNonfinitePolicy(res.image, o.develop.nonfinite, o.write.output);
     for (const std::string& a : o.develop.aovs) res.aovs.push_back({a, AovChannel(*res.film, a)});
+    if (res.reference) res.error = ImageError(res.image, *res.reference, o.report.reference);
     res.film.reset();  // the image holds it all
   }
   res.timings.develop = Seconds(d0, Clock::now());
@@ -192,6 +194,13 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   ChunkFeed feed(opts.read);
   const std::unique_ptr<SampleSource> src = feed.Open(opts.read);
   std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
+  if (!opts.report.reference.empty()) {  // read (and checked) before the work
+    auto ref = std::make_shared<const Image>(ReadReferenceImage(opts.report.reference));
+    for (FilmRun& run : runs) {
+      ErrorAccumulator(*ref, opts.report.reference, run.res.header.fullResolution, run.res.croppedPixelBounds);
+      run.res.reference = ref;
+    }
+  }
   if (opts.film.pbrtReplay) {
     if (films.size() > 1) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
     return {ReplayRun(opts, *src, runs[0].res, t0)};
@@ -259,6 +268,8 @@ void ReconstructOptions::Validate() const {
     if (o.film.lobes == LobePolicy::Positive)
       throw UsageError("--precision pbrt-v3 keeps pbrt-v3's values; --negative-lobes positive does not apply");
   }
+  if (!o.report.reference.empty() && o.write.partial)
+    throw UsageError("--reference measures an image's error; a partial film (--partial) is not one (merge it first)");
   if (!o.write.output.empty()) {
     const ImageFormat fmt = OutputFormat(o.write.output, o.write.format);
     if (o.write.partial) {
@@ -422,7 +433,9 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
     if (!opts.report.dryRun) outputs.push_back({"output", f.write.output});
   }
   if (!opts.report.statsJson.empty()) outputs.push_back({"--stats-json", opts.report.statsJson});
-  CheckOutputPaths(opts.read.inputs, outputs);
+  std::vector<std::string> inputs = opts.read.inputs;
+  if (!opts.report.reference.empty()) inputs.push_back(opts.report.reference);  // never overwritten
+  CheckOutputPaths(inputs, outputs);
   for (ReconstructOptions& f : films) {
     f.Validate();
     f.write.deferDevelop = true;  // developed by WriteFilm, into the writer
@@ -463,13 +476,15 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
       res.timings.write = Seconds(t1, Clock::now());
     } else {
       const FilmOutputJob job{fmt, wo, DevelopOptions{f.develop.splatScale, f.develop.scale, res.threads},
-                              f.develop.nonfinite, f.develop.aovs, f.write.partial};
+                              f.develop.nonfinite, f.develop.aovs, f.write.partial, res.reference.get(),
+                              f.report.reference};
       const FilmOutputResult w = WriteFilm(*images[k], *res.film, job, [&](const DevelopStats& d, const NonfiniteStats& n) {
         res.develop = d;
         res.nonfinite = n;
         return MakeMetadata(res, f);
       });
       res.write = w.write;
+      res.error = w.error;
       res.timings.develop += w.developSeconds;
       res.timings.write = w.writeSeconds;
       res.timings.total += w.developSeconds;

@@ -11,6 +11,7 @@
 
 #include "film.h"
 #include "reconstruct_options.h"
+#include "reference_error.h"
 #include "image_writer.h"
 #include "memory_budget.h"
 #include "partial.h"
@@ -33,6 +34,8 @@ struct ReconstructResult {
   FilmSettings settings;
   Bounds2i croppedPixelBounds, sampleBounds;
   Image image;
+  std::shared_ptr<const Image> reference;  // --reference, read before the work
+  ErrorStats error;                        // the image's error against it
   SchedulerStats stats;
   DevelopStats develop;
   ReadStats read;

@@ -86,6 +86,7 @@ struct ReportSettings {
   std::string sceneFile;
   std::optional<Point2i> sceneResolution;
   std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
+  std::string reference;                      // --reference REF.exr|pfm: each film's error against it
 };
 
 struct ReconstructOptions {

@@ -105,6 +105,14 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
        {{"bytes_read", r.read.bytes},
         {"records_per_second", double(r.stats.samples + r.stats.splats) / busy},
         {"megabytes_per_second", double(r.read.bytes) / 1e6 / busy}}},
+      {"error", !r.error.have ? json(nullptr)
+                              : json({{"reference", r.error.reference},
+                                      {"rmse", r.error.rmse},
+                                      {"rel_mse", r.error.relMse},
+                                      {"max_abs", r.error.maxAbs},
+                                      {"max_at", {r.error.maxX, r.error.maxY}},
+                                      {"values", r.error.values},
+                                      {"nonfinite_values", r.error.nonfinite}})},
       {"memory", {{"peak_rss_bytes", r.peakRssBytes}, {"film_bytes", r.filmBytes},
                   {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)},
                   {"estimated_peak_bytes", r.estimate.Total()}}},
@@ -182,6 +190,13 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
     << r.header.fullResolution.y << ", " << FilterName(o.film.filter.kind) << ", " << r.threads << " threads, "
     << r.timings.total << " s)";
   lines.push_back(s.str());
+  if (r.error.have) {
+    std::ostringstream e;
+    e << "error against " << r.error.reference << ": RMSE " << r.error.rmse << ", relMSE " << r.error.relMse
+      << ", max " << r.error.maxAbs << " at (" << r.error.maxX << ", " << r.error.maxY << ")";
+    if (r.error.nonfinite) e << "; " << r.error.nonfinite << " non-finite values not compared";
+    lines.push_back(e.str());
+  }
   return lines;
 }
 

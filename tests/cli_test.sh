@@ -312,5 +312,30 @@ expect 0 'dry run: .*box.*dry run: .*gaussian' -- sh -c "cat '$EX' | '$BIN' reco
 # --precision pbrt-v3 names the file and offset of a refused record
 printf 'PBRTSMP\0\1\0\0\0\x30\0\0\0\4\0\0\0\3\0\0\0\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\x80\x3f\0\0\0\0\0\0\0\0\1\0\0\0\1\0\0\0\0\0\xc0\x3f\0\0\xc0\x3f\0\0\xc0\x7f\0\0\x80\x3f\0\0\x80\x3f\0\0\x80\x3f' > "$T/nanrep.bin"
 expect 1 'nanrep.bin:56: camera sample \(record index 0' -- "$BIN" reconstruct "$T/nanrep.bin" -o "$T/nanrep.pfm" --precision pbrt-v3 --invalid error
+# --reference: each film's error against a reference image
+"$BIN" reconstruct "$EX" -o "$T/ref.exr" -q && "$BIN" reconstruct "$EX" -o "$T/ref.pfm" -q
+expect 0 'error against .*ref.exr: RMSE 0, relMSE 0, max 0 ' -- "$BIN" reconstruct "$EX" -o "$T/same.exr" --reference "$T/ref.exr"
+expect 0 '.*' -- "$BIN" reconstruct "$EX" -o "$T/refm-{filter}.pfm" --filter box,gaussian --reference "$T/ref.pfm" --stats-json "$T/refm.json" -q
+# the figures against an independent computation from the written images (numpy)
+expect 0 'ok' -- /usr/bin/python3 -c "
+import json, numpy as np
+def pfm(p):
+    b = open(p, 'rb').read(); parts = b.split(b'\n', 3); w, h = map(int, parts[1].split())
+    return np.frombuffer(parts[3], '<f4').reshape(h, w, 3)[::-1].astype(np.float64)
+d = json.load(open('$T/refm.json')); r = pfm('$T/ref.pfm')
+assert d['films'][0]['error']['rmse'] == 0 and d['films'][0]['error']['max_abs'] == 0
+a = pfm('$T/refm-gaussian.pfm'); e = d['films'][1]['error']
+rmse = np.sqrt(np.mean((a - r) ** 2)); rel = np.mean((a - r) ** 2 / (r ** 2 + 1e-2)); mx = np.abs(a - r).max()
+assert e['values'] == a.size and e['rmse'] > 0, e
+assert abs(e['rmse'] - rmse) <= 1e-9 * rmse and abs(e['rel_mse'] - rel) <= 1e-9 * rel and e['max_abs'] == mx, (e, rmse, rel, mx)
+print('ok')"
+printf 'PF\n4 4\n-1.0\n' > "$T/ref4.pfm"; head -c 192 /dev/zero >> "$T/ref4.pfm"
+expect 1 'ref4.pfm: the reference is 4 x 4, the film' -- "$BIN" reconstruct "$EX" -o "$T/r4.exr" --reference "$T/ref4.pfm"
+[ ! -e "$T/r4.exr" ] || fail "--reference of another size left an output"
+printf 'PF\n4 4\n-1.0\n' > "$T/short.pfm"
+expect 1 'short.pfm: PFM data ends early' -- "$BIN" reconstruct "$EX" -o "$T/r5.exr" --reference "$T/short.pfm"
+expect 2 'a partial film \(--partial\) is not one' -- "$BIN" reconstruct "$EX" -o "$T/p.exr" --partial --reference "$T/ref.exr"
+expect 2 'is also an input' -- "$BIN" reconstruct "$EX" -o "$T/ref.exr" --reference "$T/ref.exr"
+expect 2 'expected an EXR or PFM' -- "$BIN" reconstruct "$EX" -o "$T/r6.exr" --reference "$T/ref.png"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]

@@ -1,0 +1,143 @@
+#include "reference_error.h"
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "errors.h"
+
+namespace pbrtfilm {
+
+static Image ReadPfm(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the reference image: " + std::strerror(errno));
+  std::string magic;
+  int w = 0, h = 0;
+  double scale = 0;
+  in >> magic >> w >> h >> scale;
+  in.get();  // the one whitespace byte before the data
+  if (!in || magic != "PF" || w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || scale == 0 || !std::isfinite(scale))
+    throw InputError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
+  Image img;
+  img.fullResolution = {w, h};
+  img.dataWindow = {{0, 0}, {w, h}};
+  img.rgb.resize(size_t(w) * size_t(h) * 3);
+  const bool little = scale < 0;
+  uint32_t probe = 1;
+  const bool hostLittle = *reinterpret_cast<uint8_t*>(&probe) == 1;
+  for (int y = h - 1; y >= 0; --y) {  // rows bottom to top
+    float* row = img.rgb.data() + size_t(y) * size_t(w) * 3;
+    if (!in.read(reinterpret_cast<char*>(row), std::streamsize(sizeof(float) * size_t(w) * 3)))
+      throw InputError(path + ": PFM data ends early (row " + std::to_string(h - 1 - y) + " of " + std::to_string(h) + ")");
+    if (little != hostLittle)
+      for (size_t i = 0; i < size_t(w) * 3; ++i) {
+        uint32_t v;
+        std::memcpy(&v, row + i, 4);
+        v = __builtin_bswap32(v);
+        std::memcpy(row + i, &v, 4);
+      }
+  }
+  return img;
+}
+
+static Image ReadExr(const std::string& path) {
+  try {
+    Imf::InputFile in(path.c_str());
+    const Imath::Box2i dispw = in.header().displayWindow(), dataw = in.header().dataWindow();
+    if (dispw.min.x != 0 || dispw.min.y != 0) throw InputError(path + ": the display window does not start at (0, 0)");
+    for (const char* c : {"R", "G", "B"})
+      if (!in.header().channels().findChannel(c))
+        throw InputError(path + ": the reference has no " + c + " channel");
+    Image img;
+    img.fullResolution = {dispw.max.x + 1, dispw.max.y + 1};
+    img.dataWindow = {{dataw.min.x, dataw.min.y}, {dataw.max.x + 1, dataw.max.y + 1}};
+    const int w = img.dataWindow.Width(), h = img.dataWindow.Height();
+    img.rgb.resize(size_t(w) * size_t(h) * 3);
+    const size_t xs = 3 * sizeof(float), ys = xs * size_t(w);
+    char* base = reinterpret_cast<char*>(img.rgb.data()) - ptrdiff_t(dataw.min.x) * ptrdiff_t(xs) -
+                 ptrdiff_t(dataw.min.y) * ptrdiff_t(ys);
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < 3; ++c)
+      fb.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(Imf::FLOAT, base + size_t(c) * sizeof(float), xs, ys));
+    in.setFrameBuffer(fb);
+    in.readPixels(dataw.min.y, dataw.max.y);
+    return img;
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path + ": cannot read the reference image: " + e.what());
+  }
+}
+
+Image ReadReferenceImage(const std::string& path) {
+  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.') + 1);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == "pfm") return ReadPfm(path);
+  if (ext == "exr") return ReadExr(path);
+  throw UsageError("--reference " + path + ": expected an EXR or PFM image (float values)");
+}
+
+ErrorAccumulator::ErrorAccumulator(const Image& reference, const std::string& path, Point2i full, const Bounds2i& dw)
+    : ref_(reference), path_(path), dw_(dw) {
+  if (reference.fullResolution.x != full.x || reference.fullResolution.y != full.y)
+    throw InputError(path + ": the reference is " + std::to_string(reference.fullResolution.x) + " x " +
+                     std::to_string(reference.fullResolution.y) + ", the film " + std::to_string(full.x) + " x " +
+                     std::to_string(full.y));
+  const Bounds2i& r = reference.dataWindow;
+  if (dw.pMin.x < r.pMin.x || dw.pMin.y < r.pMin.y || dw.pMax.x > r.pMax.x || dw.pMax.y > r.pMax.y)
+    throw InputError(path + ": the reference's pixels (x [" + std::to_string(r.pMin.x) + ", " + std::to_string(r.pMax.x) +
+                     ") y [" + std::to_string(r.pMin.y) + ", " + std::to_string(r.pMax.y) +
+                     ")) do not cover the film's (x [" + std::to_string(dw.pMin.x) + ", " + std::to_string(dw.pMax.x) +
+                     ") y [" + std::to_string(dw.pMin.y) + ", " + std::to_string(dw.pMax.y) + "))");
+  st_.have = true;
+  st_.reference = path;
+}
+
+void ErrorAccumulator::AddRows(int y0, int y1, const float* rgb) {
+  const int w = dw_.Width();
+  const Bounds2i& r = ref_.dataWindow;
+  for (int y = y0; y < y1; ++y) {
+    const float* a = rgb + size_t(y - y0) * size_t(w) * 3;
+    const float* b = ref_.rgb.data() + (size_t(y - r.pMin.y) * size_t(r.Width()) + size_t(dw_.pMin.x - r.pMin.x)) * 3;
+    for (int i = 0; i < w * 3; ++i) {
+      const double va = double(a[i]), vb = double(b[i]);
+      if (!std::isfinite(va) || !std::isfinite(vb)) {
+        ++st_.nonfinite;
+        continue;
+      }
+      const double d = va - vb;
+      sq_ += d * d;
+      rel_ += d * d / (vb * vb + 1e-2);
+      ++st_.values;
+      if (std::abs(d) > st_.maxAbs) {
+        st_.maxAbs = std::abs(d);
+        st_.maxX = dw_.pMin.x + i / 3;
+        st_.maxY = y;
+      }
+    }
+  }
+}
+
+ErrorStats ImageError(const Image& img, const Image& reference, const std::string& path) {
+  ErrorAccumulator acc(reference, path, img.fullResolution, img.dataWindow);
+  acc.AddRows(img.dataWindow.pMin.y, img.dataWindow.pMax.y, img.rgb.data());
+  return acc.Finish();
+}
+
+ErrorStats ErrorAccumulator::Finish() const {
+  ErrorStats s = st_;
+  if (s.values) {
+    s.rmse = double(std::sqrt(sq_ / (long double)s.values));
+    s.relMse = double(rel_ / (long double)s.values);
+  }
+  return s;
+}
+
+}  // namespace pbrtfilm

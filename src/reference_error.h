@@ -1,0 +1,49 @@
+// --reference: a film's error against a reference image (a high-spp render of
+// the same scene), computed while the film is developed, so that one run over
+// a dump gives a time/error table across filters and radii.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "film.h"  // Image
+
+namespace pbrtfilm {
+
+// The reference, read whole: EXR (R, G, B as float, through OpenEXR) or PFM.
+// Throws InputError naming the file.
+Image ReadReferenceImage(const std::string& path);
+
+struct ErrorStats {
+  bool have = false;
+  std::string reference;          // its path
+  double rmse = 0;                // sqrt(mean((A - R)^2)) over the finite values
+  double relMse = 0;              // mean((A - R)^2 / (R^2 + 1e-2)), as compare
+  double maxAbs = 0;              // max |A - R|
+  int maxX = 0, maxY = 0;         // where
+  uint64_t values = 0;            // values compared (pixels x 3)
+  uint64_t nonfinite = 0;         // values non-finite in A or R (not in the metrics)
+};
+
+// The error of a whole developed image.
+ErrorStats ImageError(const Image& img, const Image& reference, const std::string& path);
+
+// Accumulates the error of rows of a developed image against the reference,
+// in row order (the sums are the same whatever the banding).
+class ErrorAccumulator {
+ public:
+  // Throws InputError when the reference's display window differs from the
+  // film's full resolution or its data window does not cover `dataWindow`.
+  ErrorAccumulator(const Image& reference, const std::string& path, Point2i fullResolution, const Bounds2i& dataWindow);
+  // Rows [y0, y1) of the data window, width * 3 floats each.
+  void AddRows(int y0, int y1, const float* rgb);
+  ErrorStats Finish() const;
+
+ private:
+  const Image& ref_;
+  std::string path_;
+  Bounds2i dw_;
+  long double sq_ = 0, rel_ = 0;
+  ErrorStats st_;
+};
+
+}  // namespace pbrtfilm
