@@ -55,6 +55,8 @@ add_library(pbrtfilm_core STATIC
   src/sample_reader.cpp
   src/sample_reader_json.cpp
   src/film.cpp
+  src/develop.cpp
+  src/validity.cpp
   src/samples.cpp
   src/splat_kernel.cpp
   src/tile_scheduler.cpp

@@ -19,6 +19,7 @@
 #include "errors.h"
 #include "output_file.h"
 #include "memory_budget.h"
+#include "develop.h"
 #include "docgen.h"
 #include "dump_writer.h"
 #include "explain.h"

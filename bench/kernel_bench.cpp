@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "film.h"
+#include "filter_table.h"
+#include "samples.h"
 #include "splat_kernel.h"
+#include "tile_layout.h"
 
 using namespace pbrtfilm;
 
@@ -18,7 +20,7 @@ int main(int argc, char** argv) {
   const std::string name = argc > 1 ? argv[1] : "gaussian";
   if (argc > 2) SetActiveKernel(std::string(argv[2]) == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
   FilterTable table = FilterTable::Make(DefaultFilterParams(ParseFilterKind(name)), 16);
-  std::vector<double> pixels(size_t(5) * kTilePlane + 8);
+  std::vector<double> pixels(size_t(TilePlanes(kLobePlanesWeight, false)) * kTilePlane + 8);
   double* px = reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(pixels.data()) + 31) & ~uintptr_t(31));
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(0, 1);

@@ -9,9 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "develop.h"
 #include "errors.h"
+#include "film.h"
 #include "filter_table.h"
 #include "footprint.h"
+#include "validity.h"
 
 namespace pbrtfilm {
 

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "film.h"
+#include "image.h"
 #include "output_file.h"
 
 namespace pbrtfilm {

@@ -7,8 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "fast_math.h"
+#include "film.h"
 #include "json_util.h"
 #include "memory_budget.h"
+#include "validity.h"
 
 namespace pbrtfilm {
 

@@ -3,8 +3,10 @@
 #include <string>
 #include <vector>
 
-#include "film.h"
+#include "geometry.h"
 #include "sample_reader.h"
+#include "samples.h"
+#include "validity.h"
 
 namespace pbrtfilm {
 

@@ -2,7 +2,8 @@
 #pragma once
 #include <nlohmann/json.hpp>
 
-#include "film.h"
+#include "geometry.h"
+#include "validity.h"
 
 namespace pbrtfilm {
 

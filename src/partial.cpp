@@ -9,6 +9,7 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -24,19 +25,32 @@
 #include "exr_output.h"
 #include "filter_table.h"
 #include "memory_budget.h"
+#include "tile_layout.h"
 
 namespace pbrtfilm {
 
 static const char* kSchema = "pbrtfilm-partial/1";
 
-// Names of the accumulator planes of a film, in plane order.
+// Names of the accumulator planes of a film, in plane order (tile_layout.h).
 static std::vector<std::string> PlaneNames(const Film& f) {
-  std::vector<std::string> n = {"sum.R", "sum.G", "sum.B", "sum.W"};
-  if (f.LobePlanes() >= 1) n.push_back("pos.W");
-  if (f.LobePlanes() == 4)
-    for (const char* c : {"pos.R", "pos.G", "pos.B"}) n.push_back(c);
-  if (f.HasStats())
-    for (const char* c : {"stat.N", "stat.W2", "stat.W2Y", "stat.W2YY"}) n.push_back(c);
+  std::vector<std::string> n(size_t(f.Planes()));
+  n[kPlaneR] = "sum.R";
+  n[kPlaneG] = "sum.G";
+  n[kPlaneB] = "sum.B";
+  n[kPlaneWeight] = "sum.W";
+  if (f.LobePlanes() >= kLobePlanesWeight) n[kPlanePositiveWeight] = "pos.W";
+  if (f.LobePlanes() == kLobePlanesPositive) {
+    n[kPlanePositiveR] = "pos.R";
+    n[kPlanePositiveG] = "pos.G";
+    n[kPlanePositiveB] = "pos.B";
+  }
+  if (f.HasStats()) {
+    const size_t sp = size_t(f.StatsPlane());
+    n[sp + kStatCount] = "stat.N";
+    n[sp + kStatW2] = "stat.W2";
+    n[sp + kStatW2Y] = "stat.W2Y";
+    n[sp + kStatW2YY] = "stat.W2YY";
+  }
   return n;
 }
 
@@ -462,7 +476,8 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
   m.film = std::make_shared<Film>(fs);
   Film& film = *m.film;
   std::vector<std::string> names = PlaneNames(film);
-  if (int(names.size()) != film.Planes()) throw InputError(a.path + ": plane layout does not match its settings");
+  if (int(names.size()) != film.Planes() || std::count(names.begin(), names.end(), std::string()) != 0)
+    throw InputError(a.path + ": plane layout does not match its settings");
   for (const Part& p : parts) {
     for (auto& n : names)
       if (std::find(p.channels.begin(), p.channels.end(), n) == p.channels.end())

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "develop.h"
 #include "film.h"
 #include "image_writer.h"
 #include "memory_budget.h"

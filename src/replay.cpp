@@ -7,7 +7,9 @@
 
 #include "errors.h"
 #include "footprint.h"
+#include "image.h"
 #include "parallel.h"
+#include "validity.h"
 
 namespace pbrtfilm {
 

@@ -19,6 +19,7 @@
 // bits do not depend on the thread count. Memory: the film's float sums, the
 // fallback tiles (allocated when first reached), and one chunk of records.
 #pragma once
+#include "develop.h"
 #include "film.h"
 #include "sample_reader.h"
 #include "tile_scheduler.h"

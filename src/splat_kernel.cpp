@@ -15,8 +15,8 @@
 #include "color.h"
 #include "errors.h"
 #include "fast_math.h"
-#include "film.h"
 #include "simd.h"
+#include "tile_layout.h"
 
 namespace pbrtfilm {
 namespace {
@@ -173,22 +173,23 @@ void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* ind
         const double w = wx[size_t(x - x0)] * wy[size_t(y - y0)];
         if (job.floatAccumulation) {
           const float wf = float(w);
-          for (int c = 0; c < 3; ++c) row[size_t(c) * ps] = double(float(row[size_t(c) * ps]) + fv[c] * wf);
-          row[3 * ps] = double(float(row[3 * ps]) + wf);
+          for (int c = 0; c < 3; ++c)
+            row[size_t(kPlaneR + c) * ps] = double(float(row[size_t(kPlaneR + c) * ps]) + fv[c] * wf);
+          row[kPlaneWeight * ps] = double(float(row[kPlaneWeight * ps]) + wf);
         } else {
-          for (int c = 0; c < 3; ++c) row[size_t(c) * ps] += v[c] * w;
-          row[3 * ps] += w;
+          for (int c = 0; c < 3; ++c) row[size_t(kPlaneR + c) * ps] += v[c] * w;
+          row[kPlaneWeight * ps] += w;
         }
         const double wp = w > 0 ? w : 0.0;
-        if (job.lobePlanes > 0) row[4 * ps] += wp;
-        if (job.lobePlanes > 1)
-          for (int c = 0; c < 3; ++c) row[size_t(5 + c) * ps] += v[c] * wp;
+        if (job.lobePlanes >= kLobePlanesWeight) row[kPlanePositiveWeight * ps] += wp;
+        if (job.lobePlanes == kLobePlanesPositive)
+          for (int c = 0; c < 3; ++c) row[size_t(kPlanePositiveR + c) * ps] += v[c] * wp;
         if (job.stats) {
-          double* st = row + size_t(4 + job.lobePlanes) * ps;
-          st[0] += 1;
-          st[ps] += w * w;
-          st[2 * ps] += w * w * vy;
-          st[3 * ps] += w * w * (vy * vy);
+          double* st = row + size_t(StatsPlane(job.lobePlanes)) * ps;
+          st[kStatCount * ps] += 1;
+          st[kStatW2 * ps] += w * w;
+          st[kStatW2Y * ps] += w * w * vy;
+          st[kStatW2YY * ps] += w * w * (vy * vy);
         }
       }
     }

@@ -133,10 +133,10 @@ PF_FN inline RecordValues Values(const Record& r, bool clamp, float maxLum, Colo
 template <int kLobes, int kMode>
 PF_FN inline void AddGroup(double* p, size_t ps, v4f wf, const RecordValues& v, int lanesIn) {
   const v4dv w = Cvt4(wf);
-  v4d* pr = reinterpret_cast<v4d*>(p);
-  v4d* pg = reinterpret_cast<v4d*>(p + ps);
-  v4d* pb = reinterpret_cast<v4d*>(p + 2 * ps);
-  v4d* pw = reinterpret_cast<v4d*>(p + 3 * ps);
+  v4d* pr = reinterpret_cast<v4d*>(p + kPlaneR * ps);
+  v4d* pg = reinterpret_cast<v4d*>(p + kPlaneG * ps);
+  v4d* pb = reinterpret_cast<v4d*>(p + kPlaneB * ps);
+  v4d* pw = reinterpret_cast<v4d*>(p + kPlaneWeight * ps);
   if (kMode == 2) {
     // Every value here is a float, so the double <-> float conversions are
     // exact. A float L * weight can overflow to inf: the lanes past the
@@ -158,22 +158,22 @@ PF_FN inline void AddGroup(double* p, size_t ps, v4f wf, const RecordValues& v, 
     typedef long long v4l __attribute__((vector_size(32)));
     const v4dv zero = {0, 0, 0, 0};
     const v4dv wp = (v4dv)((v4l)w & (w > zero));  // the positive part of the filter (w > 0 ? w : +0)
-    *reinterpret_cast<v4d*>(p + 4 * ps) += wp;
-    if (kLobes > 1) {
-      *reinterpret_cast<v4d*>(p + 5 * ps) += v.v0 * wp;
-      *reinterpret_cast<v4d*>(p + 6 * ps) += v.v1 * wp;
-      *reinterpret_cast<v4d*>(p + 7 * ps) += v.v2 * wp;
+    *reinterpret_cast<v4d*>(p + kPlanePositiveWeight * ps) += wp;
+    if (kLobes == kLobePlanesPositive) {
+      *reinterpret_cast<v4d*>(p + kPlanePositiveR * ps) += v.v0 * wp;
+      *reinterpret_cast<v4d*>(p + kPlanePositiveG * ps) += v.v1 * wp;
+      *reinterpret_cast<v4d*>(p + kPlanePositiveB * ps) += v.v2 * wp;
     }
   }
   if (kMode == 1) {
-    double* st = p + (4 + kLobes) * ps;
+    double* st = p + StatsPlane(kLobes) * ps;
     const v4dv w2 = w * w;
     v4dv count;  // 1 for the lanes inside the footprint
     for (int l = 0; l < 4; ++l) count[l] = l < lanesIn ? 1.0 : 0.0;
-    *reinterpret_cast<v4d*>(st) += count;
-    *reinterpret_cast<v4d*>(st + ps) += w2;
-    *reinterpret_cast<v4d*>(st + 2 * ps) += w2 * v.vy;
-    *reinterpret_cast<v4d*>(st + 3 * ps) += w2 * (v.vy * v.vy);
+    *reinterpret_cast<v4d*>(st + kStatCount * ps) += count;
+    *reinterpret_cast<v4d*>(st + kStatW2 * ps) += w2;
+    *reinterpret_cast<v4d*>(st + kStatW2Y * ps) += w2 * v.vy;
+    *reinterpret_cast<v4d*>(st + kStatW2YY * ps) += w2 * (v.vy * v.vy);
   }
 }
 
@@ -264,15 +264,15 @@ PF_FN inline void BatchRecords(const Record* base, const uint32_t* idx, size_t b
 struct PixelRun {
   double* p = nullptr;  // the pixel's r plane; null when no run is open
   size_t ps = 0;        // plane stride
-  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;  // r, g, b, weight
 };
 
 PF_FN inline void CloseRun(PixelRun& r) {
   if (!r.p) return;
-  r.p[0] = r.a0;
-  r.p[r.ps] = r.a1;
-  r.p[2 * r.ps] = r.a2;
-  r.p[3 * r.ps] = r.a3;
+  r.p[kPlaneR * r.ps] = r.a0;
+  r.p[kPlaneG * r.ps] = r.a1;
+  r.p[kPlaneB * r.ps] = r.a2;
+  r.p[kPlaneWeight * r.ps] = r.a3;
   r.p = nullptr;
 }
 
@@ -344,7 +344,8 @@ PF_FN inline void AddUnitWeights(const Consts& c, size_t ps, const Record* base,
         if (row != run.p) {
           CloseRun(run);
           run.p = row;
-          run.a0 = row[0], run.a1 = row[ps], run.a2 = row[2 * ps], run.a3 = row[3 * ps];
+          run.a0 = row[kPlaneR * ps], run.a1 = row[kPlaneG * ps], run.a2 = row[kPlaneB * ps],
+          run.a3 = row[kPlaneWeight * ps];
         }
         run.a0 += v0[l];
         run.a1 += v1[l];
@@ -356,10 +357,10 @@ PF_FN inline void AddUnitWeights(const Consts& c, size_t ps, const Record* base,
       for (int j = y0; j < y1; ++j, row += kTileRowStride)
         for (int i = 0; i < x1 - x0; ++i) {
           double* p = row + i;
-          p[0] += v0[l];
-          p[ps] += v1[l];
-          p[2 * ps] += v2[l];
-          p[3 * ps] += 1.0;
+          p[kPlaneR * ps] += v0[l];
+          p[kPlaneG * ps] += v1[l];
+          p[kPlaneB * ps] += v2[l];
+          p[kPlaneWeight * ps] += 1.0;
         }
     }
   }
@@ -440,8 +441,8 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
 template <int kStats, size_t kPlane>
 PF_FN inline void DispatchLobes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
   if (job.lobePlanes == 0) return AddSamplesBody<0, kStats, kPlane>(job, base, idx, n);
-  if (job.lobePlanes == 1) return AddSamplesBody<1, kStats, kPlane>(job, base, idx, n);
-  AddSamplesBody<4, kStats, kPlane>(job, base, idx, n);
+  if (job.lobePlanes == kLobePlanesWeight) return AddSamplesBody<kLobePlanesWeight, kStats, kPlane>(job, base, idx, n);
+  AddSamplesBody<kLobePlanesPositive, kStats, kPlane>(job, base, idx, n);
 }
 
 template <size_t kPlane>

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "filters.h"
-#include "film.h"
+#include "image.h"
 #include "output_file.h"
 #include "samples.h"
 

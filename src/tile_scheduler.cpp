@@ -1,8 +1,5 @@
 #include "tile_scheduler.h"
 
-#include "footprint.h"
-
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -13,9 +10,11 @@
 
 #include "errors.h"
 #include "fast_math.h"
+#include "footprint.h"
 #include "parallel.h"
 #include "simd.h"
 #include "splat_kernel.h"
+#include "tile_layout.h"
 
 namespace pbrtfilm {
 

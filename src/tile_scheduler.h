@@ -25,6 +25,7 @@
 #include "film.h"
 #include "samples.h"
 #include "splat_kernel.h"
+#include "validity.h"
 
 namespace pbrtfilm {
 

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <random>
 
+#include "develop.h"
 #include "film.h"
 #include "reconstruct.h"
 #include "test_util.h"

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "color.h"
+#include "develop.h"
 #include "errors.h"
 #include "film.h"
 #include "splat_kernel.h"

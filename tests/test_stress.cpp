@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "color.h"
+#include "develop.h"
 #include "film.h"
 #include "test_util.h"
 #include "tile_scheduler.h"

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "develop.h"
 #include "errors.h"
 #include "film.h"
 #include "partial.h"

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "develop.h"
 #include "errors.h"
 #include "film.h"
 #include "sample_reader.h"

@@ -1,0 +1,61 @@
+#include "validity.h"
+
+#include <cmath>
+
+#include "color.h"
+#include "footprint.h"
+
+namespace pbrtfilm {
+
+const char* InvalidPolicyName(InvalidPolicy p) {
+  switch (p) {
+    case InvalidPolicy::Drop: return "drop";
+    case InvalidPolicy::Zero: return "zero";
+    case InvalidPolicy::Error: return "error";
+    case InvalidPolicy::Keep: return "keep";
+  }
+  return "?";
+}
+
+const char* InvalidClassName(int c) {
+  static const char* n[] = {"nan", "inf", "negative", "outside"};  // "outside": out of reach
+  return c >= 0 && c < kInvalidClasses ? n[c] : "?";
+}
+
+void InvalidStats::Merge(const InvalidStats& o) {
+  for (int c = 0; c < kInvalidClasses; ++c) {
+    count[c] += o.count[c];
+    for (uint64_t i : o.first[c])
+      if (first[c].size() < kFirst) first[c].push_back(i);
+  }
+}
+
+int ClassifySample(const Record& r, const Bounds2i& cpb, Point2f radius) {
+  const float v[6] = {r.px, r.py, r.L[0], r.L[1], r.L[2], r.weight};
+  bool nan = false, inf = false, neg = false;
+  for (float x : v) {
+    nan |= std::isnan(x);
+    inf |= std::isinf(x);
+  }
+  if (nan) return kInvalidNaN;
+  if (inf) return kInvalidInf;
+  // Out of reach: pbrt-v3's float footprint (footprint.h) reaches no pixel.
+  if (SampleFootprint(r.px, r.py, radius, cpb).Empty()) return kInvalidOutside;
+  for (int c = 0; c < 3; ++c) neg |= r.L[c] < 0.f;
+  neg |= r.weight < 0.f;
+  return neg ? kInvalidNegative : -1;
+}
+
+int ClassifySplat(const Record& r, float v[3], ColorSpace color) {
+  for (int c = 0; c < 3; ++c) v[c] = r.L[c] * r.weight;
+  if (std::isnan(r.px) || std::isnan(r.py) || std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2]))
+    return kInvalidNaN;
+  if (std::isinf(r.px) || std::isinf(r.py)) return kInvalidInf;
+  const float y = Luminance(v, color);
+  if (std::isnan(y)) return kInvalidNaN;
+  if (std::isinf(y) || std::isinf(v[0]) || std::isinf(v[1]) || std::isinf(v[2])) return kInvalidInf;
+  if (y < 0.f) return kInvalidNegative;  // pbrt-v3 film.cpp 149-152
+  return -1;
+}
+
+}  // namespace pbrtfilm
