@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "develop.h"
 #include "film.h"
 #include "reconstruct_options.h"
 #include "reference_error.h"
