@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "develop.h"
 #include "film.h"
 #include "image_writer.h"
 #include "reconstruct_options.h"

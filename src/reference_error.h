@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "film.h"  // Image
+#include "image.h"
 
 namespace pbrtfilm {
 
