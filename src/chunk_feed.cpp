@@ -79,8 +79,8 @@ std::unique_ptr<SampleSource> ChunkFeed::Open(const ReadOptions& o) const {
 }
 
 void ChunkFeed::Run(SampleSource& src, const std::vector<TileScheduler*>& films, int tileCount, bool progressOn,
-                    const std::function<void(const SampleChunk&)>& onChunk) {
-  const bool several = films.size() > 1;
+                    bool filmsWriteRecords, const std::function<void(const SampleChunk&)>& onChunk) {
+  const bool several = films.size() > 1 && filmsWriteRecords;  // each film its own copy
   SampleChunk chunk, next, splatting;                   // one film: its buffers
   std::vector<SampleChunk> copies(several ? films.size() : 0), held(copies.size());  // several: each film's
   uint64_t nSamples = 0, nSplats = 0;
@@ -115,14 +115,23 @@ void ChunkFeed::Run(SampleSource& src, const std::vector<TileScheduler*>& films,
       } catch (const PolicyError& e) {  // name the file and where in it
         throw InputError(chunk.Where(src.Inputs()[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
       }
-      // A scheduler that splats from the chunk during its next call keeps it;
-      // one that copied its lists does not need a third buffer.
-      SampleChunk& mine = several ? copies[k] : chunk;
-      SampleChunk& keep = several ? held[k] : splatting;
-      if (films[k]->HoldsIncoming())
-        std::swap(keep, mine);
-      else if (keep.samples.capacity() > 0)
-        keep = SampleChunk();
+      // A scheduler that splats from its copy during its next call keeps it.
+      if (several) {
+        if (films[k]->HoldsIncoming())
+          std::swap(held[k], copies[k]);
+        else if (held[k].samples.capacity() > 0)
+          held[k] = SampleChunk();
+      }
+    }
+    if (!several) {
+      // The shared chunk: kept while a scheduler splats from it during its
+      // next call; one that copied its lists does not need the third buffer.
+      bool holds = false;
+      for (TileScheduler* s : films) holds |= s->HoldsIncoming();
+      if (holds)
+        std::swap(splatting, chunk);
+      else if (splatting.samples.capacity() > 0)
+        splatting = SampleChunk();
     }
     if (records >= chunkRecords_ && chunkRecords_ < scatteredChunk_ &&
         films[0]->ActiveTiles() * 2 > size_t(tileCount)) {

@@ -19,9 +19,10 @@ namespace pbrtfilm {
 //   scattered dump, where every chunk sweeps the film through the cache);
 //   bench/NOTES.md has the figures;
 // - the buffers: one being read, one being classified, and the one a
-//   scheduler still splats from (HoldsIncoming) — with several films, each
-//   film's own copy of the chunk, since a scheduler keeps a chunk for its
-//   next call and zeroes invalid records in place;
+//   scheduler still splats from (HoldsIncoming). Several films share them,
+//   unless a policy zeroes invalid records in place (--invalid/--negative
+//   zero): then each film classifies its own copy of the chunk, since the
+//   next film must see the record as it was read;
 // - the read-ahead: the next chunk is read by a worker of the first film's
 //   scheduler while that film classifies the current one.
 class ChunkFeed {
@@ -39,7 +40,7 @@ class ChunkFeed {
   // (provenance). A record refused by a policy is an InputError naming its
   // file and place. `progress` draws a bar on stderr.
   void Run(SampleSource& src, const std::vector<TileScheduler*>& films, int tileCount, bool progress,
-           const std::function<void(const SampleChunk&)>& onChunk);
+           bool filmsWriteRecords, const std::function<void(const SampleChunk&)>& onChunk);
   double ReadSeconds() const { return readSeconds_; }
 
   // Per record in flight: 3 chunks of 24 B (read, classified, splatted), a

@@ -209,7 +209,10 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   for (FilmRun& run : runs) schedulers.push_back(run.sched.get());
   const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
   const auto t1 = Clock::now();
-  feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, [&](const SampleChunk& chunk) {
+  const bool zeroing = std::any_of(films.begin(), films.end(), [](auto& f) {
+    return f.film.invalid == InvalidPolicy::Zero || f.film.negative == InvalidPolicy::Zero;
+  });
+  feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, zeroing, [&](const SampleChunk& chunk) {
     if (!provenance) return;  // what each input contributed (partial films)
     const uint64_t hash = ChunkHash(chunk);
     for (FilmRun& run : runs) {

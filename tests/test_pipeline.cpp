@@ -267,3 +267,42 @@ TEST_CASE("a failed run leaves no partial image and never touches an existing on
   o.read.inputs = {TempPath("bad.bin")};
   CHECK_THROWS_AS(RunReconstruct(o), UsageError);
 }
+
+TEST_CASE("several films of one pass equal their own runs: shared chunks, copies under zeroing policies", "[pipeline]") {
+  Header h;
+  h.fullResolution = {97, 70};
+  auto s = RandomSamples({{-3, -3}, {100, 73}}, 30000, 41);
+  // invalid records: NaN, infinite, negative L, negative weight, far out of reach
+  s[17].L[1] = std::nanf("");
+  s[230].weight = INFINITY;
+  s[4000].L[0] = -2.f;
+  s[9000].weight = -0.5f;
+  s[12000].px = 1e30f;
+  auto sp = RandomSamples({{0, 0}, {97, 70}}, 300, 42);
+  WriteFile(TempPath("mf.bin"), BinaryDump(h, s, sp));
+  for (int variant = 0; variant < 4; ++variant) {
+    CAPTURE(variant);
+    std::vector<ReconstructOptions> films;
+    for (FilterKind k : {FilterKind::Box, FilterKind::Gaussian, FilterKind::Sinc, FilterKind::Mitchell}) {
+      ReconstructOptions o = Opts(TempPath("mf.bin"), "", k);
+      o.read.threads = 3;
+      o.read.chunkRecords = variant % 2 ? 777 : 8192;  // many chunks: records held across calls
+      if (variant >= 2) {
+        o.film.invalid = InvalidPolicy::Zero;          // records zeroed in place: each film its own copy
+        o.film.negative = InvalidPolicy::Zero;
+      }
+      if (k == FilterKind::Sinc) o.film.filter.radius = {1.5f, 3.f};
+      films.push_back(o);
+    }
+    const std::vector<ReconstructResult> all = ReconstructFilms(films);
+    REQUIRE(all.size() == films.size());
+    for (size_t k = 0; k < films.size(); ++k) {
+      const ReconstructResult one = Reconstruct(films[k]);
+      CHECK(all[k].image.rgb.size() == one.image.rgb.size());
+      CHECK(std::memcmp(all[k].image.rgb.data(), one.image.rgb.data(), one.image.rgb.size() * sizeof(float)) == 0);
+      for (int c = 0; c < kInvalidClasses; ++c) CHECK(all[k].stats.sampleInvalid.count[c] == one.stats.sampleInvalid.count[c]);
+      CHECK(all[k].stats.samplesZeroed == one.stats.samplesZeroed);
+      if (variant >= 2) CHECK(one.stats.samplesZeroed > 0);
+    }
+  }
+}
