@@ -195,7 +195,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   const std::unique_ptr<SampleSource> src = feed.Open(opts.read);
   std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
   if (!opts.report.reference.empty()) {  // read (and checked) before the work
-    auto ref = std::make_shared<const Image>(ReadReferenceImage(opts.report.reference));
+    auto ref = std::make_shared<const Image>(ReadReferenceImage(opts.report.reference, runs[0].res.header.fullResolution));
     for (FilmRun& run : runs) {
       ErrorAccumulator(*ref, opts.report.reference, run.res.header.fullResolution, run.res.croppedPixelBounds);
       run.res.reference = ref;

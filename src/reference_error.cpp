@@ -5,6 +5,9 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 
+#include <sys/stat.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -15,7 +18,13 @@
 
 namespace pbrtfilm {
 
-static Image ReadPfm(const std::string& path) {
+static void CheckSize(const std::string& path, int w, int h, Point2i full) {
+  if (w != full.x || h != full.y)
+    throw InputError(path + ": the reference is " + std::to_string(w) + " x " + std::to_string(h) + ", the film " +
+                     std::to_string(full.x) + " x " + std::to_string(full.y));
+}
+
+static Image ReadPfm(const std::string& path, Point2i full) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the reference image: " + std::strerror(errno));
   std::string magic;
@@ -25,6 +34,7 @@ static Image ReadPfm(const std::string& path) {
   in.get();  // the one whitespace byte before the data
   if (!in || magic != "PF" || w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || scale == 0 || !std::isfinite(scale))
     throw InputError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
+  CheckSize(path, w, h, full);
   Image img;
   img.fullResolution = {w, h};
   img.dataWindow = {{0, 0}, {w, h}};
@@ -47,11 +57,13 @@ static Image ReadPfm(const std::string& path) {
   return img;
 }
 
-static Image ReadExr(const std::string& path) {
+static Image ReadExr(const std::string& path, Point2i full) {
   try {
     Imf::InputFile in(path.c_str());
     const Imath::Box2i dispw = in.header().displayWindow(), dataw = in.header().dataWindow();
     if (dispw.min.x != 0 || dispw.min.y != 0) throw InputError(path + ": the display window does not start at (0, 0)");
+    CheckSize(path, dispw.max.x + 1, dispw.max.y + 1, full);
+    if (dataw.min.x > dataw.max.x || dataw.min.y > dataw.max.y) throw InputError(path + ": empty data window");
     for (const char* c : {"R", "G", "B"})
       if (!in.header().channels().findChannel(c))
         throw InputError(path + ": the reference has no " + c + " channel");
@@ -76,11 +88,14 @@ static Image ReadExr(const std::string& path) {
   }
 }
 
-Image ReadReferenceImage(const std::string& path) {
+Image ReadReferenceImage(const std::string& path, Point2i full) {
   std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.') + 1);
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == "pfm") return ReadPfm(path);
-  if (ext == "exr") return ReadExr(path);
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw InputError(path + ": the reference must be a regular file (it is read before the work)");
+  if (ext == "pfm") return ReadPfm(path, full);
+  if (ext == "exr") return ReadExr(path, full);
   throw UsageError("--reference " + path + ": expected an EXR or PFM image (float values)");
 }
 

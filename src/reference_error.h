@@ -10,8 +10,9 @@
 namespace pbrtfilm {
 
 // The reference, read whole: EXR (R, G, B as float, through OpenEXR) or PFM.
-// Throws InputError naming the file.
-Image ReadReferenceImage(const std::string& path);
+// Its size is checked against the film's full resolution before its pixels
+// are read. Throws InputError naming the file (UsageError: not EXR/PFM).
+Image ReadReferenceImage(const std::string& path, Point2i fullResolution);
 
 struct ErrorStats {
   bool have = false;
