@@ -51,28 +51,47 @@ struct FilterArgs {
   float sigma = NAN;
 };
 
+// "box | triangle | ... | sinc (lanczos)", from the filter table.
+std::string FilterNames() {
+  std::string n;
+  for (const FilterSpec& s : AllFilters())
+    n += std::string(n.empty() ? "" : " | ") + s.name + (s.alias ? std::string(" (") + s.alias + ")" : "");
+  return n;
+}
+
+// ".exr, .pfm, .png, .tif/.tiff, .hdr", from the format table.
+std::string FormatExtensions() {
+  std::string n;
+  for (const FormatSpec& s : AllFormats())
+    for (size_t k = 0; k < s.names.size(); ++k) n += std::string(n.empty() ? "" : k ? "/" : ", ") + "." + s.names[k];
+  return n;
+}
+
+// "exr | pfm | png | tif | hdr", from the format table.
+std::string FormatNames() {
+  std::string n;
+  for (const FormatSpec& s : AllFormats()) n += std::string(n.empty() ? "" : " | ") + s.names[0];
+  return n;
+}
+
 void AddFilterOptions(CLI::App* r, FilterArgs& a) {
   r->add_option("--filter", a.filter,
-                "box | triangle | gaussian | mitchell | sinc (lanczos: pbrt-v4's name for sinc); default box, as pbrt-v3");
+                FilterNames() + "; default box, as pbrt-v3; a comma list makes several films");
   auto* rad = r->add_option("--radius", a.radius, "Filter radius in pixels, both axes (pbrt xwidth/ywidth)");
   auto* xr = r->add_option("--xradius", a.xradius, "Filter radius along x");
   auto* yr = r->add_option("--yradius", a.yradius, "Filter radius along y");
   xr->excludes(rad);
   yr->excludes(rad);
   for (const FilterSpec& s : AllFilters())
-    for (const FilterParamSpec& p : s.params)
-      if (!a.params.count(p.name)) r->add_option(std::string("--") + p.name, a.params[p.name], p.help);
-  r->add_option("--sigma", a.sigma, "Gaussian standard deviation, pbrt-v4's parameter: alpha = 1 / (2 sigma^2)")
-      ->excludes(r->get_option("--alpha"));
+    for (const FilterParamSpec& p : s.params) {
+      if (a.params.count(p.name)) continue;
+      r->add_option(std::string("--") + p.name, a.params[p.name], p.help);
+      if (std::string(p.name) == "alpha")
+        r->add_option("--sigma", a.sigma, "Gaussian standard deviation, pbrt-v4's parameter: alpha = 1 / (2 sigma^2)")
+            ->excludes(r->get_option("--alpha"));
+    }
 }
 
-// The options of every filter parameter (--alpha, --B, ...) and --sigma.
-std::vector<std::string> FilterParamOptions() {
-  std::vector<std::string> o;
-  for (const std::string& n : AllFilterParamNames()) o.push_back("--" + n);
-  o.push_back("--sigma");
-  return o;
-}
 
 std::vector<std::string> SplitList(const std::string& s) {
   std::vector<std::string> out;
@@ -234,7 +253,7 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
   s->footer(kExitCodes);
   s->add_option("parts", m.parts, "Partial films (EXR written by reconstruct --partial or merge --partial)")->required();
   s->add_option("-o,--output", m.output, "Output image, or a merged partial film with --partial; - is stdout")->required();
-  s->add_option("--format", m.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
+  s->add_option("--format", m.format, FormatNames() + ": overrides the extension (needed for -o -)");
   s->add_flag("--partial", m.partial, "Write the merged accumulators instead of the image");
   s->add_option("--aov", m.aovs, "Extra channels: weight, count, variance")
       ->delimiter(',')
@@ -269,7 +288,7 @@ int RunMerge(const MergeArgs& m) {
   for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   const FilmOutputJob job{fmt, wo, DevelopOptions{r.splatScale, r.scale, threads}, ParseNonfinite(m.nonfinite), m.aovs,
                           m.partial, nullptr, ""};
-  const FilmOutputResult w = WriteFilm(out, *r.film, job, [&](const DevelopStats& st, const NonfiniteStats& nf) {
+  const FilmOutputResult w = WriteFilm(out, r.film, job, [&](const DevelopStats& st, const NonfiniteStats& nf) {
     Metadata md = r.metadata;
     if (!m.partial) {
       md.strings.push_back({"fragile_pixels", std::to_string(st.fragilePixels)});
@@ -452,7 +471,8 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
     Metadata md;
     md.strings.push_back({"reference_scene", a.scene});
     md.strings.push_back({"filter", FilterName(f.kind)});
-    for (auto& kv : FilterMetadataFloats(f)) md.floats.push_back(kv);
+    md.floats.push_back({"filter_xradius", f.radius.x});
+    md.floats.push_back({"filter_yradius", f.radius.y});
     md.strings.push_back({"quadrature", "piecewise Gauss-Legendre, " + std::to_string(a.order) + " points per smooth piece"});
     WriteImage(*ref, FormatFromPath(a.reference), img, {}, md);
     ref->Commit();
@@ -682,10 +702,10 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_option("inputs", a.o.read.inputs, "Sample dumps (binary or JSON; - reads stdin); several are one stream")
       ->required();
   r->add_option("-o,--output", a.o.write.output,
-                "Output image: .exr, .png, .pfm, .tif/.tiff, .hdr; - is stdout (with --format); a FIFO or device is "
+                "Output image: " + FormatExtensions() + "; - is stdout (with --format); a FIFO or device is "
                 "written to")
       ->required();
-  r->add_option("--format", a.o.write.format, "exr | pfm | png | tif | hdr: overrides the extension (needed for -o -)");
+  r->add_option("--format", a.o.write.format, FormatNames() + ": overrides the extension (needed for -o -)");
   AddFilmOptions(r, a);
   r->add_option("--threads", a.o.read.threads, "Worker threads (default: all cores); the pixels are identical for any N")
       ->check(CLI::Range(1, 4096));

@@ -46,7 +46,9 @@ NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const st
   return st;
 }
 
-FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJob& job, const MetadataFn& metadata) {
+FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const FilmOutputJob& job,
+                           const MetadataFn& metadata) {
+  const Film& film = *filmPtr;
   FilmOutputResult r;
   const auto t0 = Clock::now();
   if (job.partial) {
@@ -93,6 +95,7 @@ FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJo
   if (job.reference) r.error = ImageError(img, *job.reference, job.referencePath);
   std::vector<std::pair<std::string, std::vector<float>>> aovs;
   for (const std::string& a : job.aovs) aovs.push_back({a, AovChannel(film, a)});
+  filmPtr.reset();  // the image and its AOVs hold it all
   const Metadata md = metadata(r.develop, r.nonfinite);
   const auto t1 = Clock::now();
   r.developSeconds = Seconds(t0, t1);

@@ -2,6 +2,7 @@
 // accumulators or its developed image, into an output opened before the work.
 #pragma once
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,11 @@ using MetadataFn = std::function<Metadata(const DevelopStats&, const NonfiniteSt
 // over the film, so the whole image is never held); else the whole image and
 // its AOVs. The non-finite policy applies to the image (an error throws
 // before anything is written).
-FilmOutputResult WriteFilm(OutputFile& out, const Film& film, const FilmOutputJob& job, const MetadataFn& metadata);
+// The film is released (the caller's reference moved in) once a whole image
+// and its AOVs are developed, so that it and the write buffers are not held
+// together.
+FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> film, const FilmOutputJob& job,
+                           const MetadataFn& metadata);
 
 // Counts (and with Zero clears, with Error refuses) non-finite pixels.
 NonfiniteStats ApplyNonfinitePolicy(Image& img, NonfinitePolicy policy, const std::string& output);

@@ -47,6 +47,15 @@ std::vector<std::string> AllFilterParamNames() {
   return names;
 }
 
+std::vector<std::string> FilterParamOptions() {
+  std::vector<std::string> o;
+  for (const std::string& n : AllFilterParamNames()) {
+    o.push_back("--" + n);
+    if (n == "alpha") o.push_back("--sigma");
+  }
+  return o;
+}
+
 std::vector<std::pair<std::string, float>> FilterParamValues(const FilterParams& f) {
   std::vector<std::pair<std::string, float>> v;
   for (const FilterParamSpec& p : SpecOf(f.kind).params) v.push_back({p.name, f.*p.field});
@@ -107,10 +116,15 @@ void ValidateFilterParams(const FilterParams& f) {
     if (!(r > 0.f) || !std::isfinite(r) || r > 1024.f)
       throw UsageError("filter radius " + std::to_string(r) + " is unusable, expected 0 < radius <= 1024");
   const FilterSpec& s = SpecOf(f.kind);
+  // "gaussian alpha must be a finite number > 0", "mitchell B and C must be finite"
+  std::string finite;
+  for (const FilterParamSpec& p : s.params)
+    if (!p.positive) finite += std::string(finite.empty() ? "" : " and ") + p.name;
   for (const FilterParamSpec& p : s.params) {
     const float v = f.*p.field;
     if (!std::isfinite(v) || (p.positive && !(v > 0.f)))
-      throw UsageError(std::string(s.name) + " " + p.name + " must be " + (p.positive ? "a finite number > 0" : "finite"));
+      throw UsageError(std::string(s.name) + " " + (p.positive ? std::string(p.name) + " must be a finite number > 0"
+                                                               : finite + " must be finite"));
   }
 }
 

@@ -51,6 +51,9 @@ const FilterSpec& SpecOf(FilterKind k);
 const FilterParamSpec* FindParam(FilterKind k, const std::string& name);
 // The names of every filter's parameters ("alpha", "B", "C", "tau"), once each.
 std::vector<std::string> AllFilterParamNames();
+// The CLI options of the parameters, "--alpha", "--sigma" (pbrt-v4's form of
+// alpha, right after it), "--B", "--C", "--tau".
+std::vector<std::string> FilterParamOptions();
 // f's own parameters (those of its kind), name and value, in the spec's order.
 std::vector<std::pair<std::string, float>> FilterParamValues(const FilterParams& f);
 

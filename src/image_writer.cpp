@@ -39,8 +39,8 @@ const std::vector<FormatSpec>& AllFormats() {
   //                                              8-bit  half   extra  banded
   static const std::vector<FormatSpec> kFormats = {
       {ImageFormat::EXR, "EXR", "openexr", {"exr"}, false, true, true, true},
-      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, true},
       {ImageFormat::PNG, "PNG", "png", {"png"}, true, false, false, false},
+      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, true},
       {ImageFormat::TIFF, "TIFF", "tiff", {"tif", "tiff"}, false, false, true, false},
       {ImageFormat::HDR, "HDR", "hdr", {"hdr"}, false, false, false, false},
   };

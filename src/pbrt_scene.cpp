@@ -606,8 +606,7 @@ void ApplyPbrtScene(const PbrtScene& sc, const std::string& file, const std::vec
                 (sc.haveResolution ? "" : " (pbrt's default)"));
   std::vector<std::string> filterOpts;
   std::vector<std::string> opts = {"--filter", "--radius", "--xradius", "--yradius"};
-  for (const std::string& n : AllFilterParamNames()) opts.push_back("--" + n);
-  opts.push_back("--sigma");
+  for (const std::string& opt : FilterParamOptions()) opts.push_back(opt);
   for (const std::string& opt : opts)
     if (has(opt)) filterOpts.push_back(opt);
   if (filterOpts.empty()) o.film.filter = sc.filter;

@@ -190,16 +190,18 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   if (films.empty()) throw UsageError("no film to reconstruct");
   for (const ReconstructOptions& f : films) f.Validate();
   const ReconstructOptions& opts = films[0];  // inputs, reading, threads, memory: shared by the films
-  const auto t0 = Clock::now();
+  auto t0 = Clock::now();
   ChunkFeed feed(opts.read);
   const std::unique_ptr<SampleSource> src = feed.Open(opts.read);
   std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
-  if (!opts.report.reference.empty()) {  // read (and checked) before the work
+  if (!opts.report.reference.empty()) {  // read (and checked) before the work; not timed as setup
+    const auto r0 = Clock::now();
     auto ref = std::make_shared<const Image>(ReadReferenceImage(opts.report.reference, runs[0].res.header.fullResolution));
     for (FilmRun& run : runs) {
       ErrorAccumulator(*ref, opts.report.reference, run.res.header.fullResolution, run.res.croppedPixelBounds);
       run.res.reference = ref;
     }
+    t0 += Clock::now() - r0;
   }
   if (opts.film.pbrtReplay) {
     if (films.size() > 1) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
@@ -271,6 +273,7 @@ void ReconstructOptions::Validate() const {
     if (o.film.lobes == LobePolicy::Positive)
       throw UsageError("--precision pbrt-v3 keeps pbrt-v3's values; --negative-lobes positive does not apply");
   }
+  if (!o.report.reference.empty()) CheckReferenceName(o.report.reference);
   if (!o.report.reference.empty() && o.write.partial)
     throw UsageError("--reference measures an image's error; a partial film (--partial) is not one (merge it first)");
   if (!o.write.output.empty()) {
@@ -358,6 +361,8 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   for (auto& a : o.develop.aovs) stats |= a == "count" || a == "variance";
   const int planes = 4 + (!negative ? 0 : o.film.lobes == LobePolicy::Positive ? 4 : 1) + (stats ? 4 : 0);
   e.Add("film", Film::RequiredBytes(cpb, planes));
+  if (!o.report.reference.empty())  // read whole, float RGB over the full resolution
+    e.Add("reference", uint64_t(h.fullResolution.x) * uint64_t(h.fullResolution.y) * 3 * sizeof(float));
   if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));
   // Records in flight: the chunks (three buffers), tile codes and lists.
   // Up to three chunk buffers of 24-byte records (one read, one classified,
@@ -411,6 +416,11 @@ static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructO
   std::vector<ReconstructResult*> results;
   for (ReconstructResult& r : rs) results.push_back(&r);
   ResolveFilms(films, *src, results);
+  if (!opts.report.reference.empty()) {  // the reference is checked as the run would
+    const Image ref = ReadReferenceImage(opts.report.reference, rs[0].header.fullResolution);
+    for (const ReconstructResult& res : rs)
+      ErrorAccumulator(ref, opts.report.reference, res.header.fullResolution, res.croppedPixelBounds);
+  }
   for (size_t k = 0; k < films.size(); ++k) {
     ReconstructResult& res = rs[k];
     res.threads = films[k].read.threads > 0 ? films[k].read.threads : HardwareThreads();
@@ -441,7 +451,7 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
   CheckOutputPaths(inputs, outputs);
   for (ReconstructOptions& f : films) {
     f.Validate();
-    f.write.deferDevelop = true;  // developed by WriteFilm, into the writer
+    f.write.deferDevelop = !f.film.pbrtReplay;  // developed by WriteFilm, into the writer (the replay: its own image)
   }
   // Every output file is opened now: an unwritable place fails before the work,
   // and a signal during the work removes them.
@@ -481,7 +491,7 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
       const FilmOutputJob job{fmt, wo, DevelopOptions{f.develop.splatScale, f.develop.scale, res.threads},
                               f.develop.nonfinite, f.develop.aovs, f.write.partial, res.reference.get(),
                               f.report.reference};
-      const FilmOutputResult w = WriteFilm(*images[k], *res.film, job, [&](const DevelopStats& d, const NonfiniteStats& n) {
+      const FilmOutputResult w = WriteFilm(*images[k], std::move(res.film), job, [&](const DevelopStats& d, const NonfiniteStats& n) {
         res.develop = d;
         res.nonfinite = n;
         return MakeMetadata(res, f);

@@ -31,9 +31,11 @@ static Image ReadPfm(const std::string& path, Point2i full) {
   int w = 0, h = 0;
   double scale = 0;
   in >> magic >> w >> h >> scale;
-  in.get();  // the one whitespace byte before the data
+  const int sep = in.get();  // the one whitespace byte before the data
   if (!in || magic != "PF" || w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || scale == 0 || !std::isfinite(scale))
     throw InputError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
+  if (sep != '\n' && sep != ' ' && sep != '\t')
+    throw InputError(path + ": PFM: expected one whitespace byte (a newline) after the scale");
   CheckSize(path, w, h, full);
   Image img;
   img.fullResolution = {w, h};
@@ -54,6 +56,9 @@ static Image ReadPfm(const std::string& path, Point2i full) {
         std::memcpy(row + i, &v, 4);
       }
   }
+  if (in.peek() != std::char_traits<char>::eof())
+    throw InputError(path + ": PFM: bytes after the " + std::to_string(w) + " x " + std::to_string(h) +
+                     " pixels (a header that is not what it says?)");
   return img;
 }
 
@@ -63,7 +68,9 @@ static Image ReadExr(const std::string& path, Point2i full) {
     const Imath::Box2i dispw = in.header().displayWindow(), dataw = in.header().dataWindow();
     if (dispw.min.x != 0 || dispw.min.y != 0) throw InputError(path + ": the display window does not start at (0, 0)");
     CheckSize(path, dispw.max.x + 1, dispw.max.y + 1, full);
-    if (dataw.min.x > dataw.max.x || dataw.min.y > dataw.max.y) throw InputError(path + ": empty data window");
+    if (dataw.min.x < 0 || dataw.min.y < 0 || dataw.max.x > dispw.max.x || dataw.max.y > dispw.max.y ||
+        dataw.min.x > dataw.max.x || dataw.min.y > dataw.max.y)
+      throw InputError(path + ": the data window is empty or not inside the display window");
     for (const char* c : {"R", "G", "B"})
       if (!in.header().channels().findChannel(c))
         throw InputError(path + ": the reference has no " + c + " channel");
@@ -88,15 +95,27 @@ static Image ReadExr(const std::string& path, Point2i full) {
   }
 }
 
-Image ReadReferenceImage(const std::string& path, Point2i full) {
-  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.') + 1);
+static std::string Extension(const std::string& path) {
+  const size_t dot = path.find_last_of('.'), slash = path.find_last_of('/');
+  std::string ext = dot == std::string::npos || (slash != std::string::npos && dot < slash) ? "" : path.substr(dot + 1);
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+void CheckReferenceName(const std::string& path) {
+  const std::string ext = Extension(path);
+  if (ext != "exr" && ext != "pfm")
+    throw UsageError("--reference " + path + ": expected an EXR or PFM image (float values)");
+}
+
+Image ReadReferenceImage(const std::string& path, Point2i full) {
+  CheckReferenceName(path);
+  const std::string ext = Extension(path);
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
     throw InputError(path + ": the reference must be a regular file (it is read before the work)");
   if (ext == "pfm") return ReadPfm(path, full);
-  if (ext == "exr") return ReadExr(path, full);
-  throw UsageError("--reference " + path + ": expected an EXR or PFM image (float values)");
+  return ReadExr(path, full);
 }
 
 ErrorAccumulator::ErrorAccumulator(const Image& reference, const std::string& path, Point2i full, const Bounds2i& dw)

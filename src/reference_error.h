@@ -13,6 +13,8 @@ namespace pbrtfilm {
 // Its size is checked against the film's full resolution before its pixels
 // are read. Throws InputError naming the file (UsageError: not EXR/PFM).
 Image ReadReferenceImage(const std::string& path, Point2i fullResolution);
+// Throws UsageError unless the name ends in .exr or .pfm.
+void CheckReferenceName(const std::string& path);
 
 struct ErrorStats {
   bool have = false;

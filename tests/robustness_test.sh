@@ -183,7 +183,7 @@ opt '--lobe-threshold must be in' -o "$T/o.exr" --lobe-threshold nan
 opt '--memory must be in' -o "$T/o.exr" --memory nan
 opt 'filter radius nan' -o "$T/o.exr" --filter gaussian --radius nan
 opt 'gaussian alpha must be' -o "$T/o.exr" --filter gaussian --alpha nan
-opt 'mitchell C must be finite' -o "$T/o.exr" --filter mitchell --C nan
+opt 'mitchell B and C must be finite' -o "$T/o.exr" --filter mitchell --C nan
 opt 'gaussian filter .* is zero everywhere' -o "$T/o.exr" --filter gaussian --alpha 1e30
 opt 'sinc filter .* is degenerate' -o "$T/o.exr" --filter sinc --tau 1e-38
 opt 'mitchell filter .* (degenerate|overflow)' -o "$T/o.exr" --filter mitchell --B 1e30

@@ -306,3 +306,38 @@ TEST_CASE("several films of one pass equal their own runs: shared chunks, copies
     }
   }
 }
+
+TEST_CASE("several films of one pass on a tile-ordered dump: records splatted where they are, across chunks", "[pipeline]") {
+  // Records in 64 x 64 tile order (as pbrt-v3's FilmTiles write them): a
+  // batch of eight lies in one tile, so the schedulers list them by index and
+  // splat the chunk where it is during their next call (the shared buffer
+  // the feed keeps alive).
+  Header h;
+  h.fullResolution = {256, 192};
+  std::vector<Record> s;
+  unsigned seed = 5;
+  auto rnd = [&] { seed = seed * 1664525u + 1013904223u; return float(seed >> 8) / float(1 << 24); };
+  for (int ty = 0; ty < 3; ++ty)
+    for (int tx = 0; tx < 4; ++tx)
+      for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x)  // pixel by pixel, as a FilmTile is filled
+          for (int i = 0; i < 2; ++i)
+            s.push_back(MakeRecord(float(tx * 64 + x) + 0.05f + 0.9f * rnd(), float(ty * 64 + y) + 0.05f + 0.9f * rnd(),
+                                   4.f * rnd(), 0.5f + rnd()));
+  WriteFile(TempPath("mft.bin"), BinaryDump(h, s));
+  std::vector<ReconstructOptions> films;
+  for (FilterKind k : {FilterKind::Gaussian, FilterKind::Box, FilterKind::Triangle}) {
+    ReconstructOptions o = Opts(TempPath("mft.bin"), "", k);
+    o.film.filter.radius = {0.5f, 0.5f};  // footprints inside their tile: index lists
+    o.read.threads = 2;
+    o.read.chunkRecords = 5000;  // chunks end inside tiles
+    films.push_back(o);
+  }
+  const std::vector<ReconstructResult> all = ReconstructFilms(films);
+  for (size_t k = 0; k < films.size(); ++k) {
+    const ReconstructResult one = Reconstruct(films[k]);
+    REQUIRE(all[k].image.rgb.size() == one.image.rgb.size());
+    CHECK(std::memcmp(all[k].image.rgb.data(), one.image.rgb.data(), one.image.rgb.size() * sizeof(float)) == 0);
+    CHECK(all[k].stats.samples == s.size());
+  }
+}
