@@ -142,7 +142,10 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
     results.push_back(&runs[k].res);
   }
   ResolveFilms(films, src, results);
-  if (films[0].film.pbrtReplay) return runs;  // pbrt-v3's float film instead (ReplayRun)
+  if (films[0].film.pbrtReplay) {  // pbrt-v3's float film instead (ReplayRun)
+    if (films.size() > 1) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
+    return runs;
+  }
   for (FilmRun& run : runs) {
     ReconstructResult& res = run.res;
     res.film = std::make_shared<Film>(res.settings);
@@ -184,6 +187,38 @@ static ReconstructResult FinishRun(FilmRun& run, const SampleSource& src, const 
   return std::move(res);
 }
 
+// --reference: read and checked against every film before the work; the
+// seconds it took (not setup).
+static Clock::duration AttachReference(const std::string& path, std::vector<FilmRun>& runs) {
+  if (path.empty()) return {};
+  const auto r0 = Clock::now();
+  auto ref = std::make_shared<const Image>(ReadReferenceImage(path, runs[0].res.header.fullResolution));
+  for (FilmRun& run : runs) {
+    ErrorAccumulator(*ref, path, run.res.header.fullResolution, run.res.croppedPixelBounds);
+    run.res.reference = ref;
+  }
+  return Clock::now() - r0;
+}
+
+// Whether a film's policy writes records in place (zeroes them): then each
+// film needs its own copy of a chunk.
+static bool WritesRecords(const std::vector<ReconstructOptions>& films) {
+  return std::any_of(films.begin(), films.end(), [](const ReconstructOptions& f) {
+    return f.film.invalid == InvalidPolicy::Zero || f.film.negative == InvalidPolicy::Zero;
+  });
+}
+
+// What each input contributed (partial films' provenance).
+static void AddProvenance(const SampleChunk& chunk, std::vector<FilmRun>& runs) {
+  if (std::none_of(runs.begin(), runs.end(), [](const FilmRun& r) { return r.opts->write.partial; }))
+    return;
+  const uint64_t hash = ChunkHash(chunk);
+  for (FilmRun& run : runs) {
+    run.res.inputHashes[chunk.input] += hash;
+    run.res.inputRecords[chunk.input] += chunk.Size();
+  }
+}
+
 // pbrt-v3's SamplerIntegrator::Render, for a dump: open, prepare the films,
 // feed them every chunk, finish them.
 std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films) {
@@ -194,34 +229,13 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   ChunkFeed feed(opts.read);
   const std::unique_ptr<SampleSource> src = feed.Open(opts.read);
   std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
-  if (!opts.report.reference.empty()) {  // read (and checked) before the work; not timed as setup
-    const auto r0 = Clock::now();
-    auto ref = std::make_shared<const Image>(ReadReferenceImage(opts.report.reference, runs[0].res.header.fullResolution));
-    for (FilmRun& run : runs) {
-      ErrorAccumulator(*ref, opts.report.reference, run.res.header.fullResolution, run.res.croppedPixelBounds);
-      run.res.reference = ref;
-    }
-    t0 += Clock::now() - r0;
-  }
-  if (opts.film.pbrtReplay) {
-    if (films.size() > 1) throw UsageError("--precision pbrt-v3 reconstructs one film per run");
-    return {ReplayRun(opts, *src, runs[0].res, t0)};
-  }
+  t0 += AttachReference(opts.report.reference, runs);
+  if (opts.film.pbrtReplay) return {ReplayRun(opts, *src, runs[0].res, t0)};
   std::vector<TileScheduler*> schedulers;
   for (FilmRun& run : runs) schedulers.push_back(run.sched.get());
-  const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
   const auto t1 = Clock::now();
-  const bool zeroing = std::any_of(films.begin(), films.end(), [](auto& f) {
-    return f.film.invalid == InvalidPolicy::Zero || f.film.negative == InvalidPolicy::Zero;
-  });
-  feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, zeroing, [&](const SampleChunk& chunk) {
-    if (!provenance) return;  // what each input contributed (partial films)
-    const uint64_t hash = ChunkHash(chunk);
-    for (FilmRun& run : runs) {
-      run.res.inputHashes[chunk.input] += hash;
-      run.res.inputRecords[chunk.input] += chunk.Size();
-    }
-  });
+  feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, WritesRecords(films),
+           [&](const SampleChunk& chunk) { AddProvenance(chunk, runs); });
   const auto t2 = Clock::now();
   std::vector<ReconstructResult> out;
   for (FilmRun& run : runs) out.push_back(FinishRun(run, *src, feed, t0, t1, t2));
