@@ -1,15 +1,17 @@
 add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp)
-target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO)
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_tests PRIVATE
   PBRTFILM_SHARED_DATA="${PBRTFILM_SHARED_DATA}"
   PBRTFILM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# One CTest entry per Catch2 tag group keeps failures easy to read.
-foreach(tag filters film reader pipeline invalid output stress merge synth scene exact replay explain)
-  add_test(NAME unit.${tag} COMMAND pbrtfilm_tests "[${tag}]")
-endforeach()
+# One CTest entry per Catch2 test case ("unit.NAME"), listed from the test
+# binary after each build (catch_discover_tests): a new TEST_CASE needs no
+# entry here. scripts/sanitize.sh picks the threaded ones by tag.
+catch_discover_tests(pbrtfilm_tests TEST_PREFIX "unit." PROPERTIES LABELS unit)
 
 # The public API, linked as a renderer links it (the shared library only).
 add_executable(pbrtfilm_api_tests test_api.cpp)

@@ -201,7 +201,7 @@ TEST_CASE("bad binary dumps are refused naming the file and offset", "[reader][e
              Catch::Contains("trail.bin:" + std::to_string(48 + 8 + 96) + ": trailing garbage: 3 bytes"));
 }
 
-TEST_CASE("--allow-truncated keeps the complete records and counts the lost ones", "[reader][errors]") {
+TEST_CASE("with --allow-truncated the complete records are kept and the lost ones counted", "[reader][errors]") {
   auto s = RandomSamples({{0, 0}, {64, 48}}, 10, 1);
   std::string b = BinaryHeader(H()) + BinaryBlock(1, s);
   b.resize(b.size() - 30);  // cuts record 8 (and all of record 9)
