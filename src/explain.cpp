@@ -151,7 +151,7 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
       }
       for (size_t hk : hits) {
         Target& t = targets[hk];
-        const float dx = r.px - 0.5f, dy = r.py - 0.5f;
+        const float dx = DiscretePosition(r.px), dy = DiscretePosition(r.py);
         const double w = f.tableSize > 0 ? double(table.Weight(0, t.p.x, dx) * table.Weight(1, t.p.y, dy))
                                          : Evaluate1DExact(f.filter, 0, double(t.p.x) + 0.5 - double(r.px)) *
                                                Evaluate1DExact(f.filter, 1, double(t.p.y) + 0.5 - double(r.py));

@@ -4,10 +4,21 @@
 // clipped to the pixel bounds. So a sample a hair outside the sample bounds
 // whose pFilm - 0.5 rounds onto them (pFilm = -1e-10 with box 0.5) reaches
 // pixel 0, as in pbrt-v3, and one inside the (rounded-out) sample bounds may
-// reach nothing. The splat kernel (splat_kernel_body.inc FootprintOf) and the
-// binning's eight-lane form (tile_scheduler.cpp ClassifyBody) compute the same
-// expressions.
-#pragma once
+// reach nothing.
+//
+// The rule is written here once, in two forms that compute the same
+// expressions: scalar (DiscretePosition, ClippedFootprint, SampleFootprint:
+// classification, the kernel's one-record path and exact path, the replay,
+// explain) and eight samples at a time in vector lanes (DiscretePositionV,
+// FootprintAxisV: the binning pass, tile_scheduler.cpp ClassifyBody, and the
+// accumulate kernel's batches and box path). The lane form is built on the
+// lane helpers of simd_ops.inc, once per instruction set: simd_ops.inc
+// includes this file again, inside its namespace, with PBRTFILM_SIMD_FN
+// defined (the scalar part is then skipped by its include guard; simd.h
+// includes this file first, at namespace scope).
+#ifndef PBRTFILM_FOOTPRINT_H
+#define PBRTFILM_FOOTPRINT_H
+#include <algorithm>
 #include <cmath>
 
 #include "fast_math.h"
@@ -24,20 +35,41 @@ struct PixelSpan {
   bool Empty() const { return x0 >= x1 || y0 >= y1; }
 };
 
-// The pixels of `bounds` that a sample at (px, py) reaches (finite px, py).
+// pbrt-v3's pFilmDiscrete, per axis: what the footprint and the filter
+// weights (the table index, |pixel - pFilmDiscrete|) are computed from.
+inline float DiscretePosition(float p) { return p - 0.5f; }
+
+// The pixels of `clip` that a sample at (px, py) reaches, for
+// |px|, |py| < kFootprintRange (a record already classified).
+inline PixelSpan ClippedFootprint(float px, float py, Point2f radius, const Bounds2i& clip) {
+  const float dx = DiscretePosition(px), dy = DiscretePosition(py);
+  return {std::max(CeilToInt(dx - radius.x), clip.pMin.x), std::min(FloorToInt(dx + radius.x) + 1, clip.pMax.x),
+          std::max(CeilToInt(dy - radius.y), clip.pMin.y), std::min(FloorToInt(dy + radius.y) + 1, clip.pMax.y)};
+}
+
+// The same for any finite px, py: empty beyond kFootprintRange.
 inline PixelSpan SampleFootprint(float px, float py, Point2f radius, const Bounds2i& bounds) {
   if (!(std::abs(px) < kFootprintRange && std::abs(py) < kFootprintRange)) return {0, 0, 0, 0};
-  const float dx = px - 0.5f, dy = py - 0.5f;
-  PixelSpan s;
-  s.x0 = CeilToInt(dx - radius.x);
-  s.x1 = FloorToInt(dx + radius.x) + 1;
-  s.y0 = CeilToInt(dy - radius.y);
-  s.y1 = FloorToInt(dy + radius.y) + 1;
-  if (s.x0 < bounds.pMin.x) s.x0 = bounds.pMin.x;
-  if (s.x1 > bounds.pMax.x) s.x1 = bounds.pMax.x;
-  if (s.y0 < bounds.pMin.y) s.y0 = bounds.pMin.y;
-  if (s.y1 > bounds.pMax.y) s.y1 = bounds.pMax.y;
-  return s;
+  return ClippedFootprint(px, py, radius, bounds);
 }
 
 }  // namespace pbrtfilm
+#endif  // PBRTFILM_FOOTPRINT_H
+
+#if defined(PBRTFILM_SIMD_FN)
+// The eight-lane form (inside the namespace of the simd_ops.inc that includes
+// it, after its helpers), one axis at a time: lane l of [p0, p1) is the span
+// ClippedFootprint gives sample l on that axis, from its discrete position d
+// (DiscretePositionV of pFilm.x or pFilm.y, |pFilm| < kFootprintRange), the
+// radius r and the clip [lo, hi) (the bounds in every lane, hoisted by the
+// caller). Vectors by value and out-parameters, not structs of vectors, and
+// d from the caller, who needs it for the weights too: the kernel's code is
+// then what it was with the expressions written out (bench/NOTES.md,
+// "footprint.h: the lane form's shape").
+PBRTFILM_SIMD_FN v8f DiscretePositionV(v8f p) { return p - 0.5f; }
+
+PBRTFILM_SIMD_FN void FootprintAxisV(v8f d, float r, v8i lo, v8i hi, v8i& p0, v8i& p1) {
+  p0 = MaxV(CeilV(d - r), lo);
+  p1 = MinV(FloorV(d + r) + 1, hi);
+}
+#endif  // PBRTFILM_SIMD_FN

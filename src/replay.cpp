@@ -67,12 +67,10 @@ void AddSample(FloatTile& t, const Consts& c, const Record& r) {
     const float s = c.maxLum / Yf(L);
     for (float& ch : L) ch *= s;
   }
-  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-  const int x0 = std::max(int(std::ceil(dx - c.radius.x)), t.pb.pMin.x);
-  const int x1 = std::min(int(std::floor(dx + c.radius.x)) + 1, t.pb.pMax.x);
-  const int y0 = std::max(int(std::ceil(dy - c.radius.y)), t.pb.pMin.y);
-  const int y1 = std::min(int(std::floor(dy + c.radius.y)) + 1, t.pb.pMax.y);
-  if (x0 >= x1 || y0 >= y1) return;  // (pbrt-v3 would ALLOCA a negative count here)
+  const float dx = DiscretePosition(r.px), dy = DiscretePosition(r.py);  // for the table index
+  const PixelSpan fp = SampleFootprint(r.px, r.py, c.radius, t.pb);  // pbrt-v3's rule (footprint.h)
+  if (fp.Empty()) return;  // (pbrt-v3 would ALLOCA a negative count here)
+  const int x0 = fp.x0, x1 = fp.x1, y0 = fp.y0, y1 = fp.y1;
   int ifx[kPbrtTile + 2 * 1024 + 2], ify[kPbrtTile + 2 * 1024 + 2];
   for (int x = x0; x < x1; ++x) {
     const float fx = std::abs((float(x) - dx) * c.inv.x * 16.f);

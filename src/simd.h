@@ -1,7 +1,9 @@
 // Eight-lane GCC vectors and the few lane-by-lane helpers the binning pass
-// and the splat kernel share (simd_ops.inc). All always inlined; the kernel
-// includes its own copies with its ISA's attributes.
+// and the accumulate kernel share (simd_ops.inc, footprint.h's eight-lane
+// form). All always inlined; the kernel includes its own copies with its
+// ISA's attributes.
 #pragma once
+#include "footprint.h"  // its scalar part here, at namespace scope; simd_ops.inc adds the lane form
 
 // The helpers pass GCC vectors by value; all of them are inlined.
 #pragma GCC diagnostic ignored "-Wpsabi"

@@ -1,4 +1,5 @@
-// The lane-by-lane helpers of simd.h, included once per instruction set:
+// The lane-by-lane helpers of simd.h (and with them the eight-lane footprint
+// of footprint.h), included once per instruction set:
 // by simd.h (plain always-inline functions, for callers built for the
 // compiler's baseline ISA) and by splat_kernel_body.inc inside each of its
 // namespaces with the kernel's function attributes. clang rejects a call
@@ -24,4 +25,10 @@ PBRTFILM_SIMD_FN v8f Keep(v8i m, v8f a) { return (v8f)((v8i)a & m); }  // a wher
 // NaN or +-Inf: all exponent bits set.
 PBRTFILM_SIMD_FN v8i NonFiniteV(v8f x) { return ((v8i)x & 0x7f800000) == 0x7f800000; }
 PBRTFILM_SIMD_FN v8f AbsV(v8f x) { return (v8f)((v8i)x & 0x7fffffff); }
+
+// pbrt-v3's footprint of eight samples (FootprintAxisV), on the helpers above.
+#ifndef PBRTFILM_FOOTPRINT_H
+#error "footprint.h must be included at namespace scope before simd_ops.inc (simd.h does)"
+#endif
+#include "footprint.h"
 

@@ -14,7 +14,7 @@
 
 #include "color.h"
 #include "errors.h"
-#include "fast_math.h"
+#include "footprint.h"
 #include "simd.h"
 #include "tile_layout.h"
 
@@ -159,10 +159,9 @@ void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* ind
                          double(L[2]) * double(r.weight)};
     const float fv[3] = {L[0] * r.weight, L[1] * r.weight, L[2] * r.weight};
     const double vy = job.stats ? Luminance(v[0], v[1], v[2], job.color) : 0.0;
-    const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-    const int x0 = std::max(CeilToInt(dx - f.radius.x), tb.pMin.x), x1 = std::min(FloorToInt(dx + f.radius.x) + 1, tb.pMax.x);
-    const int y0 = std::max(CeilToInt(dy - f.radius.y), tb.pMin.y), y1 = std::min(FloorToInt(dy + f.radius.y) + 1, tb.pMax.y);
-    if (x0 >= x1 || y0 >= y1) continue;
+    const PixelSpan fp = ClippedFootprint(r.px, r.py, f.radius, tb);
+    if (fp.Empty()) continue;
+    const int x0 = fp.x0, x1 = fp.x1, y0 = fp.y0, y1 = fp.y1;
     wx.resize(size_t(x1 - x0));
     wy.resize(size_t(y1 - y0));
     for (int x = x0; x < x1; ++x) wx[size_t(x - x0)] = Evaluate1DExact(f, 0, double(x) + 0.5 - double(r.px));

@@ -213,22 +213,12 @@ struct Consts {
   double* pixels;
 };
 
-struct Footprint {
-  int x0, x1, y0, y1;
-};
-
-PF_FN inline Footprint FootprintOf(const Consts& c, const Record& r) {
-  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-  return {std::max(CeilToInt(dx - c.ax.radius), c.tb.pMin.x), std::min(FloorToInt(dx + c.ax.radius) + 1, c.tb.pMax.x),
-          std::max(CeilToInt(dy - c.ay.radius), c.tb.pMin.y), std::min(FloorToInt(dy + c.ay.radius) + 1, c.tb.pMax.y)};
-}
-
 // One record on its own, footprint of any size (clipped to the tile).
 template <int kLobes, int kMode>
 PF_FN inline void AddOne(const Consts& c, size_t ps, const Record& r) {
   alignas(32) float wx[kMaxLanes], wy[kMaxLanes];
-  const float dx = r.px - 0.5f, dy = r.py - 0.5f;
-  const Footprint f = FootprintOf(c, r);
+  const float dx = DiscretePosition(r.px), dy = DiscretePosition(r.py);  // for the weights
+  const PixelSpan f = ClippedFootprint(r.px, r.py, Point2f{c.ax.radius, c.ay.radius}, c.tb);
   const int x0 = f.x0, x1 = f.x1, y0 = f.y0, y1 = f.y1;
   if (x0 >= x1 || y0 >= y1) return;
   const v8i iota = {0, 1, 2, 3, 4, 5, 6, 7};
@@ -305,7 +295,7 @@ PF_FN inline void LaneProducts(const Record* const* R, double* v0, double* v1, d
 // of records on the same single pixel (the samples of one pixel in an
 // ordered dump) is summed in registers, in the same order, and stored once.
 // Footprints and L * weight are computed for eight records at a time in
-// vector lanes (the same operations as FootprintOf and Values, lane by lane).
+// vector lanes (FootprintAxisV, and the operations of Values lane by lane).
 PF_FN inline void AddUnitWeights(const Consts& c, size_t ps, const Record* base, const uint32_t* idx, size_t n) {
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
@@ -323,11 +313,9 @@ PF_FN inline void AddUnitWeights(const Consts& c, size_t ps, const Record* base,
       px[l] = R[l]->px;
       py[l] = R[l]->py;
     }
-    const v8f dx = px - 0.5f, dy = py - 0.5f;
-    *reinterpret_cast<v8i*>(bx0) = MaxV(CeilV(dx - rx), tbx0);
-    *reinterpret_cast<v8i*>(bx1) = MinV(FloorV(dx + rx) + 1, tbx1);
-    *reinterpret_cast<v8i*>(by0) = MaxV(CeilV(dy - ry), tby0);
-    *reinterpret_cast<v8i*>(by1) = MinV(FloorV(dy + ry) + 1, tby1);
+    const v8f dx = DiscretePositionV(px), dy = DiscretePositionV(py);
+    FootprintAxisV(dx, rx, tbx0, tbx1, *reinterpret_cast<v8i*>(bx0), *reinterpret_cast<v8i*>(bx1));
+    FootprintAxisV(dy, ry, tby0, tby1, *reinterpret_cast<v8i*>(by0), *reinterpret_cast<v8i*>(by1));
     if (c.clamp) {
       for (int l = 0; l < m; ++l) {
         const RecordValues v = Values<0>(*R[l], c.clamp, c.maxLum, c.color);
@@ -394,10 +382,11 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
     BatchRecords(base, idx, b, n, m, R);
     v8f px, py;
     for (int l = 0; l < 8; ++l) px[l] = R[l]->px, py[l] = R[l]->py;
-    const v8f dx = px - 0.5f, dy = py - 0.5f;
-    // pbrt-v3 film.h 127-132: p0 = ceil(pFD - r), p1 = floor(pFD + r) + 1, clipped to the tile
-    const v8i x0 = MaxV(CeilV(dx - rx), tbx0), x1 = MinV(FloorV(dx + rx) + 1, tbx1);
-    const v8i y0 = MaxV(CeilV(dy - ry), tby0), y1 = MinV(FloorV(dy + ry) + 1, tby1);
+    // the footprints clipped to the tile, and the weights, from the discrete positions (footprint.h)
+    const v8f dx = DiscretePositionV(px), dy = DiscretePositionV(py);
+    v8i x0, x1, y0, y1;
+    FootprintAxisV(dx, rx, tbx0, tbx1, x0, x1);
+    FootprintAxisV(dy, ry, tby0, tby1, y0, y1);
     const v8i nx = x1 - x0, ny = y1 - y0;
     *reinterpret_cast<v8i*>(bx0) = x0;
     *reinterpret_cast<v8i*>(by0) = y0;

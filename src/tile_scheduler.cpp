@@ -9,7 +9,6 @@
 #include <string>
 
 #include "errors.h"
-#include "fast_math.h"
 #include "footprint.h"
 #include "parallel.h"
 #include "simd.h"
@@ -74,7 +73,6 @@ struct BinConsts {
 inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, const Record* recs, size_t b, size_t e,
                                                         uint32_t* codes, uint32_t* counts, uint64_t& mixed,
                                                         std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
-  const v8f half = v8f{} + 0.5f;
   size_t i = b;
   for (; i + 8 <= e; i += 8) {
     const Record* r = recs + i;
@@ -95,9 +93,10 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
     const v8i inside = (AbsV(px) < kFootprintRange) & (AbsV(py) < kFootprintRange);
     const v8i ordinary = inside & ~nonFinite & ~negative;
     // only ordinary lanes are meaningful below; others are zeroed to keep the conversions in range
-    const v8f dx = (v8f)((v8i)px & ordinary) - half, dy = (v8f)((v8i)py & ordinary) - half;
-    const v8i x0 = MaxV(CeilV(dx - c.rx), v8i{} + c.cx0), x1 = MinV(FloorV(dx + c.rx) + 1, v8i{} + c.cx1);
-    const v8i y0 = MaxV(CeilV(dy - c.ry), v8i{} + c.cy0), y1 = MinV(FloorV(dy + c.ry) + 1, v8i{} + c.cy1);
+    v8i x0, x1, y0, y1;
+    const v8f dx = DiscretePositionV((v8f)((v8i)px & ordinary)), dy = DiscretePositionV((v8f)((v8i)py & ordinary));
+    FootprintAxisV(dx, c.rx, v8i{} + c.cx0, v8i{} + c.cx1, x0, x1);
+    FootprintAxisV(dy, c.ry, v8i{} + c.cy0, v8i{} + c.cy1, y0, y1);
     const v8i empty = (x0 >= x1) | (y0 >= y1);
     const v8i tx0 = (x0 - c.cx0) >> kTileShift, tx1 = (x1 - 1 - c.cx0) >> kTileShift;
     const v8i ty0 = (y0 - c.cy0) >> kTileShift, ty1 = (y1 - 1 - c.cy0) >> kTileShift;
