@@ -241,8 +241,8 @@ void WriteImageEXR(OutputFile& file, const Image& img, const WriteOptions& opts,
     fb.insert(names[size_t(c)],
               Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
   // Uncompressed lines are copied, not encoded: OpenEXR's worker threads
-  // would only add a hand-off per line (a futex round trip each, ~2000 per
-  // 1080p image; the write took 0.044 s with them, 0.037 s without).
+  // would only add a hand-off per line (a futex round trip each; measured in
+  // bench/NOTES.md, "EXR: no OpenEXR worker threads when uncompressed").
   WriteExr(file, header, fb, header.compression() == Imf::NO_COMPRESSION ? 0 : std::max(1, opts.threads));
 }
 

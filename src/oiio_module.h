@@ -1,8 +1,8 @@
 // The C interface of the OpenImageIO output module (libpbrtfilm_oiio.so).
 //
-// OpenImageIO links ~260 shared libraries (codecs, GDAL, DICOM, OpenCV...),
-// which costs ~0.35 s of dynamic loading at every process start, more than
-// reconstructing a small dump. pbrtfilm therefore writes EXR with OpenEXR and
+// OpenImageIO links some 260 shared libraries (codecs, GDAL, DICOM, OpenCV...),
+// whose dynamic loading at every process start costs more than reconstructing
+// a small dump (bench/NOTES.md, "OpenImageIO loaded on demand"). pbrtfilm therefore writes EXR with OpenEXR and
 // PFM itself, and loads OpenImageIO with dlopen only when an image goes to a
 // format that needs it (PNG, TIFF, HDR).
 #pragma once
