@@ -22,13 +22,13 @@
 #include "develop.h"
 #include "docgen.h"
 #include "dump_writer.h"
+#include "engine_options.h"
 #include "explain.h"
 #include "info.h"
 #include "synth.h"
 #include "partial.h"
 #include "pbrt_scene.h"
 #include "reconstruct.h"
-#include "splat_kernel.h"
 #include "pbrtfilm/version.h"
 
 using namespace pbrtfilm;
@@ -764,7 +764,8 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   a.o.memoryBytes = uint64_t(a.memoryMiB * 1048576.0);
   a.o.nonfinite = ParseNonfinite(a.nonfinite);
   if (a.o.chunkRecords && sub.count("--memory")) throw UsageError("--chunk-records and --memory contradict each other");
-  if (a.kernel != "auto") SetActiveKernel(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
+  a.o.engine = EngineOptions::FromEnvironment();  // PBRTFILM_KERNEL, _LISTING, _FAST_PATHS; --kernel overrides
+  if (a.kernel != "auto") a.o.engine.kernel = RequireKernelIsa(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
 }
 
 // "; did you mean \"reconstruct\"?" for the nearest name: one it starts,

@@ -1,6 +1,8 @@
 // Micro-benchmark of the splat kernel alone, on data hot in cache: one 64x64
 // tile, 8 samples per pixel in pixel order (as a tile-ordered dump), repeated.
 //   kernel_bench [filter] [portable|avx2] [ordered|shuffled] [reps]
+// The environment's engine options apply as in pbrtfilm (PBRTFILM_KERNEL,
+// PBRTFILM_FAST_PATHS=0); the second argument overrides the kernel.
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -9,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine_options.h"
 #include "filter_table.h"
 #include "samples.h"
 #include "splat_kernel.h"
@@ -18,7 +21,8 @@ using namespace pbrtfilm;
 
 int main(int argc, char** argv) {
   const std::string name = argc > 1 ? argv[1] : "gaussian";
-  if (argc > 2) SetActiveKernel(std::string(argv[2]) == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
+  EngineOptions engine = EngineOptions::FromEnvironment();
+  if (argc > 2) engine.kernel = RequireKernelIsa(std::string(argv[2]) == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
   FilterTable table = FilterTable::Make(DefaultFilterParams(ParseFilterKind(name)), 16);
   std::vector<double> pixels(size_t(TilePlanes(kLobePlanesWeight, false)) * kTilePlane + 8);
   double* px = reinterpret_cast<double*>((reinterpret_cast<uintptr_t>(pixels.data()) + 31) & ~uintptr_t(31));
@@ -37,12 +41,14 @@ int main(int argc, char** argv) {
   job.lobePlanes = (name == "sinc" || name == "mitchell") ? 1 : 0;
   // as TileScheduler: a table of ones (box) takes the unit-weight path unless PBRTFILM_FAST_PATHS=0
   job.unitWeights = table.UnitWeights();
+  job.kernel = engine.kernel;
+  job.fastPaths = engine.fastPaths;
   const int reps = argc > 4 ? std::atoi(argv[4]) : 200;
   std::vector<uint32_t> index(recs.size());
   for (size_t i = 0; i < index.size(); ++i) index[i] = uint32_t(i);
   auto t0 = std::chrono::steady_clock::now();
   for (int r = 0; r < reps; ++r) AddSamplesToTile(job, recs.data(), index.data(), recs.size());
   double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%-9s %-8s %.2f ns/record (checksum %g)\n", name.c_str(), KernelIsaName(ActiveKernel()),
+  std::printf("%-9s %-8s %.2f ns/record (checksum %g)\n", name.c_str(), KernelIsaName(job.kernel),
               s * 1e9 / (double(reps) * double(recs.size())), px[0]);
 }

@@ -8,6 +8,7 @@
 #include "pbrtfilm/reconstruct.h"
 
 #include "dump_writer.h"
+#include "engine_options.h"
 #include "errors.h"
 #include "reconstruct.h"
 #include "sample_reader.h"
@@ -236,6 +237,7 @@ ReconstructOptions ToOptions(const ReconstructSettings& s) {
   o.scale = s.scale;
   o.threads = s.threads;
   o.quiet = true;
+  o.engine = EngineOptions::FromEnvironment();  // as the CLI: PBRTFILM_KERNEL, _LISTING, _FAST_PATHS
   return o;
 }
 

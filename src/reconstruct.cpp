@@ -20,7 +20,7 @@
 #include "errors.h"
 #include "json_util.h"
 #include "partial.h"
-#include "splat_kernel.h"
+#include "engine_options.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
@@ -219,8 +219,8 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     res.film = std::make_shared<Film>(res.settings);
     res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, res.film->Planes());
     res.sampleBounds = res.film->GetSampleBounds();
-    res.kernel = KernelIsaName(ActiveKernel());
-    run.sched = std::make_unique<TileScheduler>(*res.film, threads);
+    res.kernel = KernelIsaName(run.opts->engine.kernel);
+    run.sched = std::make_unique<TileScheduler>(*res.film, threads, run.opts->engine);
     res.inputs = src->Inputs();
     res.inputHashes.assign(res.inputs.size(), 0);
     res.inputRecords.assign(res.inputs.size(), 0);
@@ -578,7 +578,7 @@ static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructO
     res.threads = films[k].threads > 0 ? films[k].threads : HardwareThreads();
     res.sampleBounds = SampleBounds(res.croppedPixelBounds, films[k].filter.radius);
     res.dryRun = true;
-    res.kernel = KernelIsaName(ActiveKernel());
+    res.kernel = KernelIsaName(films[k].engine.kernel);
   }
   return rs;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "develop.h"
+#include "engine_options.h"
 #include "film.h"
 #include "image_writer.h"
 #include "memory_budget.h"
@@ -74,6 +75,9 @@ struct ReconstructOptions {
   // When set, the records come from here instead of `inputs` (the public
   // API's in-memory reconstruction).
   std::function<std::unique_ptr<SampleSource>(const ReaderOptions&)> source;
+  // How the engine runs (kernel ISA, tile lists, fast paths; the pixels do not
+  // depend on it): the CLI and the API fill it from the environment.
+  EngineOptions engine;
 };
 
 struct Timings {

@@ -1,19 +1,14 @@
 #include "splat_kernel.h"
 
-
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 #include <immintrin.h>
 #endif
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <vector>
 
 #include "color.h"
-#include "errors.h"
 #include "footprint.h"
 #include "simd.h"
 #include "tile_layout.h"
@@ -90,53 +85,6 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 #undef PF_BATCH_LANES
 #endif
 
-std::atomic<int> gKernel{-1};
-// PBRTFILM_FAST_PATHS=0 turns the fast paths off (benchmarks of their gain)
-std::atomic<bool> gFastPaths{[] {
-  const char* e = std::getenv("PBRTFILM_FAST_PATHS");
-  return !(e && std::strcmp(e, "0") == 0);
-}()};
-
-KernelIsa Choose() {
-  if (const char* e = std::getenv("PBRTFILM_KERNEL")) {
-    if (std::strcmp(e, "portable") == 0) return KernelIsa::Portable;
-    if (std::strcmp(e, "avx2") == 0 && KernelIsaAvailable(KernelIsa::AVX2)) return KernelIsa::AVX2;
-  }
-  return KernelIsaAvailable(KernelIsa::AVX2) ? KernelIsa::AVX2 : KernelIsa::Portable;
-}
-
-}  // namespace
-
-void SetKernelFastPaths(bool on) { gFastPaths.store(on, std::memory_order_relaxed); }
-bool KernelFastPaths() { return gFastPaths.load(std::memory_order_relaxed); }
-
-const char* KernelIsaName(KernelIsa k) { return k == KernelIsa::AVX2 ? "avx2" : "portable"; }
-
-bool KernelIsaAvailable(KernelIsa k) {
-  if (k == KernelIsa::Portable) return true;
-#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
-
-KernelIsa ActiveKernel() {
-  int k = gKernel.load(std::memory_order_relaxed);
-  if (k < 0) {
-    k = int(Choose());
-    gKernel.store(k, std::memory_order_relaxed);
-  }
-  return KernelIsa(k);
-}
-
-void SetActiveKernel(KernelIsa k) {
-  if (!KernelIsaAvailable(k)) throw UsageError(std::string("kernel ") + KernelIsaName(k) + " is not available here");
-  gKernel.store(int(k), std::memory_order_relaxed);
-}
-
-namespace {
-
 // --filter-table exact: the continuous filter in double at the double offset
 // (pixel centre - pFilm) and double 2D weights, one record at a time. Which
 // pixels a record reaches follows pbrt-v3's float rule, as in the table path.
@@ -200,7 +148,7 @@ void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* ind
 void AddSamplesToTile(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
   if (job.table->size == 0) return AddSamplesExact(job, base, index, n);
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  if (ActiveKernel() == KernelIsa::AVX2) return avx2::AddSamples(job, base, index, n);
+  if (job.kernel == KernelIsa::AVX2) return avx2::AddSamples(job, base, index, n);
 #endif
   portable::AddSamples(job, base, index, n);
 }

@@ -2,12 +2,15 @@
 // records into one 64x64 tile of double accumulators. Two builds of the same
 // source: portable (the compiler's baseline ISA) and AVX2 (x86-64 only,
 // chosen at run time when the CPU has it). No FMA contraction anywhere, so
-// both give the same bits; PBRTFILM_KERNEL=portable|avx2 forces a choice.
+// both give the same bits; the job says which one runs (TileJob::kernel,
+// from EngineOptions: --kernel, PBRTFILM_KERNEL).
 #pragma once
 #include <cstddef>
 #include <cstdint>
 
+#include "engine_options.h"
 #include "filter_table.h"
+#include "geometry.h"
 #include "samples.h"
 
 namespace pbrtfilm {
@@ -24,22 +27,13 @@ struct TileJob {
   bool stats = false;           // + count, sum w^2, sum w^2 Y, sum w^2 Y^2 after the lobe planes
   bool floatAccumulation = false;  // --precision float: pbrt-v3's float sums (for comparisons)
   bool unitWeights = false;     // every table entry is 1 (box): the weights need no lookup
+  // How to run it (EngineOptions); the results are identical either way.
+  KernelIsa kernel = BestKernelIsa();  // must be available (RequireKernelIsa)
+  // The fast paths the kernel may take when the job allows (unit weights:
+  // no weight arithmetic, runs of records on one pixel summed in registers);
+  // off, the general path (tests compare the two, benchmarks measure the gain).
+  bool fastPaths = true;
 };
-
-// Fast paths the kernel may take when the job allows (unit weights: one
-// record at a time, no weight arithmetic). Tests turn them off to compare
-// against the general path; results are identical either way.
-// PBRTFILM_FAST_PATHS=0 in the environment starts with them off.
-void SetKernelFastPaths(bool on);
-bool KernelFastPaths();
-
-enum class KernelIsa { Portable, AVX2 };
-const char* KernelIsaName(KernelIsa k);
-bool KernelIsaAvailable(KernelIsa k);
-// The kernel in use (first call: PBRTFILM_KERNEL, else the best the CPU has).
-KernelIsa ActiveKernel();
-// Overrides the choice (tests); throws UsageError if unavailable.
-void SetActiveKernel(KernelIsa k);
 
 // Adds records base[index[0]], ..., base[index[n - 1]] to the job's tile, in
 // that order; base[0..n) when index is null.

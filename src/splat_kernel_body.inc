@@ -369,7 +369,7 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
   c.color = job.color;
   c.pixels = job.pixels;
   const size_t ps = kPlane ? kPlane : job.planeStride;  // doubles from one plane of the tile to the next
-  if (kLobes == 0 && kMode == 0 && job.unitWeights && KernelFastPaths()) return AddUnitWeights(c, ps, base, idx, n);
+  if (kLobes == 0 && kMode == 0 && job.unitWeights && job.fastPaths) return AddUnitWeights(c, ps, base, idx, n);
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;

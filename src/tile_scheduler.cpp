@@ -1,13 +1,11 @@
 #include "tile_scheduler.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <string>
 
+#include "engine_options.h"
 #include "errors.h"
 #include "footprint.h"
 #include "parallel.h"
@@ -17,19 +15,9 @@
 
 namespace pbrtfilm {
 
-namespace {
-std::atomic<int> gListing{[] {
-  const char* e = std::getenv("PBRTFILM_LISTING");
-  if (e && std::strcmp(e, "index") == 0) return int(Listing::Index);
-  if (e && std::strcmp(e, "copy") == 0) return int(Listing::Copy);
-  return int(Listing::Auto);
-}()};
-}  // namespace
-
-void SetListing(Listing l) { gListing.store(int(l), std::memory_order_relaxed); }
-Listing GetListing() { return Listing(gListing.load(std::memory_order_relaxed)); }
-
-TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(std::max(1, threads)) {
+TileScheduler::TileScheduler(Film& film, int threads, const EngineOptions& engine)
+    : film_(film), threads_(std::max(1, threads)), engine_(engine) {
+  RequireKernelIsa(engine.kernel);
   const FilmSettings& s = film.Settings();
   jobTemplate_.table = &film.Table();
   jobTemplate_.clampLuminance = std::isfinite(s.maxSampleLuminance);
@@ -39,6 +27,8 @@ TileScheduler::TileScheduler(Film& film, int threads) : film_(film), threads_(st
   jobTemplate_.stats = film.HasStats();
   jobTemplate_.floatAccumulation = s.floatAccumulation;
   jobTemplate_.unitWeights = film.Table().UnitWeights();
+  jobTemplate_.kernel = engine.kernel;
+  jobTemplate_.fastPaths = engine.fastPaths;
 }
 
 // "camera sample (record index 12): negative L or weight, and --negative error is set"
@@ -134,8 +124,8 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
   }
 }
 
-// Two builds of the same body, chosen with the splat kernel (--kernel,
-// PBRTFILM_KERNEL): the same integer and float compares either way. (Not
+// Two builds of the same body, chosen with the splat kernel (EngineOptions:
+// --kernel, PBRTFILM_KERNEL): the same integer and float compares either way. (Not
 // target_clones: its ifunc resolver runs before ThreadSanitizer starts.)
 void ClassifyPortable(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
                       uint64_t& mixed, std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
@@ -149,10 +139,12 @@ __attribute__((target("avx2"))) void ClassifyAVX2(const BinConsts& c, const Reco
 }
 #endif
 
-void ClassifyFast(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
-                  uint64_t& mixed, std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
+void ClassifyFast(KernelIsa isa, const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes,
+                  uint32_t* counts, uint64_t& mixed, std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  if (ActiveKernel() == KernelIsa::AVX2) return ClassifyAVX2(c, recs, b, e, codes, counts, mixed, pending, multi);
+  if (isa == KernelIsa::AVX2) return ClassifyAVX2(c, recs, b, e, codes, counts, mixed, pending, multi);
+#else
+  (void)isa;
 #endif
   ClassifyPortable(c, recs, b, e, codes, counts, mixed, pending, multi);
 }
@@ -253,7 +245,7 @@ void TileScheduler::ClassifySegment(SampleChunk& chunk, size_t s) {
   pending_[s].clear();
   multi_[s].clear();
   segMixed_[s] = 0;
-  ClassifyFast(bc, chunk.samples.data(), b, e, codes_.data(), counts, segMixed_[s], pending_[s], multi_[s]);
+  ClassifyFast(engine_.kernel, bc, chunk.samples.data(), b, e, codes_.data(), counts, segMixed_[s], pending_[s], multi_[s]);
   FinishPending(chunk, s, counts);
 }
 
@@ -285,7 +277,7 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   // runs. Otherwise (scattered) the records are copied tile by tile, so the
   // kernel reads them sequentially instead of from anywhere in the chunk
   // (bench/NOTES.md: random order 0.61 s with indices, 0.56 s copied).
-  const Listing listing = GetListing();
+  const Listing listing = engine_.listing;
   copy_ = listing == Listing::Auto ? mixed * 2 > n / 8 : listing == Listing::Copy;
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
   tileStart_.resize(size_t(nTiles) + 1);

@@ -22,6 +22,7 @@
 #include <functional>
 #include <vector>
 
+#include "engine_options.h"
 #include "film.h"
 #include "samples.h"
 #include "splat_kernel.h"
@@ -43,21 +44,18 @@ struct SchedulerStats {
   double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;
 };
 
-// How a chunk's tile lists are built: chosen per chunk from the dump's order
-// (Auto), or forced (tests, benchmarks; PBRTFILM_LISTING=index|copy in the
-// environment starts forced). Results are identical either way.
-enum class Listing { Auto, Index, Copy };
-
 // "camera sample (record index 12, 0-based over all inputs): negative L or
 // weight, and --negative error is set": the message of a record refused by a
 // policy (what: "camera sample" or "splat"; cls: its InvalidClass).
 std::string InvalidMessage(const char* what, int cls, uint64_t index);
-void SetListing(Listing l);
-Listing GetListing();
 
 class TileScheduler {
  public:
-  TileScheduler(Film& film, int threads);
+  // `engine`: the kernel's instruction set (also that of the binning pass),
+  // the form of the tile lists (Listing: chosen per chunk from the dump's
+  // order, or forced) and the fast paths; results are identical either way.
+  // Throws UsageError if engine.kernel is not available here.
+  TileScheduler(Film& film, int threads, const EngineOptions& engine = EngineOptions());
   // The pipeline, one call per chunk: a single parallel phase splats the
   // chunk given at the previous call, classifies `incoming` and runs `side`
   // (reading the chunk after it) as one pool of tasks; then `incoming` is
@@ -89,6 +87,7 @@ class TileScheduler {
 
   Film& film_;
   int threads_;
+  EngineOptions engine_;
   TileJob jobTemplate_;
   // Per record of the chunk: its tile, kDropped, or kMulti + an index into
   // the segment's multi_ list (footprint over several tiles).

@@ -8,9 +8,9 @@
 
 #include "color.h"
 #include "develop.h"
+#include "engine_options.h"
 #include "errors.h"
 #include "film.h"
-#include "splat_kernel.h"
 #include "test_util.h"
 #include "tile_scheduler.h"
 
@@ -30,8 +30,8 @@ FilmSettings Settings(int w, int h, FilterKind k, std::array<float, 4> crop = {0
 
 // Runs samples through the tiled pipeline in chunks of `chunk` records.
 void Run(Film& film, std::vector<Record> samples, int threads, size_t chunk, std::vector<Record> splats = {},
-         SchedulerStats* stats = nullptr) {
-  TileScheduler sched(film, threads);
+         SchedulerStats* stats = nullptr, const EngineOptions& engine = EngineOptions()) {
+  TileScheduler sched(film, threads, engine);
   for (size_t i = 0; i < std::max(samples.size(), size_t(1)); i += chunk) {
     SampleChunk c;
     c.samples.assign(samples.begin() + long(std::min(i, samples.size())),
@@ -121,8 +121,9 @@ TEST_CASE("tiled pipeline equals the brute-force film bit for bit", "[film][pipe
       s.filter.radius = c.radius;
       if (!fast && c.k != FilterKind::Box) continue;  // the fast paths only concern unit weights
       CAPTURE(FilterName(c.k), c.table, c.radius.x, fast, int(listing));
-      SetKernelFastPaths(fast);
-      SetListing(listing);
+      EngineOptions engine;
+      engine.fastPaths = fast;
+      engine.listing = listing;
       Film film(s);
       auto samples = RandomSamples(film.GetSampleBounds(), 8000, 7);
       // runs of samples in one pixel, pixel after pixel (an ordered dump), some on pixel edges
@@ -137,9 +138,7 @@ TEST_CASE("tiled pipeline equals the brute-force film bit for bit", "[film][pipe
       samples.push_back(Rec(16.f, 16.f, 1.f));
       samples.push_back(Rec(64.f, 63.5f, 2.f));
       samples.push_back(Rec(float(film.GetSampleBounds().pMax.x), 5.f, 1.f));
-      Run(film, samples, 2, 1777);
-      SetKernelFastPaths(true);
-      SetListing(Listing::Auto);
+      Run(film, samples, 2, 1777, {}, nullptr, engine);
       BruteFilm ref(s, samples);
       const Bounds2i b = film.GetCroppedPixelBounds();
       size_t mismatches = 0;
@@ -162,16 +161,16 @@ TEST_CASE("box: the unit-weight path equals the general path, luminance clamp in
         samples.push_back(Rec(k == 6 ? float(x) : x + u(rng), k == 5 ? float(y) : y + u(rng), 8 * u(rng), 0.5f + u(rng)));
   std::vector<KernelIsa> kernels = {KernelIsa::Portable};
   if (KernelIsaAvailable(KernelIsa::AVX2)) kernels.push_back(KernelIsa::AVX2);
-  const KernelIsa before = ActiveKernel();
   for (KernelIsa k : kernels) {
     CAPTURE(KernelIsaName(k));
-    SetActiveKernel(k);
-    SetKernelFastPaths(false);
+    EngineOptions engine;
+    engine.kernel = k;
+    engine.fastPaths = false;
     Film general(s);
-    Run(general, samples, 2, 3001);
-    SetKernelFastPaths(true);
+    Run(general, samples, 2, 3001, {}, nullptr, engine);
+    engine.fastPaths = true;
     Film fast(s);
-    Run(fast, samples, 2, 3001);
+    Run(fast, samples, 2, 3001, {}, nullptr, engine);
     size_t mismatches = 0, clamped = 0;
     for (int y = 0; y < 90; ++y)
       for (int x = 0; x < 150; ++x)
@@ -180,7 +179,6 @@ TEST_CASE("box: the unit-weight path equals the general path, luminance clamp in
     CHECK(clamped > 1000);
     CHECK(mismatches == 0);
   }
-  SetActiveKernel(before);
 }
 
 TEST_CASE("pixels are bit-identical for every thread count, chunk size and kernel", "[film][pipeline]") {
@@ -193,22 +191,20 @@ TEST_CASE("pixels are bit-identical for every thread count, chunk size and kerne
   Image a = Develop(ref, {});
   std::vector<KernelIsa> kernels = {KernelIsa::Portable};
   if (KernelIsaAvailable(KernelIsa::AVX2)) kernels.push_back(KernelIsa::AVX2);
-  const KernelIsa before = ActiveKernel();
   for (KernelIsa k : kernels)
     for (int threads : {1, 2, 3, 8})
       for (size_t chunk : {size_t(997), size_t(8192), samples.size()})
         for (Listing listing : {Listing::Index, Listing::Copy}) {
           CAPTURE(KernelIsaName(k), threads, chunk, int(listing));
-          SetActiveKernel(k);
-          SetListing(listing);
+          EngineOptions engine;
+          engine.kernel = k;
+          engine.listing = listing;
           Film f(s);
-          Run(f, samples, threads, chunk, splats);
+          Run(f, samples, threads, chunk, splats, nullptr, engine);
           Image b = Develop(f, {});
           REQUIRE(a.rgb.size() == b.rgb.size());
           CHECK(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * sizeof(float)) == 0);
         }
-  SetActiveKernel(before);
-  SetListing(Listing::Auto);
 }
 
 TEST_CASE("develop follows WriteImage: normalise, clamp at 0, splats after, then scale", "[film]") {

@@ -3,6 +3,7 @@
 #include <OpenImageIO/imagebuf.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <fstream>
@@ -11,10 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "color.h"
+#include "engine_options.h"
 #include "errors.h"
 #include "output_file.h"
 #include "reconstruct.h"
-#include "tile_scheduler.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;
@@ -96,14 +97,50 @@ TEST_CASE("an ordered dump (tile lists of indices, three chunk buffers) gives th
   for (Listing listing : {Listing::Auto, Listing::Index, Listing::Copy})
     for (size_t chunk : {size_t(4096), size_t(1000), size_t(77)}) {
       CAPTURE(int(listing), chunk);
-      SetListing(listing);
+      o.engine.listing = listing;
       o.threads = 2;
       o.chunkRecords = chunk;
       Image b = Reconstruct(o).image;
-      SetListing(Listing::Auto);
+      o.engine.listing = Listing::Auto;
       REQUIRE(a.rgb.size() == b.rgb.size());
       CHECK(std::memcmp(a.rgb.data(), b.rgb.data(), a.rgb.size() * 4) == 0);
     }
+}
+
+TEST_CASE("engine options come from the environment, and a bad value is a usage error", "[pipeline]") {
+  const char* names[] = {"PBRTFILM_KERNEL", "PBRTFILM_LISTING", "PBRTFILM_FAST_PATHS"};
+  std::vector<std::pair<bool, std::string>> saved;
+  for (const char* n : names) {
+    const char* v = std::getenv(n);
+    saved.push_back({v != nullptr, v ? v : ""});
+    unsetenv(n);
+  }
+  const EngineOptions d = EngineOptions::FromEnvironment();
+  CHECK(d.kernel == BestKernelIsa());
+  CHECK(d.listing == Listing::Auto);
+  CHECK(d.fastPaths);
+  setenv("PBRTFILM_KERNEL", "portable", 1);
+  setenv("PBRTFILM_LISTING", "copy", 1);
+  setenv("PBRTFILM_FAST_PATHS", "0", 1);
+  const EngineOptions e = EngineOptions::FromEnvironment();
+  CHECK(e.kernel == KernelIsa::Portable);
+  CHECK(e.listing == Listing::Copy);
+  CHECK(!e.fastPaths);
+  setenv("PBRTFILM_LISTING", "", 1);  // empty: the default
+  CHECK(EngineOptions::FromEnvironment().listing == Listing::Auto);
+  for (const char* n : names) {
+    const std::string before = std::getenv(n);
+    setenv(n, "bogus", 1);
+    CAPTURE(n);
+    CHECK_THROWS_AS(EngineOptions::FromEnvironment(), UsageError);
+    setenv(n, before.c_str(), 1);
+  }
+  for (size_t k = 0; k < saved.size(); ++k) {
+    if (saved[k].first)
+      setenv(names[k], saved[k].second.c_str(), 1);
+    else
+      unsetenv(names[k]);
+  }
 }
 
 TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump", "[output]") {
