@@ -357,8 +357,7 @@ PF_FN inline void AddUnitWeights(const Consts& c, size_t ps, const Record* base,
 
 // kPlane: the plane stride as a constant (kTilePlane, every film of 64 rows
 // or more), or 0 to take it from the job (shorter films).
-template <int kLobes, int kMode, size_t kPlane>
-PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+PF_FN inline Consts MakeConsts(const TileJob& job) {
   Consts c;
   c.ax = MakeAxis(*job.table, 0);
   c.ay = MakeAxis(*job.table, 1);
@@ -368,8 +367,19 @@ PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const u
   c.maxLum = job.maxSampleLuminance;
   c.color = job.color;
   c.pixels = job.pixels;
+  return c;
+}
+
+template <size_t kPlane>
+PF_ENTRY void AddUnitWeightsEntry(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  const Consts c = MakeConsts(job);
+  AddUnitWeights(c, kPlane ? kPlane : job.planeStride, base, idx, n);
+}
+
+template <int kLobes, int kMode, size_t kPlane>
+PF_FN inline void AddSamplesBody(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  const Consts c = MakeConsts(job);
   const size_t ps = kPlane ? kPlane : job.planeStride;  // doubles from one plane of the tile to the next
-  if (kLobes == 0 && kMode == 0 && job.unitWeights && job.fastPaths) return AddUnitWeights(c, ps, base, idx, n);
   const float rx = c.ax.radius, ry = c.ay.radius;
   const v8i tbx0 = v8i{} + c.tb.pMin.x, tbx1 = v8i{} + c.tb.pMax.x;
   const v8i tby0 = v8i{} + c.tb.pMin.y, tby1 = v8i{} + c.tb.pMax.y;
@@ -436,6 +446,8 @@ PF_FN inline void DispatchLobes(const TileJob& job, const Record* base, const ui
 
 template <size_t kPlane>
 PF_ENTRY void DispatchModes(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
+  if (job.unitWeights && job.fastPaths && job.lobePlanes == 0 && !job.stats && !job.floatAccumulation)
+    return AddUnitWeightsEntry<kPlane>(job, base, idx, n);
   if (job.floatAccumulation) return DispatchLobes<2, kPlane>(job, base, idx, n);
   if (job.stats) return DispatchLobes<1, kPlane>(job, base, idx, n);
   DispatchLobes<0, kPlane>(job, base, idx, n);
