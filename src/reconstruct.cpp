@@ -24,6 +24,7 @@
 #include "chunk_feed.h"
 #include "film_output.h"
 #include "splat_kernel.h"
+#include "engine_options.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
@@ -151,8 +152,8 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
     res.film = std::make_shared<Film>(res.settings);
     res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, res.film->Planes());
     res.sampleBounds = res.film->GetSampleBounds();
-    res.kernel = KernelIsaName(ActiveKernel());
-    run.sched = std::make_unique<TileScheduler>(*res.film, res.threads);
+    res.kernel = KernelIsaName(run.opts->engine.kernel);
+    run.sched = std::make_unique<TileScheduler>(*res.film, res.threads, run.opts->engine);
     res.inputHashes.assign(res.inputs.size(), 0);
     res.inputRecords.assign(res.inputs.size(), 0);
   }
@@ -440,7 +441,7 @@ static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructO
     res.threads = films[k].read.threads > 0 ? films[k].read.threads : HardwareThreads();
     res.sampleBounds = SampleBounds(res.croppedPixelBounds, films[k].film.filter.radius);
     res.dryRun = true;
-    res.kernel = KernelIsaName(ActiveKernel());
+    res.kernel = KernelIsaName(films[k].engine.kernel);
   }
   return rs;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "develop.h"
+#include "engine_options.h"
 #include "film.h"
 #include "reconstruct_options.h"
 #include "reference_error.h"

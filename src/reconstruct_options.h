@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine_options.h"
 #include "film.h"
 #include "sample_reader.h"
 
@@ -95,6 +96,9 @@ struct ReconstructOptions {
   DevelopSettings develop;
   OutputSettings write;
   ReportSettings report;
+  // How the engine runs (kernel ISA, tile lists, fast paths; the pixels do
+  // not depend on it): the CLI and the API fill it from the environment, once.
+  EngineOptions engine;
   // Every option that can be checked without the dump (filter, table,
   // policies, crop values, scales, NaN anywhere, output format combinations):
   // throws UsageError naming the option.
