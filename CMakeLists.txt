@@ -59,7 +59,7 @@ add_library(pbrtfilm_core STATIC
   src/validity.cpp
   src/samples.cpp
   src/engine_options.cpp
-  src/splat_kernel.cpp
+  src/accumulate_kernel.cpp
   src/tile_scheduler.cpp
   src/image_writer.cpp
   src/reconstruct.cpp

@@ -1,4 +1,4 @@
-// Micro-benchmark of the splat kernel alone, on data hot in cache: one 64x64
+// Micro-benchmark of the accumulate kernel alone, on data hot in cache: one 64x64
 // tile, 8 samples per pixel in pixel order (as a tile-ordered dump), repeated.
 //   kernel_bench [filter] [portable|avx2] [ordered|shuffled] [reps]
 // The environment's engine options apply as in pbrtfilm (PBRTFILM_KERNEL,
@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "filter_table.h"
 #include "samples.h"
-#include "splat_kernel.h"
 #include "tile_layout.h"
 
 using namespace pbrtfilm;

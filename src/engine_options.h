@@ -8,7 +8,7 @@
 
 namespace pbrtfilm {
 
-// The splat kernel's two builds (splat_kernel.h): the compiler's
+// The accumulate kernel's two builds (accumulate_kernel.h): the compiler's
 // baseline ISA, and AVX2 (x86-64, when the CPU has it). Same bits either way.
 enum class KernelIsa { Portable, AVX2 };
 const char* KernelIsaName(KernelIsa k);  // "portable", "avx2"

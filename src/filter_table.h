@@ -1,4 +1,4 @@
-// The filter as the splat loop sees it: per-axis weight lookups.
+// The filter as the accumulate loop sees it: per-axis weight lookups.
 //
 // pbrt-v3 tabulates one quadrant of the filter in a 16x16 table at bin centres
 // (film.cpp 69-77) and indexes it with
@@ -30,7 +30,7 @@ struct FilterTable {
 
   static FilterTable Make(const FilterParams& f, int size);
 
-  // Every entry is 1 (the box filter): the splat kernel's unit-weight path.
+  // Every entry is 1 (the box filter): the accumulate kernel's unit-weight path.
   bool UnitWeights() const {
     for (const std::vector<float>* axis : {&tx, &ty})
       for (float v : *axis)

@@ -737,7 +737,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
        {{"setup", r.timings.setup},
         {"read", r.timings.read},
         {"bin", r.stats.binSeconds},
-        {"splat", r.stats.splatSeconds},
+        {"splat", r.stats.accumulateSeconds},
         {"splats", r.stats.splatsSeconds},
         {"develop", r.timings.develop},
         {"write", r.timings.write},

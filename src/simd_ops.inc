@@ -1,7 +1,7 @@
 // The lane-by-lane helpers of simd.h (and with them the eight-lane footprint
 // of footprint.h), included once per instruction set:
 // by simd.h (plain always-inline functions, for callers built for the
-// compiler's baseline ISA) and by splat_kernel_body.inc inside each of its
+// compiler's baseline ISA) and by accumulate_kernel_body.inc inside each of its
 // namespaces with the kernel's function attributes. clang rejects a call
 // that passes 256-bit vectors by value between functions built for
 // different ISAs (target("avx2") calling a baseline function), inlined or

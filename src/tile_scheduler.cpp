@@ -5,12 +5,12 @@
 #include <cmath>
 #include <string>
 
+#include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "errors.h"
 #include "footprint.h"
 #include "parallel.h"
 #include "simd.h"
-#include "splat_kernel.h"
 #include "tile_layout.h"
 
 namespace pbrtfilm {
@@ -124,7 +124,7 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
   }
 }
 
-// Two builds of the same body, chosen with the splat kernel (EngineOptions:
+// Two builds of the same body, chosen with the accumulate kernel (EngineOptions:
 // --kernel, PBRTFILM_KERNEL): the same integer and float compares either way. (Not
 // target_clones: its ifunc resolver runs before ThreadSanitizer starts.)
 void ClassifyPortable(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
@@ -252,7 +252,7 @@ void TileScheduler::ClassifySegment(SampleChunk& chunk, size_t s) {
 void TileScheduler::StartClassify(SampleChunk& chunk) {
   const size_t n = chunk.samples.size();
   // Enough records per segment that a task is worth it; several per thread
-  // so that they balance with the splat tasks of the same phase.
+  // so that they balance with the accumulate tasks of the same phase.
   segments_ = std::max<size_t>(1, std::min<size_t>(size_t(threads_) * 4, n / 4096));
   ResizeDiscarding(codes_, n, n);
   counts_.assign(size_t(film_.TileCount()) * segments_, 0);
@@ -324,7 +324,7 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   filled_ = true;
 }
 
-void TileScheduler::SplatTile(size_t k) {
+void TileScheduler::AccumulateTile(size_t k) {
   const int t = activeTiles_[k];
   TileJob job = jobTemplate_;
   job.tile = film_.TileBounds(t);
@@ -359,16 +359,16 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
   }
   const size_t first = side ? 1 : 0, tiles = filled_ ? activeTiles_.size() : 0;
   // One phase: the side task, the classification of the incoming chunk
-  // (largest tasks first), the splat of the chunk filled last time.
+  // (largest tasks first), the accumulation of the chunk filled last time.
   ParallelFor(threads_, first + segments + tiles, [&](size_t k) {
     if (k < first) return side();
     if (k < first + segments) return ClassifySegment(*incoming, k - first);
-    SplatTile(k - first - segments);
+    AccumulateTile(k - first - segments);
   });
   filled_ = false;
   filledRecords_ = nullptr;
   const auto t1 = Clock::now();
-  stats_.splatSeconds += std::chrono::duration<double>(t1 - t0).count();
+  stats_.accumulateSeconds += std::chrono::duration<double>(t1 - t0).count();
   if (incoming) {
     if (incoming->samples.empty()) {
       activeTiles_.clear();

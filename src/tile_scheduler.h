@@ -1,5 +1,7 @@
 // Bins each chunk's camera samples to the 64x64 film tiles their filter
-// footprint touches, then splats tile by tile on the worker threads.
+// footprint touches, then accumulates them tile by tile on the worker threads
+// (the accumulate kernel, accumulate_kernel.h; "splat" is only pbrt-v3's
+// Film::AddSplat records, AddSplats).
 //
 //   1. classify (parallel over segments of the chunk): validity policy,
 //      footprint, per-(tile, segment) counts, eight records at a time in
@@ -9,9 +11,9 @@
 //      so each tile's list is in dump order. An ordered dump (most groups of
 //      eight records on one tile) lists the records' indices: runs of
 //      consecutive numbers, the records stay where they are. A scattered one
-//      has its records copied tile by tile, so that the splat loop reads
+//      has its records copied tile by tile, so that the accumulate loop reads
 //      them sequentially rather than from anywhere in the chunk;
-//   3. splat (parallel over the touched tiles, dynamic): each tile is written
+//   3. accumulate (parallel over the touched tiles, dynamic): each tile is written
 //      by exactly one worker, records in dump order.
 // Step 3 of chunk k runs in the same parallel phase as step 1 of chunk k+1
 // and the read of chunk k+2 (Process), so one pool of tasks keeps the
@@ -22,10 +24,10 @@
 #include <functional>
 #include <vector>
 
+#include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "film.h"
 #include "samples.h"
-#include "splat_kernel.h"
 #include "validity.h"
 
 namespace pbrtfilm {
@@ -40,8 +42,11 @@ struct SchedulerStats {
   uint64_t samplesZeroed = 0;    // invalid, kept with L = 0 (--invalid zero)
   uint64_t splatsOutside = 0;    // splats outside croppedPixelBounds (pbrt ignores them)
   InvalidStats sampleInvalid, splatInvalid;
-  // wall time per phase (splatsSeconds: adding the splat records, inside the copy phase)
-  double binSeconds = 0, splatSeconds = 0, splatsSeconds = 0;
+  // wall time per phase: accumulateSeconds the parallel phase (a chunk's
+  // camera samples accumulated into the tiles, the next chunk classified and
+  // the one after it read), binSeconds the listing of a chunk into the tile
+  // lists, splatsSeconds the part of it that adds the chunk's splats
+  double binSeconds = 0, accumulateSeconds = 0, splatsSeconds = 0;
 };
 
 // "camera sample (record index 12, 0-based over all inputs): negative L or
@@ -56,15 +61,15 @@ class TileScheduler {
   // order, or forced) and the fast paths; results are identical either way.
   // Throws UsageError if engine.kernel is not available here.
   TileScheduler(Film& film, int threads, const EngineOptions& engine = EngineOptions());
-  // The pipeline, one call per chunk: a single parallel phase splats the
+  // The pipeline, one call per chunk: a single parallel phase accumulates the
   // chunk given at the previous call, classifies `incoming` and runs `side`
   // (reading the chunk after it) as one pool of tasks; then `incoming` is
   // listed tile by tile (and its splats added) for the next call. Call once
-  // more with nullptr to splat the last chunk. Camera samples may be modified
+  // more with nullptr to accumulate the last chunk. Camera samples may be modified
   // in place (--invalid zero); chunk.firstSample / firstSplat give the
   // records' stream indices. When HoldsIncoming() is true after the call,
   // `incoming`'s camera samples are read until the *next* call returns (they
-  // are splatted from where they are): keep them untouched and in the same
+  // are accumulated from where they are): keep them untouched and in the same
   // storage until then (swapping the SampleChunk object is fine, its
   // vectors' buffers move with it); otherwise `incoming` may be reused.
   void Process(SampleChunk* incoming, const std::function<void()>& side = {});
@@ -81,7 +86,7 @@ class TileScheduler {
   void StartClassify(SampleChunk& chunk);
   void ClassifySegment(SampleChunk& chunk, size_t s);
   void Fill(SampleChunk& chunk);
-  void SplatTile(size_t k);
+  void AccumulateTile(size_t k);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk);
 
@@ -108,7 +113,7 @@ class TileScheduler {
   std::vector<uint64_t> segZeroed_;
   std::vector<uint64_t> segMixed_;  // per segment: groups of eight records not all on one tile
   size_t segments_ = 0;
-  bool filled_ = false;  // the tile lists hold a chunk waiting for its splat phase
+  bool filled_ = false;  // the tile lists hold a chunk waiting for its accumulate phase
   SchedulerStats stats_;
 };
 

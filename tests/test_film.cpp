@@ -182,7 +182,7 @@ TEST_CASE("box: the unit-weight path equals the general path, luminance clamp in
 }
 
 TEST_CASE("pixels are bit-identical for every thread count, chunk size and kernel", "[film][pipeline]") {
-  // 200 x 140: 4 x 3 tiles, so tiles are splatted in parallel
+  // 200 x 140: 4 x 3 tiles, so tiles are accumulated in parallel
   FilmSettings s = Settings(200, 140, FilterKind::Sinc);
   auto samples = RandomSamples(SampleBounds(CroppedPixelBounds({200, 140}, s.crop), s.filter.radius), 60000, 3);
   std::vector<Record> splats = RandomSamples(CroppedPixelBounds({200, 140}, s.crop), 500, 4);

@@ -74,7 +74,7 @@ TEST_CASE("binary and JSON encodings give identical images; threads and chunks d
 TEST_CASE("an ordered dump (tile lists of indices, three chunk buffers) gives the same bits in any chunking",
           "[pipeline]") {
   // pixel after pixel, 6 samples each, over 3 x 2 tiles: most chunks are
-  // listed by index and splatted from the reader's buffers
+  // listed by index and accumulated from the reader's buffers
   Header h;
   h.fullResolution = {150, 100};
   std::mt19937 rng(9);

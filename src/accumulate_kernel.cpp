@@ -1,4 +1,4 @@
-#include "splat_kernel.h"
+#include "accumulate_kernel.h"
 
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 #include <immintrin.h>
@@ -64,7 +64,7 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 #define PF_ENTRY __attribute__((noinline PF_NOVEC))
 #define PF_AVX2 0
 #define PF_BATCH_LANES 4
-#include "splat_kernel_body.inc"
+#include "accumulate_kernel_body.inc"
 #undef PF_NS
 #undef PF_FN
 #undef PF_ENTRY
@@ -77,7 +77,7 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 #define PF_ENTRY __attribute__((noinline, target("avx2") PF_NOVEC))
 #define PF_AVX2 1
 #define PF_BATCH_LANES 16
-#include "splat_kernel_body.inc"
+#include "accumulate_kernel_body.inc"
 #undef PF_NS
 #undef PF_FN
 #undef PF_ENTRY

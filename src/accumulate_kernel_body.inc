@@ -1,4 +1,4 @@
-// The splat loop, included twice by splat_kernel.cpp: once as namespace
+// The accumulate loop, included twice by accumulate_kernel.cpp: once as namespace
 // `portable` (the compiler's baseline ISA) and once as namespace `avx2` with
 // every function built for AVX2. PF_FN carries the function attributes and
 // PF_AVX2 selects the few spots written with intrinsics. Both builds perform

@@ -1,7 +1,7 @@
-// The hot loop: FilmTile::AddSample (pbrt-v3 film.h 121-161) for a list of
-// records into one 64x64 tile of double accumulators. Two builds of the same
-// source: portable (the compiler's baseline ISA) and AVX2 (x86-64 only,
-// chosen at run time when the CPU has it). No FMA contraction anywhere, so
+// The accumulate kernel, the hot loop: FilmTile::AddSample (pbrt-v3 film.h
+// 121-161) for a list of camera samples into one 64x64 tile of double
+// accumulators. Two builds of the same source: portable (the compiler's
+// baseline ISA) and AVX2 (x86-64 only, chosen at run time when the CPU has it). No FMA contraction anywhere, so
 // both give the same bits; the job says which one runs (TileJob::kernel,
 // from EngineOptions: --kernel, PBRTFILM_KERNEL).
 #pragma once
