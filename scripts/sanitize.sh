@@ -20,5 +20,5 @@ if [ "$WHICH" != asan ]; then
     -DPBRTFILM_SANITIZE=thread -DPBRTFILM_WERROR=OFF
   # the tests that run several threads: the tile workers (which also read the next chunk), the JSON parser thread
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
-    ctest --test-dir build-tsan --output-on-failure -R 'unit\.(film|pipeline|invalid|reader|stress)'
+    ctest --test-dir build-tsan --output-on-failure -R '^unit\.(film|pipeline|invalid|reader|stress)\.'
 fi

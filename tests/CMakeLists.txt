@@ -1,15 +1,37 @@
+# Debian's Catch2 v2 (catch2): the header and catch_discover_tests.
+find_package(Catch2 REQUIRED)
+include(Catch)
+
 add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp)
-target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO)
+target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_tests PRIVATE
   PBRTFILM_SHARED_DATA="${PBRTFILM_SHARED_DATA}"
   PBRTFILM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# One CTest entry per Catch2 tag group keeps failures easy to read.
-foreach(tag filters film reader pipeline invalid output stress merge synth scene exact replay explain)
-  add_test(NAME unit.${tag} COMMAND pbrtfilm_tests "[${tag}]")
+# One CTest entry per Catch2 test case, listed from the built binary after
+# each build (Catch2 v2's catch_discover_tests): unit.GROUP.TEST CASE NAME,
+# labelled GROUP, the first of these tags the test case carries, so each test
+# case is one entry. A group whose test cases all carry the tag of a group
+# before it would be empty (a "contains no tests" warning at build time):
+# hence invalid before film. scripts/sanitize.sh picks the threaded groups by name
+# (-R '^unit\.(film|pipeline|...)\.'); `ctest -L GROUP` picks one group.
+# unit.other runs the test cases that carry none of these tags (none today).
+# A test case name must not contain ';' (a CMake list separator) nor start
+# with '-' (Catch would read it as an option).
+set(_unit_groups filters invalid film reader pipeline output stress merge synth scene exact replay explain)
+set(_unit_earlier "")  # Catch2 test spec: none of the tags of the groups before
+foreach(group ${_unit_groups})
+  catch_discover_tests(pbrtfilm_tests
+    TEST_SPEC "[${group}]${_unit_earlier}"
+    TEST_PREFIX "unit.${group}."
+    TEST_LIST pbrtfilm_tests_${group}
+    PROPERTIES LABELS ${group})
+  string(APPEND _unit_earlier "~[${group}]")
 endforeach()
+add_test(NAME unit.other COMMAND pbrtfilm_tests "${_unit_earlier}")
+set_tests_properties(unit.other PROPERTIES LABELS other)
 
 # The public API, linked as a renderer links it (the shared library only).
 add_executable(pbrtfilm_api_tests test_api.cpp)

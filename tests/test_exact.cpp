@@ -124,7 +124,7 @@ TEST_CASE("a pixel of 1e7 samples is within 1 ulp of its exact mean", "[exact]")
   CHECK(Ulps(got, want) <= 1);
 }
 
-TEST_CASE("--filter-table exact is the continuous filter in double", "[exact]") {
+TEST_CASE("the exact filter table (--filter-table exact) is the continuous filter in double", "[exact]") {
   SECTION("the weights against the test's own double filters, several radii") {
     for (FilterKind k : kAll)
       for (float r : {0.5f, 1.f, 1.5f, 2.f, 3.25f, 4.f}) {

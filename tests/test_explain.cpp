@@ -99,7 +99,7 @@ TEST_CASE("explain finds planted fireflies in binary and JSON dumps", "[explain]
   }
 }
 
-TEST_CASE("explain: --top-pixels finds the firefly; bad pixels and stdin are refused", "[explain]") {
+TEST_CASE("explain: --top-pixels finds the firefly, and bad pixels and stdin are refused", "[explain]") {
   Header h;
   h.fullResolution = {20, 20};
   auto samples = RandomSamples({{-2, -2}, {22, 22}}, 8000, 8, 1.f);

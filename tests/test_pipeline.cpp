@@ -44,7 +44,7 @@ ReconstructOptions Opts(const std::string& in, const std::string& out, FilterKin
 
 }  // namespace
 
-TEST_CASE("binary and JSON encodings give identical images; threads and chunks do not matter",
+TEST_CASE("binary and JSON encodings give identical images, and threads and chunks do not matter",
           "[pipeline]") {
   Header h;
   h.fullResolution = {41, 29};
@@ -143,7 +143,7 @@ TEST_CASE("engine options come from the environment, and a bad value is a usage 
   }
 }
 
-TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump", "[output]") {
+TEST_CASE("EXR carries the windows and the metadata, and --crop overrides the dump", "[output]") {
   Header h;
   h.fullResolution = {50, 40};
   auto s = RandomSamples({{-2, -2}, {52, 42}}, 5000, 1);

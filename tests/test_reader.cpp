@@ -201,7 +201,7 @@ TEST_CASE("bad binary dumps are refused naming the file and offset", "[reader][e
              Catch::Contains("trail.bin:" + std::to_string(48 + 8 + 96) + ": trailing garbage: 3 bytes"));
 }
 
-TEST_CASE("--allow-truncated keeps the complete records and counts the lost ones", "[reader][errors]") {
+TEST_CASE("reader: --allow-truncated keeps the complete records and counts the lost ones", "[reader][errors]") {
   auto s = RandomSamples({{0, 0}, {64, 48}}, 10, 1);
   std::string b = BinaryHeader(H()) + BinaryBlock(1, s);
   b.resize(b.size() - 30);  // cuts record 8 (and all of record 9)
@@ -242,7 +242,7 @@ TEST_CASE("missing files and directories are input errors", "[reader][errors]") 
   CHECK_THROWS_WITH(OpenDump("/tmp", {}), Catch::Contains("/tmp: is a directory"));
 }
 
-TEST_CASE("several inputs are one stream; their headers must agree", "[reader]") {
+TEST_CASE("several inputs are one stream, and their headers must agree", "[reader]") {
   auto s1 = RandomSamples({{0, 0}, {64, 48}}, 20, 1), s2 = RandomSamples({{0, 0}, {64, 48}}, 30, 2);
   WriteFile(TempPath("p1.bin"), BinaryDump(H(), s1));
   WriteFile(TempPath("p2.json"), JsonDump(H(), s2));

@@ -179,7 +179,7 @@ TEST_CASE("scene: Sampler and Integrator give the splat scale", "[scene]") {
   CHECK(o.splatScale == 0.01f);
 }
 
-TEST_CASE("scene: the world block is not read; Include before it is", "[scene]") {
+TEST_CASE("scene: the world block is not read, but an Include before it is", "[scene]") {
   SECTION("anything after WorldBegin is ignored, even a Film statement or garbage") {
     const PbrtScene s = ParsePbrtScene(
         "Film \"image\" \"integer xresolution\" 64\nWorldBegin\nFilm \"image\" \"integer xresolution\" 99\n"

@@ -249,7 +249,7 @@ TEST_CASE("sinc on a checkerboard: positive-part repair stays within the data ra
   CHECK(maxRepaired < 2.f);  // no exploding pixels
 }
 
-TEST_CASE("--precision float: an overflowing L * weight stays in its footprint", "[stress]") {
+TEST_CASE("float precision (--precision float): an overflowing L * weight stays in its footprint", "[stress]") {
   // float(3e38 * 4) = inf, as pbrt-v3's float product; the pixels beside the
   // one-pixel box footprint must not get 0 * inf = NaN
   FilmSettings s = Box(8, 4);
@@ -262,7 +262,7 @@ TEST_CASE("--precision float: an overflowing L * weight stays in its footprint",
     if (x != 1) CHECK(film.PixelSums({x, 1})[0] == 0.0);
 }
 
-TEST_CASE("--precision float reproduces float accumulation exactly", "[stress]") {
+TEST_CASE("float precision (--precision float) reproduces float accumulation exactly", "[stress]") {
   FilmSettings s = Box(4, 4);
   s.floatAccumulation = true;
   Film film(s);
