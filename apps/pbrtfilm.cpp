@@ -31,7 +31,7 @@
 #include "pbrt_scene.h"
 #include "reconstruct.h"
 #include "report.h"
-#include "splat_kernel.h"
+#include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "pbrtfilm/version.h"
 

@@ -23,7 +23,7 @@
 #include "partial.h"
 #include "chunk_feed.h"
 #include "film_output.h"
-#include "splat_kernel.h"
+#include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "pbrtfilm/version.h"
 

@@ -95,8 +95,8 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
        {{"setup", r.timings.setup},
         {"read", r.timings.read},
         {"bin", r.stats.binSeconds},
-        {"accumulate", r.stats.splatSeconds},
-        {"splat", r.stats.splatSeconds},  // the old name of "accumulate", kept for existing scripts
+        {"accumulate", r.stats.accumulateSeconds},
+        {"splat", r.stats.accumulateSeconds},  // the old name of "accumulate", kept for existing scripts
         {"splats", r.stats.splatsSeconds},
         {"develop", r.timings.develop},
         {"write", r.timings.write},

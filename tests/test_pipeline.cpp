@@ -46,7 +46,7 @@ ReconstructOptions Opts(const std::string& in, const std::string& out, FilterKin
 
 }  // namespace
 
-TEST_CASE("binary and JSON encodings give identical images; threads and chunks do not matter",
+TEST_CASE("binary and JSON encodings give identical images, and threads and chunks do not matter",
           "[pipeline]") {
   Header h;
   h.fullResolution = {41, 29};
@@ -76,7 +76,7 @@ TEST_CASE("binary and JSON encodings give identical images; threads and chunks d
 TEST_CASE("an ordered dump (tile lists of indices, three chunk buffers) gives the same bits in any chunking",
           "[pipeline]") {
   // pixel after pixel, 6 samples each, over 3 x 2 tiles: most chunks are
-  // listed by index and splatted from the reader's buffers
+  // listed by index and accumulated from the reader's buffers
   Header h;
   h.fullResolution = {150, 100};
   std::mt19937 rng(9);
@@ -145,7 +145,7 @@ TEST_CASE("engine options come from the environment, and a bad value is a usage 
   }
 }
 
-TEST_CASE("EXR carries the windows and the metadata; --crop overrides the dump", "[output]") {
+TEST_CASE("EXR carries the windows and the metadata, and --crop overrides the dump", "[output]") {
   Header h;
   h.fullResolution = {50, 40};
   auto s = RandomSamples({{-2, -2}, {52, 42}}, 5000, 1);
