@@ -238,8 +238,7 @@ PF_FN inline void AddOne(const Consts& c, size_t ps, const Record& r) {
 // repeated to fill eight lanes): base[idx[b + l]], or base[b + l] without a
 // list. With a list, the records of the batch after next are prefetched:
 // a cache hit in an ordered dump, but a list forced onto a scattered dump
-// jumps anywhere in the chunk (random order with index lists: 0.52 s with
-// the prefetch, 0.65 s without).
+// jumps anywhere in the chunk (bench/NOTES.md, "The index-list prefetch").
 PF_FN inline void BatchRecords(const Record* base, const uint32_t* idx, size_t b, size_t n, int m,
                                const Record** R) {
   for (int l = 0; l < 8; ++l) {
@@ -370,6 +369,9 @@ PF_FN inline Consts MakeConsts(const TileJob& job) {
   return c;
 }
 
+// The unit-weight path as an entry of its own (DispatchModes chooses it), so
+// that the general loop's code does not depend on it (bench/NOTES.md, "The
+// unit-weight path as its own entry").
 template <size_t kPlane>
 PF_ENTRY void AddUnitWeightsEntry(const TileJob& job, const Record* base, const uint32_t* idx, size_t n) {
   const Consts c = MakeConsts(job);

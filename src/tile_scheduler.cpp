@@ -276,7 +276,7 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   // lists hold indices and the kernel reads the records from the chunk, in
   // runs. Otherwise (scattered) the records are copied tile by tile, so the
   // kernel reads them sequentially instead of from anywhere in the chunk
-  // (bench/NOTES.md: random order 0.61 s with indices, 0.56 s copied).
+  // (bench/NOTES.md, session 3: "scattered dumps keep the copy").
   const Listing listing = engine_.listing;
   copy_ = listing == Listing::Auto ? mixed * 2 > n / 8 : listing == Listing::Copy;
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
@@ -336,8 +336,8 @@ void TileScheduler::AccumulateTile(size_t k) {
     // A scattered dump's records reach the tile's lines in random order, and
     // every chunk finds the tile evicted: ask for the whole tile up front
     // (sequential, so the memory system streams it) instead of one demand
-    // miss at a time. bench/NOTES.md: ~7 % of the kernel's time on the
-    // random-order dump; ordered dumps walk their tiles in order anyway.
+    // miss at a time (bench/NOTES.md, session 3: "prefetch a densely hit
+    // tile"); ordered dumps walk their tiles in order anyway.
     const char* p = reinterpret_cast<const char*>(job.pixels);
     const size_t bytes = film_.TileDoubles() * sizeof(double);
     for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
