@@ -12,7 +12,7 @@ if [ "$WHICH" != tsan ]; then
   BUILD_DIR=build-asan scripts/build.sh -DBUILD_TESTING=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DPBRTFILM_SANITIZE=address,undefined -DPBRTFILM_WERROR=OFF
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp \
+    LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:use_tls=0 \
     ctest --test-dir build-asan --output-on-failure -j"$(nproc)"
 fi
 if [ "$WHICH" != asan ]; then
