@@ -211,8 +211,6 @@ static bool WritesRecords(const std::vector<ReconstructOptions>& films) {
 
 // What each input contributed (partial films' provenance).
 static void AddProvenance(const SampleChunk& chunk, std::vector<FilmRun>& runs) {
-  if (std::none_of(runs.begin(), runs.end(), [](const FilmRun& r) { return r.opts->write.partial; }))
-    return;
   const uint64_t hash = ChunkHash(chunk);
   for (FilmRun& run : runs) {
     run.res.inputHashes[chunk.input] += hash;
@@ -235,8 +233,11 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   std::vector<TileScheduler*> schedulers;
   for (FilmRun& run : runs) schedulers.push_back(run.sched.get());
   const auto t1 = Clock::now();
+  const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
   feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, WritesRecords(films),
-           [&](const SampleChunk& chunk) { AddProvenance(chunk, runs); });
+           [&](const SampleChunk& chunk) {
+             if (provenance) AddProvenance(chunk, runs);
+           });
   const auto t2 = Clock::now();
   std::vector<ReconstructResult> out;
   for (FilmRun& run : runs) out.push_back(FinishRun(run, *src, feed, t0, t1, t2));

@@ -120,10 +120,7 @@ Image ReadReferenceImage(const std::string& path, Point2i full) {
 
 ErrorAccumulator::ErrorAccumulator(const Image& reference, const std::string& path, Point2i full, const Bounds2i& dw)
     : ref_(reference), path_(path), dw_(dw) {
-  if (reference.fullResolution.x != full.x || reference.fullResolution.y != full.y)
-    throw InputError(path + ": the reference is " + std::to_string(reference.fullResolution.x) + " x " +
-                     std::to_string(reference.fullResolution.y) + ", the film " + std::to_string(full.x) + " x " +
-                     std::to_string(full.y));
+  CheckSize(path, reference.fullResolution.x, reference.fullResolution.y, full);
   const Bounds2i& r = reference.dataWindow;
   if (dw.pMin.x < r.pMin.x || dw.pMin.y < r.pMin.y || dw.pMax.x > r.pMax.x || dw.pMax.y > r.pMax.y)
     throw InputError(path + ": the reference's pixels (x [" + std::to_string(r.pMin.x) + ", " + std::to_string(r.pMax.x) +
