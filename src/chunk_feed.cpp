@@ -52,15 +52,6 @@ class Progress {
   bool drawn_ = false;
 };
 
-void CopyChunk(const SampleChunk& from, SampleChunk& to) {
-  to.samples.assign(from.samples.begin(), from.samples.end());
-  to.splats.assign(from.splats.begin(), from.splats.end());
-  to.spans = from.spans;
-  to.firstSample = from.firstSample;
-  to.firstSplat = from.firstSplat;
-  to.input = from.input;
-}
-
 }  // namespace
 
 ChunkFeed::ChunkFeed(const ReadOptions& o) {
@@ -78,11 +69,9 @@ std::unique_ptr<SampleSource> ChunkFeed::Open(const ReadOptions& o) const {
   return o.source ? o.source(ro) : OpenDumps(o.inputs, ro);
 }
 
-void ChunkFeed::Run(SampleSource& src, const std::vector<TileScheduler*>& films, int tileCount, bool progressOn,
-                    bool filmsWriteRecords, const std::function<void(const SampleChunk&)>& onChunk) {
-  const bool several = films.size() > 1 && filmsWriteRecords;  // each film its own copy
-  SampleChunk chunk, next, splatting;                   // one film: its buffers
-  std::vector<SampleChunk> copies(several ? films.size() : 0), held(copies.size());  // several: each film's
+void ChunkFeed::Run(SampleSource& src, TileScheduler& films, bool progressOn,
+                    const std::function<void(const SampleChunk&)>& onChunk) {
+  SampleChunk chunk, next, accumulating;
   uint64_t nSamples = 0, nSplats = 0;
   Progress progress(progressOn, src.TotalBytes());
   auto read = [&](SampleChunk& c) {
@@ -91,6 +80,7 @@ void ChunkFeed::Run(SampleSource& src, const std::vector<TileScheduler*>& films,
     readSeconds_ += Seconds(r0, Clock::now());
     return more;
   };
+  const size_t tileCount = size_t(films.TileCount());
   bool more = read(chunk);
   while (more) {
     progress.Update(nSamples + nSplats, src.BytesRead());
@@ -101,47 +91,25 @@ void ChunkFeed::Run(SampleSource& src, const std::vector<TileScheduler*>& films,
     if (onChunk) onChunk(chunk);
     const size_t records = chunk.samples.size();
     bool nextMore = false;
-    for (size_t k = 0; k < films.size(); ++k) {
-      SampleChunk* c = &chunk;
-      if (several) {
-        CopyChunk(chunk, copies[k]);
-        c = &copies[k];
-      }
-      try {
-        if (k == 0)
-          films[k]->Process(c, [&] { nextMore = read(next); });
-        else
-          films[k]->Process(c);
-      } catch (const PolicyError& e) {  // name the file and where in it
-        throw InputError(chunk.Where(src.Inputs()[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
-      }
-      // A scheduler that splats from its copy during its next call keeps it.
-      if (several) {
-        if (films[k]->HoldsIncoming())
-          std::swap(held[k], copies[k]);
-        else if (held[k].samples.capacity() > 0)
-          held[k] = SampleChunk();
-      }
+    try {
+      films.Process(&chunk, [&] { nextMore = read(next); });
+    } catch (const PolicyError& e) {  // name the file and where in it
+      throw InputError(chunk.Where(src.Inputs()[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
     }
-    if (!several) {
-      // The shared chunk: kept while a scheduler splats from it during its
-      // next call; one that copied its lists does not need the third buffer.
-      bool holds = false;
-      for (TileScheduler* s : films) holds |= s->HoldsIncoming();
-      if (holds)
-        std::swap(splatting, chunk);
-      else if (splatting.samples.capacity() > 0)
-        splatting = SampleChunk();
-    }
-    if (records >= chunkRecords_ && chunkRecords_ < scatteredChunk_ &&
-        films[0]->ActiveTiles() * 2 > size_t(tileCount)) {
+    // The chunk is kept while the scheduler accumulates from it during its
+    // next call; one that copied its lists does not need the third buffer.
+    if (films.HoldsIncoming())
+      std::swap(accumulating, chunk);
+    else if (accumulating.samples.capacity() > 0)
+      accumulating = SampleChunk();
+    if (records >= chunkRecords_ && chunkRecords_ < scatteredChunk_ && films.ActiveTiles() * 2 > tileCount) {
       chunkRecords_ = scatteredChunk_;  // takes effect from the chunk after `next`
       live_.store(scatteredChunk_, std::memory_order_relaxed);
     }
     std::swap(chunk, next);
     more = nextMore;
   }
-  for (TileScheduler* s : films) s->Process(nullptr);
+  films.Process(nullptr);
   progress.Done();
 }
 

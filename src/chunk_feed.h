@@ -18,13 +18,12 @@ namespace pbrtfilm {
 //   --memory budget allows when the first chunk reaches most tiles (a
 //   scattered dump, where every chunk sweeps the film through the cache);
 //   bench/NOTES.md has the figures;
-// - the buffers: one being read, one being classified, and the one a
-//   scheduler still splats from (HoldsIncoming). Several films share them,
-//   unless a policy zeroes invalid records in place (--invalid/--negative
-//   zero): then each film classifies its own copy of the chunk, since the
-//   next film must see the record as it was read;
-// - the read-ahead: the next chunk is read by a worker of the first film's
-//   scheduler while that film classifies the current one.
+// - the buffers: one being read, one being classified, and the one the
+//   scheduler still accumulates from (HoldsIncoming). The films of a run
+//   share them and their classification (TileScheduler: one scheduler for
+//   all the films);
+// - the read-ahead: the next chunk is read by a worker of the scheduler
+//   while it classifies the current one.
 class ChunkFeed {
  public:
   explicit ChunkFeed(const ReadOptions& o);
@@ -35,12 +34,12 @@ class ChunkFeed {
   std::unique_ptr<SampleSource> Open(const ReadOptions& o) const;
   size_t ChunkRecords() const { return chunkRecords_; }
 
-  // Reads `src` to its end; every chunk goes to every scheduler, in order.
-  // `onChunk` sees each chunk first, with its record indices set
+  // Reads `src` to its end; every chunk goes to the films' scheduler, in
+  // order. `onChunk` sees each chunk first, with its record indices set
   // (provenance). A record refused by a policy is an InputError naming its
   // file and place. `progress` draws a bar on stderr.
-  void Run(SampleSource& src, const std::vector<TileScheduler*>& films, int tileCount, bool progress,
-           bool filmsWriteRecords, const std::function<void(const SampleChunk&)>& onChunk);
+  void Run(SampleSource& src, TileScheduler& films, bool progress,
+           const std::function<void(const SampleChunk&)>& onChunk);
   double ReadSeconds() const { return readSeconds_; }
 
   // Per record in flight: 3 chunks of 24 B (read, classified, splatted), a

@@ -123,14 +123,13 @@ static void ResolveFilms(const std::vector<ReconstructOptions>& films, const Sam
                 "fewer films per run, a crop (--crop) or a smaller --memory need less");
 }
 
-// One film of a run: its options, result (settings, film, counts) and scheduler.
+// One film of a run: its options and result (settings, film, counts).
 struct FilmRun {
   const ReconstructOptions* opts = nullptr;
   ReconstructResult res;
-  std::unique_ptr<TileScheduler> sched;
 };
 
-// Every film's frame, memory check, accumulators and scheduler.
+// Every film's frame, memory check and accumulators.
 static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& films, const SampleSource& src,
                                         const ChunkFeed& feed) {
   std::vector<FilmRun> runs(films.size());
@@ -153,7 +152,6 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
     res.filmBytes = Film::RequiredBytes(res.croppedPixelBounds, res.film->Planes());
     res.sampleBounds = res.film->GetSampleBounds();
     res.kernel = KernelIsaName(run.opts->engine.kernel);
-    run.sched = std::make_unique<TileScheduler>(*res.film, res.threads, run.opts->engine);
     res.inputHashes.assign(res.inputs.size(), 0);
     res.inputRecords.assign(res.inputs.size(), 0);
   }
@@ -162,13 +160,12 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
 
 // A film after the last chunk: its counts and timings, and (unless the caller
 // develops it into its writer, OutputSettings::deferDevelop) its image.
-static ReconstructResult FinishRun(FilmRun& run, const SampleSource& src, const ChunkFeed& feed,
-                                   Clock::time_point t0, Clock::time_point t1, Clock::time_point t2) {
+static ReconstructResult FinishRun(FilmRun& run, const SchedulerStats& stats, const SampleSource& src,
+                                   const ChunkFeed& feed, Clock::time_point t0, Clock::time_point t1,
+                                   Clock::time_point t2) {
   const ReconstructOptions& o = *run.opts;
   ReconstructResult& res = run.res;
-  run.sched->ReleaseBuffers();
-  res.stats = run.sched->Stats();
-  run.sched.reset();
+  res.stats = stats;
   res.read = src.Stats();
   res.chunkRecords = feed.ChunkRecords();
   res.timings.setup = Seconds(t0, t1);
@@ -201,14 +198,6 @@ static Clock::duration AttachReference(const std::string& path, std::vector<Film
   return Clock::now() - r0;
 }
 
-// Whether a film's policy writes records in place (zeroes them): then each
-// film needs its own copy of a chunk.
-static bool WritesRecords(const std::vector<ReconstructOptions>& films) {
-  return std::any_of(films.begin(), films.end(), [](const ReconstructOptions& f) {
-    return f.film.invalid == InvalidPolicy::Zero || f.film.negative == InvalidPolicy::Zero;
-  });
-}
-
 // What each input contributed (partial films' provenance).
 static void AddProvenance(const SampleChunk& chunk, std::vector<FilmRun>& runs) {
   const uint64_t hash = ChunkHash(chunk);
@@ -230,17 +219,20 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
   t0 += AttachReference(opts.report.reference, runs);
   if (opts.film.pbrtReplay) return {ReplayRun(opts, *src, runs[0].res, t0)};
-  std::vector<TileScheduler*> schedulers;
-  for (FilmRun& run : runs) schedulers.push_back(run.sched.get());
+  std::vector<Film*> accumulators;  // one scheduler for all: each chunk classified once
+  for (FilmRun& run : runs) accumulators.push_back(run.res.film.get());
+  auto sched = std::make_unique<TileScheduler>(accumulators, runs[0].res.threads, opts.engine);
   const auto t1 = Clock::now();
   const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
-  feed.Run(*src, schedulers, runs[0].res.film->TileCount(), opts.report.progress, WritesRecords(films),
-           [&](const SampleChunk& chunk) {
-             if (provenance) AddProvenance(chunk, runs);
-           });
+  feed.Run(*src, *sched, opts.report.progress, [&](const SampleChunk& chunk) {
+    if (provenance) AddProvenance(chunk, runs);
+  });
   const auto t2 = Clock::now();
+  std::vector<SchedulerStats> stats;
+  for (size_t k = 0; k < runs.size(); ++k) stats.push_back(sched->Stats(k));
+  sched.reset();  // its chunk buffers
   std::vector<ReconstructResult> out;
-  for (FilmRun& run : runs) out.push_back(FinishRun(run, *src, feed, t0, t1, t2));
+  for (size_t k = 0; k < runs.size(); ++k) out.push_back(FinishRun(runs[k], stats[k], *src, feed, t0, t1, t2));
   return out;
 }
 

@@ -75,9 +75,11 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
 
 // Reads, accumulates and develops; writes nothing.
 ReconstructResult Reconstruct(const ReconstructOptions& opts);
-// Several films from one pass over the input (read and parsed once; each
-// film classifies and splats it with its own filter and table): the inputs,
-// reading and thread options of films[0] apply to all. Each film's result is
+// Several films from one pass over the input (read, parsed, classified and
+// listed once, by the widest footprint; each film's kernel accumulates the
+// lists with its own filter and table: TileScheduler): the inputs, reading,
+// thread and engine options of films[0] apply to all, and the films must
+// share their crop and --invalid/--negative policies. Each film's result is
 // bit-identical to its own Reconstruct.
 std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films);
 // The whole command: checks the output first, reconstructs, writes atomically.

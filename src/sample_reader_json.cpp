@@ -505,14 +505,19 @@ class JsonReader final : public SampleSource {
     header_ = s_->header;
   }
   ~JsonReader() override {
+    bool finished;
     {
       std::lock_guard<std::mutex> lk(s_->m);
       s_->cancel = true;
+      finished = s_->finished;
       s_->cv.notify_all();
     }
-    // A parser blocked reading a pipe cannot be interrupted; it owns its state.
+    // A cancelled parser stops at its next chunk or at the end of the input,
+    // so a file or memory input (known size, reads never block) is joined. A
+    // parser blocked reading a pipe cannot be interrupted: it is detached and
+    // owns its state (the shared block and the input).
     if (thread_.joinable()) {
-      if (s_->finished)
+      if (finished || total_ > 0)
         thread_.join();
       else
         thread_.detach();

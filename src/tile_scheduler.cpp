@@ -16,19 +16,47 @@
 namespace pbrtfilm {
 
 TileScheduler::TileScheduler(Film& film, int threads, const EngineOptions& engine)
-    : film_(film), threads_(std::max(1, threads)), engine_(engine) {
+    : TileScheduler(std::vector<Film*>{&film}, threads, engine) {}
+
+static std::vector<Film*> CheckFilms(const std::vector<Film*>& films) {
+  if (films.empty()) throw UsageError("no film to accumulate into");
+  const Film& a = *films[0];
+  for (const Film* f : films) {
+    const FilmSettings &s = f->Settings(), &t = a.Settings();
+    if (f->GetCroppedPixelBounds() != a.GetCroppedPixelBounds() || s.invalid != t.invalid ||
+        s.negative != t.negative)
+      throw UsageError("films of one pass must share their pixel bounds and their --invalid and --negative policies");
+  }
+  return films;
+}
+
+TileScheduler::TileScheduler(const std::vector<Film*>& films, int threads, const EngineOptions& engine)
+    : films_(CheckFilms(films)), film_(*films_[0]), threads_(std::max(1, threads)), engine_(engine) {
   RequireKernelIsa(engine.kernel);
-  const FilmSettings& s = film.Settings();
-  jobTemplate_.table = &film.Table();
-  jobTemplate_.clampLuminance = std::isfinite(s.maxSampleLuminance);
-  jobTemplate_.maxSampleLuminance = s.maxSampleLuminance;
-  jobTemplate_.color = s.header.color;
-  jobTemplate_.lobePlanes = film.LobePlanes();
-  jobTemplate_.stats = film.HasStats();
-  jobTemplate_.floatAccumulation = s.floatAccumulation;
-  jobTemplate_.unitWeights = film.Table().UnitWeights();
-  jobTemplate_.kernel = engine.kernel;
-  jobTemplate_.fastPaths = engine.fastPaths;
+  radius_ = {0.f, 0.f};
+  for (Film* f : films_) {
+    const FilmSettings& s = f->Settings();
+    TileJob job;
+    job.table = &f->Table();
+    job.clampLuminance = std::isfinite(s.maxSampleLuminance);
+    job.maxSampleLuminance = s.maxSampleLuminance;
+    job.color = s.header.color;
+    job.lobePlanes = f->LobePlanes();
+    job.stats = f->HasStats();
+    job.floatAccumulation = s.floatAccumulation;
+    job.unitWeights = f->Table().UnitWeights();
+    job.kernel = engine.kernel;
+    job.fastPaths = engine.fastPaths;
+    jobs_.push_back(job);
+    filmRadius_.push_back(s.filter.radius);
+    radius_.x = std::max(radius_.x, s.filter.radius.x);
+    radius_.y = std::max(radius_.y, s.filter.radius.y);
+  }
+  for (const Point2f& r : filmRadius_)
+    if ((r.x != radius_.x || r.y != radius_.y) &&
+        std::none_of(narrow_.begin(), narrow_.end(), [&](const Point2f& n) { return n.x == r.x && n.y == r.y; }))
+      narrow_.push_back(r);
+  stats_.resize(films_.size());
 }
 
 // "camera sample (record index 12): negative L or weight, and --negative error is set"
@@ -49,17 +77,19 @@ constexpr uint32_t kPending = 0xfffffffeu;  // left to FinishPending
 constexpr uint32_t kMulti = 0x80000000u;    // kMulti + k: multi_[segment][k]
 
 struct BinConsts {
-  float rx, ry;
+  float rx, ry;              // the widest footprint's radius
   int cx0, cx1, cy0, cy1;    // croppedPixelBounds
   int tilesX;
+  const Point2f* narrow;     // the films' narrower radii (TileScheduler::narrow_)
+  int narrowCount;
 };
 
 // The first pass over records [b, e), eight at a time: an ordinary record
 // (finite, L and weight >= 0, |pFilm| < 2^30) whose footprint lies in one
 // tile gets that tile as its code and is counted; one over several tiles goes
 // to `multi`; every other record (invalid, or out of reach: its footprint
-// misses the crop) is left (kPending) to FinishPending, in index order. The
-// tail (< 8) is left too.
+// misses the crop, or a narrower film's footprint does) is left (kPending)
+// to FinishPending, in index order. The tail (< 8) is left too.
 inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, const Record* recs, size_t b, size_t e,
                                                         uint32_t* codes, uint32_t* counts, uint64_t& mixed,
                                                         std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
@@ -88,12 +118,19 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
     FootprintAxisV(dx, c.rx, v8i{} + c.cx0, v8i{} + c.cx1, x0, x1);
     FootprintAxisV(dy, c.ry, v8i{} + c.cy0, v8i{} + c.cy1, y0, y1);
     const v8i empty = (x0 >= x1) | (y0 >= y1);
+    v8i missed{};  // reached, but not by a narrower film's footprint: counted per film by FinishPending
+    for (int k = 0; k < c.narrowCount; ++k) {
+      v8i nx0, nx1, ny0, ny1;
+      FootprintAxisV(dx, c.narrow[k].x, v8i{} + c.cx0, v8i{} + c.cx1, nx0, nx1);
+      FootprintAxisV(dy, c.narrow[k].y, v8i{} + c.cy0, v8i{} + c.cy1, ny0, ny1);
+      missed |= (nx0 >= nx1) | (ny0 >= ny1);
+    }
     const v8i tx0 = (x0 - c.cx0) >> kTileShift, tx1 = (x1 - 1 - c.cx0) >> kTileShift;
     const v8i ty0 = (y0 - c.cy0) >> kTileShift, ty1 = (y1 - 1 - c.cy0) >> kTileShift;
     const v8i single = (tx0 == tx1) & (ty0 == ty1) & ~empty;
     const v8i tile = ty0 * c.tilesX + tx0;
-    const v8i code = Select(ordinary & single, tile,
-                         Select(ordinary & ~empty, v8i{} + int(kMulti), v8i{} + int(kPending)));
+    const v8i code = Select(ordinary & single & ~missed, tile,
+                            Select(ordinary & ~empty & ~missed, v8i{} + int(kMulti), v8i{} + int(kPending)));
     *reinterpret_cast<v8iu*>(codes + i) = code;
     const v8i same = code == code[0];
     bool all = code[0] >= 0;  // a tile (not a flag)
@@ -191,11 +228,15 @@ void ResizeDiscarding(V& v, size_t n, size_t room) {
 
 void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts) {
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
-  const Point2f r = film_.Settings().filter.radius;
+  const Point2f r = radius_;
   const InvalidPolicy invalidPolicy = film_.Settings().invalid;
   const InvalidPolicy negativePolicy = film_.Settings().negative;
   const int tilesX = film_.TilesX();
+  const size_t nFilms = films_.size();
+  InvalidStats* invalid = segInvalid_.data() + s * nFilms;  // this segment's, per film
+  uint64_t* zeroed = segZeroed_.data() + s * nFilms;
   std::vector<TileRange>& multi = multi_[s];
+  std::vector<uint8_t> reaches(nFilms);
   for (uint32_t i : pending_[s]) {
     Record& rec = chunk.samples[i];
     uint32_t& code = codes_[i];
@@ -203,10 +244,26 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
     // Few records come here (the tail of a segment, invalid or out of reach
     // ones, or lanes of a mixed batch): each is classified in full.
     const int cls = ClassifySample(rec, cpb, r);
+    const uint64_t index = chunk.firstSample + i;
+    // Which films reach the record: all of them, unless it is placed (valid
+    // or negative under the widest footprint) and a narrower film's
+    // footprint misses it: then it is out of reach for that film (and not
+    // negative or zeroed for it), as in that film's own run.
+    bool any = false;
+    for (size_t f = 0; f < nFilms; ++f) {
+      const Point2f fr = filmRadius_[f];
+      const bool missed = cls == kInvalidOutside ||
+                          ((cls < 0 || cls == kInvalidNegative) && (fr.x != r.x || fr.y != r.y) &&
+                           SampleFootprint(rec.px, rec.py, fr, cpb).Empty());
+      reaches[f] = !missed;
+      any |= !missed;
+      if (missed)
+        invalid[f].Add(kInvalidOutside, index);
+      else if (cls >= 0)
+        invalid[f].Add(cls, index);
+    }
+    if (!any) continue;  // out of reach: adds nothing, whatever the policy
     if (cls >= 0) {
-      const uint64_t index = chunk.firstSample + i;
-      segInvalid_[s].Add(cls, index);
-      if (cls == kInvalidOutside) continue;  // out of reach: adds nothing, whatever the policy
       const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
       if (policy == InvalidPolicy::Error) throw PolicyError(InvalidMessage("camera sample", cls, index), 1, i);
       if (policy != InvalidPolicy::Keep) {
@@ -215,7 +272,7 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
         if (policy == InvalidPolicy::Drop || !placed) continue;
         rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
         rec.weight = 0.f;
-        ++segZeroed_[s];
+        for (size_t f = 0; f < nFilms; ++f) zeroed[f] += reaches[f];
       }
     }
     const PixelSpan fp = SampleFootprint(rec.px, rec.py, r, cpb);
@@ -239,8 +296,8 @@ void TileScheduler::ClassifySegment(SampleChunk& chunk, size_t s) {
   const size_t n = chunk.samples.size(), segments = segments_;
   const size_t b = n * s / segments, e = n * (s + 1) / segments;
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
-  const Point2f r = film_.Settings().filter.radius;
-  const BinConsts bc{r.x, r.y, cpb.pMin.x, cpb.pMax.x, cpb.pMin.y, cpb.pMax.y, film_.TilesX()};
+  const BinConsts bc{radius_.x, radius_.y, cpb.pMin.x,    cpb.pMax.x,    cpb.pMin.y,
+                     cpb.pMax.y, film_.TilesX(), narrow_.data(), int(narrow_.size())};
   uint32_t* counts = counts_.data() + s * size_t(film_.TileCount());  // one row per segment: no false sharing
   pending_[s].clear();
   multi_[s].clear();
@@ -256,8 +313,8 @@ void TileScheduler::StartClassify(SampleChunk& chunk) {
   segments_ = std::max<size_t>(1, std::min<size_t>(size_t(threads_) * 4, n / 4096));
   ResizeDiscarding(codes_, n, n);
   counts_.assign(size_t(film_.TileCount()) * segments_, 0);
-  segInvalid_.assign(segments_, InvalidStats{});
-  segZeroed_.assign(segments_, 0);
+  segInvalid_.assign(segments_ * films_.size(), InvalidStats{});
+  segZeroed_.assign(segments_ * films_.size(), 0);
   segMixed_.assign(segments_, 0);
   pending_.resize(segments_);
   multi_.resize(segments_);
@@ -266,10 +323,13 @@ void TileScheduler::StartClassify(SampleChunk& chunk) {
 void TileScheduler::Fill(SampleChunk& chunk) {
   const size_t n = chunk.samples.size(), segments = segments_;
   const int nTiles = film_.TileCount();
+  const size_t nFilms = films_.size();
   uint64_t mixed = 0;
   for (size_t s = 0; s < segments; ++s) {
-    stats_.sampleInvalid.Merge(segInvalid_[s]);
-    stats_.samplesZeroed += segZeroed_[s];
+    for (size_t f = 0; f < nFilms; ++f) {
+      stats_[f].sampleInvalid.Merge(segInvalid_[s * nFilms + f]);
+      stats_[f].samplesZeroed += segZeroed_[s * nFilms + f];
+    }
     mixed += segMixed_[s];
   }
   // Most batches of eight records on one tile (an ordered dump): the tile
@@ -305,9 +365,11 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   }
 
   const int tilesX = film_.TilesX();
-  // the chunk's splats (serial, dump order) go with the first task
-  ParallelFor(threads_, segments + (chunk.splats.empty() ? 0 : 1), [&](size_t s) {
-    if (s == segments) return AddSplats(chunk);
+  // the chunk's splats (serial, dump order), one task per film, go first
+  const size_t splatTasks = chunk.splats.empty() ? 0 : nFilms;
+  ParallelFor(threads_, splatTasks + segments, [&](size_t k) {
+    if (k < splatTasks) return AddSplats(chunk, k);
+    const size_t s = k - splatTasks;
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
     if (copy_) {
@@ -325,11 +387,14 @@ void TileScheduler::Fill(SampleChunk& chunk) {
 }
 
 void TileScheduler::AccumulateTile(size_t k) {
-  const int t = activeTiles_[k];
-  TileJob job = jobTemplate_;
-  job.tile = film_.TileBounds(t);
-  job.pixels = film_.TilePixels(t);
-  job.planeStride = film_.PlaneStride();
+  // the films of one tile next to each other: its records are read from the cache
+  const size_t f = k % films_.size();
+  const int t = activeTiles_[k / films_.size()];
+  Film& film = *films_[f];
+  TileJob job = jobs_[f];
+  job.tile = film.TileBounds(t);
+  job.pixels = film.TilePixels(t);
+  job.planeStride = film.PlaneStride();
   const uint32_t b = tileStart_[size_t(t)], n = tileStart_[size_t(t) + 1] - b;
   if (!copy_) return AddSamplesToTile(job, filledRecords_, order_.data() + b, n);
   if (n >= kTileSize * kTileSize / 8) {
@@ -339,7 +404,7 @@ void TileScheduler::AccumulateTile(size_t k) {
     // miss at a time (bench/NOTES.md, session 3: "prefetch a densely hit
     // tile"); ordered dumps walk their tiles in order anyway.
     const char* p = reinterpret_cast<const char*>(job.pixels);
-    const size_t bytes = film_.TileDoubles() * sizeof(double);
+    const size_t bytes = film.TileDoubles() * sizeof(double);
     for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
   }
   AddSamplesToTile(job, filledRecords_ + b, nullptr, n);
@@ -350,14 +415,16 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
   const auto t0 = Clock::now();
   size_t segments = 0;
   if (incoming) {
-    stats_.samples += incoming->samples.size();
-    stats_.splats += incoming->splats.size();
+    for (SchedulerStats& st : stats_) {
+      st.samples += incoming->samples.size();
+      st.splats += incoming->splats.size();
+    }
     if (!incoming->samples.empty()) {
       StartClassify(*incoming);
       segments = segments_;
     }
   }
-  const size_t first = side ? 1 : 0, tiles = filled_ ? activeTiles_.size() : 0;
+  const size_t first = side ? 1 : 0, tiles = filled_ ? activeTiles_.size() * films_.size() : 0;
   // One phase: the side task, the classification of the incoming chunk
   // (largest tasks first), the accumulation of the chunk filled last time.
   ParallelFor(threads_, first + segments + tiles, [&](size_t k) {
@@ -368,22 +435,25 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
   filled_ = false;
   filledRecords_ = nullptr;
   const auto t1 = Clock::now();
-  stats_.accumulateSeconds += std::chrono::duration<double>(t1 - t0).count();
+  for (SchedulerStats& st : stats_) st.accumulateSeconds += std::chrono::duration<double>(t1 - t0).count();
   if (incoming) {
     if (incoming->samples.empty()) {
       activeTiles_.clear();
-      if (!incoming->splats.empty()) AddSplats(*incoming);
+      if (!incoming->splats.empty())
+        ParallelFor(threads_, films_.size(), [&](size_t f) { AddSplats(*incoming, f); });
     } else {
       Fill(*incoming);
     }
-    stats_.binSeconds += std::chrono::duration<double>(Clock::now() - t1).count();
+    for (SchedulerStats& st : stats_) st.binSeconds += std::chrono::duration<double>(Clock::now() - t1).count();
   }
 }
 
-void TileScheduler::AddSplats(const SampleChunk& chunk) {
+void TileScheduler::AddSplats(const SampleChunk& chunk, size_t f) {
   const auto t0 = std::chrono::steady_clock::now();
-  const Bounds2i cpb = film_.GetCroppedPixelBounds();
-  const FilmSettings& s = film_.Settings();
+  Film& film = *films_[f];
+  SchedulerStats& stats = stats_[f];
+  const Bounds2i cpb = film.GetCroppedPixelBounds();
+  const FilmSettings& s = film.Settings();
   const bool clamp = std::isfinite(s.maxSampleLuminance);
   for (size_t i = 0; i < chunk.splats.size(); ++i) {
     const Record& rec = chunk.splats[i];
@@ -391,7 +461,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
     const int cls = ClassifySplat(rec, v, s.header.color);
     if (cls >= 0) {
       const uint64_t index = chunk.firstSplat + i;
-      stats_.splatInvalid.Add(cls, index);
+      stats.splatInvalid.Add(cls, index);
       // Negative-luminance splats are dropped as pbrt-v3 does, unless --negative error.
       const InvalidPolicy policy = cls != kInvalidNegative ? s.invalid
                                    : s.negative == InvalidPolicy::Error ? InvalidPolicy::Error
@@ -403,7 +473,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
     const float fx = std::floor(rec.px), fy = std::floor(rec.py);
     if (!(fx >= float(cpb.pMin.x) && fx < float(cpb.pMax.x) && fy >= float(cpb.pMin.y) &&
           fy < float(cpb.pMax.y))) {
-      ++stats_.splatsOutside;
+      ++stats.splatsOutside;
       continue;
     }
     if (clamp) {
@@ -413,9 +483,9 @@ void TileScheduler::AddSplats(const SampleChunk& chunk) {
         for (float& c : v) c *= k;
       }
     }
-    film_.AddSplat({int(fx), int(fy)}, v);
+    film.AddSplat({int(fx), int(fy)}, v);
   }
-  stats_.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void TileScheduler::ReleaseBuffers() {

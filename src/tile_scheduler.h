@@ -19,6 +19,17 @@
 // and the read of chunk k+2 (Process), so one pool of tasks keeps the
 // threads busy where three phases with barriers would leave them waiting.
 // The result is therefore the same for every thread count and chunk size.
+//
+// Several films (one pass, many filters) share steps 1 and 2: a chunk is
+// classified and listed once, by the widest footprint (the largest radius
+// of the films on each axis), and step 3 has one task per (tile, film), the
+// films of a tile next to each other so that the tile's records are read
+// from the cache. Each film's kernel clips a record's footprint to its own
+// radius (a record listed in a tile its own footprint misses adds nothing),
+// so a film's pixels sum the same records in the same order as in a run of
+// its own. What depends on the radius is counted per film: a record that a
+// narrower film does not reach is "out of reach" for that film only (and is
+// then not negative or zeroed for it, as in its own run).
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -61,6 +72,11 @@ class TileScheduler {
   // order, or forced) and the fast paths; results are identical either way.
   // Throws UsageError if engine.kernel is not available here.
   TileScheduler(Film& film, int threads, const EngineOptions& engine = EngineOptions());
+  // Several films in one pass: they must have the same pixel bounds and the
+  // same --invalid and --negative policies (they differ in the filter and
+  // its table, the precision and the planes they keep). Throws UsageError
+  // otherwise.
+  TileScheduler(const std::vector<Film*>& films, int threads, const EngineOptions& engine = EngineOptions());
   // The pipeline, one call per chunk: a single parallel phase accumulates the
   // chunk given at the previous call, classifies `incoming` and runs `side`
   // (reading the chunk after it) as one pool of tasks; then `incoming` is
@@ -76,7 +92,10 @@ class TileScheduler {
   // Process(&chunk) then Process(nullptr).
   void AddChunk(SampleChunk& chunk);
   bool HoldsIncoming() const { return filled_ && !copy_; }
-  const SchedulerStats& Stats() const { return stats_; }
+  // Film k's counts (the phases' wall times are those of the shared pass).
+  const SchedulerStats& Stats(size_t film = 0) const { return stats_[film]; }
+  size_t Films() const { return films_.size(); }
+  int TileCount() const { return film_.TileCount(); }
   // Tiles the last chunk given to Process reached.
   size_t ActiveTiles() const { return activeTiles_.size(); }
   // Frees the per-chunk buffers (after the last chunk).
@@ -88,12 +107,16 @@ class TileScheduler {
   void Fill(SampleChunk& chunk);
   void AccumulateTile(size_t k);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
-  void AddSplats(const SampleChunk& chunk);
+  void AddSplats(const SampleChunk& chunk, size_t f);
 
-  Film& film_;
+  std::vector<Film*> films_;
+  Film& film_;  // films_[0]: the pixel bounds, tile grid and policies they share
   int threads_;
   EngineOptions engine_;
-  TileJob jobTemplate_;
+  std::vector<TileJob> jobs_;     // per film: its table, planes, precision
+  Point2f radius_;                // the widest footprint: the largest radius of the films on each axis
+  std::vector<Point2f> narrow_;   // the films' other radii (distinct), whose footprints may miss a record
+  std::vector<Point2f> filmRadius_;
   // Per record of the chunk: its tile, kDropped, or kMulti + an index into
   // the segment's multi_ list (footprint over several tiles).
   std::vector<uint32_t, DefaultInitAllocator<uint32_t>> codes_;
@@ -109,12 +132,12 @@ class TileScheduler {
   bool copy_ = false;
   std::vector<uint32_t> tileStart_;
   std::vector<int> activeTiles_;
-  std::vector<InvalidStats> segInvalid_;
-  std::vector<uint64_t> segZeroed_;
+  std::vector<InvalidStats> segInvalid_;  // [segment * films + film]
+  std::vector<uint64_t> segZeroed_;       // [segment * films + film]
   std::vector<uint64_t> segMixed_;  // per segment: groups of eight records not all on one tile
   size_t segments_ = 0;
   bool filled_ = false;  // the tile lists hold a chunk waiting for its accumulate phase
-  SchedulerStats stats_;
+  std::vector<SchedulerStats> stats_;  // per film
 };
 
 }  // namespace pbrtfilm

@@ -306,43 +306,116 @@ TEST_CASE("a failed run leaves no partial image and never touches an existing on
   CHECK_THROWS_AS(RunReconstruct(o), UsageError);
 }
 
-TEST_CASE("several films of one pass equal their own runs: shared chunks, copies under zeroing policies", "[pipeline]") {
+TEST_CASE("several films of one pass equal their own runs: one classification, counts per film", "[pipeline]") {
   Header h;
   h.fullResolution = {97, 70};
-  auto s = RandomSamples({{-3, -3}, {100, 73}}, 30000, 41);
+  auto s = RandomSamples({{-3, -3}, {100, 73}}, 30000, 41);  // some beyond the image: in reach of some films only
   // invalid records: NaN, infinite, negative L, negative weight, far out of reach
   s[17].L[1] = std::nanf("");
   s[230].weight = INFINITY;
   s[4000].L[0] = -2.f;
   s[9000].weight = -0.5f;
   s[12000].px = 1e30f;
-  auto sp = RandomSamples({{0, 0}, {97, 70}}, 300, 42);
-  WriteFile(TempPath("mf.bin"), BinaryDump(h, s, sp));
-  for (int variant = 0; variant < 4; ++variant) {
-    CAPTURE(variant);
-    std::vector<ReconstructOptions> films;
-    for (FilterKind k : {FilterKind::Box, FilterKind::Gaussian, FilterKind::Sinc, FilterKind::Mitchell}) {
-      ReconstructOptions o = Opts(TempPath("mf.bin"), "", k);
-      o.read.threads = 3;
-      o.read.chunkRecords = variant % 2 ? 777 : 8192;  // many chunks: records held across calls
-      if (variant >= 2) {
-        o.film.invalid = InvalidPolicy::Zero;          // records zeroed in place: each film its own copy
-        o.film.negative = InvalidPolicy::Zero;
+  // negative, left of the image: only a radius >= 2.9 on x reaches the first,
+  // and the second (also above the image) only the widest footprint {3, 3},
+  // which no film has
+  s[5000] = MakeRecord(-2.4f, 30.f, 1.f, 1.f);
+  s[5000].L[2] = -1.f;
+  s[5001] = MakeRecord(-2.4f, -2.4f, 1.f, 1.f);
+  s[5001].L[2] = -1.f;
+  s[5002] = MakeRecord(-2.4f, -2.4f, 1.f, 1.f);  // the same, valid
+  auto sp = RandomSamples({{-1, -1}, {98, 71}}, 300, 42);
+  sp[7].L[0] = -5.f;  // a negative-luminance splat
+  for (int crop = 0; crop < 2; ++crop) {
+    Header hc = h;
+    if (crop) hc.cropWindow = {0.1f, 0.8f, 0.05f, 0.9f};
+    WriteFile(TempPath("mf.bin"), BinaryDump(hc, s, sp));
+    for (int variant = 0; variant < 4; ++variant) {
+      CAPTURE(crop, variant);
+      std::vector<ReconstructOptions> films;
+      for (FilterKind k : {FilterKind::Box, FilterKind::Gaussian, FilterKind::Sinc, FilterKind::Mitchell}) {
+        ReconstructOptions o = Opts(TempPath("mf.bin"), "", k);
+        o.read.threads = 3;
+        o.read.chunkRecords = variant % 2 ? 777 : 8192;  // many chunks: records held across calls
+        if (variant >= 2) {
+          o.film.invalid = InvalidPolicy::Zero;  // records zeroed in place, once for all the films
+          o.film.negative = InvalidPolicy::Zero;
+        }
+        if (k == FilterKind::Box) o.film.filter.radius = {0.3f, 0.3f};  // misses records between pixel centres
+        if (k == FilterKind::Sinc) o.film.filter.radius = {1.5f, 3.f};
+        if (k == FilterKind::Mitchell) o.film.filter.radius = {3.f, 1.f};
+        films.push_back(o);
       }
-      if (k == FilterKind::Sinc) o.film.filter.radius = {1.5f, 3.f};
-      films.push_back(o);
-    }
-    const std::vector<ReconstructResult> all = ReconstructFilms(films);
-    REQUIRE(all.size() == films.size());
-    for (size_t k = 0; k < films.size(); ++k) {
-      const ReconstructResult one = Reconstruct(films[k]);
-      CHECK(all[k].image.rgb.size() == one.image.rgb.size());
-      CHECK(std::memcmp(all[k].image.rgb.data(), one.image.rgb.data(), one.image.rgb.size() * sizeof(float)) == 0);
-      for (int c = 0; c < kInvalidClasses; ++c) CHECK(all[k].stats.sampleInvalid.count[c] == one.stats.sampleInvalid.count[c]);
-      CHECK(all[k].stats.samplesZeroed == one.stats.samplesZeroed);
-      if (variant >= 2) CHECK(one.stats.samplesZeroed > 0);
+      const std::vector<ReconstructResult> all = ReconstructFilms(films);
+      REQUIRE(all.size() == films.size());
+      for (size_t k = 0; k < films.size(); ++k) {
+        CAPTURE(k);
+        const ReconstructResult one = Reconstruct(films[k]);
+        REQUIRE(all[k].image.rgb.size() == one.image.rgb.size());
+        CHECK(std::memcmp(all[k].image.rgb.data(), one.image.rgb.data(), one.image.rgb.size() * sizeof(float)) == 0);
+        const SchedulerStats &a = all[k].stats, &b = one.stats;
+        for (int c = 0; c < kInvalidClasses; ++c) {
+          CHECK(a.sampleInvalid.count[c] == b.sampleInvalid.count[c]);
+          CHECK(a.sampleInvalid.first[c] == b.sampleInvalid.first[c]);
+          CHECK(a.splatInvalid.count[c] == b.splatInvalid.count[c]);
+        }
+        CHECK(a.samplesZeroed == b.samplesZeroed);
+        CHECK(a.splatsOutside == b.splatsOutside);
+        CHECK(a.samples == s.size());
+        if (variant >= 2) CHECK(b.samplesZeroed > 0);
+      }
+      // the films' counts differ where their radii do: the test sees what it checks
+      CHECK(all[0].stats.sampleInvalid.OutOfReach() > all[1].stats.sampleInvalid.OutOfReach());
+      if (!crop)  // record 5000 (negative) is reached by Mitchell's radius 3 on x, not by sinc's 1.5
+        CHECK(all[3].stats.sampleInvalid.count[kInvalidNegative] == all[2].stats.sampleInvalid.count[kInvalidNegative] + 1);
     }
   }
+}
+
+TEST_CASE("several films of one pass: --negative error fails exactly when one of the films' own runs would",
+          "[pipeline]") {
+  Header h;
+  h.fullResolution = {40, 30};
+  auto s = RandomSamples({{0, 0}, {40, 30}}, 3000, 43);
+  auto make = [&](std::vector<FilterParams> filters, int negativeAt, const char* name) {
+    std::vector<Record> v = s;
+    // left of the image (reached by a radius >= 2.9 on x), and also above it
+    // (2.9 on y too) for the second: only the widest footprint of
+    // Mitchell {3, 1} and sinc {1.5, 3} reaches that one, no film does
+    v[1000] = MakeRecord(-2.4f, negativeAt == 1 ? -2.4f : 15.f, 1.f, 1.f);
+    v[1000].L[0] = -1.f;
+    WriteFile(TempPath(name), BinaryDump(h, v));
+    std::vector<ReconstructOptions> films;
+    for (const FilterParams& f : filters) {
+      ReconstructOptions o = Opts(TempPath(name), "", f.kind);
+      o.film.filter = f;
+      o.film.negative = InvalidPolicy::Error;
+      o.read.threads = 2;
+      films.push_back(o);
+    }
+    return films;
+  };
+  FilterParams mitchell = DefaultFilterParams(FilterKind::Mitchell), sinc = DefaultFilterParams(FilterKind::Sinc);
+  mitchell.radius = {3.f, 1.f};
+  sinc.radius = {1.5f, 3.f};
+  // reached by Mitchell only: its own run fails, sinc's does not, the pass fails
+  auto films = make({sinc, mitchell}, 0, "mfe0.bin");
+  CHECK_THROWS_AS(Reconstruct(films[1]), InputError);
+  CHECK(Reconstruct(films[0]).stats.sampleInvalid.OutOfReach() == 1);
+  CHECK_THROWS_WITH(ReconstructFilms(films), Catch::Contains("record index 1000"));
+  // reached by no film (only by the widest footprint): no run fails, both count it out of reach
+  films = make({sinc, mitchell}, 1, "mfe1.bin");
+  const std::vector<ReconstructResult> all = ReconstructFilms(films);
+  for (const ReconstructResult& r : all) {
+    CHECK(r.stats.sampleInvalid.OutOfReach() == 1);
+    CHECK(r.stats.sampleInvalid.count[kInvalidNegative] == 0);
+  }
+  // films over different pixel bounds cannot share a pass
+  FilmSettings fa, fb;
+  fa.header.fullResolution = fb.header.fullResolution = {40, 30};
+  fb.crop = {0.f, 0.5f, 0.f, 1.f};
+  Film a(fa), b(fb);
+  CHECK_THROWS_AS(TileScheduler({&a, &b}, 1), UsageError);
 }
 
 TEST_CASE("several films of one pass on a tile-ordered dump: records splatted where they are, across chunks", "[pipeline]") {
