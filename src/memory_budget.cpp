@@ -75,10 +75,11 @@ std::string FormatBytes(uint64_t b) {
 MemoryLimit ProcessMemoryLimit() {
   MemoryLimit m;
   const uint64_t rss = CurrentRssBytes();
-  auto consider = [&](uint64_t peak, const std::string& what) {
+  auto consider = [&](uint64_t peak, const std::string& what, bool addressSpace = false) {
     if (peak < m.bytes) {
       m.bytes = peak;
       m.what = what;
+      m.addressSpace = addressSpace;
     }
   };
   std::ifstream cg("/proc/self/cgroup");
@@ -99,7 +100,7 @@ MemoryLimit ProcessMemoryLimit() {
   struct rlimit rl {};
   if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
     const uint64_t mapped = StatusField("VmSize"), lim = uint64_t(rl.rlim_cur);
-    consider(rss + (lim > mapped ? lim - mapped : 0), "RLIMIT_AS (ulimit -v " + std::to_string(lim >> 10) + ")");
+    consider(rss + (lim > mapped ? lim - mapped : 0), "RLIMIT_AS (ulimit -v " + std::to_string(lim >> 10) + ")", true);
   }
   const uint64_t avail = MemAvailable();
   if (avail != UINT64_MAX) consider(rss + avail, "the available RAM (" + FormatBytes(avail) + ")");
@@ -109,6 +110,13 @@ MemoryLimit ProcessMemoryLimit() {
 uint64_t MemoryEstimate::Total() const {
   uint64_t t = baseline;
   for (auto& p : parts) t += p.second;
+  return t;
+}
+
+uint64_t MemoryEstimate::Part(const std::string& prefix) const {
+  uint64_t t = 0;
+  for (auto& p : parts)
+    if (p.first.rfind(prefix, 0) == 0) t += p.second;
   return t;
 }
 

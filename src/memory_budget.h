@@ -17,6 +17,7 @@ namespace pbrtfilm {
 struct MemoryLimit {
   uint64_t bytes = UINT64_MAX;  // the peak this process may reach
   std::string what;             // which limit it is ("the cgroup memory limit (4 GiB)")
+  bool addressSpace = false;    // RLIMIT_AS: mapped memory counts, touched or not
 };
 MemoryLimit ProcessMemoryLimit();
 
@@ -27,6 +28,7 @@ struct MemoryEstimate {
   std::vector<std::pair<std::string, uint64_t>> parts;
   void Add(const std::string& what, uint64_t bytes) { parts.push_back({what, bytes}); }
   uint64_t Total() const;
+  uint64_t Part(const std::string& prefix) const;  // the parts whose names begin with it
   std::string Describe() const;  // "film 71 MiB + image 24 MiB + ..."
 };
 

@@ -25,6 +25,7 @@
 #include "film_output.h"
 #include "accumulate_kernel.h"
 #include "engine_options.h"
+#include "footprint.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
@@ -43,6 +44,19 @@ uint64_t PeakRssBytes() {
 }
 
 
+
+// Whether to count the tiles the dump reaches (ReachedTiles, one read of the
+// dumps) for a memory estimate: a film untouched is free (faulted in on first
+// touch), so a sparse dump needs far less than its film. Worth a read in a
+// dry run whose films take over 256 MiB whole, and in a run whose estimate
+// exceeds what the process may use, unless that limit is RLIMIT_AS (which
+// counts the films' mappings, touched or not).
+static bool WorthCountingTiles(const ReconstructOptions& o, const MemoryEstimate& e, uint64_t filmBytes) {
+  if (o.read.source) return false;
+  if (o.report.dryRun && filmBytes > (uint64_t(256) << 20)) return true;
+  const MemoryLimit lim = ProcessMemoryLimit();
+  return e.Total() > lim.bytes && !lim.addressSpace;
+}
 
 // The frame from the dump's header and the options (crop), and the memory
 // the whole run will hold, checked against what this process may use before
@@ -71,10 +85,15 @@ static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src
   fs.stats |= opts.write.partial;
   fs.floatAccumulation = opts.film.floatAccumulation;
   res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
-  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, opts.read.source ? DumpCounts{} : ScanCounts(opts.read.inputs));
-  if (checkMemory)
-    CheckMemory(res.estimate, src.Name() + ": the run",
-                "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
+  DumpCounts counts = opts.read.source ? DumpCounts{} : ScanCounts(opts.read.inputs);
+  res.estimate = EstimateMemory(opts, res.header, res.settings.crop, counts);
+  if (!checkMemory) return;  // several films: ResolveFilms
+  if (WorthCountingTiles(opts, res.estimate, res.estimate.Part("film"))) {
+    counts.reachedTiles = ReachedTiles(opts.read, res.croppedPixelBounds, opts.film.filter.radius);
+    if (counts.reachedTiles) res.estimate = EstimateMemory(opts, res.header, res.settings.crop, counts);
+  }
+  CheckMemory(res.estimate, src.Name() + ": the run",
+              "a crop (--crop), a smaller --memory, or shards reconstructed apart and merged (split, merge) need less");
 }
 
 // --precision pbrt-v3: pbrt-v3's float film replayed (replay.h).
@@ -110,17 +129,54 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) { return std::move
 // (one film: ResolveFrame's own check).
 static void ResolveFilms(const std::vector<ReconstructOptions>& films, const SampleSource& src,
                          const std::vector<ReconstructResult*>& results) {
-  const bool several = films.size() > 1;
-  MemoryEstimate all;
-  for (size_t k = 0; k < films.size(); ++k) {
-    ReconstructResult& res = *results[k];
-    ResolveFrame(films[k], src, res, !several);
-    all.baseline = res.estimate.baseline;
-    all.Add(FilterName(films[k].film.filter.kind) + std::string(" film"), res.estimate.Total() - res.estimate.baseline);
+  if (films.size() == 1) return ResolveFrame(films[0], src, *results[0]);
+  for (size_t k = 0; k < films.size(); ++k) ResolveFrame(films[k], src, *results[k], false);
+  // The films' accumulators and splat sums, plus once what they share: the
+  // chunks in flight (or the image being written: one film at a time) and
+  // the reference image.
+  auto combine = [&] {
+    MemoryEstimate all;
+    uint64_t shared = 0, reference = 0;
+    std::string sharedName;
+    for (size_t k = 0; k < films.size(); ++k) {
+      const MemoryEstimate& e = results[k]->estimate;
+      all.baseline = e.baseline;
+      for (const auto& [name, bytes] : e.parts) {
+        if (name.rfind("film", 0) == 0 || name == "splats") {
+          all.Add(FilterName(films[k].film.filter.kind) + std::string(" ") + name, bytes);
+        } else if (name == "reference") {
+          reference = bytes;
+        } else if (bytes > shared) {
+          shared = bytes;
+          sharedName = name;
+        }
+      }
+    }
+    if (reference) all.Add("reference", reference);
+    if (shared) all.Add(sharedName, shared);
+    return all;
+  };
+  MemoryEstimate all = combine();
+  uint64_t filmBytes = 0;
+  for (size_t k = 0; k < films.size(); ++k) filmBytes += results[k]->estimate.Part("film");
+  if (WorthCountingTiles(films[0], all, filmBytes)) {
+    // one read, with the widest footprint of the films (a bound for each)
+    Point2f widest{0.f, 0.f};
+    for (const ReconstructOptions& f : films) {
+      widest.x = std::max(widest.x, f.film.filter.radius.x);
+      widest.y = std::max(widest.y, f.film.filter.radius.y);
+    }
+    DumpCounts counts = ScanCounts(films[0].read.inputs);
+    counts.reachedTiles = ReachedTiles(films[0].read, results[0]->croppedPixelBounds, widest);
+    if (counts.reachedTiles) {
+      for (size_t k = 0; k < films.size(); ++k)
+        results[k]->estimate = EstimateMemory(films[k], results[k]->header, results[k]->settings.crop, counts);
+      all = combine();
+    }
   }
-  if (several)
-    CheckMemory(all, src.Name() + ": the " + std::to_string(films.size()) + " films",
-                "fewer films per run, a crop (--crop) or a smaller --memory need less");
+  CheckMemory(all, src.Name() + ": the " + std::to_string(films.size()) + " films",
+              "fewer films per run, a crop (--crop) or a smaller --memory need less");
+  for (size_t k = 0; k < films.size(); ++k) results[k]->estimate = all;  // what --dry-run and the stats report
 }
 
 // One film of a run: its options and result (settings, film, counts).
@@ -343,6 +399,36 @@ std::optional<std::pair<uint64_t, uint64_t>> ScanCountsOf(const std::vector<std:
 
 }  // namespace
 
+std::optional<uint64_t> ReachedTiles(const ReadOptions& o, const Bounds2i& cpb, Point2f radius) {
+  if (o.source || o.inputs.empty()) return std::nullopt;
+  for (const std::string& p : o.inputs) {
+    struct stat st {};
+    if (p == "-" || ::stat(p.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return std::nullopt;
+  }
+  ReaderOptions ro;
+  ro.allowTruncated = o.allowTruncated;
+  ro.chunkRecords = 1 << 16;
+  const std::unique_ptr<SampleSource> src = OpenDumps(o.inputs, ro);
+  const int tilesX = (cpb.Width() + kTileSize - 1) / kTileSize, tilesY = (cpb.Height() + kTileSize - 1) / kTileSize;
+  std::vector<uint8_t> reached(size_t(tilesX) * size_t(tilesY), 0);
+  uint64_t count = 0;
+  SampleChunk chunk;
+  while (src->Next(chunk)) {
+    for (const Record& r : chunk.samples) {
+      if (!std::isfinite(r.px) || !std::isfinite(r.py)) continue;
+      const PixelSpan fp = SampleFootprint(r.px, r.py, radius, cpb);
+      if (fp.Empty()) continue;
+      for (int ty = (fp.y0 - cpb.pMin.y) >> kTileShift; ty <= (fp.y1 - 1 - cpb.pMin.y) >> kTileShift; ++ty)
+        for (int tx = (fp.x0 - cpb.pMin.x) >> kTileShift; tx <= (fp.x1 - 1 - cpb.pMin.x) >> kTileShift; ++tx) {
+          uint8_t& t = reached[size_t(ty) * size_t(tilesX) + size_t(tx)];
+          count += !t;
+          t = 1;
+        }
+    }
+  }
+  return count;
+}
+
 DumpCounts ScanCounts(const std::vector<std::string>& inputs) {
   DumpCounts c;
   if (auto k = ScanCountsOf(inputs)) {
@@ -368,7 +454,13 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   bool stats = o.write.partial;
   for (auto& a : o.develop.aovs) stats |= a == "count" || a == "variance";
   const int planes = 4 + (!negative ? 0 : o.film.lobes == LobePolicy::Positive ? 4 : 1) + (stats ? 4 : 0);
-  e.Add("film", Film::RequiredBytes(cpb, planes));
+  const uint64_t filmBytes = Film::RequiredBytes(cpb, planes);
+  const uint64_t tiles = uint64_t((cpb.Width() + kTileSize - 1) / kTileSize) * uint64_t((cpb.Height() + kTileSize - 1) / kTileSize);
+  if (counts.reachedTiles && tiles > 0 && *counts.reachedTiles < tiles)
+    e.Add("film (" + std::to_string(*counts.reachedTiles) + " of " + std::to_string(tiles) + " tiles reached)",
+          filmBytes / tiles * *counts.reachedTiles);
+  else
+    e.Add("film", filmBytes);
   if (!o.report.reference.empty())  // read whole, float RGB over the full resolution
     e.Add("reference", uint64_t(h.fullResolution.x) * uint64_t(h.fullResolution.y) * 3 * sizeof(float));
   if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));

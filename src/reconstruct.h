@@ -66,8 +66,16 @@ WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);
 struct DumpCounts {
   bool known = false;
   uint64_t samples = 0, splats = 0;
+  // The film tiles the camera samples reach (ReachedTiles), when counted:
+  // only those cost memory (tiles are faulted in on first touch).
+  std::optional<uint64_t> reachedTiles;
 };
 DumpCounts ScanCounts(const std::vector<std::string>& inputs);
+// The tiles of a film over `cpb` that the camera samples of the inputs reach
+// with a footprint of `radius`, from one read of the dumps (any record with a
+// finite pFilm counts, whatever its L: a bound on what the film touches);
+// nullopt unless every input is a regular file (stdin and FIFOs are read once).
+std::optional<uint64_t> ReachedTiles(const ReadOptions& o, const Bounds2i& cpb, Point2f radius);
 // The peak memory a run will need: film planes (tile padding included),
 // splat sums, chunks in flight, image, AOVs, write buffers.
 MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, const std::array<float, 4>& crop,

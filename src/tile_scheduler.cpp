@@ -90,6 +90,9 @@ struct BinConsts {
 // to `multi`; every other record (invalid, or out of reach: its footprint
 // misses the crop, or a narrower film's footprint does) is left (kPending)
 // to FinishPending, in index order. The tail (< 8) is left too.
+// kNarrow: some film's radius is smaller than the widest on an axis (one
+// pass, several films); a build without that check for the common case.
+template <bool kNarrow>
 inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, const Record* recs, size_t b, size_t e,
                                                         uint32_t* codes, uint32_t* counts, uint64_t& mixed,
                                                         std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
@@ -119,7 +122,7 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
     FootprintAxisV(dy, c.ry, v8i{} + c.cy0, v8i{} + c.cy1, y0, y1);
     const v8i empty = (x0 >= x1) | (y0 >= y1);
     v8i missed{};  // reached, but not by a narrower film's footprint: counted per film by FinishPending
-    for (int k = 0; k < c.narrowCount; ++k) {
+    for (int k = 0; kNarrow && k < c.narrowCount; ++k) {
       v8i nx0, nx1, ny0, ny1;
       FootprintAxisV(dx, c.narrow[k].x, v8i{} + c.cx0, v8i{} + c.cx1, nx0, nx1);
       FootprintAxisV(dy, c.narrow[k].y, v8i{} + c.cy0, v8i{} + c.cy1, ny0, ny1);
@@ -166,13 +169,19 @@ inline __attribute__((always_inline)) void ClassifyBody(const BinConsts& c, cons
 // target_clones: its ifunc resolver runs before ThreadSanitizer starts.)
 void ClassifyPortable(const BinConsts& c, const Record* recs, size_t b, size_t e, uint32_t* codes, uint32_t* counts,
                       uint64_t& mixed, std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
-  ClassifyBody(c, recs, b, e, codes, counts, mixed, pending, multi);
+  if (c.narrowCount > 0)
+    ClassifyBody<true>(c, recs, b, e, codes, counts, mixed, pending, multi);
+  else
+    ClassifyBody<false>(c, recs, b, e, codes, counts, mixed, pending, multi);
 }
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
 __attribute__((target("avx2"))) void ClassifyAVX2(const BinConsts& c, const Record* recs, size_t b, size_t e,
                                                   uint32_t* codes, uint32_t* counts, uint64_t& mixed,
                                                   std::vector<uint32_t>& pending, std::vector<TileRange>& multi) {
-  ClassifyBody(c, recs, b, e, codes, counts, mixed, pending, multi);
+  if (c.narrowCount > 0)
+    ClassifyBody<true>(c, recs, b, e, codes, counts, mixed, pending, multi);
+  else
+    ClassifyBody<false>(c, recs, b, e, codes, counts, mixed, pending, multi);
 }
 #endif
 

@@ -11,6 +11,20 @@ MNT=""
 cleanup() { [ -n "$MNT" ] && umount "$MNT" 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
 . "$(dirname "$0")/test_lib.sh"
+# make_cgroup BYTES: a memory cgroup of that limit in $CG, where we may make one
+make_cgroup() {
+  CG=""
+  local cand dir file
+  for cand in /sys/fs/cgroup/memory/pbrtfilm-test-$$:memory.limit_in_bytes /sys/fs/cgroup/pbrtfilm-test-$$:memory.max; do
+    dir=${cand%%:*}; file=${cand##*:}
+    if mkdir "$dir" 2>/dev/null; then
+      if echo "$1" > "$dir/$file" 2>/dev/null; then CG=$dir; return 0; fi
+      rmdir "$dir"
+    fi
+  done
+  echo "note: cannot make a memory cgroup here; the cgroup limit is not checked"
+  return 1
+}
 no_temps() {  # no temporary file left in folder $1
   n=$((n+1))
   if ls -a "$1" | grep -q '^\.pbrtfilm-.*\.tmp$'; then fail "temporary file left in $1: $(ls -a "$1" | grep tmp)"; fi
@@ -205,6 +219,8 @@ def block(kind, recs):
     return struct.pack("<II", kind, len(recs)) + b"".join(struct.pack("<6f", *r) for r in recs)
 # a 72-byte dump of a 16384 x 16384 film
 open(t + "/huge.bin", "wb").write(header(16384, 16384) + block(1, [(1.5, 1.5, 1, 1, 1, 1)]))
+# the same film with a sample at the centre of every 64 x 64 tile (1.5 MB): it reaches them all
+open(t + "/tiles.bin", "wb").write(header(16384, 16384) + block(1, [(x * 64 + 32, y * 64 + 32, 1, 1, 1, 1) for y in range(256) for x in range(256)]))
 # films large enough that the estimate is about the film, not the process:
 # samples in every pixel, and (splat case) a splat in every pixel too
 W = H = 512
@@ -220,24 +236,18 @@ open(t + "/overflow.bin", "wb").write(header(4, 2) + block(1, recs))
 EOF
 if [ "$SANITIZED" = 0 ]; then
 expect 1 'huge.bin: the run needs .*(film|GiB).*RLIMIT_AS.*crop' -- sh -c "ulimit -v 4000000; '$BIN' reconstruct '$T/huge.bin' -o '$T/huge.exr'"
-# in a 4 GiB memory cgroup (what a Slurm job gets), where we may make one
-CG=""
-for cand in /sys/fs/cgroup/memory/pbrtfilm-test-$$:memory.limit_in_bytes /sys/fs/cgroup/pbrtfilm-test-$$:memory.max; do
-  dir=${cand%%:*}; file=${cand##*:}
-  if mkdir "$dir" 2>/dev/null; then
-    if echo $((4 << 30)) > "$dir/$file" 2>/dev/null; then CG=$dir; break; fi
-    rmdir "$dir"
-  fi
-done
-if [ -n "$CG" ]; then
-  expect 1 'huge.bin: the run needs .* but this process may use 4 GiB, the cgroup memory limit \(4 GiB\)' -- \
-    sh -c "echo \$\$ > '$CG/cgroup.procs' && exec '$BIN' reconstruct '$T/huge.bin' -o '$T/huge.exr'"
+# in a 4 GiB memory cgroup (what a Slurm job gets), where we may make one: a
+# film whose every tile is reached is refused before the work
+if make_cgroup $((4 << 30)); then
+  expect 1 'tiles.bin: the run needs .*GiB \(.*film [0-9.]+ GiB.*\), but this process may use 4 GiB, the cgroup memory limit \(4 GiB\)' -- \
+    sh -c "echo \$\$ > '$CG/cgroup.procs' && exec '$BIN' reconstruct '$T/tiles.bin' -o '$T/tiles.exr'"
+  n=$((n+1)); [ ! -e "$T/tiles.exr" ] || fail "a refused run wrote its output"
   rmdir "$CG" 2>/dev/null
-else
-  echo "note: cannot make a memory cgroup here; the cgroup limit is not checked"
 fi
 fi
-expect 0 'estimated peak memory [0-9.]+ GiB' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run
+expect 0 'estimated peak memory [0-9.]+ GiB' -- "$BIN" reconstruct "$T/tiles.bin" -o "$T/huge.exr" --dry-run
+# one sample: the dry run counts the one tile it reaches (and its image buffers)
+expect 0 'estimated peak memory [0-9.]+ MiB .*film \(1 of 65536 tiles reached\) 136 KiB' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run
 n=$((n+1)); [ ! -e "$T/huge.exr" ] || fail "--dry-run wrote an image"
 expect 0 '"estimated_peak_bytes"' -- "$BIN" reconstruct "$T/huge.bin" -o "$T/huge.exr" --dry-run --stats-json -
 if [ "$SANITIZED" = 0 ]; then
@@ -288,6 +298,29 @@ print('sparse 4096^2 film: film %.0f MiB, estimate %.0f MiB, peak RSS %.1f MiB' 
 sys.exit(0 if m['peak_rss_bytes'] < 100 * 2**20 else 1)" || fail "a sparse film costs memory where no record reached"
 expect 0 ': 4096 x 4096, 3 channel, float openexr' -- iinfo "$T/sparse.exr"
 rm -f "$T/sparse.exr"
+# The dry run's estimate follows: it reads the dump to count the tiles its
+# footprints reach (pFilm in [0, 256) with radius 2 reaches pixels up to 257:
+# tiles 0..4 on each axis, 25 of the 64 x 64), and counts only those.
+n=$((n+1))
+"$BIN" reconstruct "$T/sparse.bin" -o "$T/sparse.exr" --filter gaussian --dry-run --stats-json "$T/sparse-dry.json" 2>"$T/sparse-dry.err" &&
+  grep -q 'film (25 of 4096 tiles reached) 3.33 MiB' "$T/sparse-dry.err" && python3 -c "
+import json, sys
+m = json.load(open(sys.argv[1]))['memory']
+sys.exit(0 if m['estimated_peak_bytes'] < 64 * 2**20 else 1)" "$T/sparse-dry.json" && [ ! -e "$T/sparse.exr" ] ||
+  fail "the dry run of a sparse dump estimates the whole film: $(cat "$T/sparse-dry.err")"
+# A run whose whole film (537 MB) would not fit a 300 MiB cgroup counts the
+# tiles the dump reaches, and goes ahead: it fits
+if make_cgroup $((300 << 20)); then
+  expect 0 '' -- sh -c "echo \$\$ > '$CG/cgroup.procs' && exec '$BIN' reconstruct '$T/sparse.bin' -o '$T/sparse.exr' -q --filter gaussian"
+  expect 0 ': 4096 x 4096, 3 channel, float openexr' -- iinfo "$T/sparse.exr"
+  rm -f "$T/sparse.exr"
+  rmdir "$CG" 2>/dev/null
+fi
+# several films: one count, with the widest footprint, for each of them
+n=$((n+1))
+"$BIN" reconstruct "$T/sparse.bin" -o "$T/sparse-{filter}.exr" --filter gaussian,box --dry-run 2>"$T/sparse-dry.err" &&
+  [ "$(grep -o '[a-z]* film (25 of 4096 tiles reached)' "$T/sparse-dry.err" | sort -u | wc -l)" = 2 ] ||
+  fail "the dry run of two films of a sparse dump: $(cat "$T/sparse-dry.err")"
 fi
 "$BIN" reconstruct "$EX" -o "$T/rows-all.pfm" -q --filter mitchell 2>/dev/null
 "$BIN" reconstruct "$EX" -o "$T/rows-3.pfm" -q --filter mitchell --crop 0 1 0.5 0.52 2>/dev/null
