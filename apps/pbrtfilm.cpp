@@ -747,7 +747,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_option("--reference", a.o.report.reference,
                 "A reference image (EXR or PFM, e.g. a high-spp render of the scene): each film's RMSE, relMSE and "
                 "max error against it in the summary and --stats-json (error)");
-  r->add_option("--kernel", a.kernel, "Splat kernel: auto (default), portable or avx2")
+  r->add_option("--kernel", a.kernel, "Accumulate kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }
 

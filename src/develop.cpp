@@ -94,6 +94,11 @@ void DevelopRows(const Film& film, const DevelopOptions& opts, int yBegin, int y
       const int n = std::min(kTileSize, b.Width() - tx * kTileSize);
       if (!film.TileTouched(tile)) {  // no record reached it: weight 0, only splats
         st.zeroWeightPixels += uint64_t(n);
+        if (!splatRow) {  // what finish gives a zero pixel, in one fill (a sparse film's untouched rows)
+          std::fill(out, out + size_t(n) * 3, float(0.0 * double(opts.scale)));
+          out += size_t(n) * 3;
+          continue;
+        }
         for (int i = 0; i < n; ++i, out += 3) {
           double rgb[3] = {0, 0, 0};
           finish(rgb, out);

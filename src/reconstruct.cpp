@@ -117,7 +117,7 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
   if (res.reference) res.error = ImageError(res.image, *res.reference, opts.report.reference);
   res.read = src.Stats();
   res.timings.setup = Seconds(t0, t1);
-  res.timings.splat = Seconds(t1, t2);
+  res.timings.accumulate = Seconds(t1, t2);
   res.timings.total = Seconds(t0, Clock::now());
   return std::move(res);
 }
@@ -226,7 +226,7 @@ static ReconstructResult FinishRun(FilmRun& run, const SchedulerStats& stats, co
   res.chunkRecords = feed.ChunkRecords();
   res.timings.setup = Seconds(t0, t1);
   res.timings.read = feed.ReadSeconds();
-  res.timings.splat = Seconds(t1, t2);
+  res.timings.accumulate = Seconds(t1, t2);
   const auto d0 = Clock::now();
   if (!o.write.partial && !o.write.deferDevelop) {
     res.image = Develop(*res.film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);

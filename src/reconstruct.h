@@ -24,8 +24,8 @@ namespace pbrtfilm {
 
 struct Timings {
   double setup = 0;    // open inputs, read headers, allocate the film
-  double read = 0;     // seconds spent reading (by a worker, overlapping the splat phase)
-  double splat = 0;    // binning + splatting
+  double read = 0;     // seconds spent reading (by a worker, overlapping the accumulate phase)
+  double accumulate = 0;  // the pass over the records: binning, accumulating, adding splats
   double develop = 0;
   double write = 0;
   double total = 0;

@@ -220,6 +220,36 @@ TEST_CASE("develop follows WriteImage: normalise, clamp at 0, splats after, then
   CHECK(img.rgb[6] == 0.f);
 }
 
+TEST_CASE("develop: a tile no record reached gives what a reached pixel of weight 0 gives, bit for bit", "[film]") {
+  // 130 x 3: tiles 0 and 2 reached, tile 1 (pixels 64..127) not; a negative
+  // scale makes the zeros -0.f, which a plain memset would get wrong
+  for (int splats = 0; splats < 2; ++splats) {
+    CAPTURE(splats);
+    FilmSettings s = Settings(130, 3, FilterKind::Box);
+    Film film(s);
+    std::vector<Record> sp;
+    if (splats) sp = {Rec(70.5f, 1.5f, 2.f), Rec(5.5f, 0.5f, 1.f)};
+    Run(film, {Rec(1.5f, 0.5f, 3.f), Rec(129.5f, 2.5f, 1.f)}, 1, 10, sp);
+    CHECK(film.TileTouched(0));
+    CHECK(!film.TileTouched(1));
+    DevelopStats st;
+    const Image img = Develop(film, {0.5f, -2.f}, &st);
+    CHECK(st.zeroWeightPixels == 130 * 3 - 2);
+    const float zero = -0.f;
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 130; ++x) {
+        if ((x == 1 && y == 0) || (x == 129 && y == 2) || (splats && ((x == 70 && y == 1) || (x == 5 && y == 0))))
+          continue;
+        for (int c = 0; c < 3; ++c) {
+          const float v = img.rgb[(size_t(y) * 130 + size_t(x)) * 3 + size_t(c)];
+          CAPTURE(x, y, c);
+          CHECK(std::memcmp(&v, &zero, sizeof v) == 0);  // reached (tiles 0, 2) or not (tile 1): the same bits
+        }
+      }
+    if (splats) CHECK(img.rgb[(130 + 70) * 3] == Approx(-2.0).epsilon(2e-6));  // splat 2 * 0.5 * -2, in tile 1
+  }
+}
+
 TEST_CASE("luminance clamp applies to L before the sample weight", "[film]") {
   FilmSettings s = Settings(2, 2, FilterKind::Box);
   s.maxSampleLuminance = 5.f;
