@@ -305,6 +305,18 @@ n=$((n+1)); cmp -s "$T/mfp-single.exr" "$T/mfp-gaussian.exr" || fail "a partial 
 expect 2 '2 films, but -o ".*mfx-\{filter\}.exr" gives two of them the name' -- "$BIN" reconstruct "$EX" -o "$T/mfx-{filter}.exr" --filter gaussian --radius 1,2
 expect 2 '--alpha applies to the gaussian filter, not box \(nor the others listed\)' -- "$BIN" reconstruct "$EX" -o "$T/mfz-{filter}.pfm" --filter box,triangle --alpha 3
 expect 0 "^2 mfy-gaussian-1.exr mfy-box-1.exr$" -- sh -c "'$BIN' reconstruct '$EX' -o '$T/mfy-{filter}-{radius}.exr' --filter gaussian,box --radius 1 --stats-json - -q | python3 -c \"import json,sys,os; d=json.load(sys.stdin); print(len(d['films']), *[os.path.basename(f['output']) for f in d['films']])\""
+# the counts of each film are those of its own run (one classification by the widest footprint)
+"$BIN" reconstruct "$EX" -o "$T/mfc-{filter}.pfm" --filter box,sinc --crop 0.1 0.9 0.2 0.7 --stats-json "$T/mfc.json" -q 2>/dev/null
+for f in box sinc; do
+  "$BIN" reconstruct "$EX" -o "$T/mfc-single.pfm" --filter $f --crop 0.1 0.9 0.2 0.7 --stats-json "$T/mfc-$f.json" -q 2>/dev/null
+  n=$((n+1))
+  python3 -c "
+import json, sys
+films = {f['settings']['filter']['name']: f for f in json.load(open(sys.argv[1]))['films']}
+one = json.load(open(sys.argv[2]))
+a, b = films[sys.argv[3]]['counts'], one['counts']
+sys.exit(0 if a == b and a['samples_out_of_reach'] > 0 else 1)" "$T/mfc.json" "$T/mfc-$f.json" $f || fail "film $f of one pass counts differently from its own run"
+done
 expect 2 'explain takes one filter' -- "$BIN" explain "$EX" --pixel 1 1 --filter box,gaussian
 expect 2 'synth takes one filter' -- "$BIN" synth constant -o "$T/sy.bin" --filter box,gaussian
 # several films: a dry run reads the headers once (stdin), and checks the films' sum
