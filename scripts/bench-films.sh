@@ -58,6 +58,12 @@ PY
   echo "| | wall (s) | peak RSS (MiB) |"
   echo "|---|--:|--:|"
   : >"$B/sp.t"
-  for _ in $(seq "$REPS"); do /usr/bin/time -f "%e %M" -a -o "$B/sp.t" "$PF" reconstruct "$B/sparse.bin" -o "$B/sparse.exr" --filter gaussian -q; done
+  # the previous output removed (and written back) first: replacing an 805 MB
+  # file makes the rename free its blocks (~0.5 s on ext4), which is not
+  # the reconstruction's time
+  for _ in $(seq "$REPS"); do
+    rm -f "$B/sparse.exr"; sync
+    /usr/bin/time -f "%e %M" -a -o "$B/sp.t" "$PF" reconstruct "$B/sparse.bin" -o "$B/sparse.exr" --filter gaussian -q
+  done
   sort -n "$B/sp.t" | awk -v n="$REPS" '{w[NR]=$1; m[NR]=$2} END {printf "| pbrtfilm | %s | %.0f |\n", w[int((n+1)/2)], m[NR]/1024}'
 } | tee -a bench/films.md
