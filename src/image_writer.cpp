@@ -36,13 +36,13 @@ namespace pbrtfilm {
 
 const std::vector<FormatSpec>& AllFormats() {
   // EXR and PFM have pbrtfilm's own writers; the others go through OpenImageIO.
-  //                                              8-bit  half   extra  banded
+  //                                              8-bit  half   extra  banded reads image
   static const std::vector<FormatSpec> kFormats = {
-      {ImageFormat::EXR, "EXR", "openexr", {"exr"}, false, true, true, true},
-      {ImageFormat::PNG, "PNG", "png", {"png"}, true, false, false, false},
-      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, true},
-      {ImageFormat::TIFF, "TIFF", "tiff", {"tif", "tiff"}, false, false, true, false},
-      {ImageFormat::HDR, "HDR", "hdr", {"hdr"}, false, false, false, false},
+      {ImageFormat::EXR, "EXR", "openexr", {"exr"}, false, true, true, true, true},
+      {ImageFormat::PNG, "PNG", "png", {"png"}, true, false, false, false, false},
+      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, true, true},
+      {ImageFormat::TIFF, "TIFF", "tiff", {"tif", "tiff"}, false, false, true, false, false},
+      {ImageFormat::HDR, "HDR", "hdr", {"hdr"}, false, false, false, false, false},
   };
   return kFormats;
 }

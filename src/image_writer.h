@@ -28,6 +28,8 @@ struct FormatSpec {
   bool halfAndCompression;         // --half and --exr-compression apply
   bool extraChannels;              // --aov channels after R, G, B
   bool banded;                     // WriteImageRows writes it band by band, never whole
+  bool readsImage;                 // float R, G, B written from the image itself (no interleaved copy),
+                                   // unless extra channels or --half make the writer build one
 };
 const std::vector<FormatSpec>& AllFormats();
 const FormatSpec& SpecOf(ImageFormat f);

@@ -495,7 +495,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
       // writer reads the image itself (float RGB EXR; PFM)
       if (spec.eightBit)
         out += px * 3;
-      else if (fmt != ImageFormat::PFM && !(fmt == ImageFormat::EXR && nch == 3 && !o.write.half))
+      else if (!(spec.readsImage && nch == 3 && !o.write.half))
         out += px * nch * sizeof(float) + (o.write.half ? px * nch * 2 : 0);
     }
   }
