@@ -60,9 +60,10 @@ static bool WorthCountingTiles(const ReconstructOptions& o, const MemoryEstimate
 
 // The frame from the dump's header and the options (crop), and the memory
 // the whole run will hold, checked against what this process may use before
-// the film is allocated. Shared by the run and the dry run.
+// the film is allocated. Shared by the run and the dry run. `counts`: the
+// inputs' record counts (ScanCounts, read once for all the films).
 static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src, ReconstructResult& res,
-                         bool checkMemory = true) {
+                         DumpCounts counts, bool checkMemory = true) {
   res.header = src.GetHeader();
   if (opts.report.sceneResolution && (opts.report.sceneResolution->x != res.header.fullResolution.x ||
                                opts.report.sceneResolution->y != res.header.fullResolution.y))
@@ -85,7 +86,6 @@ static void ResolveFrame(const ReconstructOptions& opts, const SampleSource& src
   fs.stats |= opts.write.partial;
   fs.floatAccumulation = opts.film.floatAccumulation;
   res.croppedPixelBounds = CroppedPixelBounds(res.header.fullResolution, res.settings.crop);
-  DumpCounts counts = opts.read.source ? DumpCounts{} : ScanCounts(opts.read.inputs);
   res.estimate = EstimateMemory(opts, res.header, res.settings.crop, counts);
   if (!checkMemory) return;  // several films: ResolveFilms
   if (WorthCountingTiles(opts, res.estimate, res.estimate.Part("film"))) {
@@ -129,8 +129,9 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts) { return std::move
 // (one film: ResolveFrame's own check).
 static void ResolveFilms(const std::vector<ReconstructOptions>& films, const SampleSource& src,
                          const std::vector<ReconstructResult*>& results) {
-  if (films.size() == 1) return ResolveFrame(films[0], src, *results[0]);
-  for (size_t k = 0; k < films.size(); ++k) ResolveFrame(films[k], src, *results[k], false);
+  DumpCounts counts = films[0].read.source ? DumpCounts{} : ScanCounts(films[0].read.inputs);
+  if (films.size() == 1) return ResolveFrame(films[0], src, *results[0], counts);
+  for (size_t k = 0; k < films.size(); ++k) ResolveFrame(films[k], src, *results[k], counts, false);
   // The films' accumulators and splat sums, plus once what they share: the
   // chunks in flight (or the image being written: one film at a time) and
   // the reference image.
@@ -166,7 +167,6 @@ static void ResolveFilms(const std::vector<ReconstructOptions>& films, const Sam
       widest.x = std::max(widest.x, f.film.filter.radius.x);
       widest.y = std::max(widest.y, f.film.filter.radius.y);
     }
-    DumpCounts counts = ScanCounts(films[0].read.inputs);
     counts.reachedTiles = ReachedTiles(films[0].read, results[0]->croppedPixelBounds, widest);
     if (counts.reachedTiles) {
       for (size_t k = 0; k < films.size(); ++k)
@@ -464,11 +464,11 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   if (!o.report.reference.empty())  // read whole, float RGB over the full resolution
     e.Add("reference", uint64_t(h.fullResolution.x) * uint64_t(h.fullResolution.y) * 3 * sizeof(float));
   if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));
-  // Records in flight: the chunks (three buffers), tile codes and lists.
-  // Up to three chunk buffers of 24-byte records (one read, one classified,
-  // one splatted), with 4 + ~5 bytes per record of tile codes and lists.
-  const uint64_t perRecord = 3 * sizeof(Record) + 4 + 5;
-  uint64_t chunk = o.read.chunkRecords ? o.read.chunkRecords : std::min<uint64_t>(o.read.memoryBytes / perRecord, 1u << 18);
+  // Records in flight: up to three chunk buffers of 24-byte records (one
+  // read, one classified, one accumulated), with 4 + ~5 bytes per record of
+  // tile codes and lists (ChunkFeed::kBytesPerRecord).
+  uint64_t chunk = o.read.chunkRecords ? o.read.chunkRecords
+                                       : std::min<uint64_t>(o.read.memoryBytes / ChunkFeed::kBytesPerRecord, 1u << 18);
   uint64_t buffers = 3;
   if (counts.known) {
     const uint64_t total = counts.samples + counts.splats;

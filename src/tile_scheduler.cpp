@@ -48,14 +48,15 @@ TileScheduler::TileScheduler(const std::vector<Film*>& films, int threads, const
     job.kernel = engine.kernel;
     job.fastPaths = engine.fastPaths;
     jobs_.push_back(job);
-    filmRadius_.push_back(s.filter.radius);
     radius_.x = std::max(radius_.x, s.filter.radius.x);
     radius_.y = std::max(radius_.y, s.filter.radius.y);
   }
-  for (const Point2f& r : filmRadius_)
+  for (const Film* f : films_) {
+    const Point2f r = f->Settings().filter.radius;
     if ((r.x != radius_.x || r.y != radius_.y) &&
         std::none_of(narrow_.begin(), narrow_.end(), [&](const Point2f& n) { return n.x == r.x && n.y == r.y; }))
       narrow_.push_back(r);
+  }
   stats_.resize(films_.size());
 }
 
@@ -260,7 +261,7 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
     // negative or zeroed for it), as in that film's own run.
     bool any = false;
     for (size_t f = 0; f < nFilms; ++f) {
-      const Point2f fr = filmRadius_[f];
+      const Point2f fr = films_[f]->Settings().filter.radius;
       const bool missed = cls == kInvalidOutside ||
                           ((cls < 0 || cls == kInvalidNegative) && (fr.x != r.x || fr.y != r.y) &&
                            SampleFootprint(rec.px, rec.py, fr, cpb).Empty());

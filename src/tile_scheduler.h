@@ -116,7 +116,6 @@ class TileScheduler {
   std::vector<TileJob> jobs_;     // per film: its table, planes, precision
   Point2f radius_;                // the widest footprint: the largest radius of the films on each axis
   std::vector<Point2f> narrow_;   // the films' other radii (distinct), whose footprints may miss a record
-  std::vector<Point2f> filmRadius_;
   // Per record of the chunk: its tile, kDropped, or kMulti + an index into
   // the segment's multi_ list (footprint over several tiles).
   std::vector<uint32_t, DefaultInitAllocator<uint32_t>> codes_;
