@@ -53,6 +53,7 @@ add_library(pbrtfilm_core STATIC
   src/filters.cpp
   src/filter_table.cpp
   src/sample_reader.cpp
+  src/dump_settings.cpp
   src/sample_reader_json.cpp
   src/film.cpp
   src/develop.cpp

@@ -4,9 +4,12 @@
 #include <cstring>
 #include <mutex>
 
+#include <nlohmann/json.hpp>
+
 #include "pbrtfilm/dump.h"
 #include "pbrtfilm/reconstruct.h"
 
+#include "dump_settings.h"
 #include "dump_writer.h"
 #include "engine_options.h"
 #include "errors.h"
@@ -30,11 +33,55 @@ auto Translated(F&& f) -> decltype(f()) {
   }
 }
 
+// The public settings as a record (checked: an invalid value throws InputError).
+SettingsPtr ToRecord(const DumpSettings& d) {
+  if (d.renderer.empty()) return nullptr;
+  SettingsValues v;
+  v.renderer = d.renderer;
+  v.rendererVersion = d.rendererVersion;
+  v.filterName = d.filter;
+  v.filterParameters = d.filterParameters;
+  auto given = [](double x) { return std::isnan(x) ? std::optional<float>() : std::optional<float>(float(x)); };
+  v.splatScale = given(d.splatScale);
+  v.splatScaleFrom = d.splatScaleFrom;
+  v.scale = given(d.scale);
+  v.maxSampleLuminance = given(d.maxSampleLuminance);
+  if (d.samplesPerPixel) v.samplesPerPixel = d.samplesPerPixel;
+  v.sampler = d.sampler;
+  v.integrator = d.integrator;
+  v.sceneFile = d.sceneFile;
+  return std::make_shared<const RecordedSettings>(MakeSettings(v));
+}
+
+// A record as the public settings (what a reader of the API sees).
+DumpSettings FromRecord(const RecordedSettings& r) {
+  DumpSettings d;
+  d.renderer = r.renderer;
+  d.rendererVersion = r.rendererVersion;
+  if (r.filter) {
+    d.filter = r.filterName;
+    const nlohmann::json f = nlohmann::json::parse(r.text).at("filter");
+    for (const auto& [k, v] : f.items())
+      if (v.is_number()) d.filterParameters.push_back({k, v.get<double>()});
+  }
+  if (r.splatScale) d.splatScale = *r.splatScale;
+  d.splatScaleFrom = r.splatScaleFrom;
+  if (r.scale) d.scale = *r.scale;
+  if (r.maxSampleLuminance) d.maxSampleLuminance = *r.maxSampleLuminance;
+  d.samplesPerPixel = r.samplesPerPixel.value_or(0);
+  d.sampler = r.sampler;
+  d.integrator = r.integrator;
+  d.sceneFile = r.sceneFile;
+  return d;
+}
+
 Header ToHeader(const DumpOptions& o) {
   Header h;
   h.fullResolution = {o.width, o.height};
   h.cropWindow = o.cropWindow;
   h.color = o.color == DumpColor::XYZ ? ColorSpace::XYZ : ColorSpace::RGB;
+  h.settings = ToRecord(o.settings);
+  if (h.settings) h.version = 2;
   return h;
 }
 
@@ -77,6 +124,17 @@ DumpWriter::DumpWriter(const std::string& path, const DumpOptions& options) : im
 }
 
 DumpWriter::~DumpWriter() { Abort(); }
+
+void DumpWriter::SetSettings(const DumpSettings& settings) {
+  std::lock_guard<std::mutex> lk(impl_->m);
+  if (impl_->closed) throw Error(impl_->path + ": the dump writer is closed");
+  if (impl_->samples + impl_->splats)
+    throw Error(impl_->path + ": SetSettings after records were written: the settings record is the first block");
+  Translated([&] {
+    impl_->w->SetSettings(ToRecord(settings));
+    return 0;
+  });
+}
 
 void DumpWriter::WriteSamples(const DumpRecord* r, size_t n) { impl_->Write(1, r, n); }
 void DumpWriter::WriteSplats(const DumpRecord* r, size_t n) { impl_->Write(2, r, n); }
@@ -182,6 +240,7 @@ DumpReader::DumpReader(const std::string& path, size_t chunkRecords) : impl_(new
     impl_->header.height = h.fullResolution.y;
     impl_->header.cropWindow = h.cropWindow;
     impl_->header.color = h.color == ColorSpace::XYZ ? DumpColor::XYZ : DumpColor::RGB;
+    if (h.settings) impl_->header.settings = FromRecord(*h.settings);
     return 0;
   });
 }

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cstring>
 
+#include "dump_settings.h"
+#include "errors.h"
+
 namespace pbrtfilm {
 
 namespace {
@@ -18,10 +21,26 @@ void EncodeSplit(const SplitInfo& s, unsigned char* x) {
 
 }  // namespace
 
-BinaryDumpWriter::BinaryDumpWriter(const std::string& path, const Header& h, const OutputOptions& opts) : out_(path, opts) {
+BinaryDumpWriter::BinaryDumpWriter(const std::string& path, const Header& h, const OutputOptions& opts)
+    : out_(path, opts), header_(h) {}
+
+void BinaryDumpWriter::SetSettings(std::shared_ptr<const RecordedSettings> s) {
+  if (headerWritten_) throw InputError(out_.Target() + ": the settings record must come before the first block");
+  header_.settings = std::move(s);
+}
+
+// The header and the settings record, before the first block (or at Close).
+void BinaryDumpWriter::WriteHeader() {
+  if (headerWritten_) return;
+  headerWritten_ = true;
+  const Header& h = header_;
+  const std::string& path = out_.Target();
   unsigned char b[88] = {};
   std::memcpy(b, "PBRTSMP\0", 8);
-  const uint32_t version = 1, headerBytes = h.split.present ? 88 : 48, color = uint32_t(h.color), reserved = 0;
+  // Version 2 only when there is an extension block to write: a dump without
+  // one stays readable by every reader of version 1.
+  const uint32_t version = h.settings ? 2 : 1, headerBytes = h.split.present ? 88 : 48, color = uint32_t(h.color),
+                 reserved = 0;
   std::memcpy(b + 8, &version, 4);
   std::memcpy(b + 12, &headerBytes, 4);
   std::memcpy(b + 16, &h.fullResolution.x, 4);
@@ -31,15 +50,29 @@ BinaryDumpWriter::BinaryDumpWriter(const std::string& path, const Header& h, con
   std::memcpy(b + 44, &reserved, 4);
   if (h.split.present) EncodeSplit(h.split, b + 48);
   out_.Write(b, headerBytes);
+  if (h.settings) {  // the settings record, byte for byte as it was read or made
+    const std::string& text = h.settings->text;
+    if (text.size() > kMaxSettingsBytes)
+      throw InputError(path + ": settings record of " + std::to_string(text.size()) + " bytes, more than " +
+                       std::to_string(kMaxSettingsBytes));
+    const uint32_t head[2] = {kSettingsBlock, uint32_t(text.size())};
+    out_.Write(head, sizeof head);
+    out_.Write(text.data(), text.size());
+  }
 }
 
 void BinaryDumpWriter::SetSplit(const SplitInfo& s) {
+  if (!headerWritten_) {
+    header_.split = s;
+    return;
+  }
   unsigned char x[40];
   EncodeSplit(s, x);
   out_.WriteAt(x, sizeof x, 48);
 }
 
 void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
+  if (n > 0) WriteHeader();
   while (n > 0) {
     const uint32_t count = uint32_t(std::min<size_t>(n, 1u << 20));
     const uint32_t head[2] = {kind, count};
@@ -50,6 +83,9 @@ void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
   }
 }
 
-void BinaryDumpWriter::Close() { out_.Commit(); }
+void BinaryDumpWriter::Close() {
+  WriteHeader();
+  out_.Commit();
+}
 
 }  // namespace pbrtfilm

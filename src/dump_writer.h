@@ -1,4 +1,5 @@
-// Writes sample dumps in the binary v1 format (shared/SAMPLE_FORMAT.md), as a
+// Writes sample dumps in the binary format (docs/SAMPLE_FORMAT.md: version 1,
+// or 2 with a settings record), as a
 // stream of blocks through a checked OutputFile: the file appears under its
 // name only when Close succeeds, and every write error is reported.
 #pragma once
@@ -17,6 +18,9 @@ class BinaryDumpWriter {
   BinaryDumpWriter& operator=(const BinaryDumpWriter&) = delete;
   // One block of `kind` (1 samples, 2 splats); empty blocks are skipped.
   void WriteBlock(uint32_t kind, const Record* recs, size_t n);
+  // Replaces the header's settings record: allowed until the first block is
+  // written (the header and the record are written then, or at Close).
+  void SetSettings(std::shared_ptr<const RecordedSettings> s);
   // Fills in the shard extension (a header opened with h.split.present has
   // room for it; the figures are known only once the whole input is read).
   void SetSplit(const SplitInfo& s);
@@ -24,7 +28,10 @@ class BinaryDumpWriter {
   const std::string& Path() const { return out_.Target(); }
 
  private:
+  void WriteHeader();
   OutputFile out_;
+  Header header_;
+  bool headerWritten_ = false;
 };
 
 }  // namespace pbrtfilm

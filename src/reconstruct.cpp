@@ -388,6 +388,10 @@ std::optional<std::pair<uint64_t, uint64_t>> ScanCountsOf(const std::vector<std:
         ok = false;
         break;
       }
+      if (b[0] >= kFirstExtensionBlock) {  // version 2's extension blocks: b[1] payload bytes
+        off += 8 + uint64_t(b[1]);
+        continue;
+      }
       (b[0] == 2 ? splats : samples) += b[1];
       off += 8 + uint64_t(b[1]) * sizeof(Record);
     }

@@ -7,8 +7,11 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <optional>
+#include <set>
 #include <sstream>
 
+#include "dump_settings.h"
 #include "errors.h"
 #include "memory_budget.h"
 
@@ -168,8 +171,8 @@ HeaderProblem FindHeaderProblem(const Header& h) {
     p.message = std::move(m);
     return p;
   };
-  if (h.version != 1)
-    return bad(Field::Version, "unknown version " + std::to_string(h.version) + ", expected 1");
+  if (h.version != 1 && h.version != 2)
+    return bad(Field::Version, "unknown version " + std::to_string(h.version) + ", expected 1 or 2");
   const int W = h.fullResolution.x, H = h.fullResolution.y;
   if (W <= 0 || H <= 0)
     return bad(Field::Resolution, "resolution " + std::to_string(W) + " x " + std::to_string(H) +
@@ -210,6 +213,22 @@ HeaderProblem FindHeaderProblem(const Header& h) {
 }
 
 }  // namespace
+
+void CheckSettingsAgainstHeader(const Header& h, const std::string& where) {
+  if (!h.settings) return;
+  const RecordedSettings& s = *h.settings;
+  if (s.fullResolution && (s.fullResolution->x != h.fullResolution.x || s.fullResolution->y != h.fullResolution.y))
+    throw InputError(where + ": full_resolution " + std::to_string(s.fullResolution->x) + " x " +
+                     std::to_string(s.fullResolution->y) + " differs from the header's " +
+                     std::to_string(h.fullResolution.x) + " x " + std::to_string(h.fullResolution.y));
+  if (s.cropWindow && *s.cropWindow != h.cropWindow) {
+    const auto& a = *s.cropWindow;
+    const auto& b = h.cropWindow;
+    throw InputError(where + ": crop_window " + FloatText(a[0]) + " " + FloatText(a[1]) + " " + FloatText(a[2]) + " " +
+                     FloatText(a[3]) + " differs from the header's " + FloatText(b[0]) + " " + FloatText(b[1]) + " " +
+                     FloatText(b[2]) + " " + FloatText(b[3]));
+  }
+}
 
 void ValidateHeader(const Header& h, const std::string& file, bool json) {
   HeaderProblem p = FindHeaderProblem(h);
@@ -293,9 +312,9 @@ class BinaryReader final : public SampleSource {
       throw InputError::AtOffset(f, got, "header cut off after " + std::to_string(got) +
                                              " bytes, expected 48");
     header_.version = U32(h + 8);
-    if (header_.version != 1)
+    if (header_.version != 1 && header_.version != 2)
       throw InputError::AtOffset(f, 8, "unknown version " + std::to_string(header_.version) +
-                                           ", expected 1");
+                                           ", expected 1 or 2");
     uint32_t headerBytes = U32(h + 12);
     if (headerBytes < 48)
       throw InputError::AtOffset(f, 12, "header_bytes " + std::to_string(headerBytes) +
@@ -338,10 +357,72 @@ class BinaryReader final : public SampleSource {
                                                          " runs past the end of the input");
       skip -= k;
     }
+    // Version 2: a settings record is the first block, read with the header
+    // so that the film's settings are known before any record.
+    if (header_.version >= 2) {
+      unsigned char b[8];
+      if (in_->Peek(b, 8) == 8 && U32(b) == kSettingsBlock) {
+        const uint64_t at = in_->Offset();
+        in_->Read(b, 8);
+        ++block_;
+        header_.settings = std::make_shared<const RecordedSettings>(ReadSettingsBlock(U32(b + 4), at));
+        CheckSettingsAgainstHeader(header_, f + ":" + std::to_string(at) + ": block 1: settings");
+      }
+    }
     stats_.bytes = in_->Offset();
   }
 
+  // The payload of a settings block (kind 128), parsed.
+  RecordedSettings ReadSettingsBlock(uint32_t bytes, uint64_t at) {
+    const std::string& f = in_->Name();
+    const std::string where = f + ":" + std::to_string(at) + ": block " + std::to_string(block_) + ": settings";
+    if (bytes > kMaxSettingsBytes)
+      throw InputError(where + ": " + std::to_string(bytes) + " bytes, more than the " +
+                       std::to_string(kMaxSettingsBytes) + " a settings record may have");
+    std::string text(bytes, '\0');
+    if (in_->Read(text.data(), bytes) < bytes)
+      throw InputError(where + ": input ends inside the record (" + std::to_string(bytes) + " bytes announced)");
+    return ParseSettings(text, where);
+  }
+
+  // An extension block (version 2, kind 3..255): `bytes` of payload. Critical
+  // kinds (3..127) may hold records, so one this reader does not know is an
+  // error; ancillary kinds (129..255) are skipped with a warning.
+  void SkipExtension(uint32_t kind, uint64_t bytes, uint64_t at) {
+    const std::string& f = in_->Name();
+    const std::string block = "block " + std::to_string(block_) + ": ";
+    if (kind == kSettingsBlock)
+      throw InputError::AtOffset(f, at, block + "a settings record after the first block (it must come first, "
+                                                "before every record)");
+    if (kind < kSettingsBlock)
+      throw InputError::AtOffset(f, at, block + "critical extension kind " + std::to_string(kind) + " (" +
+                                            std::to_string(bytes) + " bytes), which this version of pbrtfilm cannot "
+                                            "read (a newer writer?): its records cannot be skipped");
+    if (in_->Size() && bytes > in_->Size() - in_->Offset())
+      throw InputError::AtOffset(f, at, block + "extension kind " + std::to_string(kind) + " announces " +
+                                            std::to_string(bytes) + " bytes but only " +
+                                            std::to_string(in_->Size() - in_->Offset()) + " remain");
+    for (uint64_t left = bytes; left > 0;) {
+      unsigned char tmp[4096];
+      const size_t k = size_t(std::min<uint64_t>(left, sizeof tmp));
+      if (in_->Read(tmp, k) < k)
+        throw InputError::AtOffset(f, in_->Offset(), block + "input ends inside extension kind " + std::to_string(kind));
+      left -= k;
+    }
+    if (skippedKinds_.insert(kind).second)
+      stats_.warnings.push_back(f + ":" + std::to_string(at) + ": " + block + "ancillary extension kind " +
+                                std::to_string(kind) + " (" + std::to_string(bytes) +
+                                " bytes) unknown to this version: skipped (it holds no records)");
+  }
+
   bool ReadBlockHeader() {
+    for (;;)
+      if (auto r = NextBlockHeader()) return *r;
+  }
+
+  // One block header: true for a record block, false at the end, nullopt
+  // after an extension block that was skipped.
+  std::optional<bool> NextBlockHeader() {
     const std::string& f = in_->Name();
     unsigned char b[8];
     uint64_t at = in_->Offset();
@@ -363,9 +444,14 @@ class BinaryReader final : public SampleSource {
     ++block_;
     kind_ = U32(b);
     uint64_t count = U32(b + 4);
+    if (header_.version >= 2 && kind_ >= 3 && kind_ <= 255) {
+      SkipExtension(kind_, count, at);
+      return std::nullopt;
+    }
     if (kind_ != 1 && kind_ != 2)
       throw InputError::AtOffset(f, at, "block " + std::to_string(block_) + ": unknown kind " +
-                                            std::to_string(kind_) + ", expected 1 (samples) or 2 (splats)");
+                                            std::to_string(kind_) + ", expected 1 (samples) or 2 (splats)" +
+                                            (header_.version >= 2 ? " or an extension (3 .. 255)" : ""));
     ++stats_.blocks;
     left_ = count;
     blockAt_ = at;
@@ -401,6 +487,7 @@ class BinaryReader final : public SampleSource {
   uint64_t left_ = 0, blockAt_ = 0, block_ = 0;
   uint32_t kind_ = 0;
   bool done_ = false;
+  std::set<uint32_t> skippedKinds_;
 };
 
 // Several inputs as one stream. All headers are read up front so that a
@@ -425,6 +512,15 @@ class MultiSource final : public SampleSource {
           << ColorSpaceName(a.color);
       if (!s.str().empty())
         throw InputError(parts_[i]->Name() + ": header does not agree with the first input: " + s.str());
+      if (bool(a.settings) != bool(b.settings))
+        throw InputError(parts_[i]->Name() + ": " + (b.settings ? "carries film settings" : "carries no film settings") +
+                         ", but " + parts_[0]->Name() + (a.settings ? " does" : " does not") +
+                         ": inputs of one stream must record the same film (pbrtfilm annotate adds them)");
+      if (a.settings) {
+        const std::string d = FirstDifference(*b.settings, *a.settings);
+        if (!d.empty())
+          throw InputError(parts_[i]->Name() + ": its film settings differ from " + parts_[0]->Name() + "'s: " + d);
+      }
     }
   }
   const Header& GetHeader() const override { return parts_[0]->GetHeader(); }

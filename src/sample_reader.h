@@ -65,6 +65,9 @@ std::unique_ptr<SampleSource> OpenDumps(const std::vector<std::string>& paths, c
 
 // Checks a header's fields; `where` prefixes the error ("file:16" or "file: resolution").
 void ValidateHeader(const Header& h, const std::string& file, bool json);
+// The settings record against the header it came with: its full_resolution
+// and crop_window, where given, must be the header's. `where` prefixes errors.
+void CheckSettingsAgainstHeader(const Header& h, const std::string& where);
 
 // Implementation detail shared by the two readers.
 class ByteInput;

@@ -3,7 +3,8 @@
 // JSON dump needs no more memory than a binary one. Strict: wrong types,
 // missing keys and unknown keys are errors naming the JSON path.
 //
-// The header keys (format, version, resolution, crop_window, color) must come
+// The header keys (format, version, resolution, crop_window, color, and the
+// settings record of version 2, an object rebuilt from its events) must come
 // before "samples"/"splats": the header is published when the first record
 // array starts (with defaults for the optional keys), so nothing is buffered
 // waiting for it.
@@ -24,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "dump_settings.h"
 #include "errors.h"
 #include "sample_reader.h"
 
@@ -185,18 +187,56 @@ struct Shared {
 
 using json = nlohmann::json;
 
+// A JSON value rebuilt from SAX events (the settings record): at most 64
+// levels deep and 65536 values, so a hostile record stays small.
+class Capture {
+ public:
+  bool Active() const { return !stack_.empty(); }
+  void Key(const std::string& k) { key_ = k; }
+  // A scalar, or an object/array that opens; false when the record is too big.
+  bool Value(json v) {
+    if (++values_ > 65536 || stack_.size() >= 64) return false;
+    const bool open = v.is_object() || v.is_array();
+    json* slot = nullptr;
+    if (stack_.empty() && open) {
+      root_ = std::move(v);
+      slot = &root_;
+    } else if (stack_.back()->is_object()) {
+      slot = &((*stack_.back())[key_] = std::move(v));
+    } else {
+      stack_.back()->push_back(std::move(v));
+      slot = &stack_.back()->back();
+    }
+    if (open) stack_.push_back(slot);
+    return true;
+  }
+  // Closes the innermost object or array; true when the record is complete.
+  bool Close() {
+    stack_.pop_back();
+    return stack_.empty();
+  }
+  const json& Root() const { return root_; }
+
+ private:
+  json root_;
+  std::vector<json*> stack_;
+  std::string key_;
+  size_t values_ = 0;
+};
+
 class Handler final : public json::json_sax_t {
  public:
   Handler(Shared& s, const std::string& file, size_t chunkRecords, InputBuf& buf)
       : s_(s), file_(file), chunkRecords_(chunkRecords), buf_(buf) {}
 
-  bool null() override { return Scalar("null"); }
-  bool boolean(bool) override { return Scalar("boolean"); }
-  bool number_integer(number_integer_t v) override { return Number(double(v), true); }
-  bool number_unsigned(number_unsigned_t v) override { return Number(double(v), true); }
-  bool number_float(number_float_t v, const string_t&) override { return Number(v, false); }
+  bool null() override { return cap_.Active() ? Captured(nullptr) : Scalar("null"); }
+  bool boolean(bool b) override { return cap_.Active() ? Captured(b) : Scalar("boolean"); }
+  bool number_integer(number_integer_t v) override { return cap_.Active() ? Captured(v) : Number(double(v), true); }
+  bool number_unsigned(number_unsigned_t v) override { return cap_.Active() ? Captured(v) : Number(double(v), true); }
+  bool number_float(number_float_t v, const string_t&) override { return cap_.Active() ? Captured(v) : Number(v, false); }
   bool binary(binary_t&) override { return Scalar("binary"); }
   bool string(string_t& v) override {
+    if (cap_.Active()) return Captured(v);
     if (depth_ == 1 && topKey_ == "format") {
       if (v != "pbrt-samples") Fail(topKey_, "expected \"pbrt-samples\", found \"" + Shown(v) + "\"");
       return true;
@@ -214,6 +254,7 @@ class Handler final : public json::json_sax_t {
   }
 
   bool start_object(std::size_t) override {
+    if (cap_.Active() || (depth_ == 1 && topKey_ == "settings")) return Captured(json::object());
     if (depth_ == 0) {
       depth_ = 1;
       return true;
@@ -228,15 +269,21 @@ class Handler final : public json::json_sax_t {
     return Scalar("object");
   }
   bool key(string_t& k) override {
+    if (cap_.Active()) {
+      cap_.Key(k);
+      return true;
+    }
     if (depth_ == 1) {
-      static const char* known[] = {"format", "version", "resolution", "crop_window", "color", "samples", "splats"};
+      static const char* known[] = {"format",   "version", "resolution", "crop_window",
+                                    "color",    "settings", "samples",    "splats"};
       int id = -1;
-      for (int i = 0; i < 7; ++i)
+      for (int i = 0; i < 8; ++i)
         if (k == known[i]) id = i;
       if (id < 0)
-        Fail(Shown(k), "unknown key, expected one of format, version, resolution, crop_window, color, samples, splats");
+        Fail(Shown(k), "unknown key, expected one of format, version, resolution, crop_window, color, settings, "
+                       "samples, splats");
       if (topSeen_ & (1u << id)) Fail(k, "duplicate key");
-      if (id < 5 && headerPublished_)
+      if (id < 6 && headerPublished_)
         Fail(k, "header key after the records: header keys must come before samples/splats");
       topSeen_ |= 1u << id;
       topKey_ = k;
@@ -255,6 +302,11 @@ class Handler final : public json::json_sax_t {
     return true;
   }
   bool end_object() override {
+    if (cap_.Active()) {
+      if (cap_.Close())
+        header_.settings = std::make_shared<const RecordedSettings>(ParseSettings(cap_.Root().dump(), file_ + ": settings"));
+      return true;
+    }
     if (depth_ == 3) {
       if (!(recSeen_ & 1)) Fail(RecPath(), "missing key pFilm");
       if (!(recSeen_ & 2)) Fail(RecPath(), "missing key L");
@@ -272,6 +324,7 @@ class Handler final : public json::json_sax_t {
     return true;
   }
   bool start_array(std::size_t) override {
+    if (cap_.Active()) return Captured(json::array());
     if (depth_ == 1) {
       if (topKey_ == "resolution" || topKey_ == "crop_window") {
         nums_.clear();
@@ -295,6 +348,10 @@ class Handler final : public json::json_sax_t {
     return Scalar("array");
   }
   bool end_array() override {
+    if (cap_.Active()) {
+      cap_.Close();
+      return true;
+    }
     if (depth_ == 4) {
       size_t want = recKey_ == "pFilm" ? 2 : 3;
       if (nums_.size() != want)
@@ -354,6 +411,13 @@ class Handler final : public json::json_sax_t {
     throw InputError::AtPath(file_, path, msg);
   }
 
+  // An event inside the settings record.
+  bool Captured(json v) {
+    if (!cap_.Active() && !v.is_object()) Fail("settings", "expected an object");
+    if (!cap_.Value(std::move(v))) Fail("settings", "record nested deeper than 64 levels or with over 65536 values");
+    return true;
+  }
+
   bool Scalar(const char* type) {
     std::string path;
     std::string expect;
@@ -362,7 +426,8 @@ class Handler final : public json::json_sax_t {
       expect = "an object";
     } else if (depth_ == 1) {
       path = topKey_;
-      expect = topKey_ == "format" || topKey_ == "color" ? "a string"
+      expect = topKey_ == "settings"                     ? "an object"
+               : topKey_ == "format" || topKey_ == "color" ? "a string"
                : topKey_ == "version"                    ? "an integer"
                                                          : "an array";
     } else if (depth_ == 2) {
@@ -382,7 +447,7 @@ class Handler final : public json::json_sax_t {
     if (depth_ == 1 && topKey_ == "version") {
       if (!integer) Fail(topKey_, "expected an integer, found a fraction");
       header_.version = v < 0 || v > 4e9 ? 0xffffffffu : uint32_t(v);
-      if (header_.version != 1) ValidateHeader(header_, file_, true);
+      if (header_.version != 1 && header_.version != 2) ValidateHeader(header_, file_, true);
       return true;
     }
     if (depth_ == 2 && inHeaderArray_) {
@@ -433,6 +498,9 @@ class Handler final : public json::json_sax_t {
   void FlushHeader() {
     if (headerPublished_) return;
     ValidateHeader(header_, file_, true);
+    if ((topSeen_ & (1u << 5)) && header_.version < 2)
+      Fail("settings", "a settings record needs \"version\": 2 (the dump says " + std::to_string(header_.version) + ")");
+    CheckSettingsAgainstHeader(header_, file_ + ": settings");
     std::lock_guard<std::mutex> lk(s_.m);
     s_.header = header_;
     s_.headerReady = true;
@@ -457,6 +525,7 @@ class Handler final : public json::json_sax_t {
   size_t chunkRecords_;
   InputBuf& buf_;
   Header header_;
+  Capture cap_;
   int depth_ = 0;
   std::string topKey_, recKey_;
   unsigned topSeen_ = 0, recSeen_ = 0;

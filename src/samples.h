@@ -1,4 +1,4 @@
-// What a dump holds (shared/SAMPLE_FORMAT.md, version 1).
+// What a dump holds (docs/SAMPLE_FORMAT.md, versions 1 and 2).
 #pragma once
 #include <array>
 #include <cstdint>
@@ -24,12 +24,24 @@ struct SplitInfo {
   uint64_t sourceHash = 0, sourceRecords = 0;
 };
 
+struct RecordedSettings;  // dump_settings.h
+
+// Version 2's extension blocks (docs/SAMPLE_FORMAT.md): u32 kind, u32 payload
+// bytes, payload. Kinds 3..127 are critical (a reader that does not know one
+// must refuse the dump), 128..255 ancillary (hold no records; may be skipped).
+constexpr uint32_t kFirstExtensionBlock = 3;
+constexpr uint32_t kSettingsBlock = 128;                 // the settings record, a JSON object; the first block
+constexpr uint32_t kMaxSettingsBytes = 1u << 20;
+
 struct Header {
-  uint32_t version = 1;
+  uint32_t version = 1;                                   // 2 when the dump has extension blocks (a settings record)
   Point2i fullResolution;                                 // pbrt xresolution, yresolution
   std::array<float, 4> cropWindow = {0.f, 1.f, 0.f, 1.f};  // x_min, x_max, y_min, y_max (NDC)
   ColorSpace color = ColorSpace::RGB;
   SplitInfo split;                                        // binary shards only
+  // The settings record (version 2): what film recorded the dump; null when
+  // the dump does not say.
+  std::shared_ptr<const RecordedSettings> settings;
 };
 
 // One record, exactly the 24-byte binary layout: f32 px, py, L0, L1, L2, weight.

@@ -1,5 +1,6 @@
 // pbrtfilm's public API, part 1: writing and reading sample dumps
-// (docs/SAMPLE_FORMAT.md, binary version 1) from a renderer.
+// (docs/SAMPLE_FORMAT.md: binary version 1, and version 2 when the dump
+// carries the film's settings) from a renderer.
 //
 //   pbrtfilm::DumpOptions o;
 //   o.width = 640; o.height = 480;
@@ -16,11 +17,13 @@
 // or one whose write failed, leaves no file and never replaces an old one.
 #pragma once
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pbrtfilm/version.h"
@@ -42,12 +45,32 @@ class PBRTFILM_API Error : public std::runtime_error {
 
 enum class DumpColor : uint32_t { RGB = 0, XYZ = 1 };  // linear sRGB primaries, or CIE XYZ
 
+// The film settings a dump records, so that pbrtfilm reconstructs it with
+// the render's own filter and scales without being told (the settings record
+// of format version 2, docs/SAMPLE_FORMAT.md). A record is written when
+// `renderer` is set; every other field is optional (NaN, 0 or "" = not
+// recorded). Filter parameters take the renderer's names: pbrt-v3's
+// (xwidth, ywidth, alpha, B, C, tau), or pbrt-v4's (xradius, yradius, sigma,
+// B, C, tau) when `renderer` starts with "pbrt-v4".
+struct DumpSettings {
+  std::string renderer, rendererVersion;                          // "pbrt-v3", "3.0.0 13d871f"
+  std::string filter;                                             // "gaussian"; "" = not recorded
+  std::vector<std::pair<std::string, double>> filterParameters;   // {"xwidth", 2}, {"alpha", 2}
+  double splatScale = NAN;                                        // what the film's WriteImage scales splats by
+  std::string splatScaleFrom;                                     // how: "1 / 16 samples per pixel (bdpt)"
+  double scale = NAN;                                             // the film's "scale"
+  double maxSampleLuminance = NAN;                                // INFINITY: no clamp
+  long long samplesPerPixel = 0;
+  std::string sampler, integrator, sceneFile;
+};
+
 // The dump header: the film's full resolution, crop window and colour space.
 struct DumpOptions {
   int width = 0, height = 0;                           // pbrt xresolution, yresolution (1 .. 2^20)
   std::array<float, 4> cropWindow = {0.f, 1.f, 0.f, 1.f};  // x_min, x_max, y_min, y_max in [0, 1]
   DumpColor color = DumpColor::RGB;
   bool fsync = false;  // Close fsyncs the file and its folder (durable across a power loss)
+  DumpSettings settings;  // recorded when settings.renderer is set (DumpWriter::SetSettings: later)
 };
 
 // One record, the 24 bytes of the binary format: a camera sample (pFilm, L,
@@ -98,6 +121,11 @@ class PBRTFILM_API DumpWriter {
     std::vector<DumpRecord> samples_, splats_;
   };
   Buffer NewBuffer(size_t capacity = 1 << 16);
+  // Records the film's settings when they are known only after the writer
+  // was made (pbrt-v3 creates its sampler after its film): allowed until the
+  // first block is written, since the record is the dump's first block.
+  // Throws Error after that, or when a setting is invalid.
+  void SetSettings(const DumpSettings& settings);
 
   // Thread-safe: one block of records (kind 1 samples, 2 splats), appended now.
   void WriteSamples(const DumpRecord* records, size_t n);
