@@ -75,6 +75,8 @@ add_library(pbrtfilm_core STATIC
   src/output_file.cpp
   src/memory_budget.cpp
   src/pbrt_scene.cpp
+  src/settings_resolve.cpp
+  src/annotate.cpp
   src/replay.cpp
   src/explain.cpp
 )

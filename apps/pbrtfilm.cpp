@@ -31,6 +31,8 @@
 #include "pbrt_scene.h"
 #include "reconstruct.h"
 #include "report.h"
+#include "annotate.h"
+#include "settings_resolve.h"
 #include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "pbrtfilm/version.h"
@@ -408,6 +410,45 @@ int RunSplit(const SplitArgs& a) {
   return kExitOk;
 }
 
+struct AnnotateArgs {
+  AnnotateOptions o;
+  bool quiet = false;
+};
+
+void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
+  CLI::App* s = app.add_subcommand(
+      "annotate", "Copy a dump with the settings of the scene it was rendered from (a self-describing dump)");
+  s->footer(std::string("\nThe copy is format version 2 with a settings record (docs/SAMPLE_FORMAT.md) read from the "
+                        "scene's Film, PixelFilter, Sampler and Integrator; its records are the input's, byte for byte "
+                        "and block for block. reconstruct, explain, info and merge then need no filter options.\n\n"
+                        "Examples:\n  pbrtfilm annotate data/example.bin --pbrt-scene data/example.pbrt -o example-v2.bin\n"
+                        "  pbrtfilm reconstruct example-v2.bin -o example.exr\n") +
+            kExitCodes);
+  s->add_option("input", a.o.input, "The dump (binary or JSON; - reads stdin)")->required();
+  s->add_option("--pbrt-scene", a.o.scene, "The pbrt-v3 or pbrt-v4 scene file the dump was rendered from")->required();
+  s->add_option("-o,--output", a.o.output, "The annotated dump (binary)")->required();
+  s->add_flag("--replace", a.o.replace,
+              "The input already records settings that differ from the scene's: write the scene's (else an error)");
+  s->add_flag("--fsync", a.o.fsync, "fsync the output and its folder before exiting 0");
+  s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
+}
+
+int RunAnnotate(const AnnotateArgs& a) {
+  if (a.o.output == "-") throw UsageError("annotate: -o - is not supported: give a file name");
+  CheckOutputPaths({a.o.input, a.o.scene}, {{"output", a.o.output}});
+  const AnnotateResult r = Annotate(a.o);
+  for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+  if (!r.replaced.empty()) std::fprintf(stderr, "pbrtfilm: warning: replaced the dump's settings: %s\n", r.replaced.c_str());
+  if (!a.quiet) {
+    std::string l;
+    for (const auto& [k, v] : SettingsLines(r.settings)) l += (l.empty() ? "" : "; ") + k + " " + v;
+    std::fprintf(stderr, "pbrtfilm: %llu camera samples, %llu splats in %llu blocks -> %s (settings: %s)\n",
+                 (unsigned long long)r.samples, (unsigned long long)r.splats, (unsigned long long)r.blocks,
+                 a.o.output.c_str(), l.c_str());
+  }
+  return kExitOk;
+}
+
 struct SynthArgs {
   std::string scene, output, reference;
   std::vector<int> resolution = {128, 128};
@@ -485,6 +526,8 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
   return kExitOk;
 }
 
+std::vector<std::string> GivenSettingOptions(CLI::App& sub);
+
 struct InfoArgs {
   std::vector<std::string> inputs;
   FilterArgs filter;
@@ -503,14 +546,23 @@ void AddInfo(CLI::App& app, InfoArgs& a) {
 }
 
 int RunInfo(InfoArgs& a, CLI::App& sub) {
-  const FilterParams f = FinishFilterArgs(a.filter, sub);  // radius in (0, 1024], like reconstruct's
+  FinishFilterArgs(a.filter, sub);  // the options are checked before any input is read
+  // The filter of the dump's settings record unless an option gives one.
+  auto filterFor = [&](const Header& h) {
+    const FilterParams* base = h.settings && h.settings->filter ? &*h.settings->filter : nullptr;
+    InfoFilter f{FinishFilterArgs(a.filter, sub, base), "built-in default"};
+    const bool option = !GivenSettingOptions(sub).empty();
+    if (base) f.source = std::string("dump") + (option ? " + options" : "");
+    else if (option) f.source = "option";
+    return f;
+  };
   ReaderOptions ro;
   ro.allowTruncated = a.allowTruncated;
   std::vector<DumpInfo> reports;
   if (a.total || a.inputs.size() == 1)
-    reports.push_back(ComputeInfo(a.inputs, ro, f.radius));
+    reports.push_back(ComputeInfo(a.inputs, ro, filterFor));
   else
-    for (const std::string& in : a.inputs) reports.push_back(ComputeInfo({in}, ro, f.radius));
+    for (const std::string& in : a.inputs) reports.push_back(ComputeInfo({in}, ro, filterFor));
   if (a.json) {
     if (reports.size() == 1) {
       std::fputs(InfoJson(reports[0]).c_str(), stdout);
@@ -527,8 +579,10 @@ int RunInfo(InfoArgs& a, CLI::App& sub) {
     for (size_t i = 0; i < reports.size(); ++i)
       std::fputs(((i ? "\n" : "") + InfoText(reports[i])).c_str(), stdout);
   } else {
-    for (const DumpInfo& d : reports)
+    for (const DumpInfo& d : reports) {
       for (auto& w : d.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+      for (auto& w : d.findings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+    }
   }
   return kExitOk;
 }
@@ -673,6 +727,7 @@ struct ReconstructArgs {
   std::string nonfinite = "keep";
   double memoryMiB = 64;
   std::string scene;
+  std::string prefer;                 // --prefer-settings
   std::vector<FilterParams> filters;  // the --filter / radius combinations
   std::vector<int> tables;            // --filter-table list (0 = exact)
 };
@@ -683,6 +738,10 @@ void AddFilmOptions(CLI::App* r, ReconstructArgs& a) {
   r->add_option("--pbrt-scene", a.scene,
                 "Take the film, filter and splat-scale settings from the pbrt scene the dump was rendered from "
                 "(pbrt-v3 or pbrt-v4 syntax); options given here override it");
+  r->add_option("--prefer-settings", a.prefer,
+                "When the --pbrt-scene file and the dump's settings record disagree (an error by default): which "
+                "one wins, scene or dump")
+      ->check(CLI::IsMember({"scene", "dump"}));
   r->add_option("--filter-table", a.table, "Table bins per axis (default 16, pbrt-v3's) or 'exact'");
   r->add_option("--crop", a.crop, "Crop window x0 x1 y0 y1 in [0,1], overrides the dump's")->expected(4);
   r->add_option("--max-sample-luminance", a.o.film.maxSampleLuminance, "Clamp each sample's luminance (default inf)");
@@ -751,29 +810,43 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }
 
-// --pbrt-scene: the scene's settings where no option overrides them.
-void ApplyScene(ReconstructArgs& a, CLI::App& sub) {
-  const PbrtScene sc = ReadPbrtScene(a.scene);
-  if (!a.o.report.quiet)
-    for (const std::string& n : sc.notes) std::fprintf(stderr, "pbrtfilm: note: %s\n", n.c_str());
-  std::vector<std::string> given;
+// The options given on the command line that state a film setting.
+std::vector<std::string> GivenSettingOptions(CLI::App& sub) {
   std::vector<std::string> opts = {"--filter", "--radius", "--xradius", "--yradius"};
   for (const std::string& o : FilterParamOptions()) opts.push_back(o);
   opts.insert(opts.end(), {"--crop", "--max-sample-luminance", "--scale", "--splat-scale"});
+  std::vector<std::string> given;
   for (const std::string& opt : opts)
-    if (sub.count(opt)) given.push_back(opt);
-  a.filters = FinishFilterList(a.filter, sub, &sc.filter);
+    if (const CLI::Option* o = sub.get_option_no_throw(opt); o && o->count()) given.push_back(opt);
+  return given;
+}
+
+// The film settings: options, then the --pbrt-scene file and the dump's
+// settings record (read here, before the run), then the built-in defaults.
+void ResolveFilmSettings(ReconstructArgs& a, CLI::App& sub) {
+  std::optional<PbrtScene> sc;
+  SettingsInputs in;
+  if (!a.scene.empty()) {
+    sc = ReadPbrtScene(a.scene);
+    if (!a.o.report.quiet)
+      for (const std::string& n : sc->notes) std::fprintf(stderr, "pbrtfilm: note: %s\n", n.c_str());
+    in.scene = &*sc;
+    in.sceneFile = a.scene;
+  }
+  if (!a.prefer.empty() && a.scene.empty()) throw UsageError("--prefer-settings needs --pbrt-scene");
+  const Header h = ProbeInputs(a.o.read);
+  in.dump = h.settings;
+  in.dumpName = a.o.read.inputs.empty() ? std::string("the records") : a.o.read.inputs[0];
+  in.given = GivenSettingOptions(sub);
+  in.prefer = a.prefer;
+  const std::optional<FilterParams> base = ResolveSettings(in, a.o);
+  a.filters = FinishFilterList(a.filter, sub, base ? &*base : nullptr);
   a.o.film.filter = a.filters[0];
-  ApplyPbrtScene(sc, a.scene, given, a.o);
+  SetFilterOrigin(a.o, in.given);
 }
 
 void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
-  if (!a.scene.empty()) {
-    ApplyScene(a, sub);
-  } else {
-    a.filters = FinishFilterList(a.filter, sub);
-    a.o.film.filter = a.filters[0];
-  }
+  ResolveFilmSettings(a, sub);
   a.tables.clear();
   for (const std::string& t : SplitList(a.table)) {
     if (t == "exact") {
@@ -951,6 +1024,8 @@ int main(int argc, char** argv) {
   AddSynth(app, synth);
   ExplainArgs explain;
   AddExplain(app, explain);
+  AnnotateArgs annotate;
+  AddAnnotate(app, annotate);
   // Every error starts with "pbrtfilm: error:", CLI11's parse errors too.
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
     std::string m = std::string("pbrtfilm: error: ") + e.what() + "\n";
@@ -1031,6 +1106,7 @@ int main(int argc, char** argv) {
     if (app.get_subcommand("split")->parsed()) rc = RunSplit(split);
     if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);
     if (auto* sub = app.get_subcommand("explain"); sub->parsed()) rc = RunExplain(explain, *sub);
+    if (app.get_subcommand("annotate")->parsed()) rc = RunAnnotate(annotate);
     FinishStdout();  // standard output is a file too: exit 0 only if it was written
     return rc;
   } catch (const UsageError& e) {

@@ -83,6 +83,16 @@ void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
   }
 }
 
+void BinaryDumpWriter::BeginBlock(uint32_t kind, uint32_t count) {
+  WriteHeader();
+  const uint32_t head[2] = {kind, count};
+  out_.Write(head, sizeof head);
+}
+
+void BinaryDumpWriter::WriteRecords(const Record* recs, size_t n) {
+  if (n) out_.Write(recs, sizeof(Record) * n);
+}
+
 void BinaryDumpWriter::Close() {
   WriteHeader();
   out_.Commit();

@@ -18,6 +18,10 @@ class BinaryDumpWriter {
   BinaryDumpWriter& operator=(const BinaryDumpWriter&) = delete;
   // One block of `kind` (1 samples, 2 splats); empty blocks are skipped.
   void WriteBlock(uint32_t kind, const Record* recs, size_t n);
+  // A block written in pieces, as it was in another dump: its header (kind,
+  // count), then exactly `count` records over one or more WriteRecords.
+  void BeginBlock(uint32_t kind, uint32_t count);
+  void WriteRecords(const Record* recs, size_t n);
   // Replaces the header's settings record: allowed until the first block is
   // written (the header and the record are written then, or at Close).
   void SetSettings(std::shared_ptr<const RecordedSettings> s);

@@ -1,5 +1,8 @@
 #include "info.h"
 
+#include "dump_settings.h"
+#include "settings_resolve.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -14,12 +17,15 @@
 
 namespace pbrtfilm {
 
-DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions& ro, Point2f radius) {
+DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions& ro,
+                     const std::function<InfoFilter(const Header&)>& filterFor) {
   DumpInfo d;
   d.inputs = inputs;
-  d.radius = radius;
   auto src = OpenDumps(inputs, ro);
   d.header = src->GetHeader();
+  d.filter = filterFor(d.header);
+  const Point2f radius = d.filter.filter.radius;
+  d.radius = radius;
   d.croppedPixelBounds = CroppedPixelBounds(d.header.fullResolution, d.header.cropWindow);
   d.sampleBounds = SampleBounds(d.croppedPixelBounds, radius);
   const Bounds2i& sb = d.sampleBounds;
@@ -67,6 +73,9 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
       const int cls = ClassifySample(r, cb, radius);
       if (cls >= 0) d.sampleInvalid.Add(cls, d.samples + i);
       track(r);
+      if (std::isfinite(r.px) && std::isfinite(r.py) &&
+          !(r.px >= sb.pMin.x && r.py >= sb.pMin.y && r.px < sb.pMax.x && r.py < sb.pMax.y))
+        ++d.outsideSampleBounds;
       d.allZeroL += r.L[0] == 0 && r.L[1] == 0 && r.L[2] == 0;
       if (cls < 0 || cls == kInvalidNegative) {
         const int x = FloorToInt(r.px), y = FloorToInt(r.py);
@@ -93,6 +102,23 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
   d.blocks = rs.blocks;
   d.truncatedRecordsLost = rs.truncatedRecordsLost;
   d.warnings = rs.warnings;
+  // What the records show against the settings info assumed.
+  ReconstructOptions o;
+  o.film.filter = d.filter.filter;
+  const bool splatKnown = d.header.settings && d.header.settings->splatScale;
+  o.report.origins.push_back(
+      {"filter", d.filter.source == "built-in default" ? SettingSource::Default : SettingSource::Option, ""});
+  o.report.origins.push_back({"splat_scale", splatKnown ? SettingSource::Dump : SettingSource::Default, ""});
+  o.report.gatherEvidence = true;
+  Evidence e;
+  e.samples = d.samples;
+  e.splats = d.splats;
+  e.outsideSampleBounds = d.outsideSampleBounds;
+  if (d.any) {
+    e.Add(d.pMin[0], d.pMin[1]);
+    e.Add(d.pMax[0], d.pMax[1]);
+  }
+  d.findings = Findings(e, o, d.header, d.croppedPixelBounds, d.sampleBounds);
   return d;
 }
 
@@ -143,7 +169,15 @@ std::string InfoText(const DumpInfo& d) {
   s << "coverage:          " << d.coveredPixels << " of " << d.pixels << " cropped pixels hold a sample; "
     << d.tileCounts.size() - emptyTiles << " of " << d.tileCounts.size() << " 16x16 tiles of the sample bounds\n";
   if (d.truncatedRecordsLost) s << "truncated:         " << d.truncatedRecordsLost << " records lost\n";
+  s << "filter:            " << DescribeFilter(d.filter.filter) << " (" << d.filter.source << ")\n";
+  if (h.settings) {
+    s << "settings record:   (what recorded the dump)\n";
+    for (const auto& [k, v] : SettingsLines(*h.settings)) s << "  " << k << ": " << v << "\n";
+  } else {
+    s << "settings record:   none (format v1: the dump does not say what film recorded it; pbrtfilm annotate adds one)\n";
+  }
   for (auto& w : d.warnings) s << "warning:           " << w << "\n";
+  for (auto& w : d.findings) s << "warning:           " << w << "\n";
   return s.str();
 }
 
@@ -177,7 +211,13 @@ std::string InfoJson(const DumpInfo& d) {
             {"pixels", d.pixels},
             {"tile_origin", {d.sampleBounds.pMin.x, d.sampleBounds.pMin.y}},
             {"tile_sample_counts", tiles},
-            {"warnings", d.warnings}};
+            {"warnings", d.warnings},
+            {"filter", {{"name", FilterName(d.filter.filter.kind)},
+                        {"description", DescribeFilter(d.filter.filter)},
+                        {"source", d.filter.source}}},
+            {"settings", d.header.settings ? json::parse(d.header.settings->text) : json(nullptr)},
+            {"settings_unknown_fields", d.header.settings ? d.header.settings->unknown : std::vector<std::string>{}},
+            {"findings", d.findings}};
   if (d.any) {
     j["pFilm_range"] = {{"x", {d.pMin[0], d.pMax[0]}}, {"y", {d.pMin[1], d.pMax[1]}}};
     j["L_range"] = {{d.LMin[0], d.LMax[0]}, {d.LMin[1], d.LMax[1]}, {d.LMin[2], d.LMax[2]}};

@@ -1,14 +1,23 @@
 // pbrtfilm info: what a dump holds, without reconstructing it.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "filters.h"
 #include "geometry.h"
 #include "sample_reader.h"
 #include "samples.h"
 #include "validity.h"
 
 namespace pbrtfilm {
+
+// The filter whose sample bounds info's coverage and out-of-reach counts
+// use, and where it came from ("dump", "option", "built-in default").
+struct InfoFilter {
+  FilterParams filter;
+  std::string source;
+};
 
 struct DumpInfo {
   std::vector<std::string> inputs;
@@ -29,9 +38,14 @@ struct DumpInfo {
   int tilesX = 0, tilesY = 0;
   std::vector<uint64_t> tileCounts;  // row-major tilesY x tilesX
   std::vector<std::string> warnings;
+  InfoFilter filter;                   // the filter the counts are for, and its source
+  uint64_t outsideSampleBounds = 0;    // finite camera samples outside sampleBounds
+  std::vector<std::string> findings;   // what the records show against default settings (settings_resolve.h)
 };
 
-DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions& ro, Point2f radius);
+// `filterFor` picks the filter once the header (and its settings record) is read.
+DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions& ro,
+                     const std::function<InfoFilter(const Header&)>& filterFor);
 std::string InfoText(const DumpInfo& d);
 std::string InfoJson(const DumpInfo& d);
 

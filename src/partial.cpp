@@ -1,5 +1,7 @@
 #include "partial.h"
 
+#include "dump_settings.h"
+
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFloatAttribute.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -421,6 +423,16 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
       auto x = a.strings.find(k), y = b.strings.find(k);
       const std::string xa = x == a.strings.end() ? "(none)" : x->second, yb = y == b.strings.end() ? "(none)" : y->second;
       if (xa != yb) refuse(std::string(k) + " " + yb + " vs " + xa);
+    }
+    {  // the dumps' settings records (reconstruct --partial keeps them): the same film
+      auto x = a.strings.find("dump_settings"), y = b.strings.find("dump_settings");
+      const bool hx = x != a.strings.end(), hy = y != b.strings.end();
+      if (hx != hy) refuse(std::string("its dump ") + (hy ? "recorded" : "did not record") + " film settings and " + a.path + "'s " + (hx ? "did" : "did not"));
+      if (hx && x->second != y->second) {
+        const std::string d = FirstDifference(ParseSettings(y->second, b.path + ": pbrtfilm:dump_settings"),
+                                              ParseSettings(x->second, a.path + ": pbrtfilm:dump_settings"));
+        if (!d.empty()) refuse("their dumps' film settings differ: " + d);
+      }
     }
     for (const std::string& k : MustAgreeFloats()) {
       auto x = a.floats.find(k), y = b.floats.find(k);

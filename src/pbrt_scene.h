@@ -46,11 +46,9 @@ PbrtScene ReadPbrtScene(const std::string& path);
 PbrtScene ParsePbrtScene(const std::string& text, const std::string& name);
 
 struct ReconstructOptions;
-// Sets the options from the scene: resolution to check, filter (unless one of
-// the filter options is in `given`: the caller has already resolved the filter
-// on top of the scene's), crop window, luminance clamp, scale and splat scale
-// (unless their option is in `given`), and the lines of sceneSettings. Throws
-// UsageError when the splat scale is not in the scene and not given.
+// Sets the options from the scene alone (no dump record): ResolveSettings
+// (settings_resolve.h) with the scene as the only source besides the options
+// in `given`, and the filter set unless a filter option is in `given`.
 void ApplyPbrtScene(const PbrtScene& scene, const std::string& file, const std::vector<std::string>& given,
                     ReconstructOptions& o);
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -263,6 +264,28 @@ static void AddProvenance(const SampleChunk& chunk, std::vector<FilmRun>& runs) 
   }
 }
 
+// What the records show against settings that are only defaults
+// (settings_resolve.h Findings): the extent of the camera samples and how
+// many lie outside each film's sample bounds; the splats are counted anyway.
+static void GatherEvidence(const SampleChunk& chunk, std::vector<FilmRun>& runs) {
+  Evidence e;
+  for (const Record& r : chunk.samples)
+    if (std::isfinite(r.px) && std::isfinite(r.py)) e.Add(r.px, r.py);
+  for (FilmRun& run : runs) {
+    if (!run.opts->report.gatherEvidence || !e.haveExtent) continue;
+    Evidence& acc = run.res.evidence;
+    acc.Add(e.lo.x, e.lo.y);
+    acc.Add(e.hi.x, e.hi.y);
+    const Bounds2i& sb = run.res.sampleBounds;
+    // Outside only if the chunk's extent is: one pass more only then.
+    if (e.lo.x >= sb.pMin.x && e.lo.y >= sb.pMin.y && e.hi.x < sb.pMax.x && e.hi.y < sb.pMax.y) continue;
+    for (const Record& r : chunk.samples)
+      if (std::isfinite(r.px) && std::isfinite(r.py) &&
+          !(r.px >= sb.pMin.x && r.py >= sb.pMin.y && r.px < sb.pMax.x && r.py < sb.pMax.y))
+        ++acc.outsideSampleBounds;
+  }
+}
+
 // pbrt-v3's SamplerIntegrator::Render, for a dump: open, prepare the films,
 // feed them every chunk, finish them.
 std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films) {
@@ -280,8 +303,10 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   auto sched = std::make_unique<TileScheduler>(accumulators, runs[0].res.threads, opts.engine);
   const auto t1 = Clock::now();
   const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
+  const bool evidence = std::any_of(films.begin(), films.end(), [](auto& f) { return f.report.gatherEvidence; });
   feed.Run(*src, *sched, opts.report.progress, [&](const SampleChunk& chunk) {
     if (provenance) AddProvenance(chunk, runs);
+    if (evidence) GatherEvidence(chunk, runs);
   });
   const auto t2 = Clock::now();
   std::vector<SchedulerStats> stats;

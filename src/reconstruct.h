@@ -14,6 +14,7 @@
 #include "film.h"
 #include "reconstruct_options.h"
 #include "reference_error.h"
+#include "settings_resolve.h"
 #include "image_writer.h"
 #include "memory_budget.h"
 #include "partial.h"
@@ -54,6 +55,7 @@ struct ReconstructResult {
   MemoryEstimate estimate;     // --dry-run
   std::vector<InputInfo> inputs;                     // --partial: provenance
   std::vector<uint64_t> inputHashes, inputRecords;   // per input: RecordsHash and count of its records
+  Evidence evidence;                                 // ReportSettings::gatherEvidence: what the records show
   bool dryRun = false;
 };
 

@@ -24,6 +24,14 @@ namespace pbrtfilm {
 enum class NonfinitePolicy { Keep, Zero, Error };
 const char* NonfinitePolicyName(NonfinitePolicy p);
 
+// Where a film setting came from (settings_resolve.h).
+enum class SettingSource { Default, Dump, Scene, Option };
+struct SettingOrigin {
+  std::string setting;      // "filter", "crop_window", "max_sample_luminance", "scale", "splat_scale"
+  SettingSource source = SettingSource::Default;
+  std::string detail;       // the file or the options ("dump.bin", "--radius")
+};
+
 struct NonfiniteStats {
   uint64_t nan = 0, inf = 0;  // pixels with a NaN channel; with an infinite one (and no NaN)
   Point2i first;              // the first of them, in image coordinates
@@ -88,6 +96,17 @@ struct ReportSettings {
   std::optional<Point2i> sceneResolution;
   std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
   std::string reference;                      // --reference REF.exr|pfm: each film's error against it
+  // Where each film setting came from, and the dump's own record (if any).
+  std::vector<SettingOrigin> origins;
+  std::shared_ptr<const RecordedSettings> dumpSettings;
+  // Look at the records for what contradicts settings that are only
+  // built-in defaults (Findings): set when some are.
+  bool gatherEvidence = false;
+  SettingSource Origin(const std::string& setting) const {
+    for (const SettingOrigin& g : origins)
+      if (g.setting == setting) return g.source;
+    return SettingSource::Default;
+  }
 };
 
 struct ReconstructOptions {

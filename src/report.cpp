@@ -8,6 +8,7 @@
 #include "json_util.h"
 #include "memory_budget.h"
 #include "partial.h"
+#include "dump_settings.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
@@ -117,7 +118,46 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
                   {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)},
                   {"estimated_peak_bytes", r.estimate.Total()}}},
       {"warnings", r.read.warnings}};
+  j["settings_sources"] = SettingsSourcesJson(o);
+  j["dump_settings"] = o.report.dumpSettings ? json::parse(o.report.dumpSettings->text) : json(nullptr);
+  j["findings"] = SettingsFindings(r, o);
   return j.dump(2) + "\n";
+}
+
+nlohmann::json SettingsSourcesJson(const ReconstructOptions& o) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const SettingOrigin& g : o.report.origins) {
+    nlohmann::json e = {{"source", SettingSourceName(g.source)}};
+    if (!g.detail.empty()) e["from"] = g.detail;
+    j[g.setting] = e;
+  }
+  return j;
+}
+
+std::vector<std::string> SettingsFindings(const ReconstructResult& r, const ReconstructOptions& o) {
+  if (!o.report.gatherEvidence || r.dryRun || o.film.pbrtReplay) return {};
+  Evidence e = r.evidence;
+  e.samples = r.stats.samples;
+  e.splats = r.stats.splats;
+  return Findings(e, o, r.header, r.croppedPixelBounds, r.sampleBounds);
+}
+
+// "filter gaussian radius 2 x 2 alpha 2 (dump a.bin), ...": each setting and where it came from.
+static std::string SettingsLine(const ReconstructResult& r, const ReconstructOptions& o) {
+  std::string l = "settings:";
+  for (const SettingOrigin& g : o.report.origins) {
+    std::string v;
+    if (g.setting == "filter") v = "filter " + DescribeFilter(o.film.filter);
+    if (g.setting == "crop_window") {
+      const auto& c = r.settings.crop;
+      v = "crop window " + FloatText(c[0]) + " " + FloatText(c[1]) + " " + FloatText(c[2]) + " " + FloatText(c[3]);
+    }
+    if (g.setting == "max_sample_luminance") v = "max sample luminance " + FloatText(o.film.maxSampleLuminance);
+    if (g.setting == "scale") v = "scale " + FloatText(o.develop.scale);
+    if (g.setting == "splat_scale") v = "splat scale " + FloatText(o.develop.splatScale);
+    l += (l.size() > 9 ? "; " : " ") + v + " (" + SettingSourceName(g.source) + (g.detail.empty() ? "" : " " + g.detail) + ")";
+  }
+  return l;
 }
 
 static std::string InvalidSummary(const char* what, const InvalidStats& s) {
@@ -180,6 +220,8 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
     for (size_t i = 0; i < o.report.sceneSettings.size(); ++i) l += (i ? "; " : " ") + o.report.sceneSettings[i];
     lines.push_back(l);
   }
+  if (!o.report.origins.empty()) lines.push_back(SettingsLine(r, o));
+  for (const std::string& f : SettingsFindings(r, o)) lines.push_back("warning: " + f);
   std::ostringstream s;
   s << r.stats.samples << " camera sample" << (r.stats.samples == 1 ? "" : "s");
   if (r.stats.sampleInvalid.OutOfReach())
@@ -228,6 +270,8 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   md.strings.push_back({"negative_lobes_policy", LobePolicyName(o.film.lobes)});
   md.strings.push_back({"nonfinite_policy", NonfinitePolicyName(o.develop.nonfinite)});
   md.floats.push_back({"lobe_threshold", float(o.film.lobeThreshold)});
+  if (!o.report.origins.empty()) md.strings.push_back({"settings_sources", SettingsSourcesJson(o).dump()});
+  if (o.report.dumpSettings) md.strings.push_back({"dump_settings", o.report.dumpSettings->text});
   if (!o.report.sceneFile.empty()) {
     md.strings.push_back({"scene", o.report.sceneFile});
     std::string all;

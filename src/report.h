@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "image_writer.h"
 #include "reconstruct.h"
 
@@ -13,6 +15,10 @@ namespace pbrtfilm {
 std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
 // The --stats-json document (schema "pbrtfilm-stats/1", documented in docs/STATS.md).
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
+// {"filter": {"source": "dump", "from": "a.bin"}, ...}: where each film setting came from.
+nlohmann::json SettingsSourcesJson(const ReconstructOptions& o);
+// The run's findings (settings_resolve.h Findings) from its evidence.
+std::vector<std::string> SettingsFindings(const ReconstructResult& r, const ReconstructOptions& o);
 // The metadata stored in the output image.
 Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
 

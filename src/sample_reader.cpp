@@ -265,6 +265,10 @@ class BinaryReader final : public SampleSource {
   std::string Name() const override { return in_->Name(); }
   uint64_t TotalBytes() const override { return in_->Size(); }
   uint64_t BytesRead() const override { return in_->Offset(); }
+  void SetChunking(const ReaderOptions& r) override {
+    opts_.chunkRecords = r.chunkRecords;
+    opts_.liveChunkRecords = r.liveChunkRecords;
+  }
 
   bool Next(SampleChunk& chunk) override {
     chunk.Clear();
@@ -280,7 +284,7 @@ class BinaryReader final : public SampleSource {
       size_t n = size_t(std::min<uint64_t>(left_, limit - chunk.Size()));
       size_t old = dst.size();
       dst.resize(old + n);
-      chunk.spans.push_back(RecordSpan{kind_, false, old, n, in_->Offset(), block_});
+      chunk.spans.push_back(RecordSpan{kind_, false, old, n, in_->Offset(), block_, blockRecords_});
       size_t got = in_->Read(dst.data() + old, n * sizeof(Record));
       if (got < n * sizeof(Record)) {
         size_t whole = got / sizeof(Record);
@@ -454,6 +458,7 @@ class BinaryReader final : public SampleSource {
                                             (header_.version >= 2 ? " or an extension (3 .. 255)" : ""));
     ++stats_.blocks;
     left_ = count;
+    blockRecords_ = count;
     blockAt_ = at;
     if (in_->Size()) {
       uint64_t need = count * sizeof(Record), have = in_->Size() - in_->Offset();
@@ -488,6 +493,7 @@ class BinaryReader final : public SampleSource {
   uint32_t kind_ = 0;
   bool done_ = false;
   std::set<uint32_t> skippedKinds_;
+  uint64_t blockRecords_ = 0;
 };
 
 // Several inputs as one stream. All headers are read up front so that a
@@ -553,6 +559,9 @@ class MultiSource final : public SampleSource {
     uint64_t t = 0;
     for (auto& p : parts_) t += p->BytesRead();
     return t;
+  }
+  void SetChunking(const ReaderOptions& r) override {
+    for (auto& p : parts_) p->SetChunking(r);
   }
   bool Next(SampleChunk& chunk) override {
     while (cur_ < parts_.size()) {

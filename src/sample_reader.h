@@ -51,6 +51,9 @@ class SampleSource {
   virtual uint64_t BytesRead() const { return Stats().bytes; }
   // The inputs, in stream order (SampleChunk::input indexes them).
   virtual std::vector<InputInfo> Inputs() const { return {InputInfo{Name(), TotalBytes(), GetHeader().split}}; }
+  // A source opened before its consumer (a stream whose header was read
+  // first) takes the consumer's chunk sizes for the chunks still to come.
+  virtual void SetChunking(const ReaderOptions&) {}
 };
 
 // Opens one dump (path or "-" for stdin) and reads and validates its header.

@@ -100,6 +100,7 @@ struct RecordSpan {
   size_t first, count;
   uint64_t offset;
   uint64_t block = 0;  // binary: the block the records belong to (1-based in their input); JSON: 0
+  uint64_t blockRecords = 0;  // binary: the record count of that whole block (its header's)
 };
 
 struct SampleChunk {

@@ -1,0 +1,63 @@
+#include "annotate.h"
+
+#include "dump_writer.h"
+#include "errors.h"
+#include "pbrt_scene.h"
+#include "sample_reader.h"
+
+namespace pbrtfilm {
+
+AnnotateResult Annotate(const AnnotateOptions& o) {
+  AnnotateResult res;
+  const PbrtScene sc = ReadPbrtScene(o.scene);
+  auto rec = std::make_shared<const RecordedSettings>(SettingsFromScene(sc, o.scene));
+  res.settings = *rec;
+  ReaderOptions ro;
+  const std::unique_ptr<SampleSource> src = OpenDump(o.input, ro);
+  Header h = src->GetHeader();
+  if (sc.xresolution != h.fullResolution.x || sc.yresolution != h.fullResolution.y)
+    throw InputError(o.scene + ": the scene's Film resolution " + std::to_string(sc.xresolution) + " x " +
+                     std::to_string(sc.yresolution) + " differs from the dump's " + std::to_string(h.fullResolution.x) +
+                     " x " + std::to_string(h.fullResolution.y) + " (" + o.input + "): not the scene it was rendered from");
+  if (*rec->cropWindow != h.cropWindow) {
+    const auto& a = *rec->cropWindow;
+    const auto& b = h.cropWindow;
+    throw InputError(o.scene + ": the scene's crop window " + FloatText(a[0]) + " " + FloatText(a[1]) + " " +
+                     FloatText(a[2]) + " " + FloatText(a[3]) + " differs from the dump's " + FloatText(b[0]) + " " +
+                     FloatText(b[1]) + " " + FloatText(b[2]) + " " + FloatText(b[3]) + " (" + o.input + ")");
+  }
+  if (h.settings) {
+    res.replaced = FirstDifference(*h.settings, *rec);
+    if (!res.replaced.empty() && !o.replace)
+      throw InputError(o.input + ": the dump already records settings that differ from the scene's: " + res.replaced +
+                       " (--replace writes the scene's instead)");
+  }
+  h.settings = rec;
+  h.version = 2;
+  BinaryDumpWriter w(o.output, h, OutputOptions{o.fsync});
+  SampleChunk c;
+  uint64_t block = 0;
+  while (src->Next(c)) {
+    for (const RecordSpan& sp : c.spans) {
+      const RecordVector& v = sp.kind == 1 ? c.samples : c.splats;
+      if (sp.json) {  // a JSON dump has no blocks: one per run of records
+        w.WriteBlock(sp.kind, v.data() + sp.first, sp.count);
+        res.blocks += sp.count > 0;
+      } else {
+        if (sp.block != block) {  // the input's block, with its own count
+          w.BeginBlock(sp.kind, uint32_t(sp.blockRecords));
+          block = sp.block;
+          ++res.blocks;
+        }
+        w.WriteRecords(v.data() + sp.first, sp.count);
+      }
+    }
+    res.samples += c.samples.size();
+    res.splats += c.splats.size();
+  }
+  res.warnings = src->Stats().warnings;
+  w.Close();
+  return res;
+}
+
+}  // namespace pbrtfilm
