@@ -494,6 +494,26 @@ int RunSynth(SynthArgs& a, CLI::App& sub) {
   o.pad = a.pad;
   const FilterParams f = FinishFilterArgs(a.filter, sub);
   ValidateFilterTable(f, 0);
+  {  // the dump says what made it: the scene, its sampling and the film its reference is for
+    SettingsValues v;
+    v.renderer = "pbrtfilm synth";
+    v.rendererVersion = PBRTFILM_VERSION;
+    v.fullResolution = o.scene.resolution;
+    v.cropWindow = std::array<float, 4>{0.f, 1.f, 0.f, 1.f};
+    v.filterName = FilterName(f.kind);
+    v.filterParameters = {{"xwidth", std::strtod(FloatText(f.radius.x).c_str(), nullptr)},
+                          {"ywidth", std::strtod(FloatText(f.radius.y).c_str(), nullptr)}};
+    for (const auto& [name, value] : FilterParamValues(f))
+      v.filterParameters.push_back({name, std::strtod(FloatText(value).c_str(), nullptr)});
+    v.splatScale = 1.f;
+    v.splatScaleFrom = "synth writes no splats";
+    v.scale = 1.f;
+    v.maxSampleLuminance = std::numeric_limits<float>::infinity();
+    v.samplesPerPixel = a.spp;
+    v.sampler = a.sampling;
+    v.integrator = "analytic " + a.scene;
+    o.settings = std::make_shared<const RecordedSettings>(MakeSettings(v));
+  }
   std::vector<NamedPath> outs;
   if (!a.output.empty()) outs.push_back({"dump", a.output});
   if (!a.reference.empty()) {

@@ -218,6 +218,7 @@ uint64_t WriteSyntheticDump(const std::string& path, const SynthOptions& o, cons
   if (o.spp < 1 || o.spp > 1 << 20) throw UsageError("synth: --spp must be 1..1048576");
   Header h;
   h.fullResolution = s.resolution;
+  h.settings = o.settings;
   BinaryDumpWriter w(path, h, outOpts);
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);

@@ -11,6 +11,8 @@
 // smooth piece gets `order` points (default 12). ReferenceError() reports the
 // difference to a run with twice the points, i.e. the quadrature's own error.
 #pragma once
+#include "dump_settings.h"
+#include <memory>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -42,6 +44,7 @@ struct SynthOptions {
   SampleOrder order = SampleOrder::Tile;
   uint32_t seed = 1;
   int pad = 4;  // samples for pixels [-pad, W + pad): enough support for a radius-4 filter
+  std::shared_ptr<const RecordedSettings> settings;  // the dump's settings record (null: none)
 };
 
 // Writes the dump (binary v1) and returns the number of samples.

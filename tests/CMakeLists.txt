@@ -60,6 +60,7 @@ set_tests_properties(parity.pbrt_v3 PROPERTIES SKIP_RETURN_CODE 4)
 
 # CLI tests: exit codes, messages, README usage lines.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+add_test(NAME settings COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/settings_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 
 # The multi-machine recipe, run locally through GNU parallel.

@@ -37,8 +37,8 @@ head -c 100000 "$EX" > "$T/cut.bin"
 expect 1 "cut.bin:[0-9]+: block [0-9]+: count [0-9]+ needs [0-9]+ bytes but only [0-9]+ remain" -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr"
 [ ! -e "$T/cut.exr" ] || { echo "FAIL: partial output left behind"; fails=$((fails+1)); }
 expect 0 'records lost' -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr" --allow-truncated
-printf 'PBRTSMP\0\2\0\0\0' > "$T/v2.bin"; head -c 40 /dev/zero >> "$T/v2.bin"
-expect 1 'v2.bin:8: unknown version 2, expected 1' -- "$BIN" reconstruct "$T/v2.bin" -o "$T/a.exr"
+printf 'PBRTSMP\0\3\0\0\0' > "$T/v2.bin"; head -c 40 /dev/zero >> "$T/v2.bin"
+expect 1 'v2.bin:8: unknown version 3, expected 1 or 2' -- "$BIN" reconstruct "$T/v2.bin" -o "$T/a.exr"
 printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1,1],"L":[1,2]}]}' > "$T/bad.json"
 expect 1 'bad.json: samples\[0\]\.L: expected 3 numbers, found 2' -- "$BIN" reconstruct "$T/bad.json" -o "$T/a.exr"
 # validity policies
