@@ -865,8 +865,41 @@ void ResolveFilmSettings(ReconstructArgs& a, CLI::App& sub) {
   SetFilterOrigin(a.o, in.given);
 }
 
+void FinishOtherArgs(ReconstructArgs& a, CLI::App& sub);
+
+// Everything that can be checked without the dump, before any input is
+// opened (a FIFO may never be written): the filter options are checked
+// again on top of the dump's filter once its record is read.
+void CheckArgsBeforeInputs(ReconstructArgs a, CLI::App& sub) {
+  try {
+    a.filters = FinishFilterList(a.filter, sub);
+  } catch (const UsageError&) {
+    // Without --filter the dump's filter is the base (--alpha is fine if it is
+    // a gaussian): an error now only if no filter could take these options.
+    if (sub.count("--filter")) throw;
+    for (const FilterSpec& spec : AllFilters()) {
+      const FilterParams base = DefaultFilterParams(spec.kind);
+      try {
+        a.filters = FinishFilterList(a.filter, sub, &base);
+        break;
+      } catch (const UsageError&) {
+      }
+    }
+    if (a.filters.empty()) throw;
+  }
+  a.o.film.filter = a.filters[0];
+  FinishOtherArgs(a, sub);
+  a.o.Validate();
+}
+
 void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
+  CheckArgsBeforeInputs(a, sub);
   ResolveFilmSettings(a, sub);
+  FinishOtherArgs(a, sub);
+}
+
+// The options that do not depend on the dump's settings.
+void FinishOtherArgs(ReconstructArgs& a, CLI::App& sub) {
   a.tables.clear();
   for (const std::string& t : SplitList(a.table)) {
     if (t == "exact") {

@@ -63,7 +63,7 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
   ReaderOptions ro;
   ro.allowTruncated = f.read.allowTruncated;
   ro.chunkRecords = 1 << 16;
-  auto src = OpenDumps(f.read.inputs, ro);
+  auto src = f.read.source ? f.read.source(ro) : OpenDumps(f.read.inputs, ro);
   const Header& h = src->GetHeader();
   if (f.report.sceneResolution && (f.report.sceneResolution->x != h.fullResolution.x || f.report.sceneResolution->y != h.fullResolution.y))
     throw InputError(f.report.sceneFile + ": the scene's Film resolution differs from the dump's (" + src->Name() + ")");

@@ -177,6 +177,14 @@ void SetFilterOrigin(ReconstructOptions& o, const std::vector<std::string>& give
     }
   o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default ||
                             o.report.Origin("splat_scale") == SettingSource::Default;
+  // The scene's filter line: the filter the run uses, and the options that made it so.
+  for (std::string& line : o.report.sceneSettings)
+    if (line.rfind("filter ", 0) == 0) {
+      const std::string noFilter = " (no PixelFilter: pbrt's default box)";
+      const bool none = line.find(noFilter) != std::string::npos;
+      line = "filter " + DescribeFilter(o.film.filter) + (none ? noFilter : "");
+      if (!opts.empty()) line += " (" + opts + " from the command line)";
+    }
 }
 
 namespace {
