@@ -1,10 +1,11 @@
 """pbrtfilm for Python 3: write, read and check renderer sample dumps
-(shared/SAMPLE_FORMAT.md, version 1) with numpy, and read pbrtfilm's partial films.
+(docs/SAMPLE_FORMAT.md, versions 1 and 2) with numpy, and read pbrtfilm's partial films.
 
-- ``DumpWriter(path, resolution=(w, h), crop_window=None, color="rgb")``: a
+- ``DumpWriter(path, resolution=(w, h), crop_window=None, color="rgb", settings=None)``: a
   context manager with ``add_samples(pFilm, L, weight=None)`` and
-  ``add_splats(pFilm, L)``, writing binary blocks as it goes;
-- ``read_header(path)`` -> DumpHeader;
+  ``add_splats(pFilm, L)``, writing binary blocks as it goes; ``settings`` (a dict,
+  the film's settings record) makes a version-2 dump with the record as its first block;
+- ``read_header(path)`` -> DumpHeader (``settings``: the record as a dict, or None);
 - ``read_dump(path)`` yields ``(kind, records)`` per block, kind ``"samples"`` or
   ``"splats"``, records a structured array (RECORD_DTYPE: ``pFilm`` 2 x float32,
   ``L`` 3 x float32, ``weight`` float32), streaming;
@@ -13,7 +14,9 @@
 - ``records_hash(kind, records)``: pbrtfilm's order-independent records hash.
 
 Bad data raises DumpError (a ValueError) with the C++ reader's message,
-``FILE:OFFSET: message``. Pure Python on numpy.
+``FILE:OFFSET: message``; a version-2 block of an unknown ancillary kind
+(129..255) is skipped with a DumpWarning, an unknown critical one (3..127) is
+an error. Pure Python on numpy.
 """
 from ._format import (KIND_NAMES, MAX_RESOLUTION, RECORD_DTYPE, DumpError, DumpHeader,
                       DumpWarning, ShardInfo, records_hash)

@@ -1,16 +1,17 @@
-"""The sample dump format (shared/SAMPLE_FORMAT.md, version 1) and the header
+"""The sample dump format (docs/SAMPLE_FORMAT.md, versions 1 and 2) and the header
 checks of pbrtfilm's C++ reader (src/sample_reader.cpp), with its messages."""
 from __future__ import annotations
 
 import math
 import struct
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
 MAGIC = b"PBRTSMP\0"
 VERSION = 1
+VERSION_SETTINGS = 2  #: version 2: extension blocks, the settings record
 HEADER_BYTES = 48
 SHARD_HEADER_BYTES = 88
 SHARD_MAGIC = b"PFSPLIT1"
@@ -73,6 +74,10 @@ class DumpHeader:
     header_bytes: Optional[int] = HEADER_BYTES
     encoding: str = "binary"  #: "binary" or "json"
     shard: Optional[ShardInfo] = None
+    #: The settings record (version 2) as a dict, None when the dump has none.
+    settings: Optional[Dict[str, Any]] = None
+    #: Its JSON text exactly as stored (binary: the block's payload decoded).
+    settings_text: Optional[str] = None
 
     @property
     def cropped_pixel_bounds(self) -> Tuple[int, int, int, int]:
@@ -110,8 +115,8 @@ def header_problem(version: int, resolution: Tuple[int, int], crop, color_code: 
                    ) -> Optional[Tuple[str, str]]:
     """The first problem of a header as FindHeaderProblem reports it: (field, message)
     with field one of "version", "resolution", "crop_window", "color"; None if fine."""
-    if version != 1:
-        return "version", f"unknown version {version}, expected 1"
+    if version not in (1, 2):
+        return "version", f"unknown version {version}, expected 1 or 2"
     w, h = int(resolution[0]), int(resolution[1])
     if w <= 0 or h <= 0:
         return "resolution", f"resolution {w} x {h}, expected both > 0"
@@ -140,10 +145,10 @@ FIELD_OFFSETS = {"version": 8, "resolution": 16, "crop_window": 24, "color": 40}
 
 
 def pack_header(resolution: Tuple[int, int], crop, color_code: int,
-                shard: Optional[ShardInfo] = None) -> bytes:
+                shard: Optional[ShardInfo] = None, version: int = VERSION) -> bytes:
     """The binary header: 48 bytes, or 88 with the shard extension."""
     hb = SHARD_HEADER_BYTES if shard else HEADER_BYTES
-    b = _HEAD.pack(MAGIC, VERSION, hb, int(resolution[0]), int(resolution[1]),
+    b = _HEAD.pack(MAGIC, version, hb, int(resolution[0]), int(resolution[1]),
                    *[float(np.float32(v)) for v in crop], color_code, 0)
     if shard:
         b += _SHARD.pack(SHARD_MAGIC, shard.index, shard.count, shard.source_hash,

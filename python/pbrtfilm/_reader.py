@@ -1,7 +1,9 @@
-"""Streaming dump readers: binary version 1 (one bounded read per block piece)
-and JSON, with the C++ reader's checks and messages (src/sample_reader.cpp)."""
+"""Streaming dump readers: binary versions 1 and 2 (one bounded read per block
+piece; version 2's settings record and extension blocks) and JSON, with the
+C++ reader's checks and messages (src/sample_reader.cpp)."""
 from __future__ import annotations
 
+import json
 import re
 import warnings
 from typing import Iterator, Tuple
@@ -9,6 +11,7 @@ from typing import Iterator, Tuple
 import numpy as np
 
 from . import _format as F
+from . import _settings as S
 from ._format import DumpError, DumpHeader, DumpWarning, ShardInfo
 from ._input import PEEK_MAX, ByteInput, PathLike
 
@@ -51,6 +54,8 @@ class _BinaryReader:
         self.inp = inp
         self.max_records = max_records
         self.allow_truncated = allow_truncated
+        self.block = 0
+        self._skipped_kinds = set()
         self.header = self._read_header()
 
     def _fail(self, offset: int, message: str) -> DumpError:
@@ -68,8 +73,8 @@ class _BinaryReader:
         if len(h) < 48:
             raise self._fail(len(h), f"header cut off after {len(h)} bytes, expected 48")
         _, version, header_bytes, w, hgt, c0, c1, c2, c3, color, _ = F._HEAD.unpack(h)
-        if version != 1:
-            raise self._fail(8, f"unknown version {version}, expected 1")
+        if version not in (1, 2):
+            raise self._fail(8, f"unknown version {version}, expected 1 or 2")
         if header_bytes < 48:
             raise self._fail(12, f"header_bytes {header_bytes} is smaller than the 48-byte version-1 header")
         if inp.size is not None and header_bytes > inp.size:
@@ -96,12 +101,63 @@ class _BinaryReader:
             if len(inp.read(k)) < k:
                 raise self._fail(inp.offset, f"header_bytes {header_bytes} runs past the end of the input")
             skip -= k
+        settings = text = None
+        first = inp.peek(8) if version >= 2 else b""
+        if len(first) == 8 and F._BLOCK.unpack(first)[0] == S.KIND_SETTINGS:
+            # Version 2: a settings record is the first block, read with the header.
+            at = inp.offset
+            _, nbytes = F._BLOCK.unpack(inp.read(8))
+            self.block += 1
+            where = f"{f}:{at}: block {self.block}: settings"
+            if nbytes > S.MAX_SETTINGS_BYTES:
+                raise self._settings_error(f"{where}: {nbytes} bytes, more than the {S.MAX_SETTINGS_BYTES} "
+                                           "a settings record may have", at)
+            payload = inp.read(nbytes)
+            if len(payload) < nbytes:
+                raise self._settings_error(f"{where}: input ends inside the record ({nbytes} bytes announced)", at)
+            try:
+                settings = S.parse_settings(payload, where)
+                S.check_against_header(settings, (w, hgt), crop, where)
+            except S.SettingsError as e:
+                raise self._settings_error(str(e), at) from None
+            text = payload.decode("utf-8")
         return DumpHeader(resolution=(w, hgt), crop_window=crop, color=F.COLOR_NAMES[color],
-                          version=version, header_bytes=header_bytes, encoding="binary", shard=shard)
+                          version=version, header_bytes=header_bytes, encoding="binary", shard=shard,
+                          settings=settings, settings_text=text)
+
+    def _settings_error(self, text: str, at: int) -> DumpError:
+        """A fault of the settings block: the whole text is the C++ message (it names the block)."""
+        e = DumpError(self.inp.name, text[len(self.inp.name) + len(str(at)) + 3:], at)
+        assert str(e) == text
+        return e
+
+    def _skip_extension(self, kind: int, nbytes: int, at: int) -> None:
+        """Version 2's extension blocks (kind 3..255): an unknown ancillary one
+        (129..255) is skipped with a warning; a critical one (3..127) is an error."""
+        inp, f, block = self.inp, self.inp.name, f"block {self.block}: "
+        if kind == S.KIND_SETTINGS:
+            raise self._fail(at, block + "a settings record after the first block (it must come first, "
+                                         "before every record)")
+        if kind < S.KIND_SETTINGS:
+            raise self._fail(at, block + f"critical extension kind {kind} ({nbytes} bytes), which this version "
+                                         "of pbrtfilm cannot read (a newer writer?): its records cannot be skipped")
+        if inp.size is not None and nbytes > inp.size - inp.offset:
+            raise self._fail(at, block + f"extension kind {kind} announces {nbytes} bytes but only "
+                                         f"{inp.size - inp.offset} remain")
+        left = nbytes
+        while left > 0:
+            k = min(left, 1 << 16)
+            if len(inp.read(k)) < k:
+                raise self._fail(inp.offset, block + f"input ends inside extension kind {kind}")
+            left -= k
+        if kind not in self._skipped_kinds:
+            self._skipped_kinds.add(kind)
+            warnings.warn(f"{f}:{at}: {block}ancillary extension kind {kind} ({nbytes} bytes) unknown to this "
+                          "version: skipped (it holds no records)", DumpWarning, stacklevel=4)
 
     def blocks(self) -> Iterator[Tuple[str, np.ndarray]]:
         inp, f = self.inp, self.inp.name
-        block = 0
+        v2 = self.header.version >= 2
         while True:
             at = inp.offset
             b = inp.read(8)
@@ -114,10 +170,15 @@ class _BinaryReader:
                     return
                 raise self._fail(at, f"trailing garbage: {len(b)} bytes after the last block, "
                                      "too short for a block header")
-            block += 1
+            self.block += 1
+            block = self.block
             kind, count = F._BLOCK.unpack(b)
+            if v2 and 3 <= kind <= 255:
+                self._skip_extension(kind, count, at)
+                continue
             if kind not in F.KIND_NAMES:
-                raise self._fail(at, f"block {block}: unknown kind {kind}, expected 1 (samples) or 2 (splats)")
+                raise self._fail(at, f"block {block}: unknown kind {kind}, expected 1 (samples) or 2 (splats)"
+                                     + (" or an extension (3 .. 255)" if v2 else ""))
             if inp.size is not None:
                 need, have = count * 24, inp.size - inp.offset
                 if need > have and not self.allow_truncated:
@@ -200,8 +261,8 @@ def _shown(v: str, max_bytes: int = 40) -> str:
     return out.decode("utf-8", "replace")
 
 
-_TOP_KEYS = ("format", "version", "resolution", "crop_window", "color", "samples", "splats")
-_HEADER_KEYS = _TOP_KEYS[:5]
+_TOP_KEYS = ("format", "version", "resolution", "crop_window", "color", "settings", "samples", "splats")
+_HEADER_KEYS = _TOP_KEYS[:6]
 
 
 class _JsonReader:
@@ -210,8 +271,6 @@ class _JsonReader:
     SAX reader does, and hands out records in arrays of at most max_records."""
 
     def __init__(self, inp: ByteInput, max_records: int) -> None:
-        import json
-
         self.file = inp.name
         self.max_records = max_records
         data = inp.read_all()
@@ -247,12 +306,28 @@ class _JsonReader:
     def _fail(self, path: str, message: str) -> DumpError:
         return DumpError(self.file, message, path=path)
 
-    def _header(self, version, resolution, crop, color) -> DumpHeader:
+    def _settings_fail(self, e: S.SettingsError) -> DumpError:
+        prefix = f"{self.file}: settings: "
+        text = str(e)
+        assert text.startswith(prefix), text
+        return self._fail("settings", text[len(prefix):])
+
+    def _header(self, version, resolution, crop, color, settings=None) -> DumpHeader:
         p = F.header_problem(version, resolution, crop, F.COLOR_CODES[color])
         if p:
             raise self._fail(p[0], p[1])
-        return DumpHeader(resolution=tuple(resolution), crop_window=tuple(float(np.float32(c)) for c in crop),
-                          color=color, version=version, header_bytes=None, encoding="json")
+        crop32 = tuple(float(np.float32(c)) for c in crop)
+        text = None
+        if settings is not None:
+            if version < 2:
+                raise self._fail("settings", f'a settings record needs "version": 2 (the dump says {version})')
+            try:
+                S.check_against_header(settings, tuple(resolution), crop32, f"{self.file}: settings")
+            except S.SettingsError as e:
+                raise self._settings_fail(e) from None
+            text = json.dumps(settings, separators=(",", ":"), ensure_ascii=False)
+        return DumpHeader(resolution=tuple(resolution), crop_window=crop32, color=color, version=version,
+                          header_bytes=None, encoding="json", settings=settings, settings_text=text)
 
     def _walk(self):
         """Yields the header first, then (kind, records) arrays; raises at the first fault."""
@@ -262,10 +337,11 @@ class _JsonReader:
         seen = set()
         published = False
         version, resolution, crop, color = 1, (0, 0), (0.0, 1.0, 0.0, 1.0), "rgb"
+        settings = None
         for key, v in doc:
             if key not in _TOP_KEYS:
                 raise self._fail(_shown(key), "unknown key, expected one of format, version, resolution, "
-                                              "crop_window, color, samples, splats")
+                                              "crop_window, color, settings, samples, splats")
             if key in seen:
                 raise self._fail(key, "duplicate key")
             if key in _HEADER_KEYS and published:
@@ -287,8 +363,15 @@ class _JsonReader:
                 if isinstance(v, float):
                     raise self._fail(key, "expected an integer, found a fraction")
                 version = 0xFFFFFFFF if v < 0 or v > 4e9 else int(v)
-                if version != 1:
-                    raise self._fail(key, f"unknown version {version}, expected 1")
+                if version not in (1, 2):
+                    raise self._fail(key, f"unknown version {version}, expected 1 or 2")
+            elif key == "settings":
+                if not isinstance(v, _Obj):
+                    raise self._fail(key, f"expected an object, found {t}")
+                try:
+                    settings = S.check_settings(S._as_dict(v), f"{self.file}: settings")
+                except S.SettingsError as e:
+                    raise self._settings_fail(e) from None
             elif key in ("resolution", "crop_window"):
                 if not isinstance(v, list) or isinstance(v, _Obj):
                     raise self._fail(key, f"expected an array, found {t}")
@@ -313,14 +396,14 @@ class _JsonReader:
                     if missing:
                         raise self._fail(key, f"records before the header key(s) {', '.join(missing)}: "
                                               "header keys must come before samples/splats")
-                    yield self._header(version, resolution, crop, color)
+                    yield self._header(version, resolution, crop, color, settings)
                     published = True
                 yield from self._records(key, v)
         for k in ("format", "version", "resolution"):
             if k not in seen:
                 raise self._fail("", f'missing key "{k}"')
         if not published:
-            yield self._header(version, resolution, crop, color)
+            yield self._header(version, resolution, crop, color, settings)
         if self._trailing is not None:
             raise DumpError(self.file, "trailing data after the JSON document", self._trailing)
 

@@ -1,4 +1,5 @@
-"""DumpWriter: numpy arrays to a binary sample dump (version 1), block by block."""
+"""DumpWriter: numpy arrays to a binary sample dump (version 1, or 2 with a
+settings record), block by block."""
 from __future__ import annotations
 
 import errno
@@ -12,6 +13,7 @@ from typing import Optional, Sequence, Tuple
 import numpy as np
 
 from . import _format as F
+from . import _settings as S
 from ._input import PathLike
 
 _counter = itertools.count()
@@ -55,13 +57,21 @@ def _as_columns(name: str, a, cols: int, n: Optional[int]) -> np.ndarray:
 
 
 class DumpWriter:
-    """Writes a binary sample dump (shared/SAMPLE_FORMAT.md, version 1).
+    """Writes a binary sample dump (docs/SAMPLE_FORMAT.md): version 1, or
+    version 2 when ``settings`` is given.
 
     Use as a context manager::
 
         with DumpWriter("dump.bin", resolution=(64, 48)) as w:
             w.add_samples(pFilm, L, weight)   # N x 2, N x 3, N (or None: 1)
             w.add_splats(pFilm2, L2)
+
+    ``settings`` (a dict: the film settings of the render, docs/SAMPLE_FORMAT.md
+    "The settings record", e.g. ``{"renderer": {"name": "mine"}, "filter":
+    {"name": "gaussian", "xwidth": 2, "ywidth": 2, "alpha": 2}}``) is written as
+    the first block (kind 128, compact JSON in UTF-8) of a version-2 dump. It is
+    checked first as pbrtfilm's reader checks it: a field of the wrong type or
+    value raises ValueError naming it, before any file is made.
 
     Each ``add_*`` call writes its records at once as blocks of at most
     ``block_records`` records, converting one block at a time to float32 (no
@@ -76,9 +86,12 @@ class DumpWriter:
     """
 
     def __init__(self, path: PathLike, resolution: Sequence[int], crop_window: Optional[Sequence[float]] = None,
-                 color: str = "rgb", *, block_records: int = 1 << 20, fsync: bool = False) -> None:
+                 color: str = "rgb", *, block_records: int = 1 << 20, fsync: bool = False,
+                 settings: Optional[dict] = None) -> None:
         self.resolution = _check_resolution(resolution)
         self.crop_window = _check_crop(crop_window, self.resolution)
+        payload = None if settings is None else S.encode_settings(settings, self.resolution, self.crop_window)
+        self.version = F.VERSION if payload is None else F.VERSION_SETTINGS
         if color not in F.COLOR_CODES:
             raise ValueError(f"color {color!r}, expected 'rgb' or 'xyz'")
         self.color = color
@@ -120,7 +133,10 @@ class DumpWriter:
                     except FileExistsError:
                         continue
         try:
-            self._write(F.pack_header(self.resolution, self.crop_window, F.COLOR_CODES[color]))
+            self._write(F.pack_header(self.resolution, self.crop_window, F.COLOR_CODES[color],
+                                      version=self.version))
+            if payload is not None:  # the settings record: the first block
+                self._write(F._BLOCK.pack(S.KIND_SETTINGS, len(payload)) + payload)
         except BaseException:
             self.abort()
             raise

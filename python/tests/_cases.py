@@ -1,6 +1,7 @@
 """Faulty dumps and the C++ reader's message for each ({f} = the file name).
 test_reader checks the Python reader's text against these; test_cli checks
 that `pbrtfilm info` prints the same for the same file."""
+import json
 import struct
 
 from _util import block, header_bytes
@@ -8,6 +9,21 @@ from _util import block, header_bytes
 _R = (1.5, 1.5, 0.25, 0.5, 1.0, 1.0)
 _OK = header_bytes()
 _JHEAD = '"format": "pbrt-samples", "version": 1, "resolution": [4, 3]'
+_JHEAD2 = '"format": "pbrt-samples", "version": 2, "resolution": [4, 3]'
+
+
+_V2 = header_bytes(version=2)
+
+
+def _ext(kind: int, payload: bytes, count=None) -> bytes:
+    """A version-2 extension block: kind, payload bytes, payload."""
+    return struct.pack("<II", kind, len(payload) if count is None else count) + payload
+
+
+def _set(record, **json_kw) -> bytes:
+    """A version-2 dump (4 x 3) whose first block is this settings record (a dict, or raw bytes)."""
+    payload = record if isinstance(record, bytes) else json.dumps(record, **json_kw).encode()
+    return _V2 + _ext(128, payload) + block(1, [_R])
 
 
 def _shard(index: int, count: int) -> bytes:
@@ -21,7 +37,8 @@ BINARY_CASES = [
     ("short_magic", b"PBRT", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
     ("blanks", b"   \n", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
     ("header_cut", _OK[:30], "{f}:30: header cut off after 30 bytes, expected 48"),
-    ("version", header_bytes(version=2), "{f}:8: unknown version 2, expected 1"),
+    ("version", header_bytes(version=3), "{f}:8: unknown version 3, expected 1 or 2"),
+    ("version0", header_bytes(version=0), "{f}:8: unknown version 0, expected 1 or 2"),
     ("header_small", header_bytes(hb=40), "{f}:12: header_bytes 40 is smaller than the 48-byte version-1 header"),
     ("header_past_end", header_bytes(hb=1000) + block(1, [_R]),
      "{f}:12: header_bytes 1000 runs past the end of the file (80 bytes)"),
@@ -58,16 +75,84 @@ BINARY_CASES = [
     ("xz", b"\xfd7zXZ\0\0\0", "{f}:0: compressed input (xz): decompress with xzcat and read from -"),
     ("bzip2", b"BZh91AY&SY", "{f}:0: compressed input (bzip2): decompress with bzcat and read from -"),
     ("bzip_not", b"BZhx", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
+    # Version 2: extension blocks (kind, payload bytes, payload) and the settings record.
+    ("v1_extension", _OK + _ext(129, b"abcd"),
+     "{f}:48: block 1: unknown kind 129, expected 1 (samples) or 2 (splats)"),
+    ("v2_critical", _V2 + block(1, [_R]) + _ext(7, b"abc"),
+     "{f}:80: block 2: critical extension kind 7 (3 bytes), which this version of pbrtfilm cannot read "
+     "(a newer writer?): its records cannot be skipped"),
+    ("v2_critical3", _V2 + _ext(3, b""),
+     "{f}:48: block 1: critical extension kind 3 (0 bytes), which this version of pbrtfilm cannot read "
+     "(a newer writer?): its records cannot be skipped"),
+    ("v2_kind256", _V2 + _ext(256, b""),
+     "{f}:48: block 1: unknown kind 256, expected 1 (samples) or 2 (splats) or an extension (3 .. 255)"),
+    ("v2_kind0", _V2 + block(0, []),
+     "{f}:48: block 1: unknown kind 0, expected 1 (samples) or 2 (splats) or an extension (3 .. 255)"),
+    ("v2_ext_past_end", _V2 + _ext(130, b"abcd", count=100),
+     "{f}:48: block 1: extension kind 130 announces 100 bytes but only 4 remain"),
+    ("v2_settings_late", _V2 + block(1, [_R]) + _ext(128, b"{}"),
+     "{f}:80: block 2: a settings record after the first block (it must come first, before every record)"),
+    ("v2_settings_twice", _V2 + _ext(128, b"{}") + _ext(128, b"{}"),
+     "{f}:58: block 2: a settings record after the first block (it must come first, before every record)"),
+    ("settings_big", _V2 + _ext(128, b"{}", count=2000000),
+     "{f}:48: block 1: settings: 2000000 bytes, more than the 1048576 a settings record may have"),
+    ("settings_cut", _V2 + _ext(128, b'{"a"', count=10),
+     "{f}:48: block 1: settings: input ends inside the record (10 bytes announced)"),
+    ("settings_array", _set([1]), "{f}:48: block 1: settings: expected a JSON object, found an array"),
+    ("settings_string", _set("x"), "{f}:48: block 1: settings: expected a JSON object, found a string"),
+    ("settings_renderer", _set({"renderer": "pbrt-v3"}),
+     '{f}:48: block 1: settings: renderer: expected an object {{"name", "version"}}, found a string'),
+    ("settings_renderer_name", _set({"renderer": {"name": 3}}),
+     "{f}:48: block 1: settings: renderer.name: expected a string, found a number"),
+    ("settings_B", _set({"filter": {"name": "mitchell", "B": "0.5"}}),
+     "{f}:48: block 1: settings: filter.B: expected a number, found a string"),
+    ("settings_B_inf", _set({"filter": {"name": "mitchell", "B": 1e39}}),
+     "{f}:48: block 1: settings: filter.B: number inf is not a finite float"),
+    ("settings_filter_type", _set({"filter": "gaussian"}),
+     "{f}:48: block 1: settings: filter: expected an object, found a string"),
+    ("settings_filter_noname", _set({"filter": {"alpha": 2}}),
+     '{f}:48: block 1: settings: filter: missing key "name"'),
+    ("settings_filter_name", _set({"filter": {"name": "cubic"}}),
+     '{f}:48: block 1: settings: filter.name: unknown filter "cubic" (box, triangle, gaussian, mitchell, sinc)'),
+    ("settings_radius", _set({"filter": {"name": "box", "xwidth": 0}}),
+     "{f}:48: block 1: settings: filter: filter radius 0.000000 is unusable, expected 0 < radius <= 1024"),
+    ("settings_alpha", _set({"filter": {"name": "gaussian", "alpha": -1}}),
+     "{f}:48: block 1: settings: filter: gaussian alpha must be a finite number > 0"),
+    ("settings_sigma", _set({"renderer": {"name": "pbrt-v4"}, "filter": {"name": "gaussian", "sigma": 0}}),
+     "{f}:48: block 1: settings: filter.sigma: must be positive"),
+    ("settings_spp", _set({"samples_per_pixel": 1.5}),
+     "{f}:48: block 1: settings: samples_per_pixel: expected an integer, found a fraction"),
+    ("settings_spp0", _set({"samples_per_pixel": 0}),
+     "{f}:48: block 1: settings: samples_per_pixel: must be at least 1"),
+    ("settings_msl", _set({"max_sample_luminance": 0}),
+     "{f}:48: block 1: settings: max_sample_luminance: must be positive (null: no clamp)"),
+    ("settings_scale", _set({"scale": None}), "{f}:48: block 1: settings: scale: expected a number, found null"),
+    ("settings_sampler_long", _set({"sampler": "x" * 5000}),
+     "{f}:48: block 1: settings: sampler: string longer than 4096 bytes"),
+    ("settings_full_resolution", _set({"full_resolution": [4, 3.0]}),
+     "{f}:48: block 1: settings: full_resolution[1]: expected an integer, found a fraction"),
+    ("settings_full_resolution_bad", _set({"full_resolution": [0, 3]}),
+     "{f}:48: block 1: settings: full_resolution: 0 x 3 is not a resolution (1 .. 2^20 per axis)"),
+    ("settings_resolution_differs", _set({"full_resolution": [5, 3]}),
+     "{f}:48: block 1: settings: full_resolution 5 x 3 differs from the header's 4 x 3"),
+    ("settings_crop_differs", _set({"crop_window": [0, 0.5, 0, 1]}),
+     "{f}:48: block 1: settings: crop_window 0 0.5 0 1 differs from the header's 0 1 0 1"),
+    ("settings_crop_short", _set({"crop_window": [0, 1, 0]}),
+     "{f}:48: block 1: settings: crop_window: expected an array of 4 numbers"),
+    # Keys in sorted order, as the C++ reader (nlohmann::json) visits them: scale before splat_scale.
+    ("settings_order", _set({"splat_scale": "a", "scale": "b"}),
+     "{f}:48: block 1: settings: scale: expected a number, found a string"),
 ]
 
 JSON_CASES = [
     ("top_array", "[1, 2]", "{f}: (top level): expected an object, found array"),
     ("unknown_key", "{" + _JHEAD + ', "size": 3}',
-     "{f}: size: unknown key, expected one of format, version, resolution, crop_window, color, samples, splats"),
+     "{f}: size: unknown key, expected one of format, version, resolution, crop_window, color, settings, samples, "
+     "splats"),
     ("duplicate", "{" + _JHEAD + ', "version": 1}', "{f}: version: duplicate key"),
     ("format", '{"format": "pbrt-x", "version": 1}', '{f}: format: expected "pbrt-samples", found "pbrt-x"'),
     ("format_type", '{"format": 3}', "{f}: format: expected a string, found number"),
-    ("version", '{"format": "pbrt-samples", "version": 2}', "{f}: version: unknown version 2, expected 1"),
+    ("version", '{"format": "pbrt-samples", "version": 3}', "{f}: version: unknown version 3, expected 1 or 2"),
     ("version_fraction", '{"format": "pbrt-samples", "version": 1.0}',
      "{f}: version: expected an integer, found a fraction"),
     ("version_type", '{"version": "1"}', "{f}: version: expected an integer, found string"),
@@ -108,4 +193,19 @@ JSON_CASES = [
      "{f}: splats[0].weight: expected a number, found boolean"),
     ("missing_resolution", '{"format": "pbrt-samples", "version": 1}', '{f}: (top level): missing key "resolution"'),
     ("trailing", "{" + _JHEAD + "}\n  x", "{f}:65: trailing data after the JSON document"),
+    # Version 2: the "settings" header key.
+    ("settings_v1", "{" + _JHEAD + ', "settings": {}}',
+     '{f}: settings: a settings record needs "version": 2 (the dump says 1)'),
+    ("settings_number", "{" + _JHEAD2 + ', "settings": 3}', "{f}: settings: expected an object, found number"),
+    ("settings_array", "{" + _JHEAD2 + ', "settings": []}', "{f}: settings: expected an object, found array"),
+    ("settings_null", "{" + _JHEAD2 + ', "settings": null}', "{f}: settings: expected an object, found null"),
+    ("settings_field", "{" + _JHEAD2 + ', "settings": {"scale": "1"}}',
+     "{f}: settings: scale: expected a number, found a string"),
+    ("settings_filter", "{" + _JHEAD2 + ', "settings": {"filter": {"name": "mitchell", "C": [1]}}, "samples": []}',
+     "{f}: settings: filter.C: expected a number, found an array"),
+    ("settings_after", "{" + _JHEAD2 + ', "samples": [], "settings": {}}',
+     "{f}: settings: header key after the records: header keys must come before samples/splats"),
+    ("settings_resolution", "{" + _JHEAD2 + ', "settings": {"full_resolution": [5, 3]}}',
+     "{f}: settings: full_resolution 5 x 3 differs from the header's 4 x 3"),
+    ("settings_dup", "{" + _JHEAD2 + ', "settings": {}, "settings": {}}', "{f}: settings: duplicate key"),
 ]

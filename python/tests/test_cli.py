@@ -3,9 +3,11 @@ same faulty files, numpy -> DumpWriter -> `pbrtfilm reconstruct` -> the per-pixe
 mean, splats, JSON dumps, shards of `split`, and partial films."""
 import json
 import os
+import struct
 import tempfile
 import threading
 import unittest
+import warnings
 
 import numpy as np
 
@@ -71,6 +73,19 @@ class SameMessages(unittest.TestCase):
                     f.write(data)
                 self.assertEqual(self.python_error(path), cli_error("info", path))
 
+    def test_ancillary_warning(self) -> None:
+        # An unknown ancillary block (version 2) is skipped with the same warning by both.
+        path = os.path.join(self.dir, "anc.bin")
+        with open(path, "wb") as f:
+            f.write(header_bytes(version=2) + struct.pack("<II", 200, 3) + b"xyz"
+                    + block(1, [(1.5, 1.5, 1.0, 1.0, 1.0, 1.0)]))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            self.assertEqual([len(r) for _, r in pf.read_dump(path)], [1])
+        info = json.loads(run_pbrtfilm("info", "--json", path).stdout)
+        self.assertEqual([str(w.message) for w in caught], info["warnings"])
+        self.assertEqual(len(caught), 1)
+
     def test_malformed_json_offset(self) -> None:
         path = os.path.join(self.dir, "m.json")
         with open(path, "wb") as f:
@@ -121,6 +136,47 @@ class RoundTrip(unittest.TestCase):
         out = self.file("out.pfm")
         run_pbrtfilm("reconstruct", dump, "-o", out, "--filter", "box", "-q", *extra)
         return read_pfm(out)
+
+    def test_settings_dump_is_read_by_the_cli(self) -> None:
+        # A Python-written version-2 dump: the CLI reads its record and reconstructs it.
+        # The record's filter is the box of radius 0.5, so the image is the same whether
+        # or not the CLI takes the record's settings as its defaults.
+        settings = {"renderer": {"name": "pbrtfilm python test"},
+                    "full_resolution": list(self.RES), "crop_window": [0, 1, 0, 1],
+                    "filter": {"name": "box", "xwidth": 0.5, "ywidth": 0.5},
+                    "scale": 1, "splat_scale": 1, "max_sample_luminance": None}
+        v2, v1 = self.file("v2.bin"), self.file("v1.bin")
+        for path, s in ((v2, settings), (v1, None)):
+            with pf.DumpWriter(path, self.RES, settings=s) as w:
+                w.add_samples(self.pFilm, self.L, self.weight)
+        info = json.loads(run_pbrtfilm("info", "--json", v2).stdout)
+        self.assertEqual(info["version"], 2)
+        if "settings" in info:  # pbrtfilm info reports the record
+            self.assertEqual(info["settings"], settings)
+        out = self.file("v2.pfm")
+        run_pbrtfilm("reconstruct", v2, "-o", out, "-q")
+        img = read_pfm(out)
+        np.testing.assert_array_equal(img, self.reconstruct(v1))
+        np.testing.assert_allclose(img, expected_image(self.pFilm, self.L, self.weight, self.RES, "rgb"),
+                                   rtol=RTOL, atol=0)
+
+    def test_settings_are_the_defaults(self) -> None:
+        # A record with a Gaussian filter and a scale: reconstruct without options
+        # gives what the same options give.
+        settings = {"renderer": {"name": "pbrtfilm python test"},
+                    "filter": {"name": "gaussian", "xwidth": 1.5, "ywidth": 1.5, "alpha": 3}, "scale": 2}
+        v2, v1 = self.file("g2.bin"), self.file("g1.bin")
+        for path, s in ((v2, settings), (v1, None)):
+            with pf.DumpWriter(path, self.RES, settings=s) as w:
+                w.add_samples(self.pFilm, self.L, self.weight)
+        if "settings" not in json.loads(run_pbrtfilm("info", "--json", v2).stdout):
+            self.skipTest("this pbrtfilm does not take a dump's settings as its defaults yet")
+        a, b = self.file("g2.pfm"), self.file("g1.pfm")
+        run_pbrtfilm("reconstruct", v2, "-o", a, "-q")
+        run_pbrtfilm("reconstruct", v1, "-o", b, "-q", "--filter", "gaussian", "--xradius", "1.5",
+                     "--yradius", "1.5", "--alpha", "3", "--scale", "2")
+        with open(a, "rb") as fa, open(b, "rb") as fb:
+            self.assertEqual(fa.read(), fb.read())
 
     def test_samples_to_pixel_means(self) -> None:
         for color in ("rgb", "xyz"):

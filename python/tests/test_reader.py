@@ -62,7 +62,7 @@ class Messages(Tmp):
         path = self.put("v.bin", header_bytes(version=3))
         with self.assertRaises(pf.DumpError) as cm:
             pf.read_header(path)
-        self.assertEqual(str(cm.exception), f"{path}:8: unknown version 3, expected 1")
+        self.assertEqual(str(cm.exception), f"{path}:8: unknown version 3, expected 1 or 2")
         self.assertEqual(cm.exception.offset, 8)
 
     def test_malformed_json_names_a_byte_offset(self) -> None:
@@ -234,3 +234,57 @@ class Json(Tmp):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+def _ext(kind: int, payload: bytes) -> bytes:
+    return struct.pack("<II", kind, len(payload)) + payload
+
+
+class Version2(Tmp):
+    """The settings record and the extension blocks of format version 2."""
+
+    def test_settings_record(self) -> None:
+        rec = b'{"renderer":{"name":"pbrt-v3","version":"13d871f"},"filter":{"name":"gaussian","alpha":2},"zeta":[1]}'
+        path = self.put("s.bin", header_bytes(version=2) + _ext(128, rec) + block(1, [R1]) + block(2, [R2]))
+        h = pf.read_header(path)
+        self.assertEqual(h.version, 2)
+        self.assertEqual(h.settings, {"renderer": {"name": "pbrt-v3", "version": "13d871f"},
+                                      "filter": {"name": "gaussian", "alpha": 2}, "zeta": [1]})
+        self.assertEqual(h.settings_text, rec.decode())
+        got = list(pf.read_dump(path))
+        self.assertEqual([k for k, _ in got], ["samples", "splats"])
+        self.assertEqual(tuple(float(x) for x in got[1][1]["L"][0]), R2[2:5])
+
+    def test_version_2_without_a_record(self) -> None:
+        path = self.put("n.bin", header_bytes(version=2) + block(1, [R1]))
+        h = pf.read_header(path)
+        self.assertEqual((h.version, h.settings), (2, None))
+        self.assertEqual(len(list(pf.read_dump(path))), 1)
+
+    def test_unknown_ancillary_blocks_are_skipped_with_a_warning(self) -> None:
+        data = (header_bytes(version=2) + _ext(128, b"{}") + block(1, [R1]) + _ext(200, b"xyz")
+                + block(2, [R2]) + _ext(200, b"") + _ext(255, b"abcdefgh") + block(1, [R1, R2]))
+        path = self.put("a.bin", data)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            got = [(k, len(r)) for k, r in pf.read_dump(path)]
+        self.assertEqual(got, [("samples", 1), ("splats", 1), ("samples", 2)])
+        # Once per kind, naming the block and its offset (the C++ reader's words).
+        self.assertEqual([str(w.message) for w in caught], [
+            f"{path}:90: block 3: ancillary extension kind 200 (3 bytes) unknown to this version: "
+            "skipped (it holds no records)",
+            f"{path}:141: block 6: ancillary extension kind 255 (8 bytes) unknown to this version: "
+            "skipped (it holds no records)"])
+        self.assertTrue(all(issubclass(w.category, pf.DumpWarning) for w in caught))
+
+    def test_json_settings(self) -> None:
+        doc = ('{"format": "pbrt-samples", "version": 2, "resolution": [4, 3], '
+               '"settings": {"filter": {"name": "box", "xwidth": 0.5, "xwidth": 1}, "scale": 2}, '
+               '"samples": [{"pFilm": [1, 1], "L": [1, 2, 3]}]}')
+        path = self.put("s.json", doc)
+        h = pf.read_header(path)
+        self.assertEqual(h.version, 2)
+        self.assertEqual(h.settings, {"filter": {"name": "box", "xwidth": 1}, "scale": 2})  # last duplicate wins
+        self.assertEqual(len(list(pf.read_dump(path))), 1)
+        path = self.put("v2.json", '{"format": "pbrt-samples", "version": 2, "resolution": [4, 3]}')
+        self.assertEqual(pf.read_header(path).settings, None)

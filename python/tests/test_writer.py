@@ -1,6 +1,8 @@
 """DumpWriter: what it writes, what it refuses, bounded blocks and memory, and the
 temporary file renamed only on a clean close (full disks included)."""
 import errno
+import json
+import struct
 import os
 import subprocess
 import sys
@@ -235,3 +237,73 @@ class Atomic(Base):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+SETTINGS = {"renderer": {"name": "pbrtfilm python test", "version": "1"},
+            "full_resolution": [16, 9], "crop_window": [0, 1, 0, 1],
+            "filter": {"name": "mitchell", "xwidth": 2, "ywidth": 2, "B": 0.2, "C": 0.4},
+            "splat_scale": 0.0625, "splat_scale_from": "1 / 16 samples per pixel (bdpt, sampler \"halton\")",
+            "scale": 1, "max_sample_luminance": None, "samples_per_pixel": 16,
+            "sampler": "halton", "integrator": "bdpt", "scene_file": "scene \u00e9.pbrt", "denoiser": {"x": 1}}
+
+
+class Settings(Base):
+    """settings=dict: version 2 with the record as the first block; version 1 without."""
+
+    def test_round_trip(self) -> None:
+        with pf.DumpWriter(self.path, (16, 9), settings=SETTINGS) as w:
+            w.add_samples(self.p, self.L, self.w)
+            w.add_splats(self.p[:3], self.L[:3])
+        h = pf.read_header(self.path)
+        self.assertEqual(h.version, 2)
+        self.assertEqual(h.settings, SETTINGS)  # unknown fields ("denoiser") kept
+        text = json.dumps(SETTINGS, separators=(",", ":"), ensure_ascii=False)
+        self.assertEqual(h.settings_text, text)
+        payload = text.encode("utf-8")
+        with open(self.path, "rb") as f:
+            data = f.read()
+        # The record is the first block: kind 128, its byte count, compact UTF-8 JSON.
+        self.assertEqual(data[48:56], struct.pack("<II", 128, len(payload)))
+        self.assertEqual(data[56:56 + len(payload)], payload)
+        self.assertEqual(len(data), 48 + 8 + len(payload) + 2 * 8 + 53 * 24)
+        got = all_records(self.path)
+        self.assertEqual([(k, len(r)) for k, r in got], [("samples", 50), ("splats", 3)])
+        np.testing.assert_array_equal(got[0][1]["L"], self.L.astype(np.float32))
+
+    def test_no_settings_is_version_1(self) -> None:
+        with pf.DumpWriter(self.path, (16, 9)) as w:
+            w.add_samples(self.p, self.L)
+        h = pf.read_header(self.path)
+        self.assertEqual((h.version, h.settings, h.settings_text), (1, None, None))
+        self.assertEqual(os.path.getsize(self.path), 48 + 8 + 50 * 24)
+
+    def test_empty_record_and_no_records(self) -> None:
+        with pf.DumpWriter(self.path, (16, 9), settings={}):
+            pass
+        h = pf.read_header(self.path)
+        self.assertEqual((h.version, h.settings), (2, {}))
+        self.assertEqual(all_records(self.path), [])
+
+    def test_hostile_settings_are_refused_before_any_file(self) -> None:
+        cases = [
+            ([1, 2], "settings: expected a JSON object, found an array"),
+            ("gaussian", "settings: expected a JSON object, found a string"),
+            ({"filter": {"name": "mitchell", "B": "0.2"}}, "settings: filter.B: expected a number, found a string"),
+            ({"filter": {"name": "gaussian", "alpha": 0}}, "settings: filter: gaussian alpha must be a finite number > 0"),
+            ({"samples_per_pixel": 2.5}, "settings: samples_per_pixel: expected an integer, found a fraction"),
+            ({"samples_per_pixel": True}, "settings: samples_per_pixel: expected an integer, found a boolean"),
+            ({"renderer": ["pbrt-v3"]}, 'settings: renderer: expected an object {"name", "version"}, found an array'),
+            ({"scale": float("nan")}, "settings: cannot be written as JSON: Out of range float values are not "
+                                      "JSON compliant"),
+            ({"scale": {1, 2}}, "settings: cannot be written as JSON: Object of type set is not JSON serializable"),
+            ({"full_resolution": [16, 10]}, "settings: full_resolution 16 x 10 differs from the header's 16 x 9"),
+            ({"crop_window": (0, 0.5, 0, 1)}, "settings: crop_window 0 0.5 0 1 differs from the header's 0 1 0 1"),
+            ({"sampler": "x" * 5000}, "settings: sampler: string longer than 4096 bytes"),
+            ({"x": "y" * (1 << 20)}, "settings: 1048584 bytes, more than the 1048576 a settings record may have"),
+        ]
+        for settings, message in cases:
+            with self.subTest(message):
+                with self.assertRaises(ValueError) as cm:
+                    pf.DumpWriter(self.path, (16, 9), settings=settings)
+                self.assertEqual(str(cm.exception), message)
+                self.assertEqual(os.listdir(self.dir), [])
