@@ -78,7 +78,9 @@ if [ -f "$REC/pbrtfilm_recorder.cpp" ]; then
      g++ -std=c++17 -Wall -Wextra -pthread "$REC/pbrtfilm_recorder.cpp" "$REC/recorder_selftest.cpp" \
        -o "$T/rec" $PCF 2>>"$T/rec.log"; then
     RUN=(env LD_LIBRARY_PATH="$P/lib" "$T/rec")
-    expect 0 '12327 camera samples in 23 blocks, 80000 splats in 8 blocks, 31 blocks: ok' -- "${RUN[@]}" "$T/rec.bin"
+    # 32 blocks: the settings record first (SetFilm + SetRender, as pbrt-v3.patch records them)
+    expect 0 'settings record, 12327 camera samples in 23 blocks, 80000 splats in 8 blocks, 32 blocks: ok' -- "${RUN[@]}" "$T/rec.bin"
+    expect 0 'format: +pbrt sample dump v2' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
     expect 0 'camera samples: +12327 ' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
     expect 0 '^splats: +80000' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
     # 23 tiles' blocks (the empty tile writes none), 2 splat blocks per thread
@@ -93,6 +95,9 @@ if [ -f "$REC/pbrtfilm_recorder.cpp" ]; then
     expect 1 'arrived after the dump was closed' -- "${RUN[@]}" --late "$T/rec-late.bin"
     n=$((n+1)); [ ! -e "$T/rec-late.bin" ] || fail "recorder: a dump lacking late records is there"
     expect 1 'cannot create the sample dump' -- "${RUN[@]}" "$T/nodir/rec.bin"
+    # Settings that can no longer be the first block: no dump without them.
+    expect 1 "the film's settings: .*SetSettings after records were written" -- "${RUN[@]}" --late-settings "$T/rec-ls.bin"
+    n=$((n+1)); [ ! -e "$T/rec-ls.bin" ] || fail "recorder: a dump lacking its settings is there"
   else
     cat "$T/rec.log"; fail "contrib/pbrt-v3 recorder does not build against the installed header"
   fi

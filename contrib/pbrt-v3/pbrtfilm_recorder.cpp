@@ -1,6 +1,7 @@
 // pbrtfilm_recorder: see pbrtfilm_recorder.h. C++11, like pbrt-v3.
 #include "pbrtfilm_recorder.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -19,7 +20,94 @@ std::atomic<uint64_t> nextRecorderId{1};
     std::_Exit(1);
 }
 
+// The double of a float's shortest decimal (0.33333334f: 0.33333334, not
+// 0.3333333432674408), so that the record reads as the scene did and still
+// parses back to the same float.
+double Shortest(double v) {
+    const float f = float(v);
+    if (!std::isfinite(f)) return v;
+    char buf[32];
+    for (int p = 1; p <= 9; ++p) {
+        std::snprintf(buf, sizeof buf, "%.*g", p, double(f));
+        if (std::strtof(buf, nullptr) == f) break;
+    }
+    return std::strtod(buf, nullptr);
+}
+
+std::string BaseName(const std::string &path) {
+    const size_t slash = path.find_last_of('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
 }  // namespace
+
+const char *const Recorder::kRenderer = "pbrt-v3";
+const char *const Recorder::kRendererVersion = "13d871f";
+
+void Recorder::ApplySettings() {
+    if (settings_.renderer.empty()) {
+        settings_.renderer = kRenderer;
+        settings_.rendererVersion = kRendererVersion;
+    }
+    try {
+        writer_->SetSettings(settings_);
+    } catch (const std::exception &e) {
+        Fail(std::string("the film's settings: ") + e.what());
+    }
+}
+
+void Recorder::SetFilm(const std::string &filter, double xwidth,
+                       double ywidth,
+                       const std::vector<std::pair<std::string, double> > &params,
+                       double scale, double maxSampleLuminance) {
+    settings_.filter = filter;
+    settings_.filterParameters.clear();
+    if (!filter.empty()) {
+        settings_.filterParameters.push_back(
+            std::make_pair(std::string("xwidth"), Shortest(xwidth)));
+        settings_.filterParameters.push_back(
+            std::make_pair(std::string("ywidth"), Shortest(ywidth)));
+        for (size_t i = 0; i < params.size(); ++i)
+            settings_.filterParameters.push_back(
+                std::make_pair(params[i].first, Shortest(params[i].second)));
+    }
+    settings_.scale = Shortest(scale);
+    settings_.maxSampleLuminance =
+        std::isinf(maxSampleLuminance) ? INFINITY : Shortest(maxSampleLuminance);
+    ApplySettings();
+}
+
+void Recorder::SetRender(const std::string &integrator,
+                         const std::string &sampler, long long samplesPerPixel,
+                         double splatScale, const std::string &sceneFile) {
+    settings_.integrator = integrator;
+    settings_.sampler = sampler;
+    // mlt and sppm make their own samples: the scene's sampler is unused.
+    const bool ownSampler = integrator == "mlt" || integrator == "sppm";
+    settings_.samplesPerPixel = ownSampler ? 0 : samplesPerPixel;
+    settings_.splatScale = splatScale;
+    if (integrator == "bdpt")
+        settings_.splatScaleFrom =
+            "1 / " + std::to_string(samplesPerPixel) +
+            " samples per pixel (bdpt, sampler \"" + sampler + "\")";
+    else if (std::isnan(splatScale))
+        settings_.splatScaleFrom =
+            integrator + ": not known before the render";
+    else
+        settings_.splatScaleFrom = "1 (integrator \"" + integrator + "\")";
+    settings_.sceneFile = sceneFile == "-" ? "" : BaseName(sceneFile);
+    ApplySettings();
+}
+
+void Recorder::SetSplatScale(double splatScale, long long bootstrapSamples,
+                             long long mutationsPerPixel) {
+    settings_.splatScale = splatScale;
+    settings_.splatScaleFrom =
+        "b / " + std::to_string(mutationsPerPixel) +
+        " mutations per pixel (mlt, b estimated from " +
+        std::to_string(bootstrapSamples) + " bootstrap samples)";
+    ApplySettings();
+}
 
 struct Recorder::ThreadSplats {
     std::thread::id thread;

@@ -1,5 +1,6 @@
 // pbrtfilm_recorder: records what a pbrt-v3 film receives as a pbrtfilm
-// sample dump (docs/SAMPLE_FORMAT.md, binary v1), through pbrtfilm's public
+// sample dump (docs/SAMPLE_FORMAT.md: binary v2 with the film's settings
+// record, v1 when none was given), through pbrtfilm's public
 // API (<pbrtfilm/dump.h>). It knows nothing of pbrt's types: positions and
 // colours are plain floats, so pbrt-v3.patch only passes pbrt's values in.
 //
@@ -16,6 +17,22 @@
 //             buffers, each written as a kind-2 block when it holds
 //             kSplatBufferRecords splats and when the dump is closed.
 //   Film::WriteImage ends with Recorder::CloseOrExit.
+//
+// The settings record (what pbrtfilm reconstructs with by default), filled
+// from pbrt's objects, not from the scene text:
+//   CreateFilm      SetFilm: Film::filter (its radius, and Filter::Describe,
+//                   which pbrt-v3.patch adds: name, alpha/B/C/tau), the
+//                   film's scale and maxsampleluminance.
+//   RenderOptions::MakeIntegrator  SetRender: the integrator's and sampler's
+//                   names, Sampler::samplesPerPixel (after the sampler's
+//                   rounding), the splat scale the integrator passes to
+//                   Film::WriteImage, the scene file. pbrt makes the sampler
+//                   after the film, so this comes later.
+//   MLTIntegrator::Render  SetSplatScale: b / mutationsPerPixel, known only
+//                   after the bootstrap (before any splat).
+// The record is the dump's first block: each call rewrites it, and a call
+// after the first block was written makes the dump fail (it would lack the
+// settings pbrt rendered with).
 //
 // Failure policy (no silent partial dump): the dump appears under its name
 // only when it was written completely (pbrtfilm::DumpWriter writes a
@@ -35,6 +52,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <pbrtfilm/dump.h>
@@ -80,6 +98,41 @@ class Recorder {
     // failure the error on stderr and the process ends with status 1.
     void CloseOrExit();
 
+    // What records the dump: renderer {"name": kRenderer, "version":
+    // kRendererVersion}.
+    static const char *const kRenderer;         // "pbrt-v3"
+    static const char *const kRendererVersion;  // the commit pbrt-v3.patch is for
+
+    // The film's part of the settings (CreateFilm): the filter's name
+    // ("" = not known: no filter recorded), radius (pbrt-v3's xwidth,
+    // ywidth) and other parameters by pbrt-v3's names ({"alpha", 2}); the
+    // film's scale and maxSampleLuminance (infinity: no clamp).
+    void SetFilm(const std::string &filter, double xwidth, double ywidth,
+                 const std::vector<std::pair<std::string, double> > &params,
+                 double scale, double maxSampleLuminance);
+    template <typename F>  // pbrt's Float
+    void SetFilm(const std::string &filter, F xwidth, F ywidth,
+                 const std::vector<std::pair<std::string, F> > &params,
+                 F scale, F maxSampleLuminance) {
+        std::vector<std::pair<std::string, double> > p;
+        for (size_t i = 0; i < params.size(); ++i)
+            p.push_back(std::make_pair(params[i].first, double(params[i].second)));
+        SetFilm(filter, double(xwidth), double(ywidth), p, double(scale),
+                double(maxSampleLuminance));
+    }
+    // The render's part (RenderOptions::MakeIntegrator): integrator and
+    // sampler names as in the scene, the sampler's samplesPerPixel (not
+    // recorded for mlt and sppm, which do not use that sampler), the splat
+    // scale (NaN: not known yet, mlt) and the scene file (its last path
+    // component is recorded; "" or "-": none).
+    void SetRender(const std::string &integrator, const std::string &sampler,
+                   long long samplesPerPixel, double splatScale,
+                   const std::string &sceneFile);
+    // mlt: b / mutationsPerPixel once the bootstrap has estimated b.
+    void SetSplatScale(double splatScale, long long bootstrapSamples,
+                       long long mutationsPerPixel);
+    const pbrtfilm::DumpSettings &Settings() const { return settings_; }
+
     const std::string &Path() const { return path_; }
     bool Failed() const { return failed_.load(); }
     uint64_t Samples() const;  // records written so far
@@ -90,6 +143,9 @@ class Recorder {
     struct ThreadSplats;
     void Fail(const std::string &message);  // keeps the first, reports it
     ThreadSplats *ThisThreadsSplats();
+    void ApplySettings();  // writer_->SetSettings(settings_), or Fail
+
+    pbrtfilm::DumpSettings settings_;
 
     const std::string path_;
     const uint64_t id_;  // unique per Recorder, for the per-thread cache

@@ -118,15 +118,20 @@ def write_scene(c, set_name, killeroo, path):
 
 
 def read_dump(path):
-    """Header and blocks of a binary v1 dump: (res, crop, [(kind, records)])."""
+    """Header and record blocks of a binary dump: (res, crop, [(kind, records)]).
+    Version 2's extension blocks (kind >= 3: the settings record) hold no records:
+    they are passed over (their count is a byte count)."""
     data = open(path, "rb").read()
     assert data[:8] == b"PBRTSMP\0", path
     hdr = struct.unpack_from("<II ii 4f II", data, 8)
-    header_bytes, res, crop = hdr[1], hdr[2:4], hdr[4:8]
+    version, header_bytes, res, crop = hdr[0], hdr[1], hdr[2:4], hdr[4:8]
     pos, blocks = header_bytes, []
     while pos < len(data):
         kind, count = struct.unpack_from("<II", data, pos)
         pos += 8
+        if version >= 2 and kind >= 3:
+            pos += count
+            continue
         recs = [struct.unpack_from("<6f", data, pos + 24 * i) for i in range(count)]
         pos += 24 * count
         blocks.append((kind, recs))

@@ -2,7 +2,9 @@
 // TileBuffers and merge them under a "film mutex" in a fixed order that is
 // not the order they were built in, splat from every thread, and the dump is
 // closed the way pbrt-v3.patch closes it (CloseOrExit). The dump is then read
-// back block by block and with pbrtfilm::DumpReader.
+// back block by block and with pbrtfilm::DumpReader. The film's settings are
+// recorded as pbrt-v3.patch records them (SetFilm in CreateFilm, SetRender in
+// MakeIntegrator, before any block) and read back as the dump's first block.
 //
 //   recorder_selftest OUT.bin            record and check; prints a summary
 //   recorder_selftest --fsize N OUT.bin  files limited to N bytes: the dump
@@ -11,6 +13,8 @@
 //   recorder_selftest --unmerged OUT.bin a tile dropped without merge: exit 1
 //   recorder_selftest --late OUT.bin     a tile merged after the close: exit 1,
 //                                        OUT.bin removed
+//   recorder_selftest --late-settings OUT.bin  SetRender after the first block:
+//                                        the record can no longer come first: exit 1
 //
 // Exit status: 0 checks passed, 1 the recorder refused (expected in the
 // failure modes), 2 usage, 4 a check failed.
@@ -19,7 +23,9 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cmath>
 #include <condition_variable>
+#include <limits>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -49,6 +55,7 @@ int TileSamples(int tile) { return tile == kEmptyTile ? 0 : 100 + 37 * tile; }
 struct Block {
   uint32_t kind;
   std::vector<pbrtfilm::DumpRecord> records;
+  std::string payload;  // an extension block's (kind 128: the settings record)
 };
 
 std::vector<Block> ReadBlocks(const std::string& path) {
@@ -68,6 +75,13 @@ std::vector<Block> ReadBlocks(const std::string& path) {
     std::memcpy(&b.kind, data.data() + pos, 4);
     std::memcpy(&count, data.data() + pos + 4, 4);
     pos += 8;
+    if (b.kind >= 3) {  // version 2: an extension block, count = payload bytes
+      if (pos + count > data.size()) break;
+      b.payload.assign(data.data() + pos, count);
+      pos += count;
+      blocks.push_back(std::move(b));
+      continue;
+    }
     if (pos + size_t(count) * 24 > data.size()) break;
     b.records.resize(count);
     std::memcpy(b.records.data(), data.data() + pos, size_t(count) * 24);
@@ -86,12 +100,12 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--fsize" && i + 1 < argc) mode = a, fsize = std::atoll(argv[++i]);
-    else if (a == "--unmerged" || a == "--late") mode = a;
+    else if (a == "--unmerged" || a == "--late" || a == "--late-settings") mode = a;
     else if (path.empty() && a[0] != '-') path = a;
     else path.clear(), i = argc;
   }
   if (path.empty()) {
-    std::fprintf(stderr, "usage: recorder_selftest [--fsize N | --unmerged | --late] OUT.bin\n");
+    std::fprintf(stderr, "usage: recorder_selftest [--fsize N | --unmerged | --late | --late-settings] OUT.bin\n");
     return 2;
   }
   if (mode == "--fsize") {
@@ -103,6 +117,14 @@ int main(int argc, char** argv) {
   // What pbrt does: CreateFilm opens the dump (the full resolution, the crop window).
   std::unique_ptr<pbrtfilm_recorder::Recorder> dump =
       pbrtfilm_recorder::Recorder::OpenOrExit(path, kWidth, kHeight, 0.f, 1.f, 0.25f, 1.f);
+  // CreateFilm: the film's filter (Filter::Describe and its radius), scale,
+  // maxsampleluminance, in pbrt's Float; MakeIntegrator: the sampler's count
+  // and the splat scale as BDPTIntegrator::Render computes it.
+  const std::vector<std::pair<std::string, float>> mitchell = {{"B", 1.f / 3.f}, {"C", 0.25f}};
+  dump->SetFilm(std::string("mitchell"), 2.f, 1.5f, mitchell, 1.f, std::numeric_limits<float>::infinity());
+  const long long spp = 16;
+  const float bdptSplatScale = 1.0f / spp;
+  if (mode != "--late-settings") dump->SetRender("bdpt", "halton", spp, bdptSplatScale, "/some/where/scene.pbrt");
 
   // The merge order: a fixed permutation of the tiles.
   std::vector<int> order(kTiles);
@@ -147,6 +169,8 @@ int main(int argc, char** argv) {
       }
     });
   for (auto& w : workers) w.join();
+  // Too late: the blocks are written, the record cannot come first any more.
+  if (mode == "--late-settings") dump->SetRender("bdpt", "halton", spp, bdptSplatScale, "scene.pbrt");
   dump->CloseOrExit();  // Film::WriteImage; exits 1 if the dump is incomplete
   if (mode == "--late") {
     pbrtfilm_recorder::TileBuffer late(dump.get());
@@ -173,7 +197,20 @@ int main(int argc, char** argv) {
   std::vector<int> merged;
   std::vector<int> splatBlocks(kThreads, 0);
   std::vector<float> nextSplat(kThreads, 0.f);
+  // The settings record is the first block, and the only extension block.
+  Check(!blocks.empty() && blocks[0].kind == 128, "the first block is the settings record (kind 128)");
+  const std::string record = blocks.empty() ? "" : blocks[0].payload;
+  for (const char* part : {"\"renderer\":{\"name\":\"pbrt-v3\",\"version\":\"13d871f\"}",
+                           "\"filter\":{\"name\":\"mitchell\",\"xwidth\":2.0,\"ywidth\":1.5,\"B\":0.33333334,\"C\":0.25}",
+                           "\"splat_scale\":0.0625", "\"max_sample_luminance\":null", "\"samples_per_pixel\":16",
+                           "\"splat_scale_from\":\"1 / 16 samples per pixel (bdpt, sampler \\\"halton\\\")\"",
+                           "\"sampler\":\"halton\"", "\"integrator\":\"bdpt\"", "\"scene_file\":\"scene.pbrt\""})
+    Check(record.find(part) != std::string::npos, "the settings record holds " + std::string(part) + ": " + record);
   for (const Block& b : blocks) {
+    if (b.kind >= 3) {
+      Check(&b == &blocks[0], "no extension block but the settings record");
+      continue;
+    }
     Check(!b.records.empty(), "no empty block");
     if (b.records.empty()) continue;
     if (b.kind == 1) {
@@ -210,12 +247,26 @@ int main(int argc, char** argv) {
   pbrtfilm::DumpReader reader(path);
   Check(reader.Header().width == kWidth && reader.Header().height == kHeight, "DumpReader: resolution");
   Check(reader.Header().cropWindow[2] == 0.25f, "DumpReader: crop window");
+  const pbrtfilm::DumpSettings& st = reader.Header().settings;
+  Check(st.renderer == "pbrt-v3" && st.rendererVersion == pbrtfilm_recorder::Recorder::kRendererVersion,
+        "DumpReader: renderer");
+  Check(st.filter == "mitchell" && st.filterParameters.size() == 4, "DumpReader: the filter");
+  for (const auto& kv : st.filterParameters)
+    Check(float(kv.second) == (kv.first == "xwidth" ? 2.f : kv.first == "ywidth" ? 1.5f
+                               : kv.first == "B"    ? 1.f / 3.f : 0.25f),
+          "DumpReader: filter parameter " + kv.first + " as pbrt's Float");
+  Check(float(st.splatScale) == bdptSplatScale && st.scale == 1 && std::isinf(st.maxSampleLuminance),
+        "DumpReader: splat scale, scale, maxsampleluminance");
+  Check(st.samplesPerPixel == 16 && st.sampler == "halton" && st.integrator == "bdpt" &&
+            st.sceneFile == "scene.pbrt",
+        "DumpReader: sampler, integrator, scene file");
   std::vector<pbrtfilm::DumpRecord> s, p;
   uint64_t ns = 0, np = 0;
   while (reader.Next(s, p)) ns += s.size(), np += p.size();
   Check(ns == expectSamples && np == splatsWritten, "DumpReader reads every record");
 
-  std::printf("recorder_selftest: %llu camera samples in %zu blocks, %llu splats in %d blocks, %zu blocks: %s\n",
+  std::printf("recorder_selftest: settings record, %llu camera samples in %zu blocks, %llu splats in %d blocks, "
+              "%zu blocks: %s\n",
               (unsigned long long)expectSamples, merged.size(), (unsigned long long)splatsWritten,
               kThreads * 2, blocks.size(), failures ? "FAIL" : "ok");
   return failures ? 4 : 0;
