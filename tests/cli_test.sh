@@ -37,8 +37,8 @@ head -c 100000 "$EX" > "$T/cut.bin"
 expect 1 "cut.bin:[0-9]+: block [0-9]+: count [0-9]+ needs [0-9]+ bytes but only [0-9]+ remain" -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr"
 [ ! -e "$T/cut.exr" ] || { echo "FAIL: partial output left behind"; fails=$((fails+1)); }
 expect 0 'records lost' -- "$BIN" reconstruct "$T/cut.bin" -o "$T/cut.exr" --allow-truncated
-printf 'PBRTSMP\0\2\0\0\0' > "$T/v2.bin"; head -c 40 /dev/zero >> "$T/v2.bin"
-expect 1 'v2.bin:8: unknown version 2, expected 1' -- "$BIN" reconstruct "$T/v2.bin" -o "$T/a.exr"
+printf 'PBRTSMP\0\3\0\0\0' > "$T/v3.bin"; head -c 40 /dev/zero >> "$T/v3.bin"
+expect 1 'v3.bin:8: unknown version 3, expected 1 or 2' -- "$BIN" reconstruct "$T/v3.bin" -o "$T/a.exr"
 printf '{"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1,1],"L":[1,2]}]}' > "$T/bad.json"
 expect 1 'bad.json: samples\[0\]\.L: expected 3 numbers, found 2' -- "$BIN" reconstruct "$T/bad.json" -o "$T/a.exr"
 # validity policies
@@ -352,5 +352,20 @@ expect 2 'expected an EXR or PFM' -- "$BIN" reconstruct "$EX" -o "$T/r6.exr" --r
 mkfifo "$T/ref.fifo.pfm"
 expect 1 'ref.fifo.pfm: the reference must be a regular file' -- "$BIN" reconstruct "$EX" -o "$T/r7.exr" --reference "$T/ref.fifo.pfm"
 expect 1 'nothere.exr: cannot read the reference' -- "$BIN" reconstruct "$EX" -o "$T/r8.exr" --reference "$T/nothere.exr"
+# Version-2 recordings of the patched pbrt-v3 (contrib/pbrt-v3: the settings
+# record, filled from pbrt's own film, filter, sampler and integrator): with no
+# filter, scale or clamp option the dump's settings are the defaults, so the
+# image is the same bytes as with --pbrt-scene, and --precision pbrt-v3 alone
+# gives pbrt-v3's .pfm byte for byte (as test_parity does for the options of the
+# manifest).
+REC=$SRC/tests/data/pbrt-v3-recorded
+for c in b-mitchell-crop c-bdpt-clamp-scale; do
+  expect 0 'format: +pbrt sample dump v2' -- "$BIN" info "$REC/$c-v2.bin"
+  expect 0 'camera samples' -- "$BIN" reconstruct "$REC/$c-v2.bin" -o "$T/$c-v2-dump.pfm"
+  expect 0 'camera samples' -- "$BIN" reconstruct "$REC/$c-v2.bin" --pbrt-scene "$REC/$c.pbrt" -o "$T/$c-v2-scene.pfm"
+  n=$((n+1)); cmp -s "$T/$c-v2-dump.pfm" "$T/$c-v2-scene.pfm" || fail "$c-v2.bin: its own settings and --pbrt-scene $c.pbrt give different images"
+  expect 0 'camera samples' -- "$BIN" reconstruct "$REC/$c-v2.bin" --precision pbrt-v3 -o "$T/$c-v2-replay.pfm"
+  n=$((n+1)); cmp -s "$T/$c-v2-replay.pfm" "$REC/$c-v2.pfm" || fail "$c-v2.bin --precision pbrt-v3 (its own settings) is not pbrt-v3's $c-v2.pfm"
+done
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
