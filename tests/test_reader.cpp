@@ -159,7 +159,7 @@ TEST_CASE("bad binary dumps are refused naming the file and offset", "[reader][e
   CHECK_THAT(ErrorOf("empty.bin", ""), Catch::Contains("empty.bin:0: empty file"));
   CHECK_THAT(ErrorOf("magic.bin", "PBRTSMQ" + ok.substr(7)), Catch::Contains("magic.bin:0: wrong magic"));
   CHECK_THAT(ErrorOf("short.bin", ok.substr(0, 20)), Catch::Contains("short.bin:20: header cut off"));
-  CHECK_THAT(ErrorOf("ver.bin", with(8, 2)), Catch::Contains("ver.bin:8: unknown version 2, expected 1"));
+  CHECK_THAT(ErrorOf("ver.bin", with(8, 3)), Catch::Contains("ver.bin:8: unknown version 3, expected 1 or 2"));
   CHECK_THAT(ErrorOf("hb.bin", with(12, 40)), Catch::Contains("hb.bin:12: header_bytes 40"));
   CHECK_THAT(ErrorOf("hb2.bin", with(12, 4000)), Catch::Contains("hb2.bin:12: header_bytes 4000 runs past"));
   CHECK_THAT(ErrorOf("res0.bin", with(16, 0)), Catch::Contains("res0.bin:16: resolution 0 x 48"));
@@ -228,7 +228,7 @@ TEST_CASE("bad JSON dumps are refused naming the JSON path or offset", "[reader]
   CHECK_THAT(err("y.json", head + R"("samples":[{"pFilm":[1,2],"L":[1,2,3],"w":1}]})"),
              Catch::Contains("y.json: samples[0].w: unknown key"));
   CHECK_THAT(err("f.json", R"({"format":"pbrt","version":1,"resolution":[4,3]})"), Catch::Contains("f.json: format: expected \"pbrt-samples\""));
-  CHECK_THAT(err("v.json", R"({"format":"pbrt-samples","version":2,"resolution":[4,3]})"), Catch::Contains("v.json: version: unknown version 2"));
+  CHECK_THAT(err("v.json", R"({"format":"pbrt-samples","version":3,"resolution":[4,3]})"), Catch::Contains("v.json: version: unknown version 3, expected 1 or 2"));
   CHECK_THAT(err("r.json", R"({"format":"pbrt-samples","version":1,"resolution":[4.5,3]})"), Catch::Contains("r.json: resolution: expected an array of 2 integers"));
   CHECK_THAT(err("r2.json", R"({"format":"pbrt-samples","version":1})"), Catch::Contains("r2.json: (top level): missing key \"resolution\""));
   CHECK_THAT(err("c.json", head + R"("color":"srgb"})"), Catch::Contains("c.json: color: unknown colour \"srgb\""));
