@@ -67,6 +67,8 @@ add_library(pbrtfilm_core STATIC
   src/film_output.cpp
   src/report.cpp
   src/reference_error.cpp
+  src/verdict.cpp
+  src/compare.cpp
   src/info.cpp
   src/partial.cpp
   src/dump_writer.cpp

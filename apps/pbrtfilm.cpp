@@ -31,6 +31,8 @@
 #include "pbrt_scene.h"
 #include "reconstruct.h"
 #include "report.h"
+#include "compare.h"
+#include "verdict.h"
 #include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "pbrtfilm/version.h"
@@ -40,9 +42,11 @@ using namespace pbrtfilm;
 namespace {
 
 const char* kExitCodes =
-    "\nExit codes: 0 success, 1 bad input or I/O error (the message names the file and the byte\n"
-    "offset or JSON path), 2 usage error (bad or contradictory options), 3 (compare) the images\n"
-    "differ beyond a --fail threshold.\n";
+    "\nExit codes: 0 success (a pass, or warnings only), 1 bad input or I/O error (the message names the\n"
+    "file and the byte offset or JSON path), 2 usage error (bad or contradictory options), 3 fail: the\n"
+    "images differ beyond a threshold (compare, reconstruct --reference), 4 cannot judge: an image\n"
+    "unreadable, of another size or without R, G, B, nothing comparable (no value finite in both), or a\n"
+    "NaN/Inf in A where the reference has none.\n";
 
 
 // The filter options, shared by reconstruct and synth.
@@ -202,42 +206,94 @@ NonfinitePolicy ParseNonfinite(const std::string& v) {
   return v == "zero" ? NonfinitePolicy::Zero : v == "error" ? NonfinitePolicy::Error : NonfinitePolicy::Keep;
 }
 
+// The threshold options of every command that judges an image against a
+// reference (compare, reconstruct --reference): one group, one meaning
+// (src/verdict.h).
+struct VerdictArgs {
+  std::map<std::string, double> numbers;  // by option name
+  std::string allowFailures, allowWarnings;
+};
+
+void AddVerdictOptions(CLI::App* s, VerdictArgs& v) {
+  const char* group = "Thresholds (exit 3 on a failure, a warning prints and exits 0)";
+  const std::pair<const char*, const char*> numbers[] = {
+      {"--fail-threshold", "A value fails if |A-B| exceeds this (and --fail-relative); a pixel if one of its channels "
+                           "does (default 1e-6 for compare, as idiff)"},
+      {"--fail-relative", "A value fails only if also |A-B| > this * (|A|+|B|)/2 (idiff's -failrelative; default 0)"},
+      {"--fail-percent", "Percent of the pixels allowed to fail (idiff's -failpercent; default 0)"},
+      {"--hard-fail", "Fail if any one value differs by more than this, whatever --allow-failures says"},
+      {"--fail-rmse", "Fail if RMSE exceeds this"},
+      {"--fail-relmse", "Fail if relative MSE exceeds this"},
+      {"--fail-max", "Fail if the largest absolute difference exceeds this"},
+      {"--fail-psnr", "Fail if PSNR (dB, see --psnr-peak) is below this"},
+      {"--warn-threshold", "A value warns if |A-B| exceeds this (and --warn-relative); default 1e-6 once a "
+                           "--warn-threshold/-relative/-percent or --allow-warnings is given"},
+      {"--warn-relative", "A value warns only if also |A-B| > this * (|A|+|B|)/2"},
+      {"--warn-percent", "Percent of the pixels allowed to warn (default 0)"},
+      {"--hard-warn", "Warn if any one value differs by more than this"},
+      {"--warn-rmse", "Warn if RMSE exceeds this"},
+      {"--warn-relmse", "Warn if relative MSE exceeds this"},
+      {"--warn-max", "Warn if the largest absolute difference exceeds this"},
+      {"--warn-psnr", "Warn if PSNR is below this"},
+      {"--psnr-peak", "PSNR = 20 log10(peak / RMSE) (default 1; OpenImageIO's idiff uses 1 too)"}};
+  for (const auto& [name, help] : numbers) s->add_option(name, v.numbers[name], help)->group(group);
+  s->add_option("--allow-failures", v.allowFailures,
+                "Pixels allowed to fail: a count (12) or a share (0.5%); the larger of it and --fail-percent")
+      ->group(group);
+  s->add_option("--allow-warnings", v.allowWarnings, "Pixels allowed to warn: a count or a share (0.5%)")->group(group);
+}
+
+// The options given, checked (UsageError naming the option).
+VerdictOptions VerdictFromArgs(const VerdictArgs& v, const CLI::App& sub, bool defaultPixelTest) {
+  ThresholdArgs t;
+  for (const auto& [name, value] : v.numbers)
+    if (sub.count(name)) t.numbers.push_back({name, value});
+  if (sub.count("--allow-failures")) t.allowFailures = v.allowFailures.empty() ? " " : v.allowFailures;
+  if (sub.count("--allow-warnings")) t.allowWarnings = v.allowWarnings.empty() ? " " : v.allowWarnings;
+  return MakeVerdictOptions(t, defaultPixelTest);
+}
+
+// Prints a verdict's reasons on stderr (also under -q): warnings, failures,
+// what could not be judged, each prefixed with `what`.
+void PrintVerdict(const Verdict& v, const std::string& what) {
+  for (const std::string& w : v.warned) std::fprintf(stderr, "pbrtfilm: warning: %s: %s\n", what.c_str(), w.c_str());
+  if (v.level == Verdict::Fail)
+    for (const std::string& f : v.failed) std::fprintf(stderr, "pbrtfilm: FAIL: %s: %s\n", what.c_str(), f.c_str());
+  for (const std::string& u : v.unjudged)
+    std::fprintf(stderr, "pbrtfilm: cannot judge: %s: %s\n", what.c_str(), u.c_str());
+}
+
 struct CompareArgs {
   std::string a, b;
-  double failRmse = NAN, failRelMse = NAN, failMax = NAN, failPsnr = NAN, failThreshold = NAN, failPercent = 0;
-  double warnRmse = NAN, warnRelMse = NAN, warnMax = NAN, warnPsnr = NAN, warnThreshold = NAN, warnPercent = 0;
-  double eps = 1e-2, psnrPeak = 1, diffScale = 1;
-  std::string diffImage;
-  bool json = false, quiet = false, fsync = false;
+  VerdictArgs verdict;
+  double eps = 1e-2, diffScale = 1, heatmapMax = 0;
+  std::string diffImage, diffSigned, diffHeatmap;
+  bool json = false, quiet = false, fsync = false, heatmapLog = false;
 };
 
 void AddCompare(CLI::App& app, CompareArgs& c) {
-  CLI::App* s = app.add_subcommand("compare", "Error metrics between two images (B is the reference)");
-  s->footer(std::string("\nThresholds: each --fail-* that is exceeded fails (exit 3); each --warn-* prints a warning "
-                        "and exits 0. A NaN or Inf in A that B does not have fails every threshold, and the verdict "
-                        "without thresholds too.\n") + kExitCodes);
-  s->add_option("A", c.a, "Image to test")->required();
-  s->add_option("B", c.b, "Reference image")->required();
-  s->add_option("--fail-rmse", c.failRmse, "Exit 3 if RMSE exceeds this");
-  s->add_option("--fail-relmse", c.failRelMse, "Exit 3 if relative MSE exceeds this");
-  s->add_option("--fail-max", c.failMax, "Exit 3 if the largest absolute difference exceeds this");
-  s->add_option("--fail-psnr", c.failPsnr, "Exit 3 if PSNR (dB, see --psnr-peak) is below this");
-  s->add_option("--fail-threshold", c.failThreshold,
-                "idiff's -fail: exit 3 if more than --fail-percent of the pixels differ by more than this (any channel)");
-  s->add_option("--fail-percent", c.failPercent, "Percent of pixels allowed over --fail-threshold (default 0)");
-  s->add_option("--warn-rmse", c.warnRmse, "Warn (exit 0) if RMSE exceeds this");
-  s->add_option("--warn-relmse", c.warnRelMse, "Warn if relative MSE exceeds this");
-  s->add_option("--warn-max", c.warnMax, "Warn if the largest absolute difference exceeds this");
-  s->add_option("--warn-psnr", c.warnPsnr, "Warn if PSNR is below this");
-  s->add_option("--warn-threshold", c.warnThreshold, "idiff's -warn: warn if more than --warn-percent of the pixels differ by more than this");
-  s->add_option("--warn-percent", c.warnPercent, "Percent of pixels allowed over --warn-threshold (default 0)");
+  CLI::App* s = app.add_subcommand("compare", "Error metrics and a verdict between two images (B is the reference)");
+  s->footer(std::string("\nVerdict: with no threshold option, any value that differs by more than 1e-6 fails (as "
+                        "idiff). Only --fail-rmse/-relmse/-max/-psnr given: those judge alone. Each threshold "
+                        "exceeded is named with its figure. Cannot judge (exit 4): an image unreadable, other sizes, "
+                        "fewer than 3 channels, no value finite in both, a NaN/Inf in A the reference lacks. A and B "
+                        "may be - (stdin, not both) or a pipe (<(...)).\n") + kExitCodes);
+  s->add_option("A", c.a, "Image to test (- is stdin)")->required();
+  s->add_option("B", c.b, "Reference image (- is stdin)")->required();
+  AddVerdictOptions(s, c.verdict);
   s->add_option("--rel-eps", c.eps, "epsilon in relMSE = mean((A-B)^2 / (B^2 + eps)) (default 1e-2)");
-  s->add_option("--psnr-peak", c.psnrPeak, "PSNR = 20 log10(peak / RMSE) (default 1; OpenImageIO's idiff uses 1 too)");
   s->add_option("--diff-image", c.diffImage, "Write |A - B| (times --diff-scale) over the union of the data windows");
-  s->add_option("--diff-scale", c.diffScale, "Scale of the difference image (default 1)");
-  s->add_flag("--fsync", c.fsync, "fsync the difference image and its folder");
-  s->add_flag("--json", c.json, "Print the metrics as JSON (schema pbrtfilm-compare/1, docs/STATS.md)");
-  s->add_flag("-q,--quiet", c.quiet, "No report on stdout (the exit status is the verdict); --json still prints");
+  s->add_option("--diff-signed", c.diffSigned, "Write A - B (times --diff-scale), signed: EXR, PFM or TIFF keep the sign");
+  s->add_option("--diff-heatmap", c.diffHeatmap,
+                "Write each pixel's largest |A - B| through the viridis colour map (EXR, PNG or TIFF; the scale is "
+                "in its metadata, pbrtfilm:heatmap_*); magenta: a NaN/Inf of A that B lacks");
+  s->add_option("--heatmap-max", c.heatmapMax, "The difference at the top of the heat map (default: the largest)");
+  s->add_flag("--heatmap-log", c.heatmapLog, "Heat map on a log scale: six decades below --heatmap-max");
+  s->add_option("--diff-scale", c.diffScale, "Scale of the --diff-image and --diff-signed images (default 1)");
+  s->add_flag("--fsync", c.fsync, "fsync the difference images and their folder");
+  s->add_flag("--json", c.json, "Print the metrics and the verdict as JSON (schema pbrtfilm-compare/2, docs/STATS.md)");
+  s->add_flag("-q,--quiet", c.quiet, "No report on stdout (the exit status is the verdict; its reasons still go to "
+                                     "stderr); --json still prints");
 }
 
 struct MergeArgs {
@@ -289,7 +345,7 @@ int RunMerge(const MergeArgs& m) {
   MergeResult r = MergePartials(m.parts, MergeOptions{m.allowDuplicates, m.requireComplete});
   for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   const FilmOutputJob job{fmt, wo, DevelopOptions{r.splatScale, r.scale, threads}, ParseNonfinite(m.nonfinite), m.aovs,
-                          m.partial, nullptr, ""};
+                          m.partial, nullptr, "", {}};
   const FilmOutputResult w = WriteFilm(out, r.film, job, [&](const DevelopStats& st, const NonfiniteStats& nf) {
     Metadata md = r.metadata;
     if (!m.partial) {
@@ -424,7 +480,9 @@ void AddSynth(CLI::App& app, SynthArgs& a) {
   s->add_option("scene", a.scene, "constant | zoneplate | edge | hdrdisc")->required()
       ->check(CLI::IsMember({"constant", "zoneplate", "edge", "hdrdisc"}));
   s->add_option("-o,--output", a.output, "The sample dump to write (binary)");
-  s->add_option("--reference", a.reference, "Also write the reference image for the --filter options");
+  s->add_option("--reference", a.reference,
+                "Also write the reference image for the --filter options (written, never compared: judge a "
+                "reconstruction of the dump against it with reconstruct --reference and its thresholds)");
   s->add_option("--resolution", a.resolution, "W H (default 128 128)")->expected(2);
   s->add_option("--spp", a.spp, "Samples per pixel (default 16)")->check(CLI::Range(1, 1 << 20));
   s->add_option("--sampling", a.sampling, "stratified (jittered, default) or random")
@@ -533,130 +591,176 @@ int RunInfo(InfoArgs& a, CLI::App& sub) {
   return kExitOk;
 }
 
-int RunCompare(const CompareArgs& c, CLI::App& sub) {
-  enum Metric { kRmse, kRelMse, kMax, kPsnr, kPercentOver };
-  struct Threshold {
-    const char* name;
-    double limit;
-    Metric metric;
-    bool fail;  // --fail-* (else --warn-*)
-  };
-  const std::vector<Threshold> ts = {
-      {"--fail-rmse", c.failRmse, kRmse, true},          {"--fail-relmse", c.failRelMse, kRelMse, true},
-      {"--fail-max", c.failMax, kMax, true},             {"--fail-psnr", c.failPsnr, kPsnr, true},
-      {"--fail-threshold", c.failThreshold, kPercentOver, true}, {"--warn-rmse", c.warnRmse, kRmse, false},
-      {"--warn-relmse", c.warnRelMse, kRelMse, false},   {"--warn-max", c.warnMax, kMax, false},
-      {"--warn-psnr", c.warnPsnr, kPsnr, false},         {"--warn-threshold", c.warnThreshold, kPercentOver, false}};
-  std::vector<Threshold> set;
-  for (const Threshold& t : ts) {
-    if (!sub.count(t.name)) continue;
-    if (!std::isfinite(t.limit) || (t.metric != kPsnr && t.limit < 0))
-      throw UsageError(std::string(t.name) + " must be a finite number" + (t.metric == kPsnr ? "" : " >= 0"));
-    set.push_back(t);
+// compare's difference images, opened before the work.
+struct DiffOutput {
+  const char* option;
+  std::string path;
+  ImageFormat format;
+  std::unique_ptr<OutputFile> file;
+};
+
+std::vector<DiffOutput> OpenDiffOutputs(const CompareArgs& c) {
+  std::vector<DiffOutput> outs;
+  std::vector<NamedPath> named;
+  for (auto [opt, path] : {std::pair<const char*, std::string>{"--diff-image", c.diffImage},
+                           {"--diff-signed", c.diffSigned}, {"--diff-heatmap", c.diffHeatmap}}) {
+    if (path.empty()) continue;
+    const ImageFormat f = FormatFromPath(path);
+    if (std::string(opt) == "--diff-heatmap" && (f == ImageFormat::PFM || f == ImageFormat::HDR))
+      throw UsageError(std::string("--diff-heatmap ") + path + ": " + SpecOf(f).label +
+                       " cannot hold the map's scale; write EXR, PNG or TIFF");
+    outs.push_back({opt, path, f, nullptr});
+    named.push_back({opt, path});
   }
-  for (const char* opt : {"--fail-percent", "--warn-percent"}) {
-    const double v = std::string(opt) == "--fail-percent" ? c.failPercent : c.warnPercent;
-    if (sub.count(opt) && !(v >= 0 && v <= 100)) throw UsageError(std::string(opt) + " must be in [0, 100]");
-  }
-  if (sub.count("--fail-percent") && !sub.count("--fail-threshold")) throw UsageError("--fail-percent needs --fail-threshold");
-  if (sub.count("--warn-percent") && !sub.count("--warn-threshold")) throw UsageError("--warn-percent needs --warn-threshold");
-  if (sub.count("--rel-eps") && !(c.eps > 0 && std::isfinite(c.eps))) throw UsageError("--rel-eps must be a finite number > 0");
-  if (sub.count("--psnr-peak") && !(c.psnrPeak > 0 && std::isfinite(c.psnrPeak)))
-    throw UsageError("--psnr-peak must be a finite number > 0");
-  if (sub.count("--diff-scale") && !std::isfinite(c.diffScale)) throw UsageError("--diff-scale must be finite");
-  std::optional<OutputFile> diffOut;
-  ImageFormat diffFormat = ImageFormat::EXR;
-  if (!c.diffImage.empty()) {
-    diffFormat = FormatFromPath(c.diffImage);
-    CheckOutputPaths({c.a, c.b}, {{"--diff-image", c.diffImage}});
-    diffOut.emplace(c.diffImage, OutputOptions{c.fsync});
-  }
-  CompareOptions co;
-  co.relEps = c.eps;
-  co.psnrPeak = c.psnrPeak;
-  co.thresholds[0] = sub.count("--fail-threshold") ? c.failThreshold : -1;
-  co.thresholds[1] = sub.count("--warn-threshold") ? c.warnThreshold : -1;
-  co.wantDiff = diffOut.has_value();
-  co.diffScale = c.diffScale;
-  CompareResult r = CompareImages(c.a, c.b, co);
-  const double pixels = double(std::max<uint64_t>(1, r.pixels));
-  // A non-finite value in A that the reference does not have cannot be judged
-  // by a metric: it fails every threshold (and the verdict without thresholds).
-  const bool broken = r.nonfiniteMismatch > 0;
-  std::vector<std::string> failed, warned;
-  char buf[160];
-  for (const Threshold& t : set) {
-    double value = 0;
-    bool over = false;
-    if (t.metric == kPercentOver) {  // percent of the pixels over the threshold
-      value = 100.0 * double(r.over[t.fail ? 0 : 1]) / pixels;
-      const double allowed = t.fail ? c.failPercent : c.warnPercent;
-      over = value > allowed;
-      std::snprintf(buf, sizeof buf, "%s %g: %.4g%% of pixels over it, more than %g%%", t.name, t.limit, value, allowed);
-    } else {
-      value = t.metric == kRmse ? r.rmse : t.metric == kRelMse ? r.relMse : t.metric == kMax ? r.maxAbs : r.psnr;
-      over = t.metric == kPsnr ? value < t.limit : value > t.limit;
-      std::snprintf(buf, sizeof buf, "%s %g: %.6g %s", t.name, t.limit, value, t.metric == kPsnr ? "below it" : "above it");
-    }
-    if (over || broken) (t.fail ? failed : warned).push_back(broken && !over ? std::string(t.name) + ": non-finite values" : buf);
-  }
-  const bool fail = !failed.empty() || broken;
-  if (broken && failed.empty()) failed.push_back("non-finite values in A that B does not have");
-  if (diffOut) {
+  CheckOutputPaths({c.a, c.b}, named);
+  for (DiffOutput& o : outs) o.file = std::make_unique<OutputFile>(o.path, OutputOptions{c.fsync});
+  return outs;
+}
+
+void WriteDiffOutputs(const CompareArgs& c, const CompareResult& r, std::vector<DiffOutput>& outs) {
+  for (DiffOutput& o : outs) {
     Metadata md;
-    md.strings.push_back({"diff_of", c.a + " - " + c.b});
-    md.floats.push_back({"diff_scale", float(c.diffScale)});
-    WriteImage(*diffOut, diffFormat, r.diff, {}, md);
-    diffOut->Commit();
-  }
-  for (auto& w : warned) std::fprintf(stderr, "pbrtfilm: warning: compare: %s\n", w.c_str());
-  if (c.json) {
-    nlohmann::json j = {{"schema", "pbrtfilm-compare/1"},
-                        {"a", c.a},
-                        {"b", c.b},
-                        {"rmse", r.rmse},
-                        {"relmse", r.relMse},
-                        {"max_abs", r.maxAbs},
-                        {"max_at", {r.maxX, r.maxY, r.maxC}},
-                        {"mean_abs", r.meanAbs},
-                        {"psnr", std::isfinite(r.psnr) ? nlohmann::json(r.psnr) : nlohmann::json(nullptr)},
-                        {"psnr_peak", c.psnrPeak},
-                        {"values", r.values},
-                        {"pixels", r.pixels},
-                        {"channels", {r.channelsA, r.channelsB}},
-                        {"nonfinite",
-                         {{"nan_a", r.nanA}, {"inf_a", r.infA}, {"nan_b", r.nanB}, {"inf_b", r.infB},
-                          {"mismatch", r.nonfiniteMismatch}}},
-                        {"same_data_window", r.sameDataWindow},
-                        {"failed", failed},
-                        {"warned", warned},
-                        {"pass", !fail}};
-    if (co.thresholds[0] >= 0) j["pixels_over_fail_threshold"] = r.over[0];
-    if (co.thresholds[1] >= 0) j["pixels_over_warn_threshold"] = r.over[1];
-    std::fputs((j.dump(2) + "\n").c_str(), stdout);
-  } else if (!c.quiet) {
-    std::string notes;
-    if (!r.sameDataWindow) notes += ", data windows differ";
-    if (r.channelsA != r.channelsB)
-      notes += ", channels differ: A has " + std::to_string(r.channelsA) + ", B " + std::to_string(r.channelsB) +
-               " (R, G, B compared)";
-    std::string nonfinite;
-    if (r.nanA + r.infA + r.nanB + r.infB)
-      nonfinite = "  non-finite: A " + std::to_string(r.nanA) + " NaN " + std::to_string(r.infA) + " Inf, B " +
-                  std::to_string(r.nanB) + " NaN " + std::to_string(r.infB) + " Inf, " +
-                  std::to_string(r.nonfiniteMismatch) + " not in B";
-    std::string verdict = fail ? "FAIL" : "PASS";
-    if (fail) {
-      verdict += " (";
-      for (size_t i = 0; i < failed.size(); ++i) verdict += (i ? "; " : "") + failed[i];
-      verdict += ")";
+    md.strings.push_back({"diff_of", InputName(c.a) + " - " + InputName(c.b)});
+    Image img;
+    if (o.path == c.diffHeatmap) {
+      Heatmap h = HeatmapImage(r, c.heatmapMax, c.heatmapLog);
+      md.strings.push_back({"heatmap_colormap", "viridis"});
+      md.strings.push_back({"heatmap_of", "max over R, G, B of |A - B|; magenta: NaN/Inf in A that B lacks"});
+      md.strings.push_back({"heatmap_scale", h.log ? "log10" : "linear"});
+      md.floats.push_back({"heatmap_max", float(h.top)});
+      md.floats.push_back({"heatmap_min", float(h.bottom)});
+      img = std::move(h.image);
+    } else {
+      const bool signedDiff = o.path == c.diffSigned;
+      md.strings.push_back({"diff_kind", signedDiff ? "A - B" : "|A - B|"});
+      md.floats.push_back({"diff_scale", float(c.diffScale)});
+      img = signedDiff ? SignedDiffImage(r, c.diffScale) : AbsDiffImage(r, c.diffScale);
     }
+    WriteImage(*o.file, o.format, img, {}, md);
+    o.file->Commit();
+  }
+}
+
+nlohmann::json RuleJson(const PixelRule& r) {
+  if (!r.on && !std::isfinite(r.hard)) return nullptr;
+  return {{"threshold", r.on ? nlohmann::json(r.threshold) : nlohmann::json(nullptr)},
+          {"relative", r.relative},
+          {"allow_count", r.allowCount},
+          {"allow_share", r.allowShare},
+          {"hard", std::isfinite(r.hard) ? nlohmann::json(r.hard) : nlohmann::json(nullptr)}};
+}
+
+// schema pbrtfilm-compare/2 (docs/STATS.md); `read`: the images were read.
+nlohmann::json CompareJson(const CompareArgs& c, const VerdictOptions& vo, const CompareResult& r, bool read,
+                           const Verdict& v) {
+  using json = nlohmann::json;
+  const DiffStats& d = r.stats;
+  const bool ok = read && d.Comparable();
+  const auto fig = [&](double x) { return ok && std::isfinite(x) ? json(x) : json(nullptr); };
+  const auto count = [&](bool on, uint64_t n) { return read && on ? json(n) : json(nullptr); };
+  json j = {{"schema", "pbrtfilm-compare/2"}, {"a", InputName(c.a)}, {"b", InputName(c.b)},
+            {"rmse", fig(d.rmse)}, {"relmse", fig(d.relMse)}, {"max_abs", fig(d.maxAbs)},
+            {"max_at", ok ? json({d.maxX, d.maxY, d.maxC}) : json(nullptr)}, {"mean_abs", fig(d.meanAbs)},
+            {"psnr", fig(d.Psnr(vo.psnrPeak))}, {"psnr_peak", vo.psnrPeak}, {"values", d.values},
+            {"pixels", d.pixels},
+            {"channels", read ? json({r.channelsA, r.channelsB}) : json(nullptr)},
+            {"nonfinite", read ? json({{"nan_a", d.nanA}, {"inf_a", d.infA}, {"nan_b", d.nanB}, {"inf_b", d.infB},
+                                       {"mismatch", d.mismatch}})
+                               : json(nullptr)},
+            {"same_data_window", read ? json(r.sameDataWindow) : json(nullptr)},
+            {"pixels_failing", count(vo.rules.fail.on, d.failing)},
+            {"pixels_warning", count(vo.rules.warn.on, d.warning)},
+            {"pixels_over_hard_fail", count(std::isfinite(vo.rules.fail.hard), d.hardFailing)},
+            {"pixels_over_hard_warn", count(std::isfinite(vo.rules.warn.hard), d.hardWarning)},
+            {"thresholds", {{"fail", RuleJson(vo.rules.fail)}, {"warn", RuleJson(vo.rules.warn)}}},
+            {"failed", v.failed}, {"warned", v.warned}, {"verdict", v.Name()}, {"reasons", v.Reasons()},
+            {"pass", v.level == Verdict::Pass || v.level == Verdict::Warn}};
+  if (read && vo.rules.fail.on) j["pixels_over_fail_threshold"] = d.failing;
+  if (read && vo.rules.warn.on) j["pixels_over_warn_threshold"] = d.warning;
+  return j;
+}
+
+void PrintCompareLine(const VerdictOptions& vo, const CompareResult& r, const Verdict& v) {
+  const DiffStats& d = r.stats;
+  std::string notes;
+  if (!r.sameDataWindow) notes += ", data windows differ";
+  if (r.channelsA != r.channelsB)
+    notes += ", channels differ: A has " + std::to_string(r.channelsA) + ", B " + std::to_string(r.channelsB) +
+             " (R, G, B compared)";
+  std::string extra;
+  if (d.nanA + d.infA + d.nanB + d.infB)
+    extra = "  non-finite: A " + std::to_string(d.nanA) + " NaN " + std::to_string(d.infA) + " Inf, B " +
+            std::to_string(d.nanB) + " NaN " + std::to_string(d.infB) + " Inf, " + std::to_string(d.mismatch) +
+            " not in B";
+  char buf[128];
+  if (vo.rules.fail.on) {
+    std::snprintf(buf, sizeof buf, "  %llu of %llu pixels over %g", (unsigned long long)d.failing,
+                  (unsigned long long)d.pixels, vo.rules.fail.threshold);
+    extra += buf;
+  }
+  std::string verdict = v.level == Verdict::Pass ? "PASS" : v.level == Verdict::Warn ? "WARN" : v.level == Verdict::Fail ? "FAIL" : "CANNOT JUDGE";
+  for (size_t i = 0; i < v.Reasons().size(); ++i) verdict += (i ? "; " : " (") + v.Reasons()[i];
+  if (!v.Reasons().empty()) verdict += ")";
+  if (d.Comparable())
     std::printf("RMSE %.6g  relMSE %.6g  max abs %.6g at (%d, %d) channel %d  mean abs %.6g  PSNR %.4g dB  "
                 "(%llu values%s)%s  %s\n",
-                r.rmse, r.relMse, r.maxAbs, r.maxX, r.maxY, r.maxC, r.meanAbs, r.psnr, (unsigned long long)r.values,
-                notes.c_str(), nonfinite.c_str(), verdict.c_str());
+                d.rmse, d.relMse, d.maxAbs, d.maxX, d.maxY, d.maxC, d.meanAbs, d.Psnr(vo.psnrPeak),
+                (unsigned long long)d.values, notes.c_str(), extra.c_str(), verdict.c_str());
+  else
+    std::printf("no figures: nothing comparable (0 values of %llu pixels%s)%s  %s\n", (unsigned long long)d.pixels,
+                notes.c_str(), extra.c_str(), verdict.c_str());
+}
+
+// reconstruct --reference's thresholds: compare's options, none by default.
+VerdictOptions ReconstructVerdict(const VerdictArgs& v, const CLI::App& sub, const std::string& reference) {
+  const VerdictOptions vo = VerdictFromArgs(v, sub, false);
+  if (reference.empty())
+    for (const auto& kv : v.numbers)
+      if (sub.count(kv.first)) throw UsageError(kv.first + " judges the image against --reference, which is not given");
+  if (reference.empty() && (sub.count("--allow-failures") || sub.count("--allow-warnings")))
+    throw UsageError("--allow-failures and --allow-warnings judge the image against --reference, which is not given");
+  return vo;
+}
+
+// Each film judged against --reference (after its image was written); the
+// worst verdict is the exit status, each film that fails or cannot be judged named.
+int JudgeFilms(const std::vector<ReconstructResult>& rs, const std::vector<ReconstructOptions>& films) {
+  Verdict worst;
+  for (size_t k = 0; k < rs.size(); ++k) {
+    const Verdict v = FilmVerdict(rs[k], films[k]);
+    PrintVerdict(v, "reconstruct: " + films[k].write.output + " against " + films[k].report.reference);
+    worst = Worse(worst, v);
   }
-  return fail ? kExitDiffer : kExitOk;
+  return worst.ExitCode();
+}
+
+int RunCompare(const CompareArgs& c, CLI::App& sub) {
+  const VerdictOptions vo = VerdictFromArgs(c.verdict, sub, true);
+  if (sub.count("--rel-eps") && !(c.eps > 0 && std::isfinite(c.eps))) throw UsageError("--rel-eps must be a finite number > 0");
+  if (sub.count("--diff-scale") && !std::isfinite(c.diffScale)) throw UsageError("--diff-scale must be finite");
+  if (sub.count("--heatmap-max") && !(c.heatmapMax > 0 && std::isfinite(c.heatmapMax)))
+    throw UsageError("--heatmap-max must be a finite number > 0");
+  if ((sub.count("--heatmap-max") || c.heatmapLog) && c.diffHeatmap.empty())
+    throw UsageError("--heatmap-max and --heatmap-log need --diff-heatmap");
+  if (c.a == "-" && c.b == "-") throw UsageError("compare: A and B cannot both be stdin (-)");
+  std::vector<DiffOutput> outs = OpenDiffOutputs(c);
+  CompareResult r;
+  Verdict v;
+  bool read = true;
+  try {
+    r = CompareImages(c.a, c.b, CompareOptions{c.eps, vo.rules, !outs.empty()});
+    v = Judge(r.stats, vo);
+  } catch (const CannotJudgeError& e) {
+    v = CannotJudge(e.what());
+    read = false;
+  }
+  if (read) WriteDiffOutputs(c, r, outs);  // the difference is true whatever the verdict
+  PrintVerdict(v, "compare");
+  if (c.json)
+    std::fputs((CompareJson(c, vo, r, read, v).dump(2) + "\n").c_str(), stdout);
+  else if (!c.quiet && read)
+    PrintCompareLine(vo, r, v);
+  return v.ExitCode();
 }
 
 struct ReconstructArgs {
@@ -746,7 +850,9 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
                 "Write counts, timings per phase, throughput, memory and settings as JSON (- = stdout)");
   r->add_option("--reference", a.o.report.reference,
                 "A reference image (EXR or PFM, e.g. a high-spp render of the scene): each film's RMSE, relMSE and "
-                "max error against it in the summary and --stats-json (error)");
+                "max error against it in the summary and --stats-json (error). Rendering is the main job: without "
+                "a threshold option the run exits 0 with the figures, unless nothing was comparable (exit 4); with "
+                "one (compare's, below) each film is judged after its image is written (exit 3 on a failure)");
   r->add_option("--kernel", a.kernel, "Accumulate kernel: auto (default), portable or avx2")
       ->check(CLI::IsMember({"auto", "portable", "avx2"}));
 }
@@ -939,6 +1045,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   ReconstructArgs rec;
   AddReconstruct(app, rec);
+  VerdictArgs recVerdict;
+  AddVerdictOptions(app.get_subcommand("reconstruct"), recVerdict);
   CompareArgs cmp;
   AddCompare(app, cmp);
   InfoArgs info;
@@ -1015,6 +1123,7 @@ int main(int argc, char** argv) {
   try {
     int rc = kExitOk;
     if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
+      rec.o.report.verdict = ReconstructVerdict(recVerdict, *sub, rec.o.report.reference);
       FinishReconstructArgs(rec, *sub);
       rec.o.report.progress = !rec.o.report.quiet && isatty(2);
       const std::vector<ReconstructOptions> films = ExpandFilms(rec);
@@ -1024,6 +1133,7 @@ int main(int argc, char** argv) {
       for (size_t k = 0; k < rs.size(); ++k)
         for (auto& line : ReportLines(rs[k], films[k]))
           if (!rec.o.report.quiet || line.rfind("warning: ", 0) == 0) std::fprintf(stderr, "pbrtfilm: %s\n", line.c_str());
+      rc = JudgeFilms(rs, films);
     }
     if (auto* sub = app.get_subcommand("compare"); sub->parsed()) rc = RunCompare(cmp, *sub);
     if (auto* sub = app.get_subcommand("info"); sub->parsed()) rc = RunInfo(info, *sub);
@@ -1036,6 +1146,9 @@ int main(int argc, char** argv) {
   } catch (const UsageError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
     return kExitUsage;
+  } catch (const CannotJudgeError& e) {
+    std::fprintf(stderr, "pbrtfilm: cannot judge: %s\n", e.what());
+    return kExitCannotJudge;
   } catch (const InputError& e) {
     std::fprintf(stderr, "pbrtfilm: error: %s\n", e.what());
     return kExitInput;

@@ -1,7 +1,8 @@
 // Errors carry where they happened, so a user can find the bad byte:
 //   "dump.bin:1048: block 3: unknown kind 7, expected 1 or 2"
 //   "scene.json: samples[12].L: expected an array of 3 numbers, found string"
-// Exit codes (apps/pbrtfilm.cpp): 0 success, 1 bad input or I/O, 2 usage, 3 compare: the images differ.
+// Exit codes (apps/pbrtfilm.cpp): 0 success, 1 bad input or I/O, 2 usage, 3 a verdict failed (beyond a
+// threshold), 4 cannot judge (src/verdict.h).
 #pragma once
 #include <cstdint>
 #include <stdexcept>
@@ -9,8 +10,9 @@
 
 namespace pbrtfilm {
 
-// 3: compare's verdict, the images differ beyond a --fail threshold.
-enum ExitCode : int { kExitOk = 0, kExitInput = 1, kExitUsage = 2, kExitDiffer = 3 };
+// 3: a verdict (compare, reconstruct --reference) failed: the images differ beyond a threshold.
+// 4: no verdict could be given: an image unreadable, of another size, nothing comparable.
+enum ExitCode : int { kExitOk = 0, kExitInput = 1, kExitUsage = 2, kExitDiffer = 3, kExitCannotJudge = 4 };
 
 // Bad input data or a failed read/write.
 class InputError : public std::runtime_error {
@@ -31,6 +33,13 @@ class PolicyError : public InputError {
       : InputError(msg), kind(recordKind), indexInChunk(index) {}
   uint32_t kind;        // 1 camera sample, 2 splat
   size_t indexInChunk;  // in the chunk's samples or splats
+};
+
+// An image that was to be judged (compare's A or B, a --reference) cannot be:
+// unreadable, of another size, without R, G, B. Exit 4, not 1.
+class CannotJudgeError : public InputError {
+ public:
+  using InputError::InputError;
 };
 
 // Bad options or contradictory arguments.

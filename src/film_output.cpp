@@ -64,7 +64,7 @@ FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const
     const int bandRows = BandRows(dw.Width(), dw.Height());
     std::vector<float> band(size_t(dw.Width()) * 3 * size_t(bandRows));
     std::optional<ErrorAccumulator> err;
-    if (job.reference) err.emplace(*job.reference, job.referencePath, film.FullResolution(), dw);
+    if (job.reference) err.emplace(*job.reference, job.referencePath, film.FullResolution(), dw, job.rules);
     for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows) {
       const int y1 = std::min(dw.pMax.y, y0 + bandRows);
       DevelopRows(film, job.develop, y0, y1, band.data(), &r.develop);
@@ -92,7 +92,7 @@ FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const
   }
   Image img = Develop(film, job.develop, &r.develop);
   r.nonfinite = ApplyNonfinitePolicy(img, job.nonfinite, out.Target());
-  if (job.reference) r.error = ImageError(img, *job.reference, job.referencePath);
+  if (job.reference) r.error = ImageError(img, *job.reference, job.referencePath, job.rules);
   std::vector<std::pair<std::string, std::vector<float>>> aovs;
   for (const std::string& a : job.aovs) aovs.push_back({a, AovChannel(film, a)});
   filmPtr.reset();  // the image and its AOVs hold it all

@@ -23,6 +23,7 @@ struct FilmOutputJob {
   bool partial = false;                // the accumulators (docs/MERGING.md), not an image
   const Image* reference = nullptr;    // --reference: the error of the written image against it
   std::string referencePath;
+  PixelRules rules;                    // the pixels over each are counted (ErrorStats::diff)
 };
 
 struct FilmOutputResult {

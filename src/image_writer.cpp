@@ -172,8 +172,6 @@ std::string OiioModulePath() {
   return "libpbrtfilm_oiio.so";
 }
 
-namespace {
-
 // Loads libpbrtfilm_oiio.so once and returns one of its functions.
 void* OiioSymbol(const char* name, const std::string& what) {
   static std::mutex m;
@@ -188,6 +186,8 @@ void* OiioSymbol(const char* name, const std::string& what) {
   if (!f) throw InputError(what + ": the OpenImageIO module has no " + name);
   return f;
 }
+
+namespace {
 
 // The OpenImageIO module's writes, into the OutputFile (which records a failure).
 int SinkWrite(void* ctx, const void* data, size_t n, unsigned long long offset) {
@@ -449,48 +449,6 @@ void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extr
   }
   if (extraChannels && !spec.extraChannels)
     throw UsageError("--aov channels need EXR or TIFF output; " + name + " has only R, G, B");
-}
-
-CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts) {
-  auto fn = reinterpret_cast<PbrtfilmOiioCompareFn>(OiioSymbol("pbrtfilm_oiio_compare", "compare"));
-  PbrtfilmOiioCompare r{};
-  char err[1024] = "";
-  const MemoryLimit lim = ProcessMemoryLimit();
-  const uint64_t rss = CurrentRssBytes();
-  std::vector<float> diff;
-  PbrtfilmOiioCompareRequest req{opts.relEps, opts.psnrPeak, {opts.thresholds[0], opts.thresholds[1]},
-                                 lim.bytes > rss ? lim.bytes - rss : 0, opts.wantDiff ? &diff : nullptr,
-                                 opts.diffScale};
-  const int rc = fn(a.c_str(), b.c_str(), &req, &r, err, sizeof err);
-  if (rc == 2) throw UsageError(std::string("compare: ") + err);
-  if (rc != 0) throw InputError(std::string("compare: ") + err);
-  CompareResult c;
-  c.meanAbs = r.meanAbs;
-  c.rmse = r.rmse;
-  c.psnr = r.psnr;
-  c.maxAbs = r.maxAbs;
-  c.relMse = r.relMse;
-  c.maxX = r.maxX;
-  c.maxY = r.maxY;
-  c.maxC = r.maxC;
-  c.values = uint64_t(r.values);
-  c.pixels = uint64_t(r.pixels);
-  c.sameDataWindow = r.sameDataWindow != 0;
-  c.nanA = uint64_t(r.nanA);
-  c.infA = uint64_t(r.infA);
-  c.nanB = uint64_t(r.nanB);
-  c.infB = uint64_t(r.infB);
-  c.nonfiniteMismatch = uint64_t(r.nonfiniteMismatch);
-  c.over[0] = uint64_t(r.over[0]);
-  c.over[1] = uint64_t(r.over[1]);
-  c.channelsA = r.channelsA;
-  c.channelsB = r.channelsB;
-  if (opts.wantDiff) {
-    c.diff.fullResolution = {r.fullWidth, r.fullHeight};
-    c.diff.dataWindow = {{r.roiX, r.roiY}, {r.roiX + r.roiW, r.roiY + r.roiH}};
-    c.diff.rgb.assign(diff.begin(), diff.end());
-  }
-  return c;
 }
 
 }  // namespace pbrtfilm

@@ -90,30 +90,11 @@ inline int BandRows(int width, int height) {
   return r < 1 ? 1 : int(r);
 }
 
-// Image comparison through OpenImageIO (ImageBufAlgo::compare), over the union
-// of the data windows; the display windows must agree.
-// The metrics are over the values finite in both images; non-finite values
-// are counted per class and image, and `nonfiniteMismatch` counts those of A
-// that B does not have at the same place (a NaN where B is finite...).
-struct CompareOptions {
-  double relEps = 1e-2;                 // relMSE = mean((A-B)^2 / (B^2 + eps))
-  double psnrPeak = 1;                  // PSNR = 20 log10(peak / RMSE)
-  double thresholds[2] = {-1, -1};      // count pixels whose largest |A-B| exceeds each (< 0: none)
-  bool wantDiff = false;                // fill CompareResult::diff with |A-B| * diffScale
-  double diffScale = 1;
-};
-struct CompareResult {
-  double meanAbs = 0, rmse = 0, psnr = 0, maxAbs = 0, relMse = 0;
-  int maxX = 0, maxY = 0, maxC = 0;
-  uint64_t values = 0, pixels = 0;
-  uint64_t nanA = 0, infA = 0, nanB = 0, infB = 0, nonfiniteMismatch = 0;
-  uint64_t over[2] = {0, 0};  // pixels over thresholds[0], [1] (a mismatch is over every threshold)
-  int channelsA = 0, channelsB = 0;
-  bool sameDataWindow = true;
-  Image diff;  // over the union of the data windows (wantDiff)
-};
-// Throws InputError, or UsageError when an input is a partial film.
-CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts = {});
+// Image comparison (compare): src/compare.h.
+
+// Loads the OpenImageIO module once and returns its function `name`;
+// throws InputError (starting with `what`) when it cannot.
+void* OiioSymbol(const char* name, const std::string& what);
 
 // Where the OpenImageIO module is looked for: $PBRTFILM_OIIO_MODULE, else
 // libpbrtfilm_oiio.so beside the executable, else the loader's search path.

@@ -12,6 +12,9 @@
 #include <limits>
 #include <cstdlib>
 #include <cstring>
+#include <cerrno>
+#include <memory>
+#include <unistd.h>
 #include <ctime>
 #include <string>
 #include <vector>
@@ -114,111 +117,110 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_write(const 
   return 0;
 }
 
-extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(const char* a, const char* b,
-                                                                            const PbrtfilmOiioCompareRequest* req,
-                                                                            PbrtfilmOiioCompare* out, char* err,
-                                                                            size_t errLen) {
+namespace {
+
+// One input of compare, its spec read: a file, or bytes in memory (a stream)
+// through OpenImageIO's IOMemReader; a reader that cannot take a proxy gets
+// them in a temporary file, removed once the pixels are read.
+struct Loaded {
+  std::unique_ptr<OIIO_NAMESPACE::Filesystem::IOMemReader> proxy;
+  std::unique_ptr<OIIO_NAMESPACE::ImageBuf> buf;
+  std::string temp;
+  ~Loaded() {
+    if (!temp.empty()) ::unlink(temp.c_str());
+  }
+};
+
+bool Open(const PbrtfilmOiioInput& in, Loaded& l, std::string& err) {
+  namespace OIIO = OIIO_NAMESPACE;
+  if (in.data) {
+    l.proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(in.data, size_t(in.size));
+    l.buf = std::make_unique<OIIO::ImageBuf>(in.path, 0, 0, nullptr, nullptr, l.proxy.get());
+    if (l.buf->init_spec(in.path, 0, 0)) return true;
+    // the format's reader takes no proxy: a temporary file with the same extension
+    const std::string path = in.path;
+    const size_t dot = path.find_last_of('.');
+    const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+    const char* dir = std::getenv("TMPDIR");
+    std::string tmpl = std::string(dir && *dir ? dir : "/tmp") + "/pbrtfilm-compare-XXXXXX" + ext;
+    const int fd = ::mkstemps(&tmpl[0], int(ext.size()));
+    if (fd < 0) return err = in.name + std::string(": cannot create a temporary file: ") + std::strerror(errno), false;
+    l.temp = tmpl;
+    const char* p = static_cast<const char*>(in.data);
+    for (unsigned long long done = 0; done < in.size;) {
+      const ssize_t k = ::write(fd, p + done, size_t(in.size - done));
+      if (k <= 0) {
+        ::close(fd);
+        return err = in.name + std::string(": cannot write a temporary file: ") + std::strerror(errno), false;
+      }
+      done += (unsigned long long)k;
+    }
+    ::close(fd);
+    l.buf = std::make_unique<OIIO::ImageBuf>(l.temp);
+    if (l.buf->init_spec(l.temp, 0, 0)) return true;
+  } else {
+    l.buf = std::make_unique<OIIO::ImageBuf>(in.path);
+    if (l.buf->init_spec(in.path, 0, 0)) return true;
+  }
+  err = in.name + std::string(": ") + l.buf->geterror();
+  return false;
+}
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_read_pair(const PbrtfilmOiioInput* a,
+                                                                              const PbrtfilmOiioInput* b,
+                                                                              const PbrtfilmOiioPairRequest* req,
+                                                                              PbrtfilmOiioPair* out, char* err,
+                                                                              size_t errLen) {
   namespace OIIO = OIIO_NAMESPACE;
   auto fail = [&](const std::string& m, int code = 1) {
     std::snprintf(err, errLen, "%s", m.c_str());
     return code;
   };
-  OIIO::ImageBuf A(a), B(b);
-  if (!A.init_spec(a, 0, 0)) return fail(std::string(a) + ": " + A.geterror());
-  if (!B.init_spec(b, 0, 0)) return fail(std::string(b) + ": " + B.geterror());
-  for (const char* name : {a, b}) {
-    const OIIO::ImageBuf& im = name == a ? A : B;
+  Loaded la, lb;
+  std::string msg;
+  if (!Open(*a, la, msg) || !Open(*b, lb, msg)) return fail(msg);
+  OIIO::ImageBuf &A = *la.buf, &B = *lb.buf;
+  for (const PbrtfilmOiioInput* in : {a, b}) {
+    const OIIO::ImageBuf& im = in == a ? A : B;
     if (!im.spec().get_string_attribute("pbrtfilm:partial").empty())
-      return fail(std::string(name) + " is a partial film (raw accumulators, not an image): develop it first with "
-                  "'pbrtfilm merge " + name + " -o image.exr' and compare that", 2);
+      return fail(std::string(in->name) + " is a partial film (raw accumulators, not an image): develop it first with "
+                  "'pbrtfilm merge " + in->name + " -o image.exr' and compare that", 2);
   }
   {
-    // Both images as float, and the union of their data windows twice (3 channels) and the diff.
+    // Both images as float, and the union of their data windows twice (3 channels) and the diff images.
     const OIIO::ROI u = OIIO::roi_union(A.roi(), B.roi());
     const double need = 4.0 * (double(A.spec().image_pixels()) * A.spec().nchannels +
-                               double(B.spec().image_pixels()) * B.spec().nchannels + 9.0 * double(u.npixels()));
+                               double(B.spec().image_pixels()) * B.spec().nchannels + 12.0 * double(u.npixels()));
     if (need > double(req->maxBytes))
-      return fail("comparing " + std::string(a) + " and " + std::string(b) + " needs " +
+      return fail("comparing " + std::string(a->name) + " and " + std::string(b->name) + " needs " +
                   std::to_string((unsigned long long)(need / 1048576)) + " MiB, more than the " +
                   std::to_string(req->maxBytes >> 20) + " MiB this process may use");
   }
-  if (!A.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(a) + ": " + A.geterror());
-  if (!B.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(b) + ": " + B.geterror());
   const OIIO::ImageSpec &sa = A.spec(), &sb = B.spec();
   if (sa.full_width != sb.full_width || sa.full_height != sb.full_height || sa.full_x != sb.full_x ||
       sa.full_y != sb.full_y)
-    return fail("display windows differ: " + std::to_string(sa.full_width) + " x " + std::to_string(sa.full_height) +
-                " vs " + std::to_string(sb.full_width) + " x " + std::to_string(sb.full_height));
-  const int nch = std::min(3, std::min(sa.nchannels, sb.nchannels));
-  if (sa.nchannels < 3 || sb.nchannels < 3) return fail("both images need at least 3 channels (RGB)");
+    return fail("display windows differ: " + std::string(a->name) + " is " + std::to_string(sa.full_width) + " x " +
+                std::to_string(sa.full_height) + ", " + b->name + " " + std::to_string(sb.full_width) + " x " +
+                std::to_string(sb.full_height));
+  for (const PbrtfilmOiioInput* in : {a, b})
+    if ((in == a ? sa : sb).nchannels < 3)
+      return fail(std::string(in->name) + " has " + std::to_string((in == a ? sa : sb).nchannels) +
+                  " channels; compare needs R, G, B");
+  if (!A.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(a->name) + ": " + A.geterror());
+  if (!B.read(0, 0, true, OIIO::TypeDesc::FLOAT)) return fail(std::string(b->name) + ": " + B.geterror());
   OIIO::ROI roi = OIIO::roi_union(A.roi(), B.roi());
   roi.chbegin = 0;
-  roi.chend = nch;
-  // Pixels outside an image's data window read as 0 (get_pixels over the union).
-  std::vector<float> pa(roi.npixels() * size_t(nch)), pb(pa.size());
-  if (!A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data()) || !B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data()))
+  roi.chend = 3;
+  auto* pa = static_cast<std::vector<float>*>(req->pixelsA);
+  auto* pb = static_cast<std::vector<float>*>(req->pixelsB);
+  pa->assign(roi.npixels() * 3, 0.f);
+  pb->assign(pa->size(), 0.f);
+  if (!A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa->data()) || !B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb->data()))
     return fail("cannot read pixels: " + A.geterror() + B.geterror());
-  auto* diff = static_cast<std::vector<float>*>(req->diff);
-  if (diff) diff->assign(pa.size(), 0.f);
-  // The metrics are over values finite in both images; non-finite values are
-  // counted per class, and a non-finite value in A that B does not have (same
-  // class at the same place) is a mismatch, which fails every threshold.
-  // (ImageBufAlgo::compare has no such classes, so the sums are kept here.)
-  double sumAbs = 0, sumSq = 0, rel = 0, maxAbs = 0;
-  long long finite = 0, nanA = 0, infA = 0, nanB = 0, infB = 0, mismatch = 0, over[2] = {0, 0};
-  size_t maxAt = 0;
-  double pixelMax = 0;  // the largest |A-B| of the current pixel (a mismatch counts as infinite)
-  for (size_t i = 0; i < pa.size(); ++i) {
-    const float x = pa[i], y = pb[i];
-    const bool fx = std::isfinite(x), fy = std::isfinite(y);
-    nanA += std::isnan(x);
-    infA += std::isinf(x);
-    nanB += std::isnan(y);
-    infB += std::isinf(y);
-    if (!fx || !fy) {
-      const bool same = (std::isnan(x) && std::isnan(y)) || (std::isinf(x) && std::isinf(y) && x == y);
-      mismatch += !same;
-      if (!same) pixelMax = std::numeric_limits<double>::infinity();
-      if (diff && !same) (*diff)[i] = std::numeric_limits<float>::infinity();
-    } else {
-      const double d = std::abs(double(x) - double(y));
-      ++finite;
-      sumAbs += d;
-      sumSq += d * d;
-      rel += d * d / (double(y) * double(y) + req->relEps);
-      pixelMax = std::max(pixelMax, d);
-      if (diff) (*diff)[i] = float(d * req->diffScale);
-      if (d > maxAbs) {
-        maxAbs = d;
-        maxAt = i;
-      }
-    }
-    if (i % size_t(nch) == size_t(nch) - 1) {  // the pixel's last channel
-      for (int t = 0; t < 2; ++t) over[t] += req->thresholds[t] >= 0 && pixelMax > req->thresholds[t];
-      pixelMax = 0;
-    }
-  }
-  const size_t px = maxAt / size_t(nch);
-  out->meanAbs = finite ? sumAbs / double(finite) : 0;
-  out->rmse = finite ? std::sqrt(sumSq / double(finite)) : 0;
-  out->psnr = out->rmse > 0 ? 20 * std::log10(req->psnrPeak / out->rmse) : std::numeric_limits<double>::infinity();
-  out->maxAbs = maxAbs;
-  out->relMse = finite ? rel / double(finite) : 0;
-  out->maxX = roi.xbegin + int(px % size_t(roi.width()));
-  out->maxY = roi.ybegin + int(px / size_t(roi.width()));
-  out->maxC = int(maxAt % size_t(nch));
-  out->values = (long long)pa.size();
-  out->pixels = (long long)roi.npixels();
-  out->nanA = nanA;
-  out->infA = infA;
-  out->nanB = nanB;
-  out->infB = infB;
-  out->nonfiniteMismatch = mismatch;
-  out->over[0] = over[0];
-  out->over[1] = over[1];
   out->fullWidth = sa.full_width;
   out->fullHeight = sa.full_height;
-  out->channels = nch;
   out->channelsA = sa.nchannels;
   out->channelsB = sb.nchannels;
   out->sameDataWindow = A.roi().xbegin == B.roi().xbegin && A.roi().xend == B.roi().xend &&

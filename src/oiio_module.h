@@ -40,33 +40,31 @@ typedef int (*PbrtfilmOiioWriteFn)(const char* format, const PbrtfilmOiioSink* s
 int pbrtfilm_oiio_write(const char* format, const PbrtfilmOiioSink* sink, const PbrtfilmOiioImage* img, char* err,
                         size_t errLen);
 
-// Error metrics between two images over the union of their data windows
-// (pixels outside a data window count as 0), first three channels.
-struct PbrtfilmOiioCompareRequest {
-  double relEps;                // relMSE = mean((A-B)^2 / (B^2 + relEps))
-  double psnrPeak;              // PSNR = 20 log10(peak / RMSE)
-  double thresholds[2];         // count the pixels whose largest |A-B| exceeds each (< 0: not counted)
+// Reads two images for compare (src/compare.h): the first three channels
+// of each, as float, over the union of their data windows (pixels outside an
+// image's data window read as 0); the display windows must agree.
+struct PbrtfilmOiioInput {
+  const char* name;        // for messages ("stdin", a path)
+  const char* path;        // the file, or (data set) a name whose extension tells the format
+  const void* data;        // when set: the image's bytes (a stream read into memory)
+  unsigned long long size;
+};
+struct PbrtfilmOiioPairRequest {
   unsigned long long maxBytes;  // the memory it may use; beyond it, refused before the pixels are read
-  void* diff;                   // when set, a std::vector<float>* that receives |A-B| * diffScale, RGB
-  double diffScale;
+  void* pixelsA;                // std::vector<float>*: A's R, G, B over the union
+  void* pixelsB;                // the same for B
 };
-struct PbrtfilmOiioCompare {
-  double meanAbs, rmse, psnr, maxAbs, relMse;
-  // Values that are NaN or +-Inf in A (the image tested) or B (the reference),
-  // and those non-finite in A where B is finite or of another class: the
-  // metrics above are over the values finite in both.
-  long long nanA, infA, nanB, infB, nonfiniteMismatch;
-  long long over[2];  // pixels over thresholds[0], [1]
-  int maxX, maxY, maxC;
-  long long values, pixels;
-  int fullWidth, fullHeight, channels, channelsA, channelsB;
+struct PbrtfilmOiioPair {
+  int fullWidth, fullHeight, channelsA, channelsB;
   int sameDataWindow;
-  int roiX, roiY, roiW, roiH;  // the union of the data windows (the diff image's window)
+  int roiX, roiY, roiW, roiH;  // the union of the data windows
 };
-// Returns 0 on success, 1 on an error (message in err), 2 when an input
-// cannot be compared as an image (a partial film: a usage error).
-typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, const PbrtfilmOiioCompareRequest* req,
-                                     PbrtfilmOiioCompare* out, char* err, size_t errLen);
-int pbrtfilm_oiio_compare(const char* a, const char* b, const PbrtfilmOiioCompareRequest* req,
-                          PbrtfilmOiioCompare* out, char* err, size_t errLen);
+// Returns 0 on success, 1 when an input cannot be read or the two cannot be
+// compared (other display windows, fewer than 3 channels; message in err),
+// 2 when an input is a partial film (a usage error).
+typedef int (*PbrtfilmOiioReadPairFn)(const PbrtfilmOiioInput* a, const PbrtfilmOiioInput* b,
+                                      const PbrtfilmOiioPairRequest* req, PbrtfilmOiioPair* out, char* err,
+                                      size_t errLen);
+int pbrtfilm_oiio_read_pair(const PbrtfilmOiioInput* a, const PbrtfilmOiioInput* b, const PbrtfilmOiioPairRequest* req,
+                            PbrtfilmOiioPair* out, char* err, size_t errLen);
 }

@@ -114,7 +114,7 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
   res.stats = rr.stats;
   res.develop = rr.develop;
   res.nonfinite = ApplyNonfinitePolicy(res.image, opts.develop.nonfinite, opts.write.output);
-  if (res.reference) res.error = ImageError(res.image, *res.reference, opts.report.reference);
+  if (res.reference) res.error = ImageError(res.image, *res.reference, opts.report.reference, opts.report.verdict.rules);
   res.read = src.Stats();
   res.timings.setup = Seconds(t0, t1);
   res.timings.accumulate = Seconds(t1, t2);
@@ -232,7 +232,7 @@ static ReconstructResult FinishRun(FilmRun& run, const SchedulerStats& stats, co
     res.image = Develop(*res.film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);
     res.nonfinite = ApplyNonfinitePolicy(res.image, o.develop.nonfinite, o.write.output);
     for (const std::string& a : o.develop.aovs) res.aovs.push_back({a, AovChannel(*res.film, a)});
-    if (res.reference) res.error = ImageError(res.image, *res.reference, o.report.reference);
+    if (res.reference) res.error = ImageError(res.image, *res.reference, o.report.reference, o.report.verdict.rules);
     res.film.reset();  // the image holds it all
   }
   res.timings.develop = Seconds(d0, Clock::now());
@@ -590,7 +590,7 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
     } else {
       const FilmOutputJob job{fmt, wo, DevelopOptions{f.develop.splatScale, f.develop.scale, res.threads},
                               f.develop.nonfinite, f.develop.aovs, f.write.partial, res.reference.get(),
-                              f.report.reference};
+                              f.report.reference, f.report.verdict.rules};
       const FilmOutputResult w = WriteFilm(*images[k], std::move(res.film), job, [&](const DevelopStats& d, const NonfiniteStats& n) {
         res.develop = d;
         res.nonfinite = n;

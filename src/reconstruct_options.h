@@ -14,6 +14,7 @@
 #include "engine_options.h"
 #include "film.h"
 #include "sample_reader.h"
+#include "verdict.h"
 
 namespace pbrtfilm {
 
@@ -88,6 +89,7 @@ struct ReportSettings {
   std::optional<Point2i> sceneResolution;
   std::vector<std::string> sceneSettings;     // "filter mitchell ...", "splat scale 0.125 (...)"
   std::string reference;                      // --reference REF.exr|pfm: each film's error against it
+  VerdictOptions verdict;                     // its thresholds (verdict.h); none: figures only
 };
 
 struct ReconstructOptions {

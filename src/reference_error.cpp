@@ -20,22 +20,22 @@ namespace pbrtfilm {
 
 static void CheckSize(const std::string& path, int w, int h, Point2i full) {
   if (w != full.x || h != full.y)
-    throw InputError(path + ": the reference is " + std::to_string(w) + " x " + std::to_string(h) + ", the film " +
+    throw CannotJudgeError(path + ": the reference is " + std::to_string(w) + " x " + std::to_string(h) + ", the film " +
                      std::to_string(full.x) + " x " + std::to_string(full.y));
 }
 
 static Image ReadPfm(const std::string& path, Point2i full) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the reference image: " + std::strerror(errno));
+  if (!in) throw CannotJudgeError(path + ": cannot open the reference image: " + std::strerror(errno));
   std::string magic;
   int w = 0, h = 0;
   double scale = 0;
   in >> magic >> w >> h >> scale;
   const int sep = in.get();  // the one whitespace byte before the data
   if (!in || magic != "PF" || w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || scale == 0 || !std::isfinite(scale))
-    throw InputError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
+    throw CannotJudgeError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
   if (sep != '\n' && sep != ' ' && sep != '\t')
-    throw InputError(path + ": PFM: expected one whitespace byte (a newline) after the scale");
+    throw CannotJudgeError(path + ": PFM: expected one whitespace byte (a newline) after the scale");
   CheckSize(path, w, h, full);
   Image img;
   img.fullResolution = {w, h};
@@ -47,7 +47,7 @@ static Image ReadPfm(const std::string& path, Point2i full) {
   for (int y = h - 1; y >= 0; --y) {  // rows bottom to top
     float* row = img.rgb.data() + size_t(y) * size_t(w) * 3;
     if (!in.read(reinterpret_cast<char*>(row), std::streamsize(sizeof(float) * size_t(w) * 3)))
-      throw InputError(path + ": PFM data ends early (row " + std::to_string(h - 1 - y) + " of " + std::to_string(h) + ")");
+      throw CannotJudgeError(path + ": PFM data ends early (row " + std::to_string(h - 1 - y) + " of " + std::to_string(h) + ")");
     if (little != hostLittle)
       for (size_t i = 0; i < size_t(w) * 3; ++i) {
         uint32_t v;
@@ -57,7 +57,7 @@ static Image ReadPfm(const std::string& path, Point2i full) {
       }
   }
   if (in.peek() != std::char_traits<char>::eof())
-    throw InputError(path + ": PFM: bytes after the " + std::to_string(w) + " x " + std::to_string(h) +
+    throw CannotJudgeError(path + ": PFM: bytes after the " + std::to_string(w) + " x " + std::to_string(h) +
                      " pixels (a header that is not what it says?)");
   return img;
 }
@@ -66,14 +66,14 @@ static Image ReadExr(const std::string& path, Point2i full) {
   try {
     Imf::InputFile in(path.c_str());
     const Imath::Box2i dispw = in.header().displayWindow(), dataw = in.header().dataWindow();
-    if (dispw.min.x != 0 || dispw.min.y != 0) throw InputError(path + ": the display window does not start at (0, 0)");
+    if (dispw.min.x != 0 || dispw.min.y != 0) throw CannotJudgeError(path + ": the display window does not start at (0, 0)");
     CheckSize(path, dispw.max.x + 1, dispw.max.y + 1, full);
     if (dataw.min.x < 0 || dataw.min.y < 0 || dataw.max.x > dispw.max.x || dataw.max.y > dispw.max.y ||
         dataw.min.x > dataw.max.x || dataw.min.y > dataw.max.y)
-      throw InputError(path + ": the data window is empty or not inside the display window");
+      throw CannotJudgeError(path + ": the data window is empty or not inside the display window");
     for (const char* c : {"R", "G", "B"})
       if (!in.header().channels().findChannel(c))
-        throw InputError(path + ": the reference has no " + c + " channel");
+        throw CannotJudgeError(path + ": the reference has no " + c + " channel");
     Image img;
     img.fullResolution = {dispw.max.x + 1, dispw.max.y + 1};
     img.dataWindow = {{dataw.min.x, dataw.min.y}, {dataw.max.x + 1, dataw.max.y + 1}};
@@ -88,10 +88,10 @@ static Image ReadExr(const std::string& path, Point2i full) {
     in.setFrameBuffer(fb);
     in.readPixels(dataw.min.y, dataw.max.y);
     return img;
-  } catch (const InputError&) {
+  } catch (const CannotJudgeError&) {
     throw;
   } catch (const std::exception& e) {
-    throw InputError(path + ": cannot read the reference image: " + e.what());
+    throw CannotJudgeError(path + ": cannot read the reference image: " + e.what());
   }
 }
 
@@ -113,22 +113,22 @@ Image ReadReferenceImage(const std::string& path, Point2i full) {
   const std::string ext = Extension(path);
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
-    throw InputError(path + ": the reference must be a regular file (it is read before the work)");
+    throw CannotJudgeError(path + ": the reference must be a regular file (it is read before the work)");
   if (ext == "pfm") return ReadPfm(path, full);
   return ReadExr(path, full);
 }
 
-ErrorAccumulator::ErrorAccumulator(const Image& reference, const std::string& path, Point2i full, const Bounds2i& dw)
-    : ref_(reference), path_(path), dw_(dw) {
+ErrorAccumulator::ErrorAccumulator(const Image& reference, const std::string& path, Point2i full, const Bounds2i& dw,
+                                   const PixelRules& rules)
+    : ref_(reference), path_(path), dw_(dw), acc_(rules, 1e-2) {
   CheckSize(path, reference.fullResolution.x, reference.fullResolution.y, full);
   const Bounds2i& r = reference.dataWindow;
   if (dw.pMin.x < r.pMin.x || dw.pMin.y < r.pMin.y || dw.pMax.x > r.pMax.x || dw.pMax.y > r.pMax.y)
-    throw InputError(path + ": the reference's pixels (x [" + std::to_string(r.pMin.x) + ", " + std::to_string(r.pMax.x) +
-                     ") y [" + std::to_string(r.pMin.y) + ", " + std::to_string(r.pMax.y) +
-                     ")) do not cover the film's (x [" + std::to_string(dw.pMin.x) + ", " + std::to_string(dw.pMax.x) +
-                     ") y [" + std::to_string(dw.pMin.y) + ", " + std::to_string(dw.pMax.y) + "))");
-  st_.have = true;
-  st_.reference = path;
+    throw CannotJudgeError(path + ": the reference's pixels (x [" + std::to_string(r.pMin.x) + ", " +
+                           std::to_string(r.pMax.x) + ") y [" + std::to_string(r.pMin.y) + ", " +
+                           std::to_string(r.pMax.y) + ")) do not cover the film's (x [" + std::to_string(dw.pMin.x) +
+                           ", " + std::to_string(dw.pMax.x) + ") y [" + std::to_string(dw.pMin.y) + ", " +
+                           std::to_string(dw.pMax.y) + "))");
 }
 
 void ErrorAccumulator::AddRows(int y0, int y1, const float* rgb) {
@@ -137,37 +137,28 @@ void ErrorAccumulator::AddRows(int y0, int y1, const float* rgb) {
   for (int y = y0; y < y1; ++y) {
     const float* a = rgb + size_t(y - y0) * size_t(w) * 3;
     const float* b = ref_.rgb.data() + (size_t(y - r.pMin.y) * size_t(r.Width()) + size_t(dw_.pMin.x - r.pMin.x)) * 3;
-    for (int i = 0; i < w * 3; ++i) {
-      const double va = double(a[i]), vb = double(b[i]);
-      if (!std::isfinite(va) || !std::isfinite(vb)) {
-        ++st_.nonfinite;
-        continue;
-      }
-      const double d = va - vb;
-      sq_ += d * d;
-      rel_ += d * d / (vb * vb + 1e-2);
-      ++st_.values;
-      if (std::abs(d) > st_.maxAbs) {
-        st_.maxAbs = std::abs(d);
-        st_.maxX = dw_.pMin.x + i / 3;
-        st_.maxY = y;
-      }
-    }
+    for (int x = 0; x < w; ++x) acc_.AddPixel(a + 3 * x, b + 3 * x, 3, dw_.pMin.x + x, y);
   }
 }
 
-ErrorStats ImageError(const Image& img, const Image& reference, const std::string& path) {
-  ErrorAccumulator acc(reference, path, img.fullResolution, img.dataWindow);
+ErrorStats ImageError(const Image& img, const Image& reference, const std::string& path, const PixelRules& rules) {
+  ErrorAccumulator acc(reference, path, img.fullResolution, img.dataWindow, rules);
   acc.AddRows(img.dataWindow.pMin.y, img.dataWindow.pMax.y, img.rgb.data());
   return acc.Finish();
 }
 
 ErrorStats ErrorAccumulator::Finish() const {
-  ErrorStats s = st_;
-  if (s.values) {
-    s.rmse = double(std::sqrt(sq_ / (long double)s.values));
-    s.relMse = double(rel_ / (long double)s.values);
-  }
+  ErrorStats s;
+  s.have = true;
+  s.reference = path_;
+  s.diff = acc_.Finish();
+  s.rmse = s.diff.rmse;
+  s.relMse = s.diff.relMse;
+  s.maxAbs = s.diff.maxAbs;
+  s.maxX = s.diff.maxX;
+  s.maxY = s.diff.maxY;
+  s.values = s.diff.values;
+  s.nonfinite = 3 * s.diff.pixels - s.diff.values;
   return s;
 }
 

@@ -6,12 +6,13 @@
 #include <string>
 
 #include "image.h"
+#include "verdict.h"
 
 namespace pbrtfilm {
 
 // The reference, read whole: EXR (R, G, B as float, through OpenEXR) or PFM.
 // Its size is checked against the film's full resolution before its pixels
-// are read. Throws InputError naming the file (UsageError: not EXR/PFM).
+// are read. Throws CannotJudgeError naming the file (UsageError: not EXR/PFM).
 Image ReadReferenceImage(const std::string& path, Point2i fullResolution);
 // Throws UsageError unless the name ends in .exr or .pfm.
 void CheckReferenceName(const std::string& path);
@@ -25,18 +26,22 @@ struct ErrorStats {
   int maxX = 0, maxY = 0;         // where
   uint64_t values = 0;            // values compared (pixels x 3)
   uint64_t nonfinite = 0;         // values non-finite in A or R (not in the metrics)
+  DiffStats diff;                 // the same figures, and the pixels over the verdict's rules (verdict.h)
+  bool Comparable() const { return have && values > 0; }
 };
 
 // The error of a whole developed image.
-ErrorStats ImageError(const Image& img, const Image& reference, const std::string& path);
+// `rules`: the pixels over each are counted (DiffStats::failing...).
+ErrorStats ImageError(const Image& img, const Image& reference, const std::string& path, const PixelRules& rules = {});
 
 // Accumulates the error of rows of a developed image against the reference,
 // in row order (the sums are the same whatever the banding).
 class ErrorAccumulator {
  public:
-  // Throws InputError when the reference's display window differs from the
-  // film's full resolution or its data window does not cover `dataWindow`.
-  ErrorAccumulator(const Image& reference, const std::string& path, Point2i fullResolution, const Bounds2i& dataWindow);
+  // Throws CannotJudgeError when the reference's display window differs from
+  // the film's full resolution or its data window does not cover `dataWindow`.
+  ErrorAccumulator(const Image& reference, const std::string& path, Point2i fullResolution, const Bounds2i& dataWindow,
+                   const PixelRules& rules = {});
   // Rows [y0, y1) of the data window, width * 3 floats each.
   void AddRows(int y0, int y1, const float* rgb);
   ErrorStats Finish() const;
@@ -45,8 +50,7 @@ class ErrorAccumulator {
   const Image& ref_;
   std::string path_;
   Bounds2i dw_;
-  long double sq_ = 0, rel_ = 0;
-  ErrorStats st_;
+  DiffAccumulator acc_;
 };
 
 }  // namespace pbrtfilm

@@ -34,6 +34,31 @@ static nlohmann::json Num(float v) {
 
 
 
+Verdict FilmVerdict(const ReconstructResult& r, const ReconstructOptions& o) {
+  return r.error.have ? Judge(r.error.diff, o.report.verdict) : Verdict{};
+}
+
+// --reference: the figures (null where nothing was comparable) and the verdict.
+static nlohmann::json ErrorJson(const ReconstructResult& r, const ReconstructOptions& o) {
+  using json = nlohmann::json;
+  if (!r.error.have) return nullptr;
+  const ErrorStats& e = r.error;
+  const bool c = e.Comparable();
+  const Verdict v = FilmVerdict(r, o);
+  return {{"reference", e.reference},
+          {"rmse", c ? json(e.rmse) : json(nullptr)},
+          {"rel_mse", c ? json(e.relMse) : json(nullptr)},
+          {"max_abs", c ? json(e.maxAbs) : json(nullptr)},
+          {"max_at", c ? json({e.maxX, e.maxY}) : json(nullptr)},
+          {"values", e.values},
+          {"nonfinite_values", e.nonfinite},
+          {"nonfinite_mismatch", e.diff.mismatch},
+          {"pixels_failing", o.report.verdict.rules.fail.on ? json(e.diff.failing) : json(nullptr)},
+          {"pixels_warning", o.report.verdict.rules.warn.on ? json(e.diff.warning) : json(nullptr)},
+          {"verdict", v.Name()},
+          {"reasons", v.Reasons()}};
+}
+
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
   using nlohmann::json;
   const FilterParams& f = o.film.filter;
@@ -105,14 +130,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
        {{"bytes_read", r.read.bytes},
         {"records_per_second", double(r.stats.samples + r.stats.splats) / busy},
         {"megabytes_per_second", double(r.read.bytes) / 1e6 / busy}}},
-      {"error", !r.error.have ? json(nullptr)
-                              : json({{"reference", r.error.reference},
-                                      {"rmse", r.error.rmse},
-                                      {"rel_mse", r.error.relMse},
-                                      {"max_abs", r.error.maxAbs},
-                                      {"max_at", {r.error.maxX, r.error.maxY}},
-                                      {"values", r.error.values},
-                                      {"nonfinite_values", r.error.nonfinite}})},
+      {"error", ErrorJson(r, o)},
       {"memory", {{"peak_rss_bytes", r.peakRssBytes}, {"film_bytes", r.filmBytes},
                   {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)},
                   {"estimated_peak_bytes", r.estimate.Total()}}},
@@ -192,8 +210,11 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
   lines.push_back(s.str());
   if (r.error.have) {
     std::ostringstream e;
-    e << "error against " << r.error.reference << ": RMSE " << r.error.rmse << ", relMSE " << r.error.relMse
-      << ", max " << r.error.maxAbs << " at (" << r.error.maxX << ", " << r.error.maxY << ")";
+    if (r.error.Comparable())
+      e << "error against " << r.error.reference << ": RMSE " << r.error.rmse << ", relMSE " << r.error.relMse
+        << ", max " << r.error.maxAbs << " at (" << r.error.maxX << ", " << r.error.maxY << ")";
+    else
+      e << "error against " << r.error.reference << ": none (nothing comparable)";
     if (r.error.nonfinite) e << "; " << r.error.nonfinite << " non-finite values not compared";
     lines.push_back(e.str());
   }

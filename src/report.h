@@ -13,6 +13,9 @@ namespace pbrtfilm {
 std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
 // The --stats-json document (schema "pbrtfilm-stats/1", documented in docs/STATS.md).
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
+// --reference: the film judged by the thresholds of o.report.verdict (pass
+// without a reference; without thresholds, only "cannot judge" is possible).
+Verdict FilmVerdict(const ReconstructResult& r, const ReconstructOptions& o);
 // The metadata stored in the output image.
 Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
 
