@@ -2,7 +2,7 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
 
-add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp)
+add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp)
 target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
@@ -20,7 +20,7 @@ target_compile_definitions(pbrtfilm_tests PRIVATE
 # unit.other runs the test cases that carry none of these tags (none today).
 # A test case name must not contain ';' (a CMake list separator) nor start
 # with '-' (Catch would read it as an option).
-set(_unit_groups filters invalid film reader pipeline output stress merge synth scene exact replay explain)
+set(_unit_groups filters invalid film reader pipeline output stress merge synth scene exact replay explain verdict)
 set(_unit_earlier "")  # Catch2 test spec: none of the tags of the groups before
 foreach(group ${_unit_groups})
   catch_discover_tests(pbrtfilm_tests

@@ -6,7 +6,8 @@ BIN=$1; SRC=$(cd "$2" && pwd)
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/test_lib.sh"
 EX=$SRC/data/example.bin
-expect 0 'Exit codes: 0 success, 1 bad input' -- "$BIN" --help
+expect 0 'Exit codes: 0 success .*, 1 bad input' -- "$BIN" --help
+expect 0 '4 cannot judge' -- "$BIN" compare --help
 expect 0 'reconstruct IN|inputs' -- "$BIN" reconstruct --help
 expect 0 '^pbrtfilm [0-9]+\.[0-9]+\.[0-9]+' -- "$BIN" --version
 expect 2 'subcommand' -- "$BIN"
@@ -60,8 +61,8 @@ expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/a.hdr" --filter mitchell -q
 expect 0 'PASS' -- "$BIN" compare "$T/a.hdr" "$T/a.hdr"
 expect 3 'FAIL' -- "$BIN" compare "$T/lobes.exr" "$T/a.hdr" --fail-rmse 0
 expect 0 '' -- "$BIN" reconstruct "$SRC/data/tiny.json" -o "$T/tiny.exr" -q
-expect 1 'display windows differ' -- "$BIN" compare "$T/lobes.exr" "$T/tiny.exr"
-expect 1 'compare: .*missing.exr' -- "$BIN" compare "$T/lobes.exr" "$T/missing.exr"
+expect 4 'cannot judge: compare: display windows differ: .*lobes.exr is 192 x 144, .*tiny.exr' -- "$BIN" compare "$T/lobes.exr" "$T/tiny.exr"
+expect 4 'cannot judge: compare: .*missing.exr' -- "$BIN" compare "$T/lobes.exr" "$T/missing.exr"
 # info
 expect 0 'camera samples: +116032' -- "$BIN" info "$EX" --radius 2
 expect 0 'coverage: +27648 of 27648 cropped pixels' -- "$BIN" info "$EX" --radius 2
@@ -192,12 +193,16 @@ expect 0 '^pbrtfilm: 1 camera sample, 1 splat -> ' -- "$BIN" reconstruct "$T/one
 "$BIN" reconstruct "$EX" -o "$T/cga.exr" --filter gaussian --aov weight -q 2>/dev/null
 over=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --json | python3 -c "import json,sys; d=json.load(sys.stdin); print(100 * d['pixels_over_fail_threshold'] / d['pixels'])")
 lo=$(python3 -c "print($over * 0.9)"); hi=$(python3 -c "print(min(100, $over * 1.1))")
-expect 3 "FAIL \(--fail-threshold 0.01: [0-9.]+% of pixels over it, more than [0-9.]+%\)" -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --fail-percent "$lo"
+expect 3 "FAIL \(--fail-threshold 0.01: [0-9]+ of [0-9]+ pixels \([0-9.]+%\) over it, more than [0-9]+ allowed\)" -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --fail-percent "$lo"
 expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --fail-percent "$hi"
 expect 3 'FAIL \(--fail-max 0.5: [0-9.]+ above it; --fail-psnr 60: [-0-9.]+ below it\)' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-max 0.5 --fail-psnr 60
-expect 0 'warning: compare: --warn-rmse 0.001: [0-9.]+ above it' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-rmse 0.001
-expect 0 'warning: compare: --warn-threshold' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-threshold 0.01
-expect 2 '--fail-percent needs --fail-threshold' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-percent 3
+expect 0 'warning: compare: --warn-rmse 0.001: [0-9.]+ above it' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-rmse 0.001 --fail-max 1000
+expect 0 'warning: compare: --warn-threshold' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-threshold 0.01 --fail-threshold 1000
+# a warning alone does not loosen the default fail threshold
+expect 3 'FAIL: compare: --fail-threshold 1e-06' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --warn-rmse 0.001
+# --fail-percent alone applies to the default threshold (every pixel of two filters differs by more than 1e-6)
+expect 3 'more than 829 allowed' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-percent 3
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-percent 100
 expect 2 '--fail-percent must be in \[0, 100\]' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1 --fail-percent 300
 expect 2 '--psnr-peak must be' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --psnr-peak 0
 a=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --json | python3 -c "import json,sys; print(json.load(sys.stdin)['psnr'])")
@@ -222,6 +227,82 @@ assert len(a) == len(d)
 assert all(abs(z - float(struct.unpack("<f", struct.pack("<f", 2 * abs(float(x) - float(y))))[0])) <= 1e-6 * max(1, z) for x, y, z in zip(a, b, d))
 PY
 expect 2 '--diff-image .*cg.exr is also an input' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --diff-image "$T/cg.exr"
+# verdicts: compare fails by default (idiff's 1e-6), reads stdin and pipes, says when it cannot judge (exit 4)
+expect 3 'FAIL \(--fail-threshold 1e-06: 27648 of 27648 pixels \(100%\) over it' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr"
+expect 0 'PASS$' -- "$BIN" compare "$T/cg.exr" "$T/cg.exr"
+expect 3 'FAIL' -- sh -c "'$BIN' compare - '$T/cm.exr' < '$T/cg.exr'"
+expect 0 'PASS' -- sh -c "'$BIN' compare - '$T/cg.exr' < '$T/cg.exr'"
+expect 0 'PASS' -- sh -c "'$BIN' compare '$T/cg.exr' - < '$T/cg.exr'"
+expect 0 'PASS' -- sh -c "'$BIN' compare - '$T/cg.pfm' < '$T/cg.pfm'"
+expect 3 'FAIL' -- sh -c "'$BIN' compare '$T/cg.pfm' - < '$T/cm.pfm'"
+expect 0 'PASS' -- bash -c "'$BIN' compare <(cat '$T/cg.exr') '$T/cg.pfm'"
+expect 3 'FAIL' -- bash -c "'$BIN' compare '$T/cg.exr' <(cat '$T/cm.pfm')"
+expect 2 'A and B cannot both be stdin' -- sh -c "'$BIN' compare - - < '$T/cg.exr'"
+expect 4 'cannot judge: compare: stdin: empty' -- sh -c "'$BIN' compare - '$T/cg.exr' -q < /dev/null"
+expect 4 'cannot judge: compare: stdin: ' -- sh -c "printf 'not an image' | '$BIN' compare - '$T/cg.exr' -q"
+python3 -c "
+import struct; w, h = 192, 144
+open('$T/nan.pfm', 'wb').write(b'PF\n%d %d\n-1.0\n' % (w, h) + struct.pack('<f', float('nan')) * (w * h * 3))
+open('$T/nanpix.pfm', 'wb').write(b'PF\n%d %d\n-1.0\n' % (w, h) + struct.pack('<f', float('nan')) * 3 + open('$T/cg.pfm', 'rb').read()[-(w * h * 3 - 3) * 4:])"
+expect 4 'cannot judge: compare: nothing comparable: no value is finite in both' -- "$BIN" compare "$T/cg.pfm" "$T/nan.pfm" -q
+expect 4 'NaN or Inf in A where the reference has none' -- "$BIN" compare "$T/nanpix.pfm" "$T/cg.pfm" --fail-threshold 1000
+expect 0 'PASS' -- "$BIN" compare "$T/cg.pfm" "$T/nanpix.pfm" --fail-threshold 1000
+expect 0 '^null null cannot-judge False 1$' -- sh -c "'$BIN' compare '$T/cg.pfm' '$T/nan.pfm' --json 2>/dev/null | python3 -c \"import json,sys; d=json.load(sys.stdin); print(json.dumps(d['rmse']), json.dumps(d['psnr']), d['verdict'], d['pass'], len(d['reasons']))\""
+expect 0 '^pbrtfilm-compare/2 fail 27648 1$' -- sh -c "'$BIN' compare '$T/cg.exr' '$T/cm.exr' --json 2>/dev/null | python3 -c \"import json,sys; d=json.load(sys.stdin); print(d['schema'], d['verdict'], d['pixels_failing'], len(d['reasons']))\""
+expect 0 '^cannot-judge 0$' -- sh -c "'$BIN' compare '$T/cg.exr' '$T/missing.exr' --json 2>/dev/null | python3 -c \"import json,sys; d=json.load(sys.stdin); print(d['verdict'], d['values'])\""
+# each option passes under its limit and fails (or warns) over it; the limits come from the images' own figures
+read -r mx nf <<<"$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --json 2>/dev/null | python3 -c "import json,sys; d=json.load(sys.stdin); print(d['max_abs'], d['pixels_failing'])")"
+hi=$(python3 -c "print($mx * 1.01)"); lo=$(python3 -c "print($mx * 0.99)")
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold "$hi"
+expect 3 'FAIL \(--fail-threshold [0-9.e+]+: 1 of 27648 pixels' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold "$lo"
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-relative 2
+expect 3 'FAIL \(--fail-threshold 1e-06 --fail-relative 0.5: ' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-relative 0.5
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --allow-failures "$nf"
+expect 3 "more than $((nf - 1)) allowed" -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --allow-failures "$((nf - 1))"
+pc=$(python3 -c "print(100 * $nf / 27648 * 1.001)"); pl=$(python3 -c "print(100 * $nf / 27648 * 0.99)")
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --allow-failures "$pc%"
+expect 3 'FAIL' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 0.01 --allow-failures "$pl%"
+expect 2 '--allow-failures 1.5: expected a pixel count' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --allow-failures 1.5
+expect 0 'PASS' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --allow-failures 100% --hard-fail "$hi"
+expect 3 'FAIL \(--hard-fail [0-9.e+]+: 1 pixels over it\)' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --allow-failures 100% --hard-fail "$lo"
+expect 0 'warning: compare: --warn-threshold 0.01: [0-9]+ of 27648' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1000 --warn-threshold 0.01
+expect 0 'WARN \(--warn-threshold' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1000 --warn-threshold 0.01
+out=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1000 --warn-threshold 0.01 --allow-warnings "$nf" 2>&1); n=$((n+1))
+grep -q warning <<<"$out" && fail "--allow-warnings $nf still warned: $out"
+expect 0 'warning: compare: --warn-threshold 1e-06 --warn-relative 0.5' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1000 --warn-relative 0.5
+out=$("$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1000 --warn-relative 2 2>&1); n=$((n+1))
+grep -q warning <<<"$out" && fail "--warn-relative 2 warned: $out"
+expect 0 'warning: compare: --hard-warn [0-9.e+]+: 1 pixels over it' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --fail-threshold 1000 --hard-warn "$lo" -q
+expect 0 '^warn 1$' -- sh -c "'$BIN' compare '$T/cg.exr' '$T/cm.exr' --fail-threshold 1000 --hard-warn '$lo' --json 2>/dev/null | python3 -c \"import json,sys; d=json.load(sys.stdin); print(d['verdict'], d['pixels_over_hard_warn'])\""
+# the signed difference (A - B, a pixel checked) and the heat map with its scale in the metadata
+expect 3 '' -- "$BIN" compare "$T/cg.pfm" "$T/cm.pfm" --diff-signed "$T/signed.pfm" --diff-heatmap "$T/heat.exr" --heatmap-log -q
+expect 0 'ok' -- /usr/bin/python3 -c "
+import numpy as np
+def pfm(p):
+    b = open(p, 'rb').read(); parts = b.split(b'\n', 3); w, h = map(int, parts[1].split())
+    return np.frombuffer(parts[3], '<f4').reshape(h, w, 3)
+a, b, d = pfm('$T/cg.pfm'), pfm('$T/cm.pfm'), pfm('$T/signed.pfm')
+want = (a.astype(np.float64) - b).astype(np.float32)
+assert (d == want).all() and (d < 0).any() and (d > 0).any(), 'signed difference'
+print('ok', d[8, 43])"
+expect 0 "pbrtfilm:heatmap_max: $(python3 -c "print('%g' % $mx)")" -- iinfo -v "$T/heat.exr"
+expect 0 'pbrtfilm:heatmap_scale: "log10"' -- iinfo -v "$T/heat.exr"
+expect 3 '' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --diff-heatmap "$T/heat.png" --heatmap-max 2 -q
+expect 0 'pbrtfilm:heatmap_max: "2"' -- iinfo -v "$T/heat.png"
+expect 0 '192 x  144, 3 channel' -- iinfo "$T/heat.png"
+expect 2 '--diff-heatmap .*PFM cannot hold the map' -- "$BIN" compare "$T/cg.exr" "$T/cm.exr" --diff-heatmap "$T/heat.pfm"
+# reconstruct --reference judges with the same options, after the image is written
+expect 0 'error against' -- "$BIN" reconstruct "$EX" -o "$T/j1.exr" --filter gaussian --reference "$T/cg.pfm" --fail-threshold 1e-3
+rm -f "$T/j2.exr"
+expect 3 'FAIL: reconstruct: .*j2.exr against .*cg.pfm: --fail-threshold 0.001: ' -- "$BIN" reconstruct "$EX" -o "$T/j2.exr" --filter mitchell --reference "$T/cg.pfm" --fail-threshold 1e-3 -q
+expect 0 'PASS' -- "$BIN" compare "$T/j2.exr" "$T/cm.exr"
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$T/j3.exr" --filter mitchell --reference "$T/cg.pfm" -q
+out=$("$BIN" reconstruct "$EX" -o "$T/j-{filter}.exr" --filter gaussian,box --reference "$T/cg.pfm" --fail-max 1e-3 -q 2>&1); rc=$?; n=$((n+1))
+{ [ "$rc" = 3 ] && grep -q 'j-box.exr against' <<<"$out" && ! grep -q 'j-gaussian.exr against' <<<"$out"; } || fail "multi-film verdict (rc $rc): $out"
+expect 4 'cannot judge: reconstruct: .*j4.exr against .*nan.pfm: nothing comparable' -- "$BIN" reconstruct "$EX" -o "$T/j4.exr" --reference "$T/nan.pfm" --stats-json "$T/j4.json" -q
+expect 0 '^None cannot-judge$' -- python3 -c "import json; e = json.load(open('$T/j4.json'))['error']; print(e['rmse'], e['verdict'])"
+expect 0 'PASS' -- "$BIN" compare "$T/j4.exr" "$T/box.exr"
+expect 2 '--fail-threshold judges the image against --reference' -- "$BIN" reconstruct "$EX" -o "$T/j5.exr" --fail-threshold 1
 # info: one report per file (--total: one for the stream), the filter options, names quoted, empty dumps
 out=$("$BIN" info "$EX" "$SRC/data/tiny.json")
 n=$((n+1)); [ "$(grep -c '^inputs:' <<<"$out")" = 2 ] || { echo "FAIL: info of two dumps is not two reports"; fails=$((fails+1)); }
@@ -342,15 +423,15 @@ assert e['values'] == a.size and e['rmse'] > 0, e
 assert abs(e['rmse'] - rmse) <= 1e-9 * rmse and abs(e['rel_mse'] - rel) <= 1e-9 * rel and e['max_abs'] == mx, (e, rmse, rel, mx)
 print('ok')"
 printf 'PF\n4 4\n-1.0\n' > "$T/ref4.pfm"; head -c 192 /dev/zero >> "$T/ref4.pfm"
-expect 1 'ref4.pfm: the reference is 4 x 4, the film' -- "$BIN" reconstruct "$EX" -o "$T/r4.exr" --reference "$T/ref4.pfm"
+expect 4 'cannot judge: .*ref4.pfm: the reference is 4 x 4, the film' -- "$BIN" reconstruct "$EX" -o "$T/r4.exr" --reference "$T/ref4.pfm"
 [ ! -e "$T/r4.exr" ] || fail "--reference of another size left an output"
 printf 'PF\n192 144\n-1.0\n' > "$T/short.pfm"; head -c 1000 /dev/zero >> "$T/short.pfm"
-expect 1 'short.pfm: PFM data ends early' -- "$BIN" reconstruct "$EX" -o "$T/r5.exr" --reference "$T/short.pfm"
+expect 4 'short.pfm: PFM data ends early' -- "$BIN" reconstruct "$EX" -o "$T/r5.exr" --reference "$T/short.pfm"
 expect 2 'a partial film \(--partial\) is not one' -- "$BIN" reconstruct "$EX" -o "$T/p.exr" --partial --reference "$T/ref.exr"
 expect 2 'is also an input' -- "$BIN" reconstruct "$EX" -o "$T/ref.exr" --reference "$T/ref.exr"
 expect 2 'expected an EXR or PFM' -- "$BIN" reconstruct "$EX" -o "$T/r6.exr" --reference "$T/ref.png"
 mkfifo "$T/ref.fifo.pfm"
-expect 1 'ref.fifo.pfm: the reference must be a regular file' -- "$BIN" reconstruct "$EX" -o "$T/r7.exr" --reference "$T/ref.fifo.pfm"
-expect 1 'nothere.exr: cannot read the reference' -- "$BIN" reconstruct "$EX" -o "$T/r8.exr" --reference "$T/nothere.exr"
+expect 4 'ref.fifo.pfm: the reference must be a regular file' -- "$BIN" reconstruct "$EX" -o "$T/r7.exr" --reference "$T/ref.fifo.pfm"
+expect 4 'nothere.exr: cannot read the reference' -- "$BIN" reconstruct "$EX" -o "$T/r8.exr" --reference "$T/nothere.exr"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
