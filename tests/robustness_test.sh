@@ -367,9 +367,9 @@ expect 0 'warning: .*non-finite.*Inf' -- "$BIN" reconstruct "$EX" -o "$T/sc.exr"
 # ------------------------------------------------------- compare on NaN / Inf
 "$BIN" reconstruct "$T/overflow.bin" -o "$T/of.exr" -q --nonfinite keep $F 2>/dev/null
 "$BIN" reconstruct "$T/overflow.bin" -o "$T/ofz.exr" -q --nonfinite zero $F 2>/dev/null
-expect 3 'non-finite: A 3 NaN 3 Inf, B 0 NaN 0 Inf, 6 not in B +FAIL \(non-finite values in A that B does not have\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
-expect 3 'FAIL \(--fail-rmse: non-finite values\)' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-rmse 1e30
-expect 3 'FAIL' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-max 1e30 --fail-psnr -100
+expect 4 'non-finite: A 3 NaN 3 Inf, B 0 NaN 0 Inf, 6 not in B .*CANNOT JUDGE \(6 values are NaN or Inf in A where the reference has none' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr"
+expect 4 'cannot judge: compare: 6 values are NaN or Inf in A' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-rmse 1e30 -q
+expect 4 'CANNOT JUDGE' -- "$BIN" compare "$T/of.exr" "$T/ofz.exr" --fail-max 1e30 --fail-psnr -100
 expect 0 'PASS' -- "$BIN" compare "$T/of.exr" "$T/of.exr"
 for pair in "of.exr ofz.exr" "of.exr of.exr" "ok/out.exr ok/out.exr"; do
   set -- $pair
@@ -379,11 +379,11 @@ for pair in "of.exr ofz.exr" "of.exr of.exr" "ok/out.exr ok/out.exr"; do
 import json, sys
 def bad(c): raise ValueError("non-standard constant " + c)
 d = json.loads(open(sys.argv[1]).read(), parse_constant=bad)
-assert d["schema"] == "pbrtfilm-compare/1"
+assert d["schema"] == "pbrtfilm-compare/2"
 same = sys.argv[2] == sys.argv[3]
 assert d["pass"] == same, d
 if same: assert d["psnr"] is None and d["rmse"] == 0, d
-else: assert d["nonfinite"]["mismatch"] >= 1 and any(f.startswith("--fail-rmse") for f in d["failed"]), d
+else: assert d["nonfinite"]["mismatch"] >= 1 and d["verdict"] == "cannot-judge" and "NaN or Inf in A" in d["reasons"][0], d
 EOF
 done
 
