@@ -627,8 +627,16 @@ void WriteDiffOutputs(const CompareArgs& c, const CompareResult& r, std::vector<
       md.strings.push_back({"heatmap_colormap", "viridis"});
       md.strings.push_back({"heatmap_of", "max over R, G, B of |A - B|; magenta: NaN/Inf in A that B lacks"});
       md.strings.push_back({"heatmap_scale", h.log ? "log10" : "linear"});
-      md.floats.push_back({"heatmap_max", float(h.top)});
-      md.floats.push_back({"heatmap_min", float(h.bottom)});
+      if (o.format == ImageFormat::PNG) {  // PNG keeps text only
+        char top[32], bottom[32];
+        std::snprintf(top, sizeof top, "%.9g", h.top);
+        std::snprintf(bottom, sizeof bottom, "%.9g", h.bottom);
+        md.strings.push_back({"heatmap_max", top});
+        md.strings.push_back({"heatmap_min", bottom});
+      } else {
+        md.floats.push_back({"heatmap_max", float(h.top)});
+        md.floats.push_back({"heatmap_min", float(h.bottom)});
+      }
       img = std::move(h.image);
     } else {
       const bool signedDiff = o.path == c.diffSigned;

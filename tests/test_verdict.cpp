@@ -92,7 +92,7 @@ TEST_CASE("verdict: allowed failures as a count or a share, and the hard limit",
   CHECK_THROWS_AS(ParseAllowance("--allow-failures", "x", count, share), UsageError);
 }
 
-TEST_CASE("verdict: warnings exit 0 and say why; a failure wins", "[verdict]") {
+TEST_CASE("verdict: warnings exit 0 and say why, a failure wins", "[verdict]") {
   const std::vector<float> d = {0, 0.1f, 0};
   const Verdict w = JudgeDiffs(d, Options({{"--fail-threshold", 1}, {"--warn-threshold", 0.05}}));
   CHECK(w.level == Verdict::Warn);
