@@ -14,6 +14,7 @@
 #include "engine_options.h"
 #include "film.h"
 #include "sample_reader.h"
+#include "verdict.h"
 
 namespace pbrtfilm {
 
@@ -107,6 +108,7 @@ struct ReportSettings {
       if (g.setting == setting) return g.source;
     return SettingSource::Default;
   }
+  VerdictOptions verdict;                     // its thresholds (verdict.h); none: figures only
 };
 
 struct ReconstructOptions {

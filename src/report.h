@@ -19,6 +19,9 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
 nlohmann::json SettingsSourcesJson(const ReconstructOptions& o);
 // The run's findings (settings_resolve.h Findings) from its evidence.
 std::vector<std::string> SettingsFindings(const ReconstructResult& r, const ReconstructOptions& o);
+// --reference: the film judged by the thresholds of o.report.verdict (pass
+// without a reference; without thresholds, only "cannot judge" is possible).
+Verdict FilmVerdict(const ReconstructResult& r, const ReconstructOptions& o);
 // The metadata stored in the output image.
 Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o);
 
