@@ -62,6 +62,8 @@ add_library(pbrtfilm_core STATIC
   src/accumulate_kernel.cpp
   src/tile_scheduler.cpp
   src/image_writer.cpp
+  src/display_transform.cpp
+  src/image_info.cpp
   src/reconstruct.cpp
   src/chunk_feed.cpp
   src/film_output.cpp
@@ -113,7 +115,7 @@ set_target_properties(pbrtfilm_lib PROPERTIES OUTPUT_NAME pbrtfilm EXPORT_NAME p
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 add_dependencies(pbrtfilm_lib pbrtfilm_oiio)
 
-add_executable(pbrtfilm apps/pbrtfilm.cpp apps/docgen.cpp)
+add_executable(pbrtfilm apps/pbrtfilm.cpp apps/docgen.cpp apps/cli_extras.cpp)
 target_compile_options(pbrtfilm PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm PRIVATE pbrtfilm_core CLI11::CLI11)
 add_dependencies(pbrtfilm pbrtfilm_oiio)

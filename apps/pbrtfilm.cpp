@@ -32,7 +32,8 @@
 #include "reconstruct.h"
 #include "report.h"
 #include "accumulate_kernel.h"
-#include "engine_options.h"
+#include "cli_extras.h"
+#include "image_info.h"
 #include "pbrtfilm/version.h"
 
 using namespace pbrtfilm;
@@ -248,15 +249,12 @@ struct MergeArgs {
   std::vector<std::string> aovs;
   int threads = 0;
   std::string exrCompression, nonfinite = "keep", format;
+  DisplayArgs display;
 };
 
-void AddMerge(CLI::App& app, MergeArgs& m) {
-  CLI::App* s = app.add_subcommand("merge", "Sum partial films (reconstruct --partial) exactly and develop them");
-  s->footer(kExitCodes);
-  s->add_option("parts", m.parts, "Partial films (EXR written by reconstruct --partial or merge --partial)")->required();
-  s->add_option("-o,--output", m.output, "Output image, or a merged partial film with --partial; - is stdout")->required();
+// The options merge and develop share: the output and how it is developed.
+void AddDevelopOptions(CLI::App* s, MergeArgs& m) {
   s->add_option("--format", m.format, FormatNames() + ": overrides the extension (needed for -o -)");
-  s->add_flag("--partial", m.partial, "Write the merged accumulators instead of the image");
   s->add_option("--aov", m.aovs, "Extra channels: weight, count, variance")
       ->delimiter(',')
       ->check(CLI::IsMember({"weight", "count", "variance"}));
@@ -264,15 +262,36 @@ void AddMerge(CLI::App& app, MergeArgs& m) {
   s->add_option("--threads", m.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
   s->add_option("--exr-compression", m.exrCompression, "EXR compression (default none)");
   AddNonfiniteOption(s, m.nonfinite);
-  s->add_flag("--allow-duplicates", m.allowDuplicates,
-              "Merge parts that hold the same records over the same pixels (refused by default: they would count twice)");
-  s->add_flag("--require-complete", m.requireComplete,
-              "An incomplete set of split shards is an error (default: a warning)");
+  AddDisplayOptions(s, m.display);
   s->add_flag("--fsync", m.fsync, "fsync the output and its folder before exiting 0 (durable across a power loss)");
   s->add_flag("-q,--quiet", m.quiet, "No summary on stderr (warnings are still printed)");
 }
 
-int RunMerge(const MergeArgs& m) {
+void AddMerge(CLI::App& app, MergeArgs& m) {
+  CLI::App* s = app.add_subcommand("merge", "Sum partial films (reconstruct --partial) exactly and develop them");
+  s->footer(kExitCodes);
+  s->add_option("parts", m.parts, "Partial films (EXR written by reconstruct --partial or merge --partial)")->required();
+  s->add_option("-o,--output", m.output, "Output image, or a merged partial film with --partial; - is stdout")->required();
+  s->add_flag("--partial", m.partial, "Write the merged accumulators instead of the image");
+  s->add_flag("--allow-duplicates", m.allowDuplicates,
+              "Merge parts that hold the same records over the same pixels (refused by default: they would count twice)");
+  s->add_flag("--require-complete", m.requireComplete,
+              "An incomplete set of split shards is an error (default: a warning)");
+  AddDevelopOptions(s, m);
+}
+
+void AddDevelop(CLI::App& app, MergeArgs& m) {
+  CLI::App* s = app.add_subcommand("develop", "Develop one partial film (reconstruct --partial) into an image");
+  s->footer(kExitCodes);
+  s->add_option("partial", m.parts, "A partial film (EXR written by reconstruct --partial or merge --partial)")
+      ->required()
+      ->expected(1);
+  s->add_option("-o,--output", m.output, "Output image; - is stdout (with --format)")->required();
+  AddDevelopOptions(s, m);
+}
+
+// merge PART... -o OUT, and develop PARTIAL -o OUT (one part, always an image).
+int RunMerge(const MergeArgs& m, const CLI::App& sub, bool develop) {
   const ImageFormat fmt = OutputFormat(m.output, m.format);
   if (m.partial && fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + m.output);
   if (m.partial && (m.half || !m.aovs.empty()))
@@ -283,6 +302,9 @@ int RunMerge(const MergeArgs& m) {
   wo.threads = threads;
   wo.exrCompression = m.exrCompression;
   wo.output.fsync = m.fsync;
+  wo.display = FinishDisplayOptions(m.display, sub);
+  if (m.partial && wo.display.Given())
+    throw UsageError("--exposure and --tonemap apply to a developed image, not to a merged partial film (--partial)");
   ValidateWriteOptions(fmt, wo, m.aovs.size());
   CheckOutputPaths(m.parts, {{"output", m.output}});
   OutputFile out(m.output, wo.output);
@@ -303,8 +325,10 @@ int RunMerge(const MergeArgs& m) {
   if (nf.nan + nf.inf) std::fprintf(stderr, "pbrtfilm: warning: %s\n", NonfiniteWarning(nf, m.nonfinite).c_str());
   if (!m.quiet) {
     const Bounds2i b = r.film->GetCroppedPixelBounds();
-    std::fprintf(stderr, "pbrtfilm: merged %d partial films (%llu camera samples, %llu splats) -> %s (x [%d, %d) y [%d, %d))\n",
-                 r.parts, (unsigned long long)r.samples, (unsigned long long)r.splats, m.output.c_str(), b.pMin.x,
+    const std::string what = develop ? "developed partial film " + m.parts[0]
+                                     : "merged " + std::to_string(r.parts) + " partial films";
+    std::fprintf(stderr, "pbrtfilm: %s (%llu camera samples, %llu splats) -> %s (x [%d, %d) y [%d, %d))\n",
+                 what.c_str(), (unsigned long long)r.samples, (unsigned long long)r.splats, m.output.c_str(), b.pMin.x,
                  b.pMax.x, b.pMin.y, b.pMax.y);
   }
   return kExitOk;
@@ -492,43 +516,73 @@ struct InfoArgs {
 };
 
 void AddInfo(CLI::App& app, InfoArgs& a) {
-  CLI::App* s = app.add_subcommand("info", "Describe dumps: header, counts, ranges, invalid records, coverage");
+  CLI::App* s = app.add_subcommand(
+      "info", "Describe dumps (header, counts, ranges, invalid records, coverage) or images (statistics, as oiiotool --stats)");
   s->footer(kExitCodes);
-  s->add_option("inputs", a.inputs, "Sample dumps (binary or JSON; - reads stdin): one report each")->required();
+  s->add_option("inputs", a.inputs,
+                "Sample dumps (binary or JSON; - reads stdin) or images (EXR, PFM, PNG, TIFF, HDR...; told apart by "
+                "their content): one report each")
+      ->required();
   AddFilterOptions(s, a.filter);  // the filter whose sample bounds the coverage and out-of-reach counts use
-  s->add_flag("--total", a.total, "One report for all inputs read as one stream (as reconstruct reads them)");
-  s->add_flag("--json", a.json, "Print JSON (schema pbrtfilm-info/1; an array of them for several inputs) instead of text");
+  s->add_flag("--total", a.total, "One report for all inputs read as one stream (as reconstruct reads them; dumps only)");
+  s->add_flag("--json", a.json,
+              "Print JSON (schema pbrtfilm-info/1 for a dump, pbrtfilm-image-info/1 for an image; an array of them for "
+              "several inputs) instead of text");
   s->add_flag("--allow-truncated", a.allowTruncated, "Accept a dump cut off inside a block");
-  s->add_flag("-q,--quiet", a.quiet, "No report on stdout: only check the dump (exit status); warnings still go to stderr");
+  s->add_flag("-q,--quiet", a.quiet, "No report on stdout: only check the inputs (exit status); warnings still go to stderr");
+}
+
+// One report of info: a dump's (or several dumps' read as one) or an image's.
+struct InfoReport {
+  std::optional<DumpInfo> dump;
+  nlohmann::json image;
+  std::string Json() const { return dump ? InfoJson(*dump) : image.dump(2) + "\n"; }
+  std::string Text() const { return dump ? InfoText(*dump) : ImageInfoText(image); }
+};
+
+// An input's report: an image when its content is not a dump's and
+// OpenImageIO reads it; else the dump reader's (and its error).
+InfoReport ReportOf(const std::vector<std::string>& inputs, const ReaderOptions& ro, Point2f radius) {
+  InfoReport r;
+  if (inputs.size() == 1 && !LooksLikeDump(inputs[0]))
+    if (std::optional<nlohmann::json> img = ReadImageInfo(inputs[0])) {
+      r.image = std::move(*img);
+      return r;
+    }
+  r.dump = ComputeInfo(inputs, ro, radius);
+  return r;
 }
 
 int RunInfo(InfoArgs& a, CLI::App& sub) {
   const FilterParams f = FinishFilterArgs(a.filter, sub);  // radius in (0, 1024], like reconstruct's
   ReaderOptions ro;
   ro.allowTruncated = a.allowTruncated;
-  std::vector<DumpInfo> reports;
+  if (a.total && a.inputs.size() > 1)
+    for (const std::string& in : a.inputs)
+      if (!LooksLikeDump(in)) throw UsageError("info --total reads dumps as one stream; " + in + " is not a dump");
+  std::vector<InfoReport> reports;
   if (a.total || a.inputs.size() == 1)
-    reports.push_back(ComputeInfo(a.inputs, ro, f.radius));
+    reports.push_back(ReportOf(a.inputs, ro, f.radius));
   else
-    for (const std::string& in : a.inputs) reports.push_back(ComputeInfo({in}, ro, f.radius));
+    for (const std::string& in : a.inputs) reports.push_back(ReportOf({in}, ro, f.radius));
   if (a.json) {
     if (reports.size() == 1) {
-      std::fputs(InfoJson(reports[0]).c_str(), stdout);
+      std::fputs(reports[0].Json().c_str(), stdout);
     } else {
       std::string all = "[\n";
       for (size_t i = 0; i < reports.size(); ++i) {
-        std::string one = InfoJson(reports[i]);
+        std::string one = reports[i].Json();
         one.pop_back();  // the newline
         all += one + (i + 1 < reports.size() ? ",\n" : "\n");
       }
       std::fputs((all + "]\n").c_str(), stdout);
     }
   } else if (!a.quiet) {
-    for (size_t i = 0; i < reports.size(); ++i)
-      std::fputs(((i ? "\n" : "") + InfoText(reports[i])).c_str(), stdout);
+    for (size_t i = 0; i < reports.size(); ++i) std::fputs(((i ? "\n" : "") + reports[i].Text()).c_str(), stdout);
   } else {
-    for (const DumpInfo& d : reports)
-      for (auto& w : d.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+    for (const InfoReport& r : reports)
+      if (r.dump)
+        for (auto& w : r.dump->warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   }
   return kExitOk;
 }
@@ -675,6 +729,7 @@ struct ReconstructArgs {
   std::string scene;
   std::vector<FilterParams> filters;  // the --filter / radius combinations
   std::vector<int> tables;            // --filter-table list (0 = exact)
+  DisplayArgs display;                // --exposure, --tonemap (reconstruct only)
 };
 
 // The film and filter options, shared by reconstruct and explain.
@@ -736,6 +791,7 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
   r->add_flag("--half", a.o.write.half, "Write EXR as half float (overflow clamped to 65504 and counted)");
   r->add_option("--exr-compression", a.o.write.exrCompression, "EXR compression: none (default), zip, rle, zips, piz, pxr24, b44, b44a, dwaa, dwab");
   AddNonfiniteOption(r, a.nonfinite);
+  AddDisplayOptions(r, a.display);
   r->add_flag("--fsync", a.o.write.fsync, "fsync the outputs and their folder before exiting 0 (durable across a power loss)");
   r->add_flag("--dry-run", a.o.report.dryRun,
               "Validate everything and read only the headers; print the resolved settings and the memory the run "
@@ -805,13 +861,13 @@ void FinishReconstructArgs(ReconstructArgs& a, CLI::App& sub) {
   if (a.kernel != "auto") a.o.engine.kernel = RequireKernelIsa(a.kernel == "avx2" ? KernelIsa::AVX2 : KernelIsa::Portable);
 }
 
-// "; did you mean \"reconstruct\"?" for the nearest name: one it starts,
-// else the smallest edit distance (at most half the word).
-std::string NearestName(const std::string& w, const std::vector<std::string>& names) {
+// The nearest of `names` to `w`: one it starts, else the smallest edit
+// distance (at most half the word); empty when none is that near.
+std::string NearestWord(const std::string& w, const std::vector<std::string>& names) {
   std::string best;
   size_t bestD = std::string::npos;
   for (const std::string& n : names) {
-    if (!w.empty() && n.compare(0, w.size(), w) == 0) return "; did you mean \"" + n + "\"?";
+    if (!w.empty() && n.compare(0, w.size(), w) == 0) return n;
     std::vector<size_t> d(n.size() + 1);
     for (size_t j = 0; j <= n.size(); ++j) d[j] = j;
     for (size_t i = 1; i <= w.size(); ++i) {
@@ -828,8 +884,48 @@ std::string NearestName(const std::string& w, const std::vector<std::string>& na
       best = n;
     }
   }
-  return bestD <= std::max<size_t>(1, w.size() / 2) ? "; did you mean \"" + best + "\"?" : std::string();
+  return bestD <= std::max<size_t>(1, w.size() / 2) ? best : std::string();
 }
+
+// "; did you mean \"reconstruct\"?" for the nearest name (NearestWord), or "".
+std::string NearestName(const std::string& w, const std::vector<std::string>& names) {
+  const std::string n = NearestWord(w, names);
+  return n.empty() ? n : "; did you mean \"" + n + "\"?";
+}
+
+// "; did you mean \"--threads\"?" for the unknown options CLI11 left over
+// (its ExtrasError), the nearest among the subcommand's own option names.
+std::string UnknownOptionHint(const CLI::App& app, const CLI::App& sub) {
+  std::vector<std::string> names;  // without their dashes: "--frobnicate" is not near "--format"
+  for (const CLI::Option* o : sub.get_options())
+    for (const std::string& l : o->get_lnames()) names.push_back(l);
+  std::vector<std::string> left = sub.remaining();
+  for (const std::string& r : app.remaining()) left.push_back(r);
+  for (const std::string& w : left) {
+    const size_t b = w.find_first_not_of('-');
+    if (w.empty() || w[0] != '-' || b == std::string::npos) continue;
+    const std::string word = w.substr(b);
+    const std::string n = NearestWord(word.substr(0, word.find('=')), names);  // --optoin=VALUE
+    if (!n.empty()) return "; did you mean \"--" + n + "\"?";
+  }
+  return "";
+}
+
+// Each subcommand's --help ends with its examples (cli_extras.cpp), before the exit codes.
+void AddExampleFooters(CLI::App& app) {
+  for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    std::string f = sub->get_footer();
+    const size_t at = f.rfind(kExitCodes);
+    f.insert(at == std::string::npos ? f.size() : at, ExamplesFooter(sub->get_name()));
+    sub->footer(f);
+  }
+}
+
+const char* kHelpUsage =
+    "Usage: pbrtfilm help [SUBCOMMAND | --man | --bash-completion]\n\n"
+    "Prints the subcommands (no argument), a subcommand's options and examples (as pbrtfilm SUBCOMMAND --help),\n"
+    "the man page (--man, roff) or the bash completion script (--bash-completion), both generated from the\n"
+    "options' own definitions.\n";
 
 // The shortest decimal that reads back as the same float (1.5, 0.3333333).
 std::string ShortestDecimal(float v) {
@@ -933,7 +1029,8 @@ int RunExplain(ExplainArgs& a, CLI::App& sub) {
 int main(int argc, char** argv) {
   GuardStandardDescriptors();
   InstallSignalCleanup();
-  CLI::App app{"pbrtfilm " PBRTFILM_VERSION ": reconstructs images from renderer sample dumps, exactly as pbrt-v3's film"};
+  CLI::App app{"pbrtfilm " PBRTFILM_VERSION ": reconstructs images from renderer sample dumps, exactly as pbrt-v3's film",
+               "pbrtfilm"};
   app.footer(kExitCodes);
   app.set_version_flag("--version", std::string("pbrtfilm ") + PBRTFILM_VERSION);
   app.require_subcommand(1);
@@ -951,6 +1048,9 @@ int main(int argc, char** argv) {
   AddSynth(app, synth);
   ExplainArgs explain;
   AddExplain(app, explain);
+  MergeArgs develop;
+  AddDevelop(app, develop);
+  AddExampleFooters(app);
   // Every error starts with "pbrtfilm: error:", CLI11's parse errors too.
   app.failure_message([](const CLI::App* a, const CLI::Error& e) {
     std::string m = std::string("pbrtfilm: error: ") + e.what() + "\n";
@@ -958,6 +1058,7 @@ int main(int argc, char** argv) {
     if (a)
       for (const CLI::App* c : a->get_subcommands([](const CLI::App*) { return true; }))
         if (c->parsed()) sub = c;
+    if (sub) m.insert(m.size() - 1, UnknownOptionHint(*a, *sub));
     m += sub ? "Run 'pbrtfilm help " + sub->get_name() + "' for its options.\n"
              : std::string("Run 'pbrtfilm help' for the subcommands.\n");
     return m;
@@ -984,6 +1085,10 @@ int main(int argc, char** argv) {
     }
     if (argc == 2) {
       std::fputs(app.help().c_str(), stdout);
+      return kExitOk;
+    }
+    if (argc == 3 && (std::string(argv[2]) == "--help" || std::string(argv[2]) == "-h")) {
+      std::fputs(kHelpUsage, stdout);
       return kExitOk;
     }
     for (const std::string& n : names)
@@ -1016,6 +1121,7 @@ int main(int argc, char** argv) {
     int rc = kExitOk;
     if (auto* sub = app.get_subcommand("reconstruct"); sub->parsed()) {
       FinishReconstructArgs(rec, *sub);
+      rec.o.write.display = FinishDisplayOptions(rec.display, *sub);
       rec.o.report.progress = !rec.o.report.quiet && isatty(2);
       const std::vector<ReconstructOptions> films = ExpandFilms(rec);
       std::vector<ReconstructResult> rs = RunReconstructFilms(films);
@@ -1027,7 +1133,8 @@ int main(int argc, char** argv) {
     }
     if (auto* sub = app.get_subcommand("compare"); sub->parsed()) rc = RunCompare(cmp, *sub);
     if (auto* sub = app.get_subcommand("info"); sub->parsed()) rc = RunInfo(info, *sub);
-    if (app.get_subcommand("merge")->parsed()) rc = RunMerge(merge);
+    if (auto* sub = app.get_subcommand("merge"); sub->parsed()) rc = RunMerge(merge, *sub, false);
+    if (auto* sub = app.get_subcommand("develop"); sub->parsed()) rc = RunMerge(develop, *sub, true);
     if (app.get_subcommand("split")->parsed()) rc = RunSplit(split);
     if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);
     if (auto* sub = app.get_subcommand("explain"); sub->parsed()) rc = RunExplain(explain, *sub);

@@ -107,6 +107,15 @@ static std::string DirOf(const std::string& path) {
 
 namespace {
 
+// The metadata with --exposure / --tonemap recorded (when given; the tone
+// curve only where it applies).
+Metadata WithDisplay(const Metadata& md, ImageFormat fmt, const DisplayTransform& d) {
+  Metadata m = md;
+  if (d.Given()) m.floats.push_back({"exposure", d.exposure});
+  if (d.Given() && SpecOf(fmt).eightBit) m.strings.push_back({"tonemap", TonemapName(d.tonemap)});
+  return m;
+}
+
 void WritePFM(OutputFile& out, const Image& img) {
   // pbrt-v3 WriteImagePFM (imageio.cpp 437-480): "PF", size, -1 (little endian),
   // rows bottom to top, crop region only.
@@ -200,6 +209,12 @@ int SinkWrite(void* ctx, const void* data, size_t n, unsigned long long offset) 
   }
 }
 
+}  // namespace
+
+void* OiioModuleFunction(const char* name, const std::string& what) { return OiioSymbol(name, what); }
+
+namespace {
+
 PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
   return reinterpret_cast<PbrtfilmOiioWriteFn>(OiioSymbol("pbrtfilm_oiio_write", "output " + target));
 }
@@ -264,8 +279,15 @@ void WriteExr(OutputFile& out, const Imf::Header& header, const Imf::FrameBuffer
 }
 
 WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResolution, const Bounds2i& dw,
-                          const RowSource& rows, const WriteOptions& opts, const Metadata& md) {
+                          const RowSource& sourceRows, const WriteOptions& opts, const Metadata& sourceMd) {
   WriteStats st;
+  // --exposure scales each band as it is produced; the metadata records it
+  const float factor = opts.display.Factor();
+  const RowSource rows = [&](int y0, int y1, float* rgb) {
+    sourceRows(y0, y1, rgb);
+    ScaleValues(rgb, size_t(y1 - y0) * size_t(dw.Width()) * 3, factor);
+  };
+  const Metadata md = WithDisplay(sourceMd, fmt, opts.display);
   const int w = dw.Width(), h = dw.Height();
   const size_t rowFloats = size_t(w) * 3;
   const int bandRows = BandRows(w, h);
@@ -289,8 +311,8 @@ WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResoluti
     img.dataWindow = dw;
     img.rgb.resize(size_t(dw.Area()) * 3);
     for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows)
-      rows(y0, std::min(dw.pMax.y, y0 + bandRows), img.rgb.data() + size_t(y0 - dw.pMin.y) * rowFloats);
-    return WriteImage(out, fmt, img, opts, md);
+      sourceRows(y0, std::min(dw.pMax.y, y0 + bandRows), img.rgb.data() + size_t(y0 - dw.pMin.y) * rowFloats);
+    return WriteImage(out, fmt, img, opts, sourceMd);  // which applies the display transform
   }
   const bool half = opts.half;
   const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(fullResolution.x - 1, fullResolution.y - 1));
@@ -351,8 +373,18 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
   return st;
 }
 
-WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const WriteOptions& opts, const Metadata& md,
-                      const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
+WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& source, const WriteOptions& opts,
+                      const Metadata& sourceMd, const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
+  // --exposure: the image scaled (a copy: the caller's stays as developed)
+  const float factor = opts.display.Factor();
+  Image scaled;
+  if (factor != 1.f) {
+    scaled = source;
+    ScaleValues(scaled.rgb.data(), scaled.rgb.size(), factor);
+  }
+  const Image& img = factor != 1.f ? scaled : source;
+  const Metadata md = WithDisplay(sourceMd, fmt, opts.display);
+  const Tonemap curve = opts.display.tonemap;
   WriteStats st;
   if (fmt == ImageFormat::PFM) {
     WritePFM(out, img);
@@ -377,7 +409,7 @@ WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const 
     bbuf.resize(npix * 3);
     for (size_t i = 0; i < npix * 3; ++i) {
       st.nanWritten += std::isnan(img.rgb[i]);
-      bbuf[i] = ToSRGB8(img.rgb[i]);
+      bbuf[i] = ToSRGB8(ApplyTonemap(curve, img.rgb[i]));
     }
   } else {
     fbuf.resize(npix * size_t(nch));
@@ -449,6 +481,11 @@ void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extr
   }
   if (extraChannels && !spec.extraChannels)
     throw UsageError("--aov channels need EXR or TIFF output; " + name + " has only R, G, B");
+  if (!std::isfinite(opts.display.exposure) || std::abs(opts.display.exposure) > 64)
+    throw UsageError("--exposure must be a finite number of stops in [-64, 64]");
+  if (opts.display.tonemapGiven && !spec.eightBit)
+    throw UsageError("--tonemap applies to display-referred (8-bit) output such as PNG, not " + name +
+                     " (float values are kept as they are; --exposure applies to every format)");
 }
 
 CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts) {

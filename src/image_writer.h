@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "display_transform.h"
 #include "image.h"
 #include "output_file.h"
 
@@ -47,11 +48,13 @@ struct WriteOptions {
   int threads = 1;    // EXR compression threads
   std::string exrCompression;  // "" (= none), none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
   OutputOptions output;        // --fsync
+  DisplayTransform display;    // --exposure (every format), --tonemap (8-bit outputs only)
 };
 
 // Throws UsageError if the options do not apply to the format (--half,
-// --exr-compression other than EXR; extra channels other than EXR/TIFF) or
-// name an unknown compression.
+// --exr-compression other than EXR; extra channels other than EXR/TIFF;
+// --tonemap other than a display-referred 8-bit format; a non-finite or
+// out-of-range --exposure) or name an unknown compression.
 void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extraChannels);
 
 // Key/value metadata, stored as EXR/TIFF/PNG attributes ("pbrtfilm:<key>").
@@ -118,5 +121,8 @@ CompareResult CompareImages(const std::string& a, const std::string& b, const Co
 // Where the OpenImageIO module is looked for: $PBRTFILM_OIIO_MODULE, else
 // libpbrtfilm_oiio.so beside the executable, else the loader's search path.
 std::string OiioModulePath();
+// A function of the OpenImageIO module (oiio_module.h), loaded on first use;
+// throws InputError (naming `what`) when the module or the function is missing.
+void* OiioModuleFunction(const char* name, const std::string& what);
 
 }  // namespace pbrtfilm

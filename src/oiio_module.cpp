@@ -229,3 +229,85 @@ extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_compare(cons
   out->roiH = roi.height();
   return 0;
 }
+
+namespace {
+
+// Per-channel statistics over the finite values, and the non-finite counts.
+nlohmann::json ChannelStats(const OIIO_NAMESPACE::ImageSpec& spec, const std::vector<float>& px) {
+  const size_t nch = size_t(spec.nchannels);
+  std::vector<double> lo(nch, INFINITY), hi(nch, -INFINITY), sum(nch, 0);
+  std::vector<long long> finite(nch, 0), nan(nch, 0), inf(nch, 0);
+  for (size_t i = 0; i < px.size(); ++i) {
+    const size_t c = i % nch;
+    const float v = px[i];
+    if (std::isnan(v)) {
+      ++nan[c];
+    } else if (std::isinf(v)) {
+      ++inf[c];
+    } else {
+      lo[c] = std::min(lo[c], double(v));
+      hi[c] = std::max(hi[c], double(v));
+      sum[c] += double(v);
+      ++finite[c];
+    }
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t c = 0; c < nch; ++c) {
+    const bool any = finite[c] > 0;
+    out.push_back({{"name", c < spec.channelnames.size() ? spec.channelnames[c] : "channel" + std::to_string(c)},
+                   {"type", spec.channelformat(int(c)).c_str()},
+                   {"min", any ? nlohmann::json(lo[c]) : nlohmann::json(nullptr)},
+                   {"max", any ? nlohmann::json(hi[c]) : nlohmann::json(nullptr)},
+                   {"mean", any ? nlohmann::json(sum[c] / double(finite[c])) : nlohmann::json(nullptr)},
+                   {"finite", finite[c]},
+                   {"nan", nan[c]},
+                   {"inf", inf[c]}});
+  }
+  return out;
+}
+
+nlohmann::json Window(int x, int y, int w, int h) { return {{"x", x}, {"y", y}, {"width", w}, {"height", h}}; }
+
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) int pbrtfilm_oiio_image_info(const char* path,
+                                                                               unsigned long long maxBytes,
+                                                                               void* json, char* err, size_t errLen) {
+  namespace OIIO = OIIO_NAMESPACE;
+  auto fail = [&](const std::string& m, int code) {
+    std::snprintf(err, errLen, "%s", m.c_str());
+    return code;
+  };
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return fail(OIIO::geterror(), 3);
+  const OIIO::ImageSpec spec = in->spec();
+  const double need = 4.0 * double(spec.image_pixels()) * double(std::max(1, spec.nchannels));
+  if (need > double(maxBytes))
+    return fail(std::string(path) + ": its pixels need " + std::to_string((unsigned long long)(need / 1048576)) +
+                    " MiB as float, more than the " + std::to_string(maxBytes >> 20) + " MiB this process may use",
+                1);
+  std::vector<float> px(size_t(spec.image_pixels()) * size_t(std::max(1, spec.nchannels)));
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, px.data()))
+    return fail(std::string(path) + ": " + in->geterror(), 1);
+  nlohmann::json meta = nlohmann::json::object();
+  for (const OIIO::ParamValue& p : spec.extra_attribs) meta[p.name().string()] = p.get_string();
+  nlohmann::json j = {{"schema", "pbrtfilm-image-info/1"},
+                      {"file", path},
+                      {"format", in->format_name()},
+                      {"size", {spec.width, spec.height}},
+                      {"data_window", Window(spec.x, spec.y, spec.width, spec.height)},
+                      {"display_window", Window(spec.full_x, spec.full_y, spec.full_width, spec.full_height)},
+                      {"pixels", (long long)spec.image_pixels()},
+                      {"channels", ChannelStats(spec, px)},
+                      {"partial_film", !spec.get_string_attribute("pbrtfilm:partial").empty()},
+                      {"metadata", meta}};
+  long long nan = 0, inf = 0;
+  for (const auto& c : j["channels"]) {
+    nan += c["nan"].get<long long>();
+    inf += c["inf"].get<long long>();
+  }
+  j["nan"] = nan;
+  j["inf"] = inf;
+  *static_cast<std::string*>(json) = j.dump(2) + "\n";
+  return 0;
+}

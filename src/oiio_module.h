@@ -70,3 +70,14 @@ typedef int (*PbrtfilmOiioCompareFn)(const char* a, const char* b, const Pbrtfil
 int pbrtfilm_oiio_compare(const char* a, const char* b, const PbrtfilmOiioCompareRequest* req,
                           PbrtfilmOiioCompare* out, char* err, size_t errLen);
 }
+
+// pbrtfilm info IMAGE: the statistics of an image (as oiiotool --stats) as a
+// JSON document of schema pbrtfilm-image-info/1 (docs/STATS.md), into `json`
+// (a std::string*). Returns 0 on success; 1 on an error (message in err: an
+// unreadable image, or one larger than maxBytes as float); 3 when OpenImageIO
+// cannot open the file as an image at all (the caller reports it as a dump).
+extern "C" {
+typedef int (*PbrtfilmOiioImageInfoFn)(const char* path, unsigned long long maxBytes, void* json, char* err,
+                                       size_t errLen);
+int pbrtfilm_oiio_image_info(const char* path, unsigned long long maxBytes, void* json, char* err, size_t errLen);
+}

@@ -346,6 +346,9 @@ void ReconstructOptions::Validate() const {
       if (fmt != ImageFormat::EXR) throw UsageError("--partial writes an EXR, not " + o.write.output);
       if (o.write.half || !o.develop.aovs.empty())
         throw UsageError("--partial keeps every accumulator in full precision; --half and --aov do not apply");
+      if (o.write.display.Given())
+        throw UsageError("--exposure and --tonemap apply to a developed image; a partial film (--partial) keeps the "
+                         "raw accumulators (give them to merge or develop)");
     }
     ValidateWriteOptions(fmt, WriteOptionsFor(o, 1), o.develop.aovs.size());
   }
@@ -357,6 +360,7 @@ WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads) {
   wo.threads = threads;
   wo.exrCompression = o.write.exrCompression;
   wo.output.fsync = o.write.fsync;
+  wo.display = o.write.display;
   return wo;
 }
 

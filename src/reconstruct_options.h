@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "display_transform.h"
 #include "engine_options.h"
 #include "film.h"
 #include "sample_reader.h"
@@ -71,6 +72,7 @@ struct OutputSettings {
   std::string exrCompression;                 // "" = none
   bool partial = false;                       // write the raw accumulators (docs/MERGING.md)
   bool fsync = false;                         // fsync each output and its folder before exit 0
+  DisplayTransform display;                   // --exposure, --tonemap (display_transform.h)
   // RunReconstruct sets it: the result keeps the film undeveloped and the
   // writer develops it (film_output.h WriteFilm: band by band where it can,
   // so the whole image is never held).
