@@ -109,6 +109,8 @@ target_include_directories(pbrtfilm_lib PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pbrtfilm_lib PRIVATE pbrtfilm_core)
 target_link_options(pbrtfilm_lib PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+# The public headers need C++17: a consumer of the exported target gets it.
+target_compile_features(pbrtfilm_lib INTERFACE cxx_std_17)
 set_target_properties(pbrtfilm_lib PROPERTIES OUTPUT_NAME pbrtfilm EXPORT_NAME pbrtfilm
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
@@ -169,12 +171,17 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/pbrtfilmConfigVersion.cmake
 install(EXPORT pbrtfilmTargets NAMESPACE pbrtfilm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pbrtfilm)
 install(FILES ${CMAKE_BINARY_DIR}/pbrtfilmConfig.cmake ${CMAKE_BINARY_DIR}/pbrtfilmConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pbrtfilm)
-# pbrtfilm.pc with the prefix of the install (cmake --install --prefix P rewrites it).
+# pbrtfilm.pc with the prefix of the install (cmake --install --prefix P rewrites it), and an rpath
+# to its libdir unless that is /usr or /usr/local.
 install(CODE "
   set(CMAKE_INSTALL_PREFIX \"\${CMAKE_INSTALL_PREFIX}\")
   set(CMAKE_INSTALL_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
   set(CMAKE_INSTALL_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
   set(PROJECT_VERSION \"${PROJECT_VERSION}\")
+  set(PBRTFILM_PC_RPATH \"-Wl,-rpath,\\\${libdir} \")
+  if(CMAKE_INSTALL_PREFIX MATCHES \"^/usr/?$\" OR CMAKE_INSTALL_PREFIX MATCHES \"^/usr/local/?$\")
+    set(PBRTFILM_PC_RPATH \"\")  # the loader's own search path
+  endif()
   configure_file(\"${CMAKE_SOURCE_DIR}/cmake/pbrtfilm.pc.in\" \"${CMAKE_BINARY_DIR}/install-pc/pbrtfilm.pc\" @ONLY)
   file(INSTALL \"${CMAKE_BINARY_DIR}/install-pc/pbrtfilm.pc\"
        DESTINATION \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig\")")
@@ -190,7 +197,16 @@ install(FILES ${CMAKE_BINARY_DIR}/pbrtfilm.bash-completion DESTINATION ${CMAKE_I
 # The Python module (pure Python on numpy), where Debian's python3 looks.
 set(PBRTFILM_PYTHON_DIR "lib/python3/dist-packages" CACHE STRING "Install folder of the Python module, under the prefix")
 install(DIRECTORY python/pbrtfilm DESTINATION ${PBRTFILM_PYTHON_DIR} PATTERN "__pycache__" EXCLUDE)
-install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The README, the license, and what the README links to (docs/, bench/ notes,
+# the Python module's README, the example renderer), at the same relative
+# paths, so that every link of the installed README resolves.
+install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+file(GLOB _pbrtfilm_docs ${CMAKE_SOURCE_DIR}/docs/*.md)
+install(FILES ${_pbrtfilm_docs} DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+file(GLOB _pbrtfilm_bench_docs ${CMAKE_SOURCE_DIR}/bench/*.md ${CMAKE_SOURCE_DIR}/bench/*.png)
+install(FILES ${_pbrtfilm_bench_docs} DESTINATION ${CMAKE_INSTALL_DOCDIR}/bench)
+install(FILES python/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR}/python)
+install(DIRECTORY examples/minimal-renderer DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 
 # ---- cpack -G DEB (in the build folder) ----
 set(CPACK_PACKAGE_NAME pbrtfilm)
@@ -211,4 +227,9 @@ HDR), re-filters it after the render, merges partial films exactly and
 reports bad samples. Includes libpbrtfilm (a dump writer for renderers and
 the film in process), its CMake package and pkg-config file, and a Python
 module.")
+# Debian's layout in the package only: the man page gzip -9n compressed and
+# share/doc/pbrtfilm/copyright in the machine-readable format (a plain
+# cmake --install keeps the man page plain and the LICENSE).
+configure_file(cmake/deb_prebuild.cmake.in ${CMAKE_BINARY_DIR}/deb_prebuild.cmake @ONLY)
+set(CPACK_PRE_BUILD_SCRIPTS ${CMAKE_BINARY_DIR}/deb_prebuild.cmake)
 include(CPack)

@@ -61,6 +61,10 @@ set_tests_properties(parity.pbrt_v3 PROPERTIES SKIP_RETURN_CODE 4)
 # CLI tests: exit codes, messages, README usage lines.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+# Every example of every subcommand's --help footer runs.
+add_test(NAME help_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_examples.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+# The docs stand alone: README.md's and docs/*.md's relative links resolve inside the repository.
+add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/doc_links.sh ${CMAKE_SOURCE_DIR})
 
 # The multi-machine recipe, run locally through GNU parallel.
 add_test(NAME farm_parallel COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})

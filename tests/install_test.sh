@@ -13,11 +13,20 @@ cmake --install "$BUILD" --prefix "$P" >"$T/install.log" 2>&1 || { cat "$T/insta
 for f in bin/pbrtfilm include/pbrtfilm/pbrtfilm.h include/pbrtfilm/dump.h include/pbrtfilm/reconstruct.h \
          include/pbrtfilm/version.h lib/pbrtfilm/libpbrtfilm_oiio.so lib/cmake/pbrtfilm/pbrtfilmConfig.cmake \
          lib/cmake/pbrtfilm/pbrtfilmConfigVersion.cmake lib/pkgconfig/pbrtfilm.pc share/man/man1/pbrtfilm.1 \
-         share/bash-completion/completions/pbrtfilm lib/python3/dist-packages/pbrtfilm/__init__.py; do
+         share/bash-completion/completions/pbrtfilm lib/python3/dist-packages/pbrtfilm/__init__.py \
+         share/doc/pbrtfilm/README.md share/doc/pbrtfilm/LICENSE; do
   n=$((n+1)); [ -e "$P/$f" ] || fail "not installed: $f"
 done
 n=$((n+1)); ls "$P"/lib/libpbrtfilm.so* >/dev/null 2>&1 || fail "not installed: lib/libpbrtfilm.so"
 EX=$SRC/data/example.bin
+# The installed README and docs stand alone: every relative link resolves in the install.
+n=$((n+1)); cmp -s "$SRC/LICENSE" "$P/share/doc/pbrtfilm/LICENSE" || fail "installed LICENSE differs from the source's"
+for doc in "$P/share/doc/pbrtfilm/README.md" "$P"/share/doc/pbrtfilm/docs/*.md; do
+  for target in $(grep -oE '\]\([^)[:space:]#]+' "$doc" | sed 's/^](//' | grep -v '^https\?:'); do
+    n=$((n+1)); [ -e "$(dirname "$doc")/$target" ] || fail "installed ${doc#"$P/"}: link $target does not resolve"
+  done
+done
+n=$((n+1)); [ "$(ls "$P"/share/doc/pbrtfilm/docs/*.md | wc -l)" = "$(ls "$SRC"/docs/*.md | wc -l)" ] || fail "not every docs/*.md is installed"
 # The installed binary, and a copy of the whole prefix elsewhere: PNG (OpenImageIO module) and compare.
 cp -a "$P" "$T/moved"
 for B in "$P/bin/pbrtfilm" "$T/moved/bin/pbrtfilm"; do
@@ -61,7 +70,9 @@ int main(int, char** argv) {
 }
 CPP
 if PKG_CONFIG_PATH=$P/lib/pkgconfig g++ -std=c++17 "$T/pc.cpp" -o "$T/pc" $(PKG_CONFIG_PATH=$P/lib/pkgconfig pkg-config --cflags --libs pbrtfilm) 2>"$T/pc.log"; then
-  expect 0 '^[0-9]+$' -- env LD_LIBRARY_PATH="$P/lib" "$T/pc" "$T/pc.bin"
+  # runs from the non-system prefix without LD_LIBRARY_PATH (the .pc's rpath)
+  expect 0 '^[0-9]+$' -- env -u LD_LIBRARY_PATH "$T/pc" "$T/pc.bin"
+  expect 0 "libpbrtfilm.so.* => $P/lib/libpbrtfilm.so" -- env -u LD_LIBRARY_PATH ldd "$T/pc"
   expect 0 'camera samples: +32 ' -- "$P/bin/pbrtfilm" info "$T/pc.bin"
 else
   n=$((n+1)); cat "$T/pc.log"; fail "g++ with pkg-config's flags"
@@ -96,6 +107,18 @@ if [ -f "$REC/pbrtfilm_recorder.cpp" ]; then
   else
     cat "$T/rec.log"; fail "contrib/pbrt-v3 recorder does not build against the installed header"
   fi
+fi
+# The exported target carries C++17 (its headers need it): a consumer that asks
+# for no standard, with a compiler whose default is older, still gets -std=c++17.
+mkdir -p "$T/std"
+printf '#include <pbrtfilm/pbrtfilm.h>\n#include <optional>\nint main() { pbrtfilm::DumpOptions o; return o.width < 0; }\n' > "$T/std/main.cpp"
+printf 'cmake_minimum_required(VERSION 3.18)\nproject(stdcheck CXX)\nfind_package(pbrtfilm CONFIG REQUIRED)\nadd_executable(stdcheck main.cpp)\ntarget_link_libraries(stdcheck PRIVATE pbrtfilm::pbrtfilm)\n' > "$T/std/CMakeLists.txt"
+n=$((n+1))
+if cmake -S "$T/std" -B "$T/std/b" -DCMAKE_PREFIX_PATH="$P" -DCMAKE_CXX_FLAGS=-std=c++11 >"$T/std.log" 2>&1 &&
+   cmake --build "$T/std/b" -v >>"$T/std.log" 2>&1; then
+  grep -q -- '-std=[a-z+]*17' "$T/std.log" || fail "pbrtfilm::pbrtfilm does not bring C++17 (no -std=...17 in the build)"
+else
+  tail -5 "$T/std.log"; fail "a consumer of pbrtfilm::pbrtfilm does not build (C++17 not required by the target?)"
 fi
 # The CMake package: the example renderer, built against the prefix, renders a
 # dump on several threads; the tool reconstructs it, and the renderer's
