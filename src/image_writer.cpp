@@ -111,7 +111,11 @@ namespace {
 // curve only where it applies).
 Metadata WithDisplay(const Metadata& md, ImageFormat fmt, const DisplayTransform& d) {
   Metadata m = md;
-  if (d.Given()) m.floats.push_back({"exposure", d.exposure});
+  if (d.Given()) {  // a string: PNG keeps only text attributes
+    char stops[32];
+    std::snprintf(stops, sizeof stops, "%.9g", double(d.exposure));
+    m.strings.push_back({"exposure", stops});
+  }
   if (d.Given() && SpecOf(fmt).eightBit) m.strings.push_back({"tonemap", TonemapName(d.tonemap)});
   return m;
 }

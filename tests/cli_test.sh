@@ -352,5 +352,108 @@ expect 2 'expected an EXR or PFM' -- "$BIN" reconstruct "$EX" -o "$T/r6.exr" --r
 mkfifo "$T/ref.fifo.pfm"
 expect 1 'ref.fifo.pfm: the reference must be a regular file' -- "$BIN" reconstruct "$EX" -o "$T/r7.exr" --reference "$T/ref.fifo.pfm"
 expect 1 'nothere.exr: cannot read the reference' -- "$BIN" reconstruct "$EX" -o "$T/r8.exr" --reference "$T/nothere.exr"
+# oiiotool's and idiff's manners: "did you mean" for an option, the program named in usage lines, help --help
+expect 2 'not expected: --threds; did you mean "--threads"\?' -- "$BIN" reconstruct "$EX" -o "$T/a.exr" --threds 2
+expect 2 'did you mean "--json"\?' -- "$BIN" info "$EX" --jsno
+expect 2 'did you mean "--allow-duplicates"\?' -- "$BIN" merge "$T/a.exr" -o "$T/b.exr" --allow-dup
+out=$("$BIN" reconstruct "$EX" -o "$T/a.exr" --frobnicate 2>&1)
+n=$((n+1)); grep -q 'did you mean' <<<"$out" && fail "--frobnicate got a suggestion: $out"
+expect 0 '^Usage: pbrtfilm \[OPTIONS\] SUBCOMMAND' -- "$BIN" help
+expect 0 '^Usage: pbrtfilm help \[SUBCOMMAND' -- "$BIN" help --help
+expect 0 '^Usage: pbrtfilm reconstruct ' -- "$BIN" reconstruct --help
+expect 0 'Examples:' -- "$BIN" help develop
+# --exposure (any format) and --tonemap (8-bit only), recorded in the metadata
+"$BIN" reconstruct "$EX" -o "$T/e0.pfm" --filter gaussian -q
+"$BIN" reconstruct "$EX" -o "$T/e1.pfm" --filter gaussian -q --exposure 1
+"$BIN" reconstruct "$EX" -o "$T/rh.png" --filter gaussian -q --tonemap reinhard
+"$BIN" reconstruct "$EX" -o "$T/cl.png" --filter gaussian -q
+oiiotool "$T/rh.png" -o "$T/rh.ppm" && oiiotool "$T/cl.png" -o "$T/cl.ppm"
+n=$((n+1))
+python3 - "$T" <<'PY' || fail "--exposure 1 is not twice the value, or --tonemap reinhard is not sRGB(x / (1 + x))"
+import struct, sys
+t = sys.argv[1]
+def pfm(p):
+    d = open(p, "rb").read(); parts = d.split(b"\n", 3); w, h = map(int, parts[1].split())
+    e = "<" if float(parts[2]) < 0 else ">"
+    v = struct.unpack(e + "%df" % (w * h * 3), parts[3][: w * h * 12])
+    return [x for y in range(h - 1, -1, -1) for x in v[y * w * 3:(y + 1) * w * 3]]  # top row first
+def ppm(p):  # binary 8-bit P6, top row first
+    d = open(p, "rb").read(); parts = d.split(maxsplit=4)
+    assert parts[0] == b"P6" and parts[3] == b"255"
+    return list(parts[4][: int(parts[1]) * int(parts[2]) * 3])
+def srgb8(v):
+    v = min(max(v, 0.0), 1.0)
+    g = 12.92 * v if v <= 0.0031308 else 1.055 * v ** (1 / 2.4) - 0.055
+    return int(min(255.0, max(0.0, 255.0 * g + 0.5)))
+e0, e1, rh, cl = pfm(t + "/e0.pfm"), pfm(t + "/e1.pfm"), ppm(t + "/rh.ppm"), ppm(t + "/cl.ppm")
+assert len(e0) == len(e1) == len(rh) and any(x > 0 for x in e0)
+assert all(b == 2 * a for a, b in zip(e0, e1)), "exposure 1"
+bright = [i for i, x in enumerate(e0) if 1.5 < x < 50]  # reinhard keeps them below 255
+assert bright, "no value above 1 to tone map"
+got = rh
+off = [i for i, x in enumerate(e0) if abs(got[i] - srgb8(x / (1 + x))) > 1]
+assert not off, ("reinhard", off[:5])
+assert all(got[i] < 255 for i in bright) and all(cl[i] == 255 for i in bright), "clamp vs reinhard"
+PY
+expect 0 'pbrtfilm:tonemap: "reinhard"' -- iinfo -v "$T/rh.png"
+expect 0 'pbrtfilm:exposure: "0"' -- iinfo -v "$T/rh.png"
+"$BIN" reconstruct "$EX" -o "$T/e1.exr" -q --exposure 1.5
+expect 0 'pbrtfilm:exposure: "1.5"' -- iinfo -v "$T/e1.exr"
+out=$(iinfo -v "$T/e1.exr"); n=$((n+1)); grep -q 'pbrtfilm:tonemap' <<<"$out" && fail "an EXR records a tone curve"
+out=$(iinfo -v "$T/cl.png"); n=$((n+1)); grep -q 'pbrtfilm:exposure\|pbrtfilm:tonemap' <<<"$out" && fail "metadata of options not given"
+expect 2 '--tonemap applies to display-referred \(8-bit\) output such as PNG, not EXR' -- "$BIN" reconstruct "$EX" -o "$T/x.exr" --tonemap aces
+expect 2 '--tonemap applies to .* not PFM' -- "$BIN" reconstruct "$EX" -o "$T/x.pfm" --tonemap clamp
+expect 2 'tonemap' -- "$BIN" reconstruct "$EX" -o "$T/x.png" --tonemap filmic
+expect 2 '--exposure must be a finite number' -- "$BIN" reconstruct "$EX" -o "$T/x.png" --exposure nan
+expect 2 '--exposure and --tonemap apply to a developed image' -- "$BIN" reconstruct "$EX" -o "$T/x.exr" --partial --exposure 1
+# develop PARTIAL: the image of the run that wrote the partial film, byte for byte (merge's code and options)
+"$BIN" reconstruct "$EX" -o "$T/dv-part.exr" --filter gaussian --partial -q
+expect 0 "developed partial film .*dv-part.exr \(116032 camera samples, 0 splats\) -> .*dv.pfm" -- "$BIN" develop "$T/dv-part.exr" -o "$T/dv.pfm"
+n=$((n+1)); cmp -s "$T/dv.pfm" "$T/e0.pfm" || fail "develop differs from reconstruct's own image"
+expect 0 '' -- "$BIN" develop "$T/dv-part.exr" -o "$T/dv1.pfm" --exposure 1 -q
+n=$((n+1)); cmp -s "$T/dv1.pfm" "$T/e1.pfm" || fail "develop --exposure 1 differs from reconstruct --exposure 1"
+expect 0 '' -- "$BIN" develop "$T/dv-part.exr" -o "$T/dv.png" --tonemap reinhard -q
+expect 0 'PASS' -- "$BIN" compare "$T/dv.png" "$T/rh.png" --fail-max 0
+expect 0 '' -- "$BIN" merge "$T/dv-part.exr" -o "$T/mg.png" --tonemap reinhard -q
+expect 0 'PASS' -- "$BIN" compare "$T/mg.png" "$T/rh.png" --fail-max 0
+expect 3 'FAIL' -- "$BIN" compare "$T/mg.png" "$T/cl.png" --fail-max 0
+expect 2 'partial: At Most 1' -- "$BIN" develop "$T/dv-part.exr" "$T/dv-part.exr" -o "$T/dv2.exr"
+expect 2 'not expected: --partial' -- "$BIN" develop "$T/dv-part.exr" -o "$T/dv2.exr" --partial
+expect 2 '--tonemap applies' -- "$BIN" develop "$T/dv-part.exr" -o "$T/dv2.exr" --tonemap aces
+expect 1 'e1.exr' -- "$BIN" develop "$T/e1.exr" -o "$T/dv3.exr"
+# info IMAGE: statistics as oiiotool --stats, told from a dump by its content
+"$BIN" reconstruct "$EX" -o "$T/crop.exr" --crop 0.25 0.75 0.25 0.75 -q
+expect 0 '^image: .*crop.exr' -- "$BIN" info "$T/crop.exr"
+expect 0 'data window: +x \[48, 144\) y \[36, 108\) \(96 x 72\)' -- "$BIN" info "$T/crop.exr"
+expect 0 'display window: +x \[0, 192\) y \[0, 144\) \(192 x 144\)' -- "$BIN" info "$T/crop.exr"
+expect 0 'pbrtfilm:samples: 116032' -- "$BIN" info "$T/crop.exr"
+expect 0 'partial film: +yes' -- "$BIN" info "$T/dv-part.exr"
+out=$("$BIN" info "$T/crop.exr"); n=$((n+1)); grep -q 'partial film' <<<"$out" && fail "an image said to be a partial film"
+cp "$T/e0.pfm" "$T/e0-copy.dat"  # an image by its content, whatever its name
+n=$((n+1))
+python3 - "$T" "$BIN" <<'PY' || fail "info --json of an image: wrong statistics"
+import json, struct, subprocess, sys, math
+t, binary = sys.argv[1], sys.argv[2]
+d = open(t + "/e0.pfm", "rb").read(); parts = d.split(b"\n", 3); w, h = map(int, parts[1].split())
+v = struct.unpack("<%df" % (w * h * 3), parts[3][: w * h * 12])
+v = list(v); v[5] = float("nan"); v[9] = float("inf"); v[13] = float("-inf")
+open(t + "/nan.pfm", "wb").write(b"PF\n%d %d\n-1.000000\n" % (w, h) + struct.pack("<%df" % len(v), *v))
+j = json.loads(subprocess.run([binary, "info", t + "/nan.pfm", t + "/e0-copy.dat", t + "/dv-part.exr", "--json"],
+                              check=True, capture_output=True).stdout)
+a, b, p = j
+assert a["schema"] == b["schema"] == p["schema"] == "pbrtfilm-image-info/1"
+assert a["size"] == [w, h] and a["nan"] == 1 and a["inf"] == 2 and [c["name"] for c in a["channels"]] == ["R", "G", "B"]
+for c in range(3):
+    ch = [x for x in v[c::3] if math.isfinite(x)]
+    s = a["channels"][c]
+    assert s["min"] == min(ch) and s["max"] == max(ch) and abs(s["mean"] - sum(ch) / len(ch)) <= 1e-9 * abs(s["mean"]), (c, s)
+    assert s["finite"] == len(ch)
+assert b["nan"] == 0 and b["channels"][0]["finite"] == w * h and not b["partial_film"]
+assert p["partial_film"] and p["metadata"]["pbrtfilm:partial"]
+PY
+printf 'not an image, not a dump' > "$T/junk.dat"
+expect 1 'junk.dat:0: wrong magic' -- "$BIN" info "$T/junk.dat"
+expect 2 'info --total reads dumps as one stream; .*crop.exr is not a dump' -- "$BIN" info "$EX" "$T/crop.exr" --total
+expect 0 'camera samples: +116032' -- "$BIN" info "$EX"
 echo "$((n - fails))/$n CLI checks passed"
 [ "$fails" = 0 ]
