@@ -15,9 +15,9 @@ string(REPLACE "\n\n" "\n.\n" body "${body}")
 string(REPLACE "\n" "\n " body "${body}")
 file(WRITE "${OUT}" "Format: https://www.debian.org/doc/packaging-manuals/copyright-format/1.0/
 Upstream-Name: pbrtfilm
-Comment: contrib/pbrt-v3 and contrib/pbrt-v4 (not in this package) hold
- patches to pbrt, which stay under pbrt's own BSD-2-Clause license
- (Matt Pharr, Wenzel Jakob, Greg Humphreys).
+Comment: contrib/pbrt-v3 and contrib/pbrt-v4 in the source (not in this
+ package) hold patches to pbrt, which stay under pbrt's own licenses
+ (Matt Pharr, Wenzel Jakob, Greg Humphreys): BSD-2-Clause for pbrt-v3.
 
 Files: *
 Copyright: 2026 the pbrtfilm developers

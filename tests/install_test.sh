@@ -37,7 +37,7 @@ for B in "$P/bin/pbrtfilm" "$T/moved/bin/pbrtfilm"; do
 done
 # The man page: renders, and names every subcommand and every option of each.
 if command -v man >/dev/null; then expect 0 'PBRTFILM' -- man -l "$P/share/man/man1/pbrtfilm.1"; fi
-for sub in reconstruct compare info merge split synth; do
+for sub in reconstruct compare info merge split synth develop; do
   n=$((n+1)); grep -q "^\.SH \"PBRTFILM $sub\"" "$P/share/man/man1/pbrtfilm.1" || fail "man page lacks $sub"
   for opt in $("$P/bin/pbrtfilm" help "$sub" | grep -oE -- '--[a-z][a-z0-9-]+' | sort -u); do
     n=$((n+1)); grep -qF -- "$(sed 's/-/\\-/g' <<<"$opt")" "$P/share/man/man1/pbrtfilm.1" || fail "man page lacks $sub $opt"
