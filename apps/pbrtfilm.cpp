@@ -1066,6 +1066,13 @@ void CheckArgsBeforeInputs(ReconstructArgs a, CLI::App& sub) {
   a.filters = CheckFilterOptionsEarly(a.filter, sub);
   a.o.film.filter = a.filters[0];
   FinishOtherArgs(a, sub);
+  // as RunReconstructFilms checks them: the paths first, then the options
+  std::vector<std::string> inputs = a.o.read.inputs;
+  if (!a.o.report.reference.empty()) inputs.push_back(a.o.report.reference);
+  std::vector<NamedPath> outputs;
+  if (!a.o.write.output.empty() && !a.o.report.dryRun) outputs.push_back({"output", a.o.write.output});
+  if (!a.o.report.statsJson.empty()) outputs.push_back({"--stats-json", a.o.report.statsJson});
+  CheckOutputPaths(inputs, outputs);
   a.o.Validate();
 }
 

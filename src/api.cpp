@@ -34,9 +34,11 @@ auto Translated(F&& f) -> decltype(f()) {
 }
 
 // The public settings as a record (checked: an invalid value throws InputError).
-SettingsPtr ToRecord(const DumpSettings& d) {
+SettingsPtr ToRecord(const DumpSettings& d, const DumpOptions& film) {
   if (d.renderer.empty()) return nullptr;
   SettingsValues v;
+  if (film.width > 0 && film.height > 0) v.fullResolution = Point2i{film.width, film.height};  // the film it describes
+  v.cropWindow = film.cropWindow;
   v.renderer = d.renderer;
   v.rendererVersion = d.rendererVersion;
   v.filterName = d.filter;
@@ -80,7 +82,7 @@ Header ToHeader(const DumpOptions& o) {
   h.fullResolution = {o.width, o.height};
   h.cropWindow = o.cropWindow;
   h.color = o.color == DumpColor::XYZ ? ColorSpace::XYZ : ColorSpace::RGB;
-  h.settings = ToRecord(o.settings);
+  h.settings = ToRecord(o.settings, o);
   if (h.settings) h.version = 2;
   return h;
 }
@@ -91,6 +93,7 @@ static_assert(sizeof(DumpRecord) == sizeof(Record), "the public record is the in
 
 struct DumpWriter::Impl {
   std::mutex m;
+  DumpOptions options;  // the film the dump is for (SetSettings' record names it)
   std::unique_ptr<BinaryDumpWriter> w;
   std::string path, error;  // the first failure, for Close
   uint64_t samples = 0, splats = 0;
@@ -113,6 +116,7 @@ struct DumpWriter::Impl {
 
 DumpWriter::DumpWriter(const std::string& path, const DumpOptions& options) : impl_(new Impl) {
   impl_->path = path;
+  impl_->options = options;
   Translated([&] {
     const Header h = ToHeader(options);
     ValidateHeader(h, path, false);
@@ -131,7 +135,7 @@ void DumpWriter::SetSettings(const DumpSettings& settings) {
   if (impl_->samples + impl_->splats)
     throw Error(impl_->path + ": SetSettings after records were written: the settings record is the first block");
   Translated([&] {
-    impl_->w->SetSettings(ToRecord(settings));
+    impl_->w->SetSettings(ToRecord(settings, impl_->options));
     return 0;
   });
 }

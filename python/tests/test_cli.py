@@ -169,8 +169,9 @@ class RoundTrip(unittest.TestCase):
         for path, s in ((v2, settings), (v1, None)):
             with pf.DumpWriter(path, self.RES, settings=s) as w:
                 w.add_samples(self.pFilm, self.L, self.weight)
-        if "settings" not in json.loads(run_pbrtfilm("info", "--json", v2).stdout):
-            self.skipTest("this pbrtfilm does not take a dump's settings as its defaults yet")
+        info = json.loads(run_pbrtfilm("info", "--json", v2).stdout)
+        self.assertEqual(info["settings"]["scale"], 2)
+        self.assertEqual(info["filter"]["source"], "dump")
         a, b = self.file("g2.pfm"), self.file("g1.pfm")
         run_pbrtfilm("reconstruct", v2, "-o", a, "-q")
         run_pbrtfilm("reconstruct", v1, "-o", b, "-q", "--filter", "gaussian", "--xradius", "1.5",
