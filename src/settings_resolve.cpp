@@ -240,10 +240,10 @@ std::vector<std::string> Findings(const Evidence& e, const ReconstructOptions& o
     s << e.outsideSampleBounds << " camera samples (" << pct(e.outsideSampleBounds, e.samples)
       << ") lie outside the sample bounds x [" << sb.pMin.x << ", " << sb.pMax.x << ") y [" << sb.pMin.y << ", "
       << sb.pMax.y << ") of the assumed filter (" << DescribeFilter(o.film.filter)
-      << ", the built-in default): they reach " << FloatText(float(reach)) << " pixels beyond the "
-      << (cpb.Width() == h.fullResolution.x && cpb.Height() == h.fullResolution.y ? "image" : "crop")
-      << ", as a render with a filter of radius " << FloatText(px - 0.5f) << " to " << FloatText(px + 0.5f)
-      << " samples; state the filter with --filter and --radius, or --pbrt-scene SCENE";
+      << ", the built-in default): they reach " << FloatText(float(reach)) << " pixel" << (reach == 1 ? "" : "s")
+      << " beyond the " << (cpb.Width() == h.fullResolution.x && cpb.Height() == h.fullResolution.y ? "image" : "crop")
+      << ", as far as pbrt samples for a filter of radius between " << FloatText(px - 0.5f) << " and "
+      << FloatText(px + 0.5f) << "; state the filter with --filter and --radius, or --pbrt-scene SCENE";
     out.push_back(s.str());
   }
   const bool fullCrop = h.cropWindow == std::array<float, 4>{0.f, 1.f, 0.f, 1.f} && !o.film.crop;
