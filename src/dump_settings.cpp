@@ -22,6 +22,17 @@ const char* const kFields[] = {"renderer", "full_resolution", "crop_window", "fi
                                "splat_scale_from", "scale", "max_sample_luminance", "samples_per_pixel",
                                "sampler", "integrator", "scene_file"};
 
+// A recorded string as reports show it: one line, control characters escaped.
+std::string Shown(const std::string& v) {
+  std::string out;
+  for (unsigned char ch : v) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "\\x%02X", ch);
+    out += ch < 0x20 || ch == 0x7f ? std::string(hex) : std::string(1, char(ch));
+  }
+  return out;
+}
+
 std::string TypeName(const json& v) {
   if (v.is_null()) return "null";
   if (v.is_boolean()) return "a boolean";
@@ -50,6 +61,7 @@ struct Checker {
   }
   long long Integer(const json& v, const std::string& path) const {
     if (!v.is_number_integer()) Fail(path, "expected an integer, found " + (v.is_number() ? std::string("a fraction") : TypeName(v)));
+    if (v.is_number_unsigned() && v.get<unsigned long long>() > (1ull << 62)) Fail(path, "integer out of range");
     return v.get<long long>();
   }
 };
@@ -64,7 +76,7 @@ FilterParams ParseFilter(const json& f, const Checker& c, RecordedSettings& s) {
   try {
     kind = ParseFilterKind(kindName);
   } catch (const UsageError&) {
-    c.Fail("filter.name", "unknown filter \"" + s.filterName + "\" (box, triangle, gaussian, mitchell, sinc)");
+    c.Fail("filter.name", "unknown filter \"" + Shown(s.filterName) + "\" (box, triangle, gaussian, mitchell, sinc)");
   }
   FilterParams fp = DefaultFilterParams(kind);
   if (v4 && kind == FilterKind::Gaussian) fp.radius = {1.5f, 1.5f};  // pbrt-v4's default
@@ -118,7 +130,14 @@ RecordedSettings ParseSettings(const std::string& text, const std::string& where
   } catch (const json::exception& e) {
     std::string w = e.what();
     const auto p = w.find("] ");
-    throw InputError(where + ": malformed JSON: " + (p == std::string::npos ? w : w.substr(p + 2)).substr(0, 240));
+    // nlohmann quotes the bytes it last read: shown escaped, so the message is one line of valid UTF-8
+    std::string shown;
+    for (unsigned char ch : (p == std::string::npos ? w : w.substr(p + 2)).substr(0, 240)) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", ch);
+      shown += ch < 0x20 || ch >= 0x7f ? std::string(hex) : std::string(1, char(ch));
+    }
+    throw InputError(where + ": malformed JSON: " + shown);
   }
   if (!j.is_object()) throw InputError(where + ": expected a JSON object, found " + TypeName(j));
   RecordedSettings s;
@@ -238,26 +257,26 @@ RecordedSettings SettingsFromScene(const PbrtScene& sc, const std::string& scene
 std::vector<std::pair<std::string, std::string>> SettingsLines(const RecordedSettings& s) {
   std::vector<std::pair<std::string, std::string>> out;
   if (!s.renderer.empty() || !s.rendererVersion.empty())
-    out.push_back({"renderer", s.renderer + (s.rendererVersion.empty() ? "" : " " + s.rendererVersion)});
+    out.push_back({"renderer", Shown(s.renderer) + (s.rendererVersion.empty() ? "" : " " + Shown(s.rendererVersion))});
   if (s.fullResolution)
     out.push_back({"full_resolution", std::to_string(s.fullResolution->x) + " x " + std::to_string(s.fullResolution->y)});
   if (s.cropWindow) {
     const auto& c = *s.cropWindow;
     out.push_back({"crop_window", FloatText(c[0]) + " " + FloatText(c[1]) + " " + FloatText(c[2]) + " " + FloatText(c[3])});
   }
-  if (s.filter) out.push_back({"filter", DescribeFilter(*s.filter) + " (\"" + s.filterName + "\")"});
+  if (s.filter) out.push_back({"filter", DescribeFilter(*s.filter) + " (\"" + Shown(s.filterName) + "\")"});
   if (s.splatScale) out.push_back({"splat_scale", FloatText(*s.splatScale)});
-  if (!s.splatScaleFrom.empty()) out.push_back({"splat_scale_from", s.splatScaleFrom});
+  if (!s.splatScaleFrom.empty()) out.push_back({"splat_scale_from", Shown(s.splatScaleFrom)});
   if (s.scale) out.push_back({"scale", FloatText(*s.scale)});
   if (s.maxSampleLuminance)
     out.push_back({"max_sample_luminance", std::isinf(*s.maxSampleLuminance) ? "none" : FloatText(*s.maxSampleLuminance)});
   if (s.samplesPerPixel) out.push_back({"samples_per_pixel", std::to_string(*s.samplesPerPixel)});
-  if (!s.sampler.empty()) out.push_back({"sampler", s.sampler});
-  if (!s.integrator.empty()) out.push_back({"integrator", s.integrator});
-  if (!s.sceneFile.empty()) out.push_back({"scene_file", s.sceneFile});
+  if (!s.sampler.empty()) out.push_back({"sampler", Shown(s.sampler)});
+  if (!s.integrator.empty()) out.push_back({"integrator", Shown(s.integrator)});
+  if (!s.sceneFile.empty()) out.push_back({"scene_file", Shown(s.sceneFile)});
   if (!s.unknown.empty()) {
     std::string u;
-    for (const std::string& k : s.unknown) u += (u.empty() ? "" : ", ") + k;
+    for (const std::string& k : s.unknown) u += (u.empty() ? "" : ", ") + Shown(k);
     out.push_back({"unknown fields (kept)", u});
   }
   return out;

@@ -141,6 +141,26 @@ expect 1 'crit.bin:[0-9]+: block 3: critical extension kind 7 \(2 bytes\)' -- "$
 expect 1 'late.bin:[0-9]+: block 2: a settings record after the first block' -- "$BIN" reconstruct "$T/late.bin" -o "$T/e.exr"
 expect 1 'v1ext.bin:48: block 1: unknown kind 200, expected 1 \(samples\) or 2 \(splats\)' -- "$BIN" reconstruct "$T/v1ext.bin" -o "$T/e.exr"
 expect 1 'v3.bin:8: unknown version 3, expected 1 or 2' -- "$BIN" info "$T/v3.bin"
+# Hostile records: one-line UTF-8 messages naming the block, bounded size, no crash on deep nesting.
+python3 - "$T" <<'PY'
+import struct, sys, json
+t = sys.argv[1]
+def dump(name, payload):
+    h = b'PBRTSMP\0' + struct.pack('<IIii4fII', 2, 48, 4, 3, 0, 1, 0, 1, 0, 0)
+    rec = struct.pack('<II', 1, 1) + struct.pack('<6f', 1.5, 1.5, 1, 1, 1, 1)
+    open(f'{t}/{name}', 'wb').write(h + struct.pack('<II', 128, len(payload)) + payload + rec)
+dump('h-utf.bin', b'{"renderer":{"name":"\xff\xfe"}}')
+dump('h-big.bin', b' ' * (2 << 20))
+dump('h-deep.bin', b'{"a":' * 100000 + b'1' + b'}' * 100000)
+dump('h-int.bin', json.dumps({"samples_per_pixel": 18446744073709551615}).encode())
+dump('h-nl.bin', json.dumps({"renderer": {"name": "two\nlines"}}).encode())
+PY
+out=$("$BIN" info "$T/h-utf.bin" 2>&1); n=$((n+1))
+{ grep -q 'h-utf.bin:48: block 1: settings: malformed JSON: .*ill-formed UTF-8 byte.*\\xFF' <<<"$out" && iconv -f UTF-8 -t UTF-8 <<<"$out" >/dev/null && [ "$(wc -l <<<"$out")" = 1 ]; } || fail "invalid UTF-8 in a record: $out"
+expect 1 'h-big.bin:48: block 1: settings: 2097152 bytes, more than the 1048576' -- "$BIN" info "$T/h-big.bin"
+expect 0 'unknown fields \(kept\): a' -- "$BIN" info "$T/h-deep.bin"
+expect 1 'h-int.bin:48: block 1: settings: samples_per_pixel: integer out of range' -- "$BIN" info "$T/h-int.bin"
+expect 0 'renderer: two\\x0Alines' -- "$BIN" info "$T/h-nl.bin"
 # synth records what it made
 expect 0 '' -- "$BIN" synth edge -o "$T/edge.bin" --spp 4 --resolution 32 32 --filter gaussian -q
 "$BIN" info "$T/edge.bin" --json | python3 -c "
