@@ -69,7 +69,7 @@ CASES = {
     ],
 }
 
-FILTER_DEFAULTS = {  # pbrt-v3's Create*Filter defaults (FILM_SEMANTICS.md section 11)
+FILTER_DEFAULTS = {  # pbrt-v3's Create*Filter defaults (docs/PBRT_V3_FILM.md)
     "box": {"xwidth": 0.5, "ywidth": 0.5},
     "triangle": {"xwidth": 2.0, "ywidth": 2.0},
     "gaussian": {"xwidth": 2.0, "ywidth": 2.0, "alpha": 2.0},
@@ -329,7 +329,7 @@ def main():
             "images": {"pfm": "pbrt-v3's own Film::WriteImage output (32-bit float, croppedPixelBounds only, "
                               "rows bottom-to-top)"},
             **({"float32_replay_vs_pfm": replay + " (contrib/pbrt-v3/pbrt_film_replay.cpp: pbrt-v3's film "
-                                                  "emulated in float from FILM_SEMANTICS.md, dump in file order)"}
+                                                  "emulated in float from docs/PBRT_V3_FILM.md, dump in file order)"}
                if replay else {}),
             "pbrtfilm_vs_pfm": {"max_rel": max_rel, "rel_floor": REL_FLOOR, "max_abs": max_abs,
                                 "command": f"pbrtfilm reconstruct {n}.bin --pbrt-scene {n}.pbrt -o ours.pfm"},
@@ -348,7 +348,7 @@ def main():
             "recorded_with": "contrib/pbrt-v3 (pbrt-v3.patch + pbrtfilm_recorder.cpp, build-pbrt-v3.sh); "
                              "made by contrib/pbrt-v3/record_cases.py --set " + a.set
                              + (f" --nthreads {a.nthreads}" if a.nthreads else ""),
-            "semantics_notes": "FILM_SEMANTICS.md (shared); the cases in data/pbrt-v3 were recorded the same way",
+            "semantics_notes": "docs/PBRT_V3_FILM.md; the cases in data/pbrt-v3 were recorded the same way",
             "tolerance": f"pbrtfilm reconstruct --pbrt-scene vs the .pfm: max relative difference <= {TOLERANCE:g} "
                          f"over values >= {REL_FLOOR:g}",
             "cases": manifest_cases,
