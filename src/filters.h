@@ -39,7 +39,7 @@ struct FilterParamSpec {
 struct FilterSpec {
   FilterKind kind;
   const char* name;              // "box"
-  const char* alias;             // another accepted name ("lanczos", pbrt-v4's), or nullptr
+  const char* alias;             // another accepted name on the command line ("lanczos"), or nullptr
   float defaultRadius;           // pbrt-v3's, both axes
   std::vector<FilterParamSpec> params;
   bool negativeLobes;            // the continuous filter takes negative values

@@ -1,8 +1,13 @@
 #include "pbrt_scene.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <climits>
 #include <cstring>
 #include <cmath>
@@ -29,7 +34,10 @@ struct Token {
 // One file's characters, tokenised as pbrt-v3's Tokenizer::Next does.
 class Tokenizer {
  public:
-  Tokenizer(std::string text, std::string name) : text_(std::move(text)), name_(std::move(name)) {}
+  // `cut`: the text is the first kMaxSceneFileBytes of a longer file (up to
+  // its last line break): its end is not the file's end.
+  Tokenizer(std::string text, std::string name, bool cut = false)
+      : text_(std::move(text)), name_(std::move(name)), cut_(cut) {}
   const std::string& Name() const { return name_; }
   int Line() const { return line_; }
 
@@ -39,6 +47,18 @@ class Tokenizer {
 
   // false at the end of the file.
   bool Next(Token& t) {
+    if (!NextInText(t)) {
+      if (cut_)
+        throw InputError(name_ + ":" + std::to_string(line_) + ": no WorldBegin in the first " +
+                         std::to_string(kMaxSceneFileBytes >> 20) + " MiB of the file (pbrtfilm reads a scene's "
+                         "statements up to WorldBegin, at most that much of each file)");
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  bool NextInText(Token& t) {
     while (pos_ < text_.size()) {
       const char c = text_[pos_];
       if (c == '\n') {
@@ -96,8 +116,8 @@ class Tokenizer {
     return false;
   }
 
- private:
   std::string text_, name_;
+  bool cut_ = false;
   size_t pos_ = 0;
   int line_ = 1;
 };
@@ -114,17 +134,68 @@ const std::set<std::string> kParamTypes = {"float",  "integer", "bool",   "point
                                            "vector3", "point",  "vector", "normal",  "normal3", "string",
                                            "texture", "color",  "rgb",    "xyz",     "blackbody", "spectrum"};
 
+// Scene text as messages quote it: at most 60 characters on one line, valid
+// UTF-8, with control characters, a byte order mark and bytes that are not
+// UTF-8 shown escaped (a NUL byte neither cuts the message nor hides in it).
 std::string Shorten(const std::string& s) {
   std::string o;
-  for (char c : s) o += (c == '\n' || c == '\r' || c == '\t') ? ' ' : c;
-  return o.size() > 60 ? o.substr(0, 57) + "..." : o;
+  size_t shown = 0;
+  auto hex = [&](unsigned char c) {
+    char b[8];
+    std::snprintf(b, sizeof b, "\\x%02X", c);
+    o += b;
+  };
+  for (size_t i = 0; i < s.size() && shown < 60; ++shown) {
+    const unsigned char c = s[i];
+    if (c == '\n' || c == '\r' || c == '\t') {
+      o += ' ';
+      ++i;
+      continue;
+    }
+    if (c < 0x20 || c == 0x7f) {
+      hex(c);
+      ++i;
+      continue;
+    }
+    // a well-formed UTF-8 sequence is kept (U+FEFF, the byte order mark, shown as \uFEFF)
+    const size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
+    bool ok = n > 0 && i + n <= s.size();
+    for (size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(s[i + k]) >> 6) == 2;
+    if (!ok) {
+      hex(c);
+      ++i;
+      continue;
+    }
+    if (n == 3 && s.compare(i, 3, "\xEF\xBB\xBF") == 0)
+      o += "\\uFEFF";
+    else
+      o += s.substr(i, n);
+    i += n;
+  }
+  return shown >= 60 && o.size() < s.size() * 4 ? o + "..." : o;
 }
 
+// A number as pbrt's tokenizer reads one: decimal digits with an optional
+// sign, point and exponent. Not hex (0x10), inf or nan, which strtod takes.
 bool ParseDouble(const std::string& s, double& v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return end && *end == '\0';
+  size_t i = 0, digits = 0;
+  if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+  while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++digits;
+  if (i < s.size() && s[i] == '.') {
+    ++i;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+    size_t e = 0;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++e;
+    if (e == 0) return false;
+  }
+  if (i != s.size()) return false;
+  v = std::strtod(s.c_str(), nullptr);
+  return true;
 }
 
 std::string Folder(const std::string& path) {
@@ -139,23 +210,52 @@ std::string RealPath(const std::string& path) {
   return r;
 }
 
-std::string ReadWholeFile(const std::string& path, const std::string& where) {
+// A scene file's text: a regular file only (a FIFO or a device such as
+// /dev/zero could be read forever), at most kMaxSceneFileBytes of it (cut at
+// its last line break before that; `cut` says so).
+std::string ReadSceneFile(const std::string& path, const std::string& where, bool* cut) {
+  *cut = false;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw InputError(where + "cannot open: " + std::strerror(errno));
   struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) throw InputError(where + "is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(where + "cannot open: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(where + "read failed");
-  return ss.str();
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const bool dir = S_ISDIR(st.st_mode);
+    ::close(fd);
+    throw InputError(where + (dir ? "is a directory" : "is not a regular file (a scene is read from a file, not a "
+                                                      "FIFO or a device)"));
+  }
+  std::string text;
+  size_t got = 0;
+  while (got <= kMaxSceneFileBytes) {  // until the end, or one byte past the cap
+    if (got == text.size()) text.resize(std::min<size_t>(std::max<size_t>(2 * got, size_t(st.st_size) + 1) + 4096,
+                                                         kMaxSceneFileBytes + 1));
+    const ssize_t r = ::read(fd, &text[got], text.size() - got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) {
+      const int e = errno;
+      ::close(fd);
+      throw InputError(where + "read failed: " + std::strerror(e));
+    }
+    if (r == 0) break;
+    got += size_t(r);
+  }
+  ::close(fd);
+  text.resize(got);
+  if (got > kMaxSceneFileBytes) {
+    *cut = true;
+    const size_t nl = text.rfind('\n', kMaxSceneFileBytes);
+    text.resize(nl == std::string::npos ? 0 : nl + 1);
+  }
+  return text;
 }
 
 class SceneParser {
  public:
   SceneParser(PbrtScene& scene, std::string mainFolder) : s_(scene), folder_(std::move(mainFolder)) {}
 
-  void Run(std::string text, const std::string& name) {
-    files_.push_back(std::make_unique<Tokenizer>(std::move(text), name));
+  void Run(std::string text, const std::string& name, bool cut = false) {
+    totalBytes_ = text.size();
+    files_.push_back(std::make_unique<Tokenizer>(std::move(text), name, cut));
     keys_.push_back(RealPath(name));
     Token t;
     while (NextToken(t)) {
@@ -172,6 +272,7 @@ class SceneParser {
   std::string folder_;
   std::vector<std::unique_ptr<Tokenizer>> files_;
   std::vector<std::string> keys_;  // each open file's real path, to refuse an Include cycle
+  uint64_t totalBytes_ = 0;        // of every file read, against kMaxSceneBytes
   bool haveUnget_ = false;
   Token unget_;
   std::string ungetFile_;
@@ -285,6 +386,11 @@ class SceneParser {
           ps.erase(it);
           break;
         }
+      if (p.type == "integer")  // pbrt-v3's parser refuses a fraction for an integer parameter
+        for (double x : p.numbers)
+          if (x != std::floor(x))
+            Fail(decl, stmt.text + ": \"" + Shorten(decl.text) + "\": " + Shorten(std::to_string(x)) +
+                           " is not an integer (a fraction for an integer parameter)");
       ps.push_back(std::move(p));
     }
     return ps;
@@ -306,8 +412,13 @@ class SceneParser {
     const std::string key = RealPath(path);
     for (const std::string& k : keys_)
       if (k == key) Fail(t, "Include \"" + Shorten(name) + "\": a cycle (the file is already being read)");
-    std::string text = ReadWholeFile(path, Where(t) + ": Include \"" + Shorten(name) + "\": " + path + ": ");
-    files_.push_back(std::make_unique<Tokenizer>(std::move(text), path));
+    bool cut = false;
+    std::string text = ReadSceneFile(path, Where(t) + ": Include \"" + Shorten(name) + "\": " + path + ": ", &cut);
+    totalBytes_ += text.size();
+    if (totalBytes_ > kMaxSceneBytes)
+      Fail(t, "Include \"" + Shorten(name) + "\": the scene and what it includes exceed " +
+                  std::to_string(kMaxSceneBytes >> 20) + " MiB before WorldBegin");
+    files_.push_back(std::make_unique<Tokenizer>(std::move(text), path, cut));
     keys_.push_back(key);
   }
 
@@ -410,7 +521,7 @@ class SceneParser {
     if (filter_) {
       Stmt& p = *filter_;
       // Without a Film statement (whose type decides), pbrt-v4's filter names do.
-      if (!film_ && (p.name == "lanczos" || Find(p, "xradius") || Find(p, "yradius") || Find(p, "sigma")))
+      if (!film_ && (Find(p, "xradius") || Find(p, "yradius") || Find(p, "sigma")))
         s_.pbrtVersion = 4;
     }
     const bool v4 = s_.pbrtVersion == 4;
@@ -459,18 +570,19 @@ class SceneParser {
       Stmt& p = *filter_;
       s_.haveFilter = true;
       s_.filterName = p.name;
-      if (p.name == "lanczos" && !v4)
-        throw InputError(p.where + ": PixelFilter \"lanczos\" is pbrt-v4's name, in a pbrt-v3 scene (Film \"image\"): sinc");
-      const std::string kindName = p.name == "lanczos" ? "sinc" : p.name;
-      FilterKind kind;
-      try {
-        kind = ParseFilterKind(kindName);
-      } catch (const UsageError&) {
+      // pbrt-v3 and pbrt-v4 both name the Lanczos-windowed sinc "sinc"
+      // (pbrt-v4's filters.cpp creates LanczosSincFilter for "sinc");
+      // "lanczos" is pbrtfilm's alias on its command line, no pbrt name.
+      FilterKind kind = FilterKind::Box;
+      bool known = p.name != "lanczos";
+      if (known) try {
+          kind = ParseFilterKind(p.name);
+        } catch (const UsageError&) {
+          known = false;
+        }
+      if (!known)
         throw InputError(p.where + ": PixelFilter \"" + Shorten(p.name) +
-                         "\": unknown filter (pbrt-v3: box, gaussian, mitchell, sinc, triangle; pbrt-v4 also: lanczos)");
-      }
-      if (v4 && kind == FilterKind::Sinc && p.name == "sinc")
-        throw InputError(p.where + ": PixelFilter \"sinc\": pbrt-v4 calls this filter \"lanczos\"");
+                         "\": unknown filter (pbrt-v3 and pbrt-v4: box, gaussian, mitchell, sinc, triangle)");
       FilterParams fp = DefaultFilterParams(kind);
       if (v4 && kind == FilterKind::Gaussian) fp.radius = {1.5f, 1.5f};  // pbrt-v4's default radius; sigma 0.5 = alpha 2
       const char* xr = v4 ? "xradius" : "xwidth";
@@ -577,7 +689,12 @@ PbrtScene ParsePbrtScene(const std::string& text, const std::string& name) {
 }
 
 PbrtScene ReadPbrtScene(const std::string& path) {
-  return ParsePbrtScene(ReadWholeFile(path, path + ": "), path);
+  bool cut = false;
+  std::string text = ReadSceneFile(path, path + ": ", &cut);
+  PbrtScene scene;
+  scene.file = path;
+  SceneParser(scene, Folder(path)).Run(std::move(text), path, cut);
+  return scene;
 }
 
 }  // namespace pbrtfilm

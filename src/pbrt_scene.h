@@ -5,10 +5,11 @@
 // a list. The world block is not read (pbrt-v3 takes the film, filter, sampler
 // and integrator from the statements before it), and neither are the files it
 // includes. pbrt-v4 scenes (Film "rgb"/"gbuffer"/"spectral", xradius/yradius,
-// sigma, lanczos) are read with pbrt-v4's names and defaults where the filter is
+// sigma; "sinc" for the Lanczos-windowed sinc, as pbrt-v3) are read with pbrt-v4's names and defaults where the filter is
 // the same function (docs/SCENE.md).
 #pragma once
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +17,12 @@
 #include "filters.h"
 
 namespace pbrtfilm {
+
+// What is read of a scene: at most this much of each file (its statements up
+// to WorldBegin must lie within it) and this much in all, Include files
+// counted; Include nests at most 32 deep; only regular files are read.
+constexpr uint64_t kMaxSceneFileBytes = uint64_t(256) << 20;
+constexpr uint64_t kMaxSceneBytes = uint64_t(1) << 30;
 
 struct PbrtScene {
   std::string file;
@@ -28,7 +35,7 @@ struct PbrtScene {
   // PixelFilter: the filter with pbrt's defaults for its name and the scene's parameters
   FilterParams filter;
   bool haveFilter = false;                        // a PixelFilter statement (else pbrt's default box)
-  std::string filterName = "box";                 // as written ("lanczos" for pbrt-v4's sinc)
+  std::string filterName = "box";                 // as written
   // Sampler and Integrator, for the splat scale pbrt passes to Film::WriteImage
   std::string sampler = "halton", integrator = "path";
   long long samplesPerPixel = 16;                 // after the sampler's own rounding

@@ -20,7 +20,7 @@ TEST_CASE("filter defaults are pbrt-v3's", "[filters]") {
   CHECK(DefaultFilterParams(FilterKind::Sinc).radius.x == 4.f);
   CHECK(DefaultFilterParams(FilterKind::Sinc).tau == 3.f);
   for (FilterKind k : kAll) CHECK(ParseFilterKind(FilterName(k)) == k);
-  CHECK(ParseFilterKind("lanczos") == FilterKind::Sinc);  // pbrt-v4's name
+  CHECK(ParseFilterKind("lanczos") == FilterKind::Sinc);  // pbrtfilm's alias on the command line (no pbrt name)
   CHECK_THROWS_AS(ParseFilterKind("lanczo"), UsageError);
 }
 

@@ -122,7 +122,7 @@ TEST_CASE("scene: PixelFilter statement", "[scene]") {
     REQUIRE(s.notes.size() == 1);
     CHECK(s.notes[0].find("not a parameter of the box filter") != std::string::npos);
   }
-  SECTION("pbrt-v4 names: xradius/yradius, sigma, lanczos; its gaussian default radius 1.5") {
+  SECTION("pbrt-v4 names: xradius/yradius, sigma, sinc; its gaussian default radius 1.5") {
     PbrtScene s = ParsePbrtScene("Film \"rgb\"\nPixelFilter \"gaussian\"", "s.pbrt");
     CHECK(s.pbrtVersion == 4);
     CHECK(s.filter.radius.x == 1.5f);
@@ -132,10 +132,13 @@ TEST_CASE("scene: PixelFilter statement", "[scene]") {
     CHECK(s.filter.alpha == 8.f);
     CHECK(s.filter.radius.x == 1.f);
     CHECK(s.filter.radius.y == 3.f);
-    s = ParsePbrtScene("PixelFilter \"lanczos\" \"float tau\" [2]", "s.pbrt");
+    // pbrt-v4 names the Lanczos-windowed sinc "sinc" (filters.cpp: LanczosSincFilter for "sinc")
+    s = ParsePbrtScene("Film \"rgb\"\nPixelFilter \"sinc\" \"float tau\" [2] \"float xradius\" 3", "s.pbrt");
     CHECK(s.filter.kind == FilterKind::Sinc);
     CHECK(s.filter.tau == 2.f);
+    CHECK(s.filter.radius.x == 3.f);
     CHECK(s.pbrtVersion == 4);
+    CHECK(ErrorOf("Film \"rgb\"\nPixelFilter \"lanczos\"").find("s.pbrt:2: PixelFilter \"lanczos\": unknown filter") == 0);
   }
   SECTION("names of one version in a scene of the other are errors") {
     CHECK(ErrorOf("Film \"rgb\"\nPixelFilter \"gaussian\" \"float alpha\" 2") ==
@@ -143,6 +146,7 @@ TEST_CASE("scene: PixelFilter statement", "[scene]") {
     CHECK(ErrorOf("Film \"image\"\nPixelFilter \"sinc\" \"float xradius\" 2").find("s.pbrt:2: PixelFilter: pbrt-v4's") == 0);
   }
   SECTION("unknown or degenerate filters") {
+    CHECK(ErrorOf("PixelFilter \"lanczos\"").find("s.pbrt:1: PixelFilter \"lanczos\": unknown filter") == 0);
     CHECK(ErrorOf("\n\nPixelFilter \"lanczosx\"").find("s.pbrt:3: PixelFilter \"lanczosx\": unknown filter") == 0);
     CHECK(ErrorOf("PixelFilter \"box\" \"float xwidth\" [0]").find("s.pbrt:1: PixelFilter \"box\": ") == 0);
   }
@@ -233,6 +237,38 @@ TEST_CASE("scene: malformed files name file and line", "[scene]") {
   CHECK(ErrorOf("Film \"rgb\" \"float maxcomponentvalue\" 10").find("cannot reproduce") != std::string::npos);
   CHECK(ErrorOf("Film \"image\" \"integer xresolution\" 0").find("s.pbrt:1: Film: resolution 0 x 720") == 0);
   CHECK_THROWS_WITH(ReadPbrtScene("/nonexistent/dir/scene.pbrt"), Catch::StartsWith("/nonexistent/dir/scene.pbrt: cannot open"));
+}
+
+TEST_CASE("scene: hostile files are refused, bounded and shown escaped", "[scene]") {
+  SECTION("numbers as pbrt reads them: no hex, inf or nan; no fraction for an integer") {
+    CHECK(ErrorOf("Film \"image\" \"integer xresolution\" 0x10") ==
+          "s.pbrt:1: Film: \"integer xresolution\": expected a number or a quoted string, found '0x10'");
+    CHECK(ErrorOf("Film \"image\" \"float scale\" inf").find("found 'inf'") != std::string::npos);
+    CHECK(ErrorOf("Film \"image\" \"float scale\" nan").find("found 'nan'") != std::string::npos);
+    CHECK(ErrorOf("Film \"image\" \"integer xresolution\" [192.5]").find(
+              "s.pbrt:1: Film: \"integer xresolution\": 192.5") == 0);
+    CHECK(ErrorOf("Film \"image\" \"integer xresolution\" [192.5]").find("is not an integer") != std::string::npos);
+    const PbrtScene ok = ParsePbrtScene("Film \"image\" \"integer xresolution\" [1.92e2] \"float scale\" -.5e+1", "s.pbrt");
+    CHECK(ok.xresolution == 192);
+    CHECK(*ok.scale == -5.f);
+  }
+  SECTION("a NUL byte or a byte order mark in a message is shown escaped") {
+    const std::string nul = ErrorOf(std::string("Film \"im\0age\"", 13));
+    CHECK(nul.find("Film \"im\\x00age\": unknown film") != std::string::npos);
+    const std::string bom = ErrorOf("\xEF\xBB\xBF" "Film \"image\"");
+    CHECK(bom == "s.pbrt:1: unknown statement '\\uFEFFFilm'");
+    const std::string bad = ErrorOf("Film \"\xff\xfe\"");
+    CHECK(bad.find("Film \"\\xFF\\xFE\": unknown film") != std::string::npos);
+  }
+  SECTION("only regular files: a device, a FIFO or a folder is refused naming it") {
+    CHECK_THROWS_WITH(ReadPbrtScene("/dev/zero"), Catch::StartsWith("/dev/zero: is not a regular file"));
+    CHECK_THROWS_WITH(ParsePbrtScene("Include \"/dev/zero\"", "m.pbrt"),
+                      Catch::StartsWith("m.pbrt:1: Include \"/dev/zero\": /dev/zero: is not a regular file"));
+    const std::string dir = test::TempPath("scene-fifo");
+    REQUIRE(system(("mkdir -p " + dir + " && rm -f " + dir + "/f && mkfifo " + dir + "/f").c_str()) == 0);
+    CHECK_THROWS_WITH(ReadPbrtScene(dir + "/f"), Catch::Contains("is not a regular file"));
+    CHECK_THROWS_WITH(ReadPbrtScene(dir), Catch::Contains("is a directory"));
+  }
 }
 
 TEST_CASE("scene: options given on the command line override the scene", "[scene]") {
