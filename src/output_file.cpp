@@ -1,6 +1,7 @@
 #include "output_file.h"
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -37,11 +38,30 @@ void Unregister(int& slot) {
   slot = -1;
 }
 
+// The signals whose default action ends the process and that end a run.
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP};
+std::atomic<int> g_signalled{0};
+
+// The first of the cleanup signals (on whichever thread it lands) removes
+// every temporary file, then ends the process by its default action. A
+// second one (`timeout` signals the child and then its process group; a
+// user presses ^C twice) landing on another thread waits for the first to
+// finish instead of killing the process halfway through the cleanup.
 extern "C" void CleanupAndReraise(int sig) {
+  if (g_signalled.exchange(sig) != 0)
+    for (;;) ::pause();
   for (int i = 0; i < kSlots; ++i)
     if (const char* p = g_temps[i].load()) ::unlink(p);
-  ::signal(sig, SIG_DFL);
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  for (int s : kCleanupSignals) ::sigaction(s, &dfl, nullptr);
+  sigset_t unblock;
+  sigemptyset(&unblock);
+  sigaddset(&unblock, sig);
+  ::pthread_sigmask(SIG_UNBLOCK, &unblock, nullptr);
   ::raise(sig);
+  ::_exit(128 + sig);  // not reached: the default action ends the process
 }
 
 std::string DirOf(const std::string& path) {
@@ -58,11 +78,15 @@ constexpr size_t kBufferBytes = 1 << 20;
 }  // namespace
 
 void InstallSignalCleanup() {
+  // A closed pipe is a write error (EPIPE), reported and cleaned up like a
+  // full disk, not a silent death by SIGPIPE with temporary files left.
+  ::signal(SIGPIPE, SIG_IGN);
   struct sigaction sa {};
   sa.sa_handler = CleanupAndReraise;
   sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;
-  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+  for (int s : kCleanupSignals) sigaddset(&sa.sa_mask, s);  // one handler at a time on a thread
+  sa.sa_flags = 0;
+  for (int sig : kCleanupSignals) {
     struct sigaction old {};
     // a signal ignored when we start (nohup, a background job) stays ignored
     if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
@@ -114,15 +138,18 @@ OutputFile::OutputFile(const std::string& target, const OutputOptions& opts) : t
         throw InputError("output " + target + ": folder " + dir + " does not exist");
       for (int attempt = 0; fd_ < 0; ++attempt) {
         tmp_ = dir + "/.pbrtfilm-" + std::to_string(getpid()) + "-" + std::to_string(g_counter++) + ".tmp";
+        slot_ = Register(tmp_.c_str());  // before it exists: a signal right after the open still removes it
         fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd_ < 0 && (errno != EEXIST || attempt > 100)) {
+        if (fd_ < 0) {
           const int err = errno;
-          tmp_.clear();
-          throw InputError("output " + target + ": cannot create a file in " + dir + ": " + std::strerror(err));
+          Unregister(slot_);
+          if (err != EEXIST || attempt > 100) {
+            tmp_.clear();
+            throw InputError("output " + target + ": cannot create a file in " + dir + ": " + std::strerror(err));
+          }
         }
       }
       ownsFd_ = true;
-      slot_ = Register(tmp_.c_str());
     }
   }
   buf_.reserve(kBufferBytes);

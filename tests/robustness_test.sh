@@ -149,6 +149,35 @@ for sig in INT TERM HUP; do
   n=$((n+1)); cmp -s "$d/out.exr" "$T/old-content" || fail "SIG$sig: the old output was changed"
   n=$((n+1)); [ ! -e "$d/st.json" ] || fail "SIG$sig: a stats file was left"
 done
+# Two signals back to back, as `timeout` sends them (to the child, then to its
+# process group), at every phase of a run (start, read, accumulate, develop,
+# write) and for every output kind: no temporary file is ever left, and an
+# output that exists is complete (the previous code's SA_RESETHAND let the
+# second delivery kill the process halfway through the cleanup).
+"$BIN" synth zoneplate -o "$T/sig-zp.bin" --spp 16 --resolution 128 128 -q
+d=$T/sig-loop; mkdir "$d"; left=0; runs=0
+for i in $(seq 0 19); do
+  t=$(awk -v i="$i" 'BEGIN { printf "%.3f", 0.005 + i * 0.012 }')
+  case $((i % 5)) in
+    0) out=(-o "$d/o.exr" --stats-json "$d/s.json") ;; 1) out=(-o "$d/o.png") ;; 2) out=(-o "$d/o.pfm" --aov weight) ;;
+    3) out=(-o "$d/o.exr" --partial) ;; 4) out=(-o "$d/o-{filter}.exr" --filter box,sinc) ;;
+  esac
+  for sig in TERM INT HUP; do
+    runs=$((runs+1))
+    timeout -s "$sig" "$t" "$BIN" reconstruct "$T/sig-zp.bin" "${out[@]}" --filter-table exact -q 2>/dev/null
+    if ls -a "$d" | grep -q '^\.pbrtfilm-.*\.tmp$'; then left=$((left+1)); rm -f "$d"/.pbrtfilm-*.tmp; fi
+  done
+  rm -f "$d"/o* "$d"/s.json
+done
+n=$((n+1)); [ "$left" = 0 ] || fail "two signals back to back (timeout): $left of $runs runs left a temporary file"
+# A closed pipe (| head) ends like a closed stdout: exit 1, one line, nothing left behind.
+d=$T/sig-pipe; mkdir "$d"
+( cd "$d" && "$BIN" reconstruct "$EX" -o - --format pfm --filter gaussian --stats-json s.json 2>err | head -c 10 >/dev/null
+  echo "${PIPESTATUS[0]}" > rc )
+n=$((n+1)); [ "$(cat "$d/rc")" = 1 ] || fail "a closed pipe: exit $(cat "$d/rc"), want 1"
+n=$((n+1)); grep -q '^pbrtfilm: error: output -: write failed: Broken pipe$' "$d/err" && [ "$(wc -l < "$d/err")" = 1 ] || fail "a closed pipe: $(cat "$d/err")"
+n=$((n+1)); [ ! -e "$d/s.json" ] || fail "a closed pipe left the stats file"
+no_temps "$d"
 # a signal ignored at the start (nohup) stays ignored: the run completes
 d=$T/sig-nohup; mkdir "$d"; mkfifo "$d/in.fifo"
 (trap '' HUP; exec "$BIN" reconstruct "$d/in.fifo" -o "$d/out.exr" -q 2>"$d/err") &
