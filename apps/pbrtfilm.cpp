@@ -3,10 +3,12 @@
 // library; every error path returns a documented exit code:
 //   0 success, 1 bad input or I/O error, 2 usage error.
 #include <CLI/CLI.hpp>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <functional>
+#include <cerrno>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -119,8 +121,11 @@ std::vector<float> FloatList(const std::string& opt, const std::string& text) {
   std::vector<float> v;
   for (const std::string& t : SplitList(text)) {
     char* end = nullptr;
+    errno = 0;
     const float x = std::strtof(t.c_str(), &end);
     if (t.empty() || *end) throw UsageError(opt + ": expected a number or a comma list of numbers, found \"" + text + "\"");
+    if (errno == ERANGE)
+      throw UsageError(opt + ": " + t + " is out of the range of a float (it would be " + FloatText(x) + ")");
     v.push_back(x);
   }
   return v;
@@ -416,6 +421,15 @@ void AddSplit(CLI::App& app, SplitArgs& a) {
 }
 
 int RunSplit(const SplitArgs& a) {
+  // PREFIX names files: PREFIX-0.bin ... (not stdout, a device or a folder)
+  struct stat ps {};
+  if (a.prefix == "-" || a.prefix.empty() || a.prefix.back() == '/')
+    throw UsageError("split: -o \"" + a.prefix + "\": the shards are files PREFIX-0.bin, PREFIX-1.bin, ...: give a "
+                     "prefix such as shard or out/shard");
+  if (::stat(a.prefix.c_str(), &ps) == 0 && !S_ISREG(ps.st_mode))
+    throw UsageError("split: -o " + a.prefix + ": is " + (S_ISDIR(ps.st_mode) ? "a folder" : "a device or a FIFO") +
+                     "; the shards are files " + a.prefix + "-0.bin ...: give a prefix such as " +
+                     (S_ISDIR(ps.st_mode) ? a.prefix + "/shard" : std::string("shard")));
   std::vector<NamedPath> shards;
   for (int i = 0; i < a.n; ++i) shards.push_back({"shard", a.prefix + "-" + std::to_string(i) + ".bin"});
   CheckOutputPaths(a.inputs, shards);
@@ -1181,16 +1195,6 @@ const char* kHelpUsage =
     "the man page (--man, roff) or the bash completion script (--bash-completion), both generated from the\n"
     "options' own definitions.\n";
 
-// The shortest decimal that reads back as the same float (1.5, 0.3333333).
-std::string ShortestDecimal(float v) {
-  char buf[64];
-  for (int p = 1; p <= 9; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, double(v));
-    if (std::strtof(buf, nullptr) == v) break;
-  }
-  return buf;
-}
-
 // The films of a reconstruct run: every --filter / radius combination times
 // every --filter-table entry, each with its output name from the -o template
 // ({filter}, {radius}, {xradius}, {yradius}, {table}).
@@ -1201,7 +1205,7 @@ std::vector<ReconstructOptions> ExpandFilms(const ReconstructArgs& a) {
       ReconstructOptions o = a.o;
       o.film.filter = f;
       o.film.tableSize = table;
-      const std::string rx = ShortestDecimal(f.radius.x), ry = ShortestDecimal(f.radius.y);
+      const std::string rx = FloatText(f.radius.x), ry = FloatText(f.radius.y);
       const std::map<std::string, std::string> subst = {{"{filter}", FilterName(f.kind)},
                                                         {"{radius}", rx == ry ? rx : rx + "x" + ry},
                                                         {"{xradius}", rx},

@@ -113,15 +113,6 @@ ojson Number(float v) { return std::strtod(FloatText(v).c_str(), nullptr); }
 
 }  // namespace
 
-std::string FloatText(float v) {
-  char buf[64];
-  for (int p = 1; p <= 9; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, double(v));
-    if (std::strtof(buf, nullptr) == v) break;
-  }
-  return buf;
-}
-
 RecordedSettings ParseSettings(const std::string& text, const std::string& where) {
   const Checker c{where};
   json j;

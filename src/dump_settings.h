@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "errors.h"  // FloatText
 #include "filters.h"
 #include "geometry.h"
 
@@ -69,8 +70,5 @@ std::string FirstDifference(const RecordedSettings& a, const RecordedSettings& b
 
 // One line per field for reports: {"filter", "gaussian radius 2 x 2 alpha 2"}.
 std::vector<std::pair<std::string, std::string>> SettingsLines(const RecordedSettings& s);
-
-// The shortest decimal that reads back as the same float ("0.0625", "1e-300" as 0).
-std::string FloatText(float v);
 
 }  // namespace pbrtfilm

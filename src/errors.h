@@ -48,4 +48,8 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A float in messages and reports: the shortest decimal that reads back as
+// the same float ("0.0625", "1e-30", "inf"), so a figure can be read back.
+std::string FloatText(float v);
+
 }  // namespace pbrtfilm

@@ -114,7 +114,7 @@ FilterParams DefaultFilterParams(FilterKind k) {
 void ValidateFilterParams(const FilterParams& f) {
   for (float r : {f.radius.x, f.radius.y})
     if (!(r > 0.f) || !std::isfinite(r) || r > 1024.f)
-      throw UsageError("filter radius " + std::to_string(r) + " is unusable, expected 0 < radius <= 1024");
+      throw UsageError("filter radius " + FloatText(r) + " is unusable, expected 0 < radius <= 1024");
   const FilterSpec& s = SpecOf(f.kind);
   // "gaussian alpha must be a finite number > 0", "mitchell B and C must be finite"
   std::string finite;

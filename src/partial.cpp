@@ -197,7 +197,7 @@ void ValidatePart(const Part& p) {
   for (const char* k : {"filter_xradius", "filter_yradius"}) {
     auto it = p.floats.find(k);
     if (it == p.floats.end()) BadField(p, k, "missing");
-    if (!(it->second > 0) || !(it->second <= 1024)) BadField(p, k, std::to_string(it->second) + " is not a radius in (0, 1024]");
+    if (!(it->second > 0) || !(it->second <= 1024)) BadField(p, k, FloatText(it->second) + " is not a radius in (0, 1024]");
   }
   std::vector<std::string> finite = AllFilterMetadataKeys();
   finite.erase(finite.begin(), finite.begin() + 2);  // the radii, checked above

@@ -482,5 +482,18 @@ expect 1 'c2.exr: cannot be merged with .*c0.exr: both hold the same' -- "$BIN" 
 "$BIN" reconstruct "$D/s-2.bin" -o "$D/lt.exr" --partial --lobe-threshold 0.2 -q 2>/dev/null
 expect 1 'lt.exr: cannot be merged with .*p0.exr: lobe_threshold' -- "$BIN" merge "$D/p0.exr" "$D/p1.exr" "$D/lt.exr" -o "$D/x.pfm"
 
+# split's prefix names files: stdout, a device or a folder is a usage error and writes nothing
+d=$T/split-prefix; mkdir "$d"
+expect 2 'split: -o "-": the shards are files PREFIX-0.bin' -- sh -c "cd '$d' && '$BIN' split '$EX' -n 2 -o -"
+n=$((n+1)); [ -z "$(ls -A "$d")" ] || fail "split -o - wrote $(ls -A "$d")"
+expect 2 'split: -o /dev/full: is a device or a FIFO' -- "$BIN" split "$EX" -n 2 -o /dev/full
+n=$((n+1)); [ ! -e /dev/full-0.bin ] || fail "split -o /dev/full wrote /dev/full-0.bin"
+expect 2 "split: -o $d: is a folder.*give a prefix such as $d/shard" -- "$BIN" split "$EX" -n 2 -o "$d"
+expect 2 "split: -o \"$d/\": the shards are files" -- "$BIN" split "$EX" -n 2 -o "$d/"
+n=$((n+1)); [ ! -e "$d-0.bin" ] || fail "split -o DIR wrote $d-0.bin"
+# numbers in messages read back: a radius that is 0 as a float is named as given
+expect 2 '--radius: 1e-300 is out of the range of a float \(it would be 0\)' -- "$BIN" reconstruct "$EX" -o "$T/r.exr" --radius 1e-300
+expect 2 'filter radius 2000 is unusable' -- "$BIN" reconstruct "$EX" -o "$T/r.exr" --filter gaussian --radius 2000
+
 echo "$((n - fails))/$n robustness checks passed"
 [ "$fails" = 0 ]
