@@ -73,9 +73,6 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
       const int cls = ClassifySample(r, cb, radius);
       if (cls >= 0) d.sampleInvalid.Add(cls, d.samples + i);
       track(r);
-      if (std::isfinite(r.px) && std::isfinite(r.py) &&
-          !(r.px >= sb.pMin.x && r.py >= sb.pMin.y && r.px < sb.pMax.x && r.py < sb.pMax.y))
-        ++d.outsideSampleBounds;
       d.allZeroL += r.L[0] == 0 && r.L[1] == 0 && r.L[2] == 0;
       if (cls < 0 || cls == kInvalidNegative) {
         const int x = FloorToInt(r.px), y = FloorToInt(r.py);
@@ -113,7 +110,7 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
   Evidence e;
   e.samples = d.samples;
   e.splats = d.splats;
-  e.outsideSampleBounds = d.outsideSampleBounds;
+  e.outOfReach = d.sampleInvalid.OutOfReach();
   if (d.any) {
     e.Add(d.pMin[0], d.pMin[1]);
     e.Add(d.pMax[0], d.pMax[1]);

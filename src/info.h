@@ -39,7 +39,6 @@ struct DumpInfo {
   std::vector<uint64_t> tileCounts;  // row-major tilesY x tilesX
   std::vector<std::string> warnings;
   InfoFilter filter;                   // the filter the counts are for, and its source
-  uint64_t outsideSampleBounds = 0;    // finite camera samples outside sampleBounds
   std::vector<std::string> findings;   // what the records show against default settings (settings_resolve.h)
 };
 

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -17,6 +18,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <limits>
 #include <cstring>
 
 #include "errors.h"
@@ -264,25 +266,36 @@ static void AddProvenance(const SampleChunk& chunk, std::vector<FilmRun>& runs) 
   }
 }
 
-// What the records show against settings that are only defaults
-// (settings_resolve.h Findings): the extent of the camera samples and how
-// many lie outside each film's sample bounds; the splats are counted anyway.
+// What the records show against a filter that is only the built-in default
+// (settings_resolve.h Findings): the extent of the finite camera samples, in
+// one pass over pFilm (16 instructions a record: 9 % of the instructions of
+// a default box run of 1M samples, callgrind; bench/NOTES.md). How many the filter does not reach, and
+// the splats, the scheduler counts anyway.
 static void GatherEvidence(const SampleChunk& chunk, std::vector<FilmRun>& runs) {
-  Evidence e;
-  for (const Record& r : chunk.samples)
-    if (std::isfinite(r.px) && std::isfinite(r.py)) e.Add(r.px, r.py);
-  for (FilmRun& run : runs) {
-    if (!run.opts->report.gatherEvidence || !e.haveExtent) continue;
-    Evidence& acc = run.res.evidence;
-    acc.Add(e.lo.x, e.lo.y);
-    acc.Add(e.hi.x, e.hi.y);
-    const Bounds2i& sb = run.res.sampleBounds;
-    // Outside only if the chunk's extent is: one pass more only then.
-    if (e.lo.x >= sb.pMin.x && e.lo.y >= sb.pMin.y && e.hi.x < sb.pMax.x && e.hi.y < sb.pMax.y) continue;
+  constexpr float kMax = std::numeric_limits<float>::max();
+  float lx = kMax, ly = kMax, hx = -kMax, hy = -kMax;
+  // NaN compares false and changes nothing; an infinite pFilm (rare: an
+  // invalid record) is left out by a second, checked pass over the chunk.
+  for (const Record& r : chunk.samples) {
+    lx = r.px < lx ? r.px : lx;
+    ly = r.py < ly ? r.py : ly;
+    hx = r.px > hx ? r.px : hx;
+    hy = r.py > hy ? r.py : hy;
+  }
+  if (std::isinf(lx) || std::isinf(ly) || std::isinf(hx) || std::isinf(hy)) {
+    lx = ly = kMax;
+    hx = hy = -kMax;
     for (const Record& r : chunk.samples)
-      if (std::isfinite(r.px) && std::isfinite(r.py) &&
-          !(r.px >= sb.pMin.x && r.py >= sb.pMin.y && r.px < sb.pMax.x && r.py < sb.pMax.y))
-        ++acc.outsideSampleBounds;
+      if (std::isfinite(r.px) && std::isfinite(r.py)) {
+        lx = std::min(lx, r.px), ly = std::min(ly, r.py);
+        hx = std::max(hx, r.px), hy = std::max(hy, r.py);
+      }
+  }
+  if (lx > hx) return;  // no finite sample
+  for (FilmRun& run : runs) {
+    if (!run.opts->report.gatherEvidence) continue;
+    run.res.evidence.Add(lx, ly);
+    run.res.evidence.Add(hx, hy);
   }
 }
 

@@ -153,10 +153,11 @@ nlohmann::json SettingsSourcesJson(const ReconstructOptions& o) {
 }
 
 std::vector<std::string> SettingsFindings(const ReconstructResult& r, const ReconstructOptions& o) {
-  if (!o.report.gatherEvidence || r.dryRun || o.film.pbrtReplay) return {};
+  if (o.report.origins.empty() || r.dryRun || o.film.pbrtReplay) return {};
   Evidence e = r.evidence;
   e.samples = r.stats.samples;
   e.splats = r.stats.splats;
+  e.outOfReach = r.stats.sampleInvalid.OutOfReach();
   return Findings(e, o, r.header, r.croppedPixelBounds, r.sampleBounds);
 }
 

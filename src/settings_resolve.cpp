@@ -141,8 +141,7 @@ std::optional<FilterParams> ResolveSettings(const SettingsInputs& in, Reconstruc
     else if (sceneSplat)
       out.push_back("splat scale " + Num(*sceneSplat) + " = " + sc->splatScaleWhy);
   }
-  o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default ||
-                            o.report.Origin("splat_scale") == SettingSource::Default;
+  o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default;
   return base;
 }
 
@@ -175,8 +174,9 @@ void SetFilterOrigin(ReconstructOptions& o, const std::vector<std::string>& give
     } else if (g.setting == "filter" && !opts.empty()) {
       g.detail = opts;
     }
-  o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default ||
-                            o.report.Origin("splat_scale") == SettingSource::Default;
+  // The records' extent is looked at (a pass over pFilm) only where the
+  // filter is the built-in default; the splat count is free.
+  o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default;
   // The scene's filter line: the filter the run uses, and the options that made it so.
   for (std::string& line : o.report.sceneSettings)
     if (line.rfind("filter ", 0) == 0) {
@@ -232,21 +232,22 @@ std::vector<std::string> Findings(const Evidence& e, const ReconstructOptions& o
                   " added with the built-in splat scale 1, but renderers that splat scale them (pbrt-v3's bdpt by 1 / "
                   "samples per pixel, mlt by b / mutations per pixel): state it with --splat-scale S, --pbrt-scene "
                   "SCENE, or a dump that records it (pbrtfilm annotate)");
-  if (e.outsideSampleBounds && origins.Origin("filter") == SettingSource::Default && e.haveExtent) {
+  if (e.outOfReach && origins.Origin("filter") == SettingSource::Default && e.haveExtent) {
     const double reach = std::max({double(cpb.pMin.x) - e.lo.x, double(cpb.pMin.y) - e.lo.y,
                                    double(e.hi.x) - cpb.pMax.x, double(e.hi.y) - cpb.pMax.y});
     const int px = int(std::ceil(reach));
     std::ostringstream s;
-    s << e.outsideSampleBounds << " camera samples (" << pct(e.outsideSampleBounds, e.samples)
-      << ") lie outside the sample bounds x [" << sb.pMin.x << ", " << sb.pMax.x << ") y [" << sb.pMin.y << ", "
-      << sb.pMax.y << ") of the assumed filter (" << DescribeFilter(o.film.filter)
-      << ", the built-in default): they reach " << FloatText(float(reach)) << " pixel" << (reach == 1 ? "" : "s")
+    s << e.outOfReach << " camera samples (" << pct(e.outOfReach, e.samples)
+      << ") are out of reach of the assumed filter (" << DescribeFilter(o.film.filter)
+      << ", the built-in default; its sample bounds x [" << sb.pMin.x << ", " << sb.pMax.x << ") y [" << sb.pMin.y
+      << ", " << sb.pMax.y << ")): they reach " << FloatText(float(reach)) << " pixel" << (reach == 1 ? "" : "s")
       << " beyond the " << (cpb.Width() == h.fullResolution.x && cpb.Height() == h.fullResolution.y ? "image" : "crop")
       << ", as far as pbrt samples for a filter of radius between " << FloatText(px - 0.5f) << " and "
       << FloatText(px + 0.5f) << "; state the filter with --filter and --radius, or --pbrt-scene SCENE";
     out.push_back(s.str());
   }
-  const bool fullCrop = h.cropWindow == std::array<float, 4>{0.f, 1.f, 0.f, 1.f} && !o.film.crop;
+  const bool fullCrop = h.cropWindow == std::array<float, 4>{0.f, 1.f, 0.f, 1.f} && !o.film.crop &&
+                        origins.Origin("filter") == SettingSource::Default;
   if (fullCrop && e.haveExtent && e.samples >= 16) {
     const float m = 1.f + std::max(o.film.filter.radius.x, o.film.filter.radius.y);
     if (e.lo.x > cpb.pMin.x + m || e.lo.y > cpb.pMin.y + m || e.hi.x < cpb.pMax.x - m || e.hi.y < cpb.pMax.y - m) {

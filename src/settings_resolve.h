@@ -49,7 +49,7 @@ Header ProbeInputs(ReadOptions& read);
 // What the records show against the settings the run assumed.
 struct Evidence {
   uint64_t samples = 0, splats = 0;
-  uint64_t outsideSampleBounds = 0;  // finite camera samples outside the assumed film's sample bounds
+  uint64_t outOfReach = 0;           // camera samples whose footprint reaches no pixel of the assumed film
   Point2f lo{0.f, 0.f}, hi{0.f, 0.f};  // extent of the finite camera samples' pFilm
   bool haveExtent = false;
   void Add(float x, float y) {
@@ -59,9 +59,10 @@ struct Evidence {
     haveExtent = true;
   }
 };
-// The warnings: splats with a built-in splat scale, samples that reach
-// farther than the assumed filter can use, samples that cover only part of
-// an uncropped film. Each names the option that states the choice.
+// The warnings: splats with a built-in splat scale, and where the filter is
+// the built-in default (the records' extent was gathered), samples that
+// reach farther than it can use and samples that cover only part of an
+// uncropped film. Each names the option that states the choice.
 std::vector<std::string> Findings(const Evidence& e, const ReconstructOptions& o, const Header& h,
                                   const Bounds2i& croppedPixelBounds, const Bounds2i& sampleBounds);
 

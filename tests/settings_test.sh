@@ -61,14 +61,14 @@ expect 1 'resolution 64 x 48 differs from the dump.s 192 x 144' -- "$BIN" annota
 # 2. No silent guesses: a bdpt dump without settings warns about its splats,
 # and a radius-2 render filtered as the default box about its reach (-q too).
 expect 0 'warning: 19629 splats added with the built-in splat scale 1.*--splat-scale' -- "$BIN" reconstruct "$R/c-bdpt-clamp-scale.bin" -o "$T/w.exr" -q
-expect 0 'warning: 5440 camera samples .* lie outside the sample bounds .* reach 2 pixels beyond the image.*--filter and --radius' -- "$BIN" reconstruct "$EX" -o "$T/w.exr" -q
+expect 0 'warning: 5437 camera samples \(4.69%\) are out of reach of the assumed filter \(box radius 0.5 x 0.5, the built-in default.* reach 2 pixels beyond the image.*radius between 1.5 and 2.5.*--filter and --radius' -- "$BIN" reconstruct "$EX" -o "$T/w.exr" -q
 expect 0 'warning: +19629 splats added with the built-in splat scale 1' -- "$BIN" info "$R/c-bdpt-clamp-scale.bin"
 # pbrt-v3's bdpt render with a Mitchell filter of radius 1.5 over a crop: both, from reconstruct and info
 F=$SRC/tests/data/pbrt-v3/F-killeroo-bdpt-mitchell-crop.bin
 for cmd in reconstruct info; do
   out=$("$BIN" $cmd "$F" $([ $cmd = reconstruct ] && echo -o "$T/f.exr") -q 2>&1)
   n=$((n+1)); grep -q 'warning: 62574 splats added with the built-in splat scale 1' <<<"$out" || fail "$cmd F: no splat warning: $out"
-  n=$((n+1)); grep -q 'warning: 3168 camera samples (4.04%) lie outside the sample bounds x \[16, 128) y \[24, 108) .* reach 1 pixel beyond the crop, as far as pbrt samples for a filter of radius between 0.5 and 1.5' <<<"$out" || fail "$cmd F: no reach warning: $out"
+  n=$((n+1)); grep -q 'warning: 3167 camera samples (4.04%) are out of reach of the assumed filter (box .*sample bounds x \[16, 128) y \[24, 108)): they reach 1 pixel beyond the crop, as far as pbrt samples for a filter of radius between 0.5 and 1.5' <<<"$out" || fail "$cmd F: no reach warning: $out"
 done
 out=$("$BIN" reconstruct "$F" -o "$T/f.exr" -q --filter mitchell --radius 1.5 --splat-scale 0.125 2>&1)
 n=$((n+1)); [ -z "$out" ] || fail "F with its filter and splat scale stated still warns: $out"
