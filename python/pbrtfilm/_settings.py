@@ -38,6 +38,9 @@ def float_text(v: float) -> str:
         s = "%.*g" % (p, float(f))
         if np.float32(float(s)) == f or math.isnan(f):
             break
+    # a whole number below 2^24 in full ("2000", not "2e+03"), as FloatText
+    if "e" in s and math.isfinite(f) and abs(f) < 16777216 and f == math.trunc(f):
+        s = "%.0f" % float(f)
     return s
 
 
@@ -133,7 +136,7 @@ def _check_filter(f: Any, c: _Checker, v4: bool) -> None:
     for r in radius:
         r = _to_float32(r)
         if not (r > 0 and math.isfinite(r) and r <= 1024):
-            raise c.fail("filter", "filter radius %f is unusable, expected 0 < radius <= 1024" % r)
+            raise c.fail("filter", "filter radius %s is unusable, expected 0 < radius <= 1024" % float_text(r))
     finite = " and ".join(p for p, _, pos in params if not pos)
     for p, _, positive in params:
         v = _to_float32(values[p])

@@ -115,7 +115,7 @@ BINARY_CASES = [
     ("settings_filter_name", _set({"filter": {"name": "cubic"}}),
      '{f}:48: block 1: settings: filter.name: unknown filter "cubic" (box, triangle, gaussian, mitchell, sinc)'),
     ("settings_radius", _set({"filter": {"name": "box", "xwidth": 0}}),
-     "{f}:48: block 1: settings: filter: filter radius 0.000000 is unusable, expected 0 < radius <= 1024"),
+     "{f}:48: block 1: settings: filter: filter radius 0 is unusable, expected 0 < radius <= 1024"),
     ("settings_alpha", _set({"filter": {"name": "gaussian", "alpha": -1}}),
      "{f}:48: block 1: settings: filter: gaussian alpha must be a finite number > 0"),
     ("settings_sigma", _set({"renderer": {"name": "pbrt-v4"}, "filter": {"name": "gaussian", "sigma": 0}}),
