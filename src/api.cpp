@@ -78,6 +78,8 @@ DumpSettings FromRecord(const RecordedSettings& r) {
 }
 
 Header ToHeader(const DumpOptions& o) {
+  if (o.color != DumpColor::RGB && o.color != DumpColor::XYZ)
+    throw Error("DumpOptions::color " + std::to_string(uint32_t(o.color)) + " is neither DumpColor::RGB (0) nor XYZ (1)");
   Header h;
   h.fullResolution = {o.width, o.height};
   h.cropWindow = o.cropWindow;
@@ -93,6 +95,7 @@ static_assert(sizeof(DumpRecord) == sizeof(Record), "the public record is the in
 
 struct DumpWriter::Impl {
   std::mutex m;
+  int holding = 0;      // buffers holding records: Close refuses while there are any
   DumpOptions options;  // the film the dump is for (SetSettings' record names it)
   std::unique_ptr<BinaryDumpWriter> w;
   std::string path, error;  // the first failure, for Close
@@ -114,9 +117,12 @@ struct DumpWriter::Impl {
   }
 };
 
-DumpWriter::DumpWriter(const std::string& path, const DumpOptions& options) : impl_(new Impl) {
+DumpWriter::DumpWriter(const std::string& path, const DumpOptions& options) : impl_(std::make_shared<Impl>()) {
   impl_->path = path;
   impl_->options = options;
+  if (options.color != DumpColor::RGB && options.color != DumpColor::XYZ)
+    throw Error(path + ": DumpOptions::color " + std::to_string(uint32_t(options.color)) +
+                " is neither DumpColor::RGB (0) nor XYZ (1)");
   Translated([&] {
     const Header h = ToHeader(options);
     ValidateHeader(h, path, false);
@@ -146,6 +152,10 @@ void DumpWriter::WriteSplats(const DumpRecord* r, size_t n) { impl_->Write(2, r,
 void DumpWriter::Close() {
   std::lock_guard<std::mutex> lk(impl_->m);
   if (impl_->closed) throw Error(impl_->path + ": the dump writer is closed");
+  if (impl_->holding)
+    throw Error(impl_->path + ": Close with " + std::to_string(impl_->holding) + " buffer" +
+                (impl_->holding == 1 ? "" : "s") + " still holding records: flush or destroy them first (nothing "
+                "was closed)");
   impl_->closed = true;
   if (!impl_->error.empty()) {
     impl_->w.reset();  // removes the temporary file
@@ -173,44 +183,65 @@ uint64_t DumpWriter::Splats() const {
   return impl_->splats;
 }
 
-DumpWriter::Buffer DumpWriter::NewBuffer(size_t capacity) { return Buffer(this, capacity); }
+DumpWriter::Buffer DumpWriter::NewBuffer(size_t capacity) { return Buffer(impl_, capacity); }
 
-DumpWriter::Buffer::Buffer(DumpWriter* w, size_t capacity) : writer_(w), capacity_(capacity ? capacity : 1) {
+DumpWriter::Buffer::Buffer(std::shared_ptr<Impl> w, size_t capacity) : impl_(std::move(w)), capacity_(capacity ? capacity : 1) {
   samples_.reserve(std::min<size_t>(capacity_, 1 << 16));
 }
 DumpWriter::Buffer::Buffer(Buffer&& o) noexcept
-    : writer_(o.writer_), capacity_(o.capacity_), samples_(std::move(o.samples_)), splats_(std::move(o.splats_)) {
-  o.writer_ = nullptr;
+    : impl_(std::move(o.impl_)), held_(o.held_), capacity_(o.capacity_), samples_(std::move(o.samples_)),
+      splats_(std::move(o.splats_)) {
+  o.impl_.reset();
+  o.held_ = false;
+  o.samples_.clear();
+  o.splats_.clear();
 }
 DumpWriter::Buffer& DumpWriter::Buffer::operator=(Buffer&& o) noexcept {
   if (this != &o) {
     try {
-      if (writer_) Flush();
+      if (impl_) Flush();
     } catch (...) {
     }
-    writer_ = o.writer_;
+    impl_ = std::move(o.impl_);
+    held_ = o.held_;
     capacity_ = o.capacity_;
     samples_ = std::move(o.samples_);
     splats_ = std::move(o.splats_);
-    o.writer_ = nullptr;
+    o.impl_.reset();
+    o.held_ = false;
+    o.samples_.clear();
+    o.splats_.clear();
   }
   return *this;
 }
 DumpWriter::Buffer::~Buffer() {
   try {
-    if (writer_) Flush();
+    if (impl_) Flush();
   } catch (...) {
     // kept by the writer: Close reports it
   }
+  if (impl_ && held_) {  // a flush that failed: the writer no longer waits for these records
+    std::lock_guard<std::mutex> lk(impl_->m);
+    --impl_->holding;
+  }
+}
+void DumpWriter::Buffer::Hold() {
+  if (!impl_) throw Error("a record added to a moved-from dump buffer (it has no writer)");
+  std::lock_guard<std::mutex> lk(impl_->m);
+  if (impl_->closed) throw Error(impl_->path + ": a record added after the dump writer was closed");
+  if (!held_) ++impl_->holding;
+  held_ = true;
 }
 void DumpWriter::Buffer::Flush() {
-  if (!writer_) throw Error("flush of a moved-from dump buffer");
+  if (!impl_) throw Error("flush of a moved-from dump buffer");
   // Both blocks under one lock, so another thread's flush cannot land between them.
-  Impl& im = *writer_->impl_;
+  Impl& im = *impl_;
   if (samples_.empty() && splats_.empty()) return;
   {
     std::lock_guard<std::mutex> lk(im.m);
     if (im.closed) throw Error(im.path + ": the dump writer is closed");
+    if (held_) --im.holding;  // these records are the writer's now (written, or its error kept)
+    held_ = false;
     if (!im.error.empty()) throw Error(im.error);
     try {
       im.w->WriteBlock(1, reinterpret_cast<const Record*>(samples_.data()), samples_.size());

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <thread>
 
@@ -189,4 +190,57 @@ TEST_CASE("API: in-process reconstruction equals the command line's bits", "[api
   for (int y = 0; y < 40; ++y)
     differ += std::memcmp(&pfm[head.size() + size_t(39 - y) * 48 * 12], &a.rgb[size_t(y) * 48 * 3], 48 * 12) != 0;
   CHECK(differ == 0);
+}
+
+TEST_CASE("API: misuse of the writer never loses records silently nor hangs", "[api]") {
+  pbrtfilm::DumpOptions o;
+  o.width = 8;
+  o.height = 8;
+  auto count = [](const std::string& path) {
+    pbrtfilm::DumpReader r(path);
+    std::vector<pbrtfilm::DumpRecord> s, p;
+    size_t n = 0;
+    while (r.Next(s, p)) n += s.size() + p.size();
+    return n;
+  };
+  SECTION("Close while a buffer holds records throws and closes nothing; after a flush it succeeds") {
+    pbrtfilm::DumpWriter w(Temp("held.bin"), o);
+    auto b = w.NewBuffer();
+    b.AddSample(1, 1, 1, 1, 1, 1);
+    b.AddSplat(2, 2, 1, 1, 1);
+    CHECK_THROWS_WITH(w.Close(), Catch::Contains("held.bin: Close with 1 buffer still holding records"));
+    CHECK_FALSE(Exists(Temp("held.bin")));
+    b.Flush();
+    w.Close();
+    CHECK(count(Temp("held.bin")) == 2);
+    // a record after the close has nowhere to go: an error, not a silent drop
+    CHECK_THROWS_WITH(b.AddSample(1, 1, 1, 1, 1, 1), Catch::Contains("after the dump writer was closed"));
+  }
+  SECTION("a moved-from buffer refuses records") {
+    pbrtfilm::DumpWriter w(Temp("moved.bin"), o);
+    auto a = w.NewBuffer();
+    a.AddSample(1, 1, 1, 1, 1, 1);
+    auto b = std::move(a);
+    CHECK_THROWS_WITH(a.AddSample(2, 2, 1, 1, 1, 1), Catch::Contains("moved-from dump buffer"));
+    CHECK(a.Size() == 0);
+    b.Flush();
+    w.Close();
+    CHECK(count(Temp("moved.bin")) == 1);
+  }
+  SECTION("a buffer that outlives its writer neither hangs nor writes a file") {
+    std::unique_ptr<pbrtfilm::DumpWriter::Buffer> b;
+    {
+      pbrtfilm::DumpWriter w(Temp("outlived.bin"), o);
+      b.reset(new pbrtfilm::DumpWriter::Buffer(w.NewBuffer()));
+      b->AddSample(1, 1, 1, 1, 1, 1);
+    }  // destroyed without Close: no file
+    CHECK_THROWS_WITH(b->Flush(), Catch::Contains("closed"));
+    b.reset();
+    CHECK_FALSE(Exists(Temp("outlived.bin")));
+  }
+  SECTION("a colour code that is neither RGB nor XYZ is refused, naming the file") {
+    o.color = static_cast<pbrtfilm::DumpColor>(7);
+    CHECK_THROWS_WITH(pbrtfilm::DumpWriter(Temp("c7.bin"), o), Catch::Contains("c7.bin: DumpOptions::color 7"));
+    CHECK_FALSE(Exists(Temp("c7.bin")));
+  }
 }

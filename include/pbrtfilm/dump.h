@@ -83,6 +83,8 @@ struct DumpRecord {
 static_assert(sizeof(DumpRecord) == 24, "DumpRecord is the 24-byte record of the format");
 
 class PBRTFILM_API DumpWriter {
+  struct Impl;  // the writer's state, shared with its buffers
+
  public:
   // Creates the temporary file now, so an unwritable place fails before the render.
   DumpWriter(const std::string& path, const DumpOptions& options);
@@ -95,18 +97,25 @@ class PBRTFILM_API DumpWriter {
   // lock, so the file's block order is the order of the flushes (a renderer
   // that flushes each tile's buffer when it merges the tile gets one block
   // per tile in merge order, as pbrt-v3's recordings have). A buffer flushes
-  // itself when it holds `capacity` records and when it is destroyed. It must
-  // not outlive its writer, and one buffer is used by one thread at a time.
+  // itself when it holds `capacity` records and when it is destroyed. One
+  // buffer is used by one thread at a time. No misuse loses records
+  // silently: Close throws (and closes nothing) while a buffer still holds
+  // records; adding to a buffer of a closed writer, or to a moved-from
+  // buffer, throws; a buffer that outlives its writer shares its state (no
+  // dangling pointer) and its records go where the writer's went (a writer
+  // destroyed without Close writes no file).
   class PBRTFILM_API Buffer {
    public:
     Buffer(Buffer&&) noexcept;
     Buffer& operator=(Buffer&&) noexcept;
     ~Buffer();  // flushes; a write error is kept for Close
     void AddSample(float x, float y, float r, float g, float b, float weight) {
+      if (samples_.empty() && splats_.empty()) Hold();
       samples_.push_back(DumpRecord{{x, y}, {r, g, b}, weight});
       if (samples_.size() + splats_.size() >= capacity_) Flush();
     }
     void AddSplat(float x, float y, float r, float g, float b) {
+      if (samples_.empty() && splats_.empty()) Hold();
       splats_.push_back(DumpRecord{{x, y}, {r, g, b}, 1.f});
       if (samples_.size() + splats_.size() >= capacity_) Flush();
     }
@@ -115,8 +124,13 @@ class PBRTFILM_API DumpWriter {
 
    private:
     friend class DumpWriter;
-    Buffer(DumpWriter* w, size_t capacity);
-    DumpWriter* writer_;
+    Buffer(std::shared_ptr<Impl> w, size_t capacity);
+    // The buffer starts to hold records: counted by the writer, so that Close
+    // cannot succeed while they are here. Throws on a closed writer or a
+    // moved-from buffer.
+    void Hold();
+    std::shared_ptr<Impl> impl_;
+    bool held_ = false;
     size_t capacity_;
     std::vector<DumpRecord> samples_, splats_;
   };
@@ -141,8 +155,7 @@ class PBRTFILM_API DumpWriter {
   uint64_t Splats() const;
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<Impl> impl_;
 };
 
 // Reads a dump (binary or JSON, detected from the content; "-" is stdin) one
