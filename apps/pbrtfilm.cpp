@@ -1038,11 +1038,8 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
 
 // The options given on the command line that state a film setting.
 std::vector<std::string> GivenSettingOptions(CLI::App& sub) {
-  std::vector<std::string> opts = {"--filter", "--radius", "--xradius", "--yradius"};
-  for (const std::string& o : FilterParamOptions()) opts.push_back(o);
-  opts.insert(opts.end(), {"--crop", "--max-sample-luminance", "--scale", "--splat-scale"});
   std::vector<std::string> given;
-  for (const std::string& opt : opts)
+  for (const std::string& opt : SettingOptions())
     if (const CLI::Option* o = sub.get_option_no_throw(opt); o && o->count()) given.push_back(opt);
   return given;
 }

@@ -106,7 +106,6 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
   o.report.origins.push_back(
       {"filter", d.filter.source == "built-in default" ? SettingSource::Default : SettingSource::Option, ""});
   o.report.origins.push_back({"splat_scale", splatKnown ? SettingSource::Dump : SettingSource::Default, ""});
-  o.report.gatherEvidence = true;
   Evidence e;
   e.samples = d.samples;
   e.splats = d.splats;

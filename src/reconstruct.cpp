@@ -293,7 +293,7 @@ static void GatherEvidence(const SampleChunk& chunk, std::vector<FilmRun>& runs)
   }
   if (lx > hx) return;  // no finite sample
   for (FilmRun& run : runs) {
-    if (!run.opts->report.gatherEvidence) continue;
+    if (!run.opts->report.GatherEvidence()) continue;
     run.res.evidence.Add(lx, ly);
     run.res.evidence.Add(hx, hy);
   }
@@ -316,7 +316,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   auto sched = std::make_unique<TileScheduler>(accumulators, runs[0].res.threads, opts.engine);
   const auto t1 = Clock::now();
   const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
-  const bool evidence = std::any_of(films.begin(), films.end(), [](auto& f) { return f.report.gatherEvidence; });
+  const bool evidence = std::any_of(films.begin(), films.end(), [](auto& f) { return f.report.GatherEvidence(); });
   feed.Run(*src, *sched, opts.report.progress, [&](const SampleChunk& chunk) {
     if (provenance) AddProvenance(chunk, runs);
     if (evidence) GatherEvidence(chunk, runs);

@@ -55,7 +55,7 @@ struct ReconstructResult {
   MemoryEstimate estimate;     // --dry-run
   std::vector<InputInfo> inputs;                     // --partial: provenance
   std::vector<uint64_t> inputHashes, inputRecords;   // per input: RecordsHash and count of its records
-  Evidence evidence;                                 // ReportSettings::gatherEvidence: what the records show
+  Evidence evidence;                                 // ReportSettings::GatherEvidence(): what the records show
   bool dryRun = false;
 };
 

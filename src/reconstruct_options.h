@@ -102,14 +102,15 @@ struct ReportSettings {
   // Where each film setting came from, and the dump's own record (if any).
   std::vector<SettingOrigin> origins;
   std::shared_ptr<const RecordedSettings> dumpSettings;
-  // Look at the records for what contradicts settings that are only
-  // built-in defaults (Findings): set when some are.
-  bool gatherEvidence = false;
   SettingSource Origin(const std::string& setting) const {
     for (const SettingOrigin& g : origins)
       if (g.setting == setting) return g.source;
     return SettingSource::Default;
   }
+  // Whether the run looks at the records' extent for the findings
+  // (settings_resolve.h): when the command resolved its settings and the
+  // filter is the built-in default.
+  bool GatherEvidence() const { return !origins.empty() && Origin("filter") == SettingSource::Default; }
   VerdictOptions verdict;                     // its thresholds (verdict.h); none: figures only
 };
 

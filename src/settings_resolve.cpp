@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -77,6 +78,33 @@ std::string Num(float v) { return std::isinf(v) ? std::string("inf") : FloatText
 
 }  // namespace
 
+namespace {
+
+// The filter's options: --filter, the radii, each parameter (filters.h) and --sigma.
+const std::vector<std::string>& FilterOptions() {
+  static const std::vector<std::string> opts = [] {
+    std::vector<std::string> v = {"--filter", "--radius", "--xradius", "--yradius"};
+    for (const std::string& p : FilterParamOptions()) v.push_back(p);
+    return v;
+  }();
+  return opts;
+}
+
+}  // namespace
+
+const std::vector<std::string>& SettingOptions() {
+  static const std::vector<std::string> opts = [] {
+    std::vector<std::string> v = FilterOptions();
+    v.insert(v.end(), {"--crop", "--max-sample-luminance", "--scale", "--splat-scale"});
+    return v;
+  }();
+  return opts;
+}
+
+bool IsFilterOption(const std::string& opt) {
+  return std::find(FilterOptions().begin(), FilterOptions().end(), opt) != FilterOptions().end();
+}
+
 std::optional<FilterParams> ResolveSettings(const SettingsInputs& in, ReconstructOptions& o) {
   Resolver r{in, o};
   o.report.origins.clear();
@@ -141,7 +169,6 @@ std::optional<FilterParams> ResolveSettings(const SettingsInputs& in, Reconstruc
     else if (sceneSplat)
       out.push_back("splat scale " + Num(*sceneSplat) + " = " + sc->splatScaleWhy);
   }
-  o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default;
   return base;
 }
 
@@ -151,10 +178,7 @@ void ApplyPbrtScene(const PbrtScene& scene, const std::string& file, const std::
   in.scene = &scene;
   in.sceneFile = file;
   in.given = given;
-  const bool filterOption = std::any_of(given.begin(), given.end(), [](const std::string& g) {
-    return g == "--filter" || g == "--radius" || g == "--xradius" || g == "--yradius" || g == "--sigma" ||
-           g == "--alpha" || g == "--B" || g == "--C" || g == "--tau";
-  });
+  const bool filterOption = std::any_of(given.begin(), given.end(), IsFilterOption);
   const FilterParams before = o.film.filter;
   ResolveSettings(in, o);
   if (filterOption) o.film.filter = before;
@@ -163,9 +187,7 @@ void ApplyPbrtScene(const PbrtScene& scene, const std::string& file, const std::
 void SetFilterOrigin(ReconstructOptions& o, const std::vector<std::string>& given) {
   std::string opts;
   for (const std::string& g : given)
-    if (g == "--filter" || g == "--radius" || g == "--xradius" || g == "--yradius" || g == "--sigma" ||
-        g == "--alpha" || g == "--B" || g == "--C" || g == "--tau")
-      opts += (opts.empty() ? "" : ", ") + g;
+    if (IsFilterOption(g)) opts += (opts.empty() ? "" : ", ") + g;
   for (SettingOrigin& g : o.report.origins)
     if (g.setting == "filter" && !opts.empty() && g.source != SettingSource::Option) {
       // options on top of the scene's or the dump's filter (or the default box)
@@ -174,9 +196,6 @@ void SetFilterOrigin(ReconstructOptions& o, const std::vector<std::string>& give
     } else if (g.setting == "filter" && !opts.empty()) {
       g.detail = opts;
     }
-  // The records' extent is looked at (a pass over pFilm) only where the
-  // filter is the built-in default; the splat count is free.
-  o.report.gatherEvidence = o.report.Origin("filter") == SettingSource::Default;
   // The scene's filter line: the filter the run uses, and the options that made it so.
   for (std::string& line : o.report.sceneSettings)
     if (line.rfind("filter ", 0) == 0) {
@@ -205,7 +224,13 @@ Header ProbeInputs(ReadOptions& read) {
   }
   ReaderOptions ro;
   ro.allowTruncated = read.allowTruncated;
-  if (reopenable) return OpenDumps(read.inputs, ro)->GetHeader();
+  if (reopenable) {
+    // read again by the run: one-record chunks, so that a JSON parser stops
+    // right after the header instead of parsing chunks nobody takes
+    ReaderOptions once = ro;
+    once.chunkRecords = 1;
+    return OpenDumps(read.inputs, once)->GetHeader();
+  }
   auto held = std::make_shared<OpenedStream>();
   held->src = OpenDumps(read.inputs, ro);
   const Header h = held->src->GetHeader();

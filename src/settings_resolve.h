@@ -37,6 +37,12 @@ struct SettingsInputs {
 // UsageError when a splat scale is needed and known from nowhere.
 std::optional<FilterParams> ResolveSettings(const SettingsInputs& in, ReconstructOptions& o);
 
+// The options that state a film setting, in one list: the filter's
+// (--filter, the radii, each filter parameter of filters.h and --sigma), then
+// --crop, --max-sample-luminance, --scale, --splat-scale.
+const std::vector<std::string>& SettingOptions();
+bool IsFilterOption(const std::string& opt);
+
 // The filter's origin once the command's filter options are applied: an
 // option when one was given (on top of what it built on).
 void SetFilterOrigin(ReconstructOptions& o, const std::vector<std::string>& given);
