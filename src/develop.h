@@ -22,6 +22,8 @@ struct DevelopStats {
   uint64_t fragilePixels = 0;         // weight sum <= 0 or small against the sum of |w|
   uint64_t fragileRepaired = 0;       // --negative-lobes positive: developed from the positive part
   uint64_t fragileUnresolved = 0;     // ... but no positive weight reached them (written as 0)
+  uint64_t overflowPixels = 0;        // --precision pbrt-v3: pbrt-v3's float sums overflowed (to inf or NaN);
+                                      // the pixel is what pbrt-v3 writes (0 where its clamp meets a NaN)
 };
 
 // pbrt-v3 Film::WriteImage (film.cpp 169-211) per pixel:

@@ -112,29 +112,14 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
   };
   SampleChunk ch;
   uint64_t nSamples = 0, nSplats = 0;
-  while (src->Next(ch)) {
-    for (size_t i = 0; i < ch.samples.size(); ++i) {
-      Record r = ch.samples[i];
-      const int cls = ClassifySample(r, cpb, f.film.filter.radius);
-      if (cls == kInvalidOutside) continue;
-      if (cls >= 0) {
-        const InvalidPolicy policy = cls == kInvalidNegative ? f.film.negative : f.film.invalid;
-        if (policy == InvalidPolicy::Error) {
-          Contribution c;
-          locate(ch, 1, i, c);
-          throw InputError(c.Where() + ": camera sample (record index " + std::to_string(nSamples + i) + "): " +
-                           (cls == kInvalidNegative ? "negative L or weight, and --negative" : "not finite, and --invalid") +
-                           " error is set");
-        }
-        if (policy == InvalidPolicy::Drop) continue;
-        if (policy == InvalidPolicy::Zero) {
-          if (cls != kInvalidNegative && !(std::isfinite(r.px) && std::isfinite(r.py))) continue;
-          r.L[0] = r.L[1] = r.L[2] = 0.f;
-          r.weight = 0.f;
-        }
-      }
+  const RecordRules rules{cpb, f.film.filter.radius, color, {f.film.invalid, f.film.negative}, false};
+  RecordTally tally;
+  while (src->Next(ch)) try {
+    ch.firstSample = nSamples;
+    ch.firstSplat = nSplats;
+    VisitRecords(ch, rules, tally, [&](const Record& r, size_t i, int) {
       const PixelSpan fp = SampleFootprint(r.px, r.py, f.film.filter.radius, cpb);
-      if (fp.Empty()) continue;
+      if (fp.Empty()) return;
       hits.clear();
       if (uint64_t(targets.size()) <= uint64_t(fp.x1 - fp.x0) * uint64_t(fp.y1 - fp.y0)) {
         for (size_t k = 0; k < targets.size(); ++k) {
@@ -180,20 +165,16 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
           push(t.heapS, key, std::move(c));
         }
       }
-    }
-    for (size_t i = 0; i < ch.splats.size(); ++i) {
-      const Record& r = ch.splats[i];
-      float v[3];
-      if (ClassifySplat(r, v, color) >= 0) continue;  // dropped, as pbrt-v3 does
+    }, [&](const Record& r, float* v, size_t i, int) {
       const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
       auto it = byPixel.find(pixelKey(p.x, p.y));
-      if (it == byPixel.end()) continue;
+      if (it == byPixel.end()) return;
       for (size_t hk : it->second) {
         Target& t = targets[hk];
         const float y = Luminance(v, color);
         if (y > f.film.maxSampleLuminance) {
           const float s = f.film.maxSampleLuminance / y;
-          for (float& c : v) c *= s;
+          for (int k = 0; k < 3; ++k) v[k] *= s;
         }
         for (int k = 0; k < 3; ++k) t.splat[k] += double(v[k]);
         ++t.splats;
@@ -209,9 +190,11 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
           push(t.heapP, key, std::move(c));
         }
       }
-    }
+    });
     nSamples += ch.samples.size();
     nSplats += ch.splats.size();
+  } catch (const PolicyError& e) {  // the file and where in it
+    throw InputError(ch.Where(inputs.at(ch.input).name, e.kind, e.indexInChunk) + ": " + e.what());
   }
   // Develop as reconstruct does: max(0, S / W) (when W != 0), + splat scale * splats, * scale.
   auto develop = [&](const double s[3], double w, const double sp[3], double out[3]) {

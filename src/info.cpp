@@ -67,11 +67,12 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
       d.wMax = std::max(d.wMax, r.weight);
     }
   };
+  const RecordRules rules{cb, radius, d.header.color, {}, true};  // info counts, no policy
+  RecordTally tally;
   while (src->Next(c)) {
-    for (size_t i = 0; i < c.samples.size(); ++i) {
-      const Record& r = c.samples[i];
-      const int cls = ClassifySample(r, cb, radius);
-      if (cls >= 0) d.sampleInvalid.Add(cls, d.samples + i);
+    c.firstSample = d.samples;
+    c.firstSplat = d.splats;
+    VisitRecords(c, rules, tally, [&](const Record& r, size_t, int cls) {
       track(r);
       d.allZeroL += r.L[0] == 0 && r.L[1] == 0 && r.L[2] == 0;
       if (cls < 0 || cls == kInvalidNegative) {
@@ -85,15 +86,12 @@ DumpInfo ComputeInfo(const std::vector<std::string>& inputs, const ReaderOptions
         if (x >= sb.pMin.x && y >= sb.pMin.y && tx < d.tilesX && ty < d.tilesY)
           ++d.tileCounts[size_t(ty) * size_t(d.tilesX) + size_t(tx)];
       }
-    }
-    for (size_t i = 0; i < c.splats.size(); ++i) {
-      float v[3];
-      const int cls = ClassifySplat(c.splats[i], v, d.header.color);
-      if (cls >= 0) d.splatInvalid.Add(cls, d.splats + i);
-    }
+    }, [](const Record&, float*, size_t, int) {});
     d.samples += c.samples.size();
     d.splats += c.splats.size();
   }
+  d.sampleInvalid = std::move(tally.samples);
+  d.splatInvalid = std::move(tally.splats);
   const ReadStats& rs = src->Stats();
   d.bytes = rs.bytes;
   d.blocks = rs.blocks;

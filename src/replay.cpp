@@ -237,69 +237,43 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
   SampleChunk chunk;
   uint64_t nSamples = firstSample, nSplats = 0;
   const std::vector<InputInfo> names = inputs ? *inputs : src.Inputs();
+  const RecordRules rules{cpb, fs.filter.radius, ColorSpace::RGB, {fs.invalid, fs.negative}, false};
+  RecordTally tally;
   while (src.Next(chunk)) try {
     chunk.firstSample = nSamples;
     chunk.firstSplat = nSplats;
-    // camera samples, span by span (a span knows its block)
-    for (const RecordSpan& sp : chunk.spans) {
-      if (sp.kind != 1) continue;
-      for (size_t i = sp.first; i < sp.first + sp.count; ++i) {
-        Record r = chunk.samples[i];
-        if (xyzInput) {  // pbrt-v3 films are RGB: the record's XYZ to RGB first, in float
+    if (xyzInput)  // pbrt-v3 films are RGB: each record's XYZ to RGB first, in float
+      for (RecordVector* v : {&chunk.samples, &chunk.splats})
+        for (Record& r : *v) {
           float rgb[3];
           XYZToRGBf(r.L, rgb);
           for (int k = 0; k < 3; ++k) r.L[k] = rgb[k];
         }
-        const int cls = ClassifySample(r, cpb, fs.filter.radius);
-        if (cls >= 0) {
-          const uint64_t index = chunk.firstSample + i;
-          st.sampleInvalid.Add(cls, index);
-          if (cls == kInvalidOutside) continue;
-          const InvalidPolicy policy = cls == kInvalidNegative ? fs.negative : fs.invalid;
-          if (policy == InvalidPolicy::Error)
-            throw PolicyError(InvalidMessage("camera sample", cls, index), 1, i);
-          if (policy != InvalidPolicy::Keep) {
-            const bool placed = cls == kInvalidNegative || (std::isfinite(r.px) && std::isfinite(r.py));
-            if (policy == InvalidPolicy::Drop || !placed) continue;
-            r.L[0] = r.L[1] = r.L[2] = 0.f;
-            r.weight = 0.f;
-            ++st.samplesZeroed;
+    // camera samples in file order, each with its span's block; splats in
+    // file order as Film::AddSplat (film.cpp 142-167)
+    size_t span = 0;
+    VisitRecords(
+        chunk, rules, tally,
+        [&](const Record& r, size_t i, int) {
+          const std::vector<RecordSpan>& sp = chunk.spans;
+          while (span < sp.size() && (sp[span].kind != 1 || i >= sp[span].first + sp[span].count)) ++span;
+          add(r, chunk.input, span < sp.size() ? sp[span].block : 0);
+        },
+        [&](const Record& r, float* v, size_t, int) {
+          const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
+          if (!cpb.InsideExclusive(p)) {
+            ++st.splatsOutside;
+            return;
           }
-        }
-        add(r, chunk.input, sp.block);
-      }
-    }
-    // splats in file order: Film::AddSplat (film.cpp 142-167)
-    for (size_t i = 0; i < chunk.splats.size(); ++i) {
-      Record r = chunk.splats[i];
-      if (xyzInput) {
-        float rgb[3];
-        XYZToRGBf(r.L, rgb);
-        for (int k = 0; k < 3; ++k) r.L[k] = rgb[k];
-      }
-      float v[3];
-      const int cls = ClassifySplat(r, v, ColorSpace::RGB);
-      if (cls >= 0) {
-        const uint64_t index = chunk.firstSplat + i;
-        st.splatInvalid.Add(cls, index);
-        if (fs.invalid == InvalidPolicy::Error && cls != kInvalidNegative)
-          throw PolicyError(InvalidMessage("splat", cls, index), 2, i);
-        continue;  // pbrt-v3 ignores it
-      }
-      const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
-      if (!cpb.InsideExclusive(p)) {
-        ++st.splatsOutside;
-        continue;
-      }
-      if (Yf(v) > fs.maxSampleLuminance) {
-        const float s = fs.maxSampleLuminance / Yf(v);
-        for (float& ch : v) ch *= s;
-      }
-      float x3[3];
-      RGBToXYZf(v, x3);
-      const size_t pi = film.Index(p.x, p.y);
-      for (int k = 0; k < 3; ++k) film.splat[pi * 3 + size_t(k)] += x3[k];
-    }
+          if (Yf(v) > fs.maxSampleLuminance) {
+            const float s = fs.maxSampleLuminance / Yf(v);
+            for (int k = 0; k < 3; ++k) v[k] *= s;
+          }
+          float x3[3];
+          RGBToXYZf(v, x3);
+          const size_t pi = film.Index(p.x, p.y);
+          for (int k = 0; k < 3; ++k) film.splat[pi * 3 + size_t(k)] += x3[k];
+        });
     nSamples += chunk.samples.size();
     nSplats += chunk.splats.size();
     flush();
@@ -313,6 +287,9 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
     if (t) film.Merge(*t);
   st.samples = nSamples - firstSample;
   st.splats = nSplats;
+  st.sampleInvalid = std::move(tally.samples);
+  st.splatInvalid = std::move(tally.splats);
+  st.samplesZeroed = tally.zeroed;
 
   // Film::WriteImage (film.cpp 169-211), in float
   Image& img = res.image;
@@ -325,6 +302,10 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
       float rgb[3];
       XYZToRGBf(&film.xyz[i * 3], rgb);
       const float ws = film.w[i];
+      bool overflow = !std::isfinite(ws);
+      for (int k = 0; k < 3; ++k)
+        overflow |= !std::isfinite(film.xyz[i * 3 + size_t(k)]) || !std::isfinite(film.splat[i * 3 + size_t(k)]);
+      res.develop.overflowPixels += overflow;
       if (ws != 0) {
         const float invWt = 1.f / ws;
         for (float& ch : rgb) ch = std::max(0.f, ch * invWt);

@@ -111,6 +111,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"fragile_pixels", r.develop.fragilePixels},
         {"fragile_repaired", r.develop.fragileRepaired},
         {"fragile_unresolved", r.develop.fragileUnresolved},
+        {"overflow_pixels", r.develop.overflowPixels},
         {"truncated_records_lost", r.read.truncatedRecordsLost},
         {"blocks", r.read.blocks},
         {"half_overflow", r.write.halfOverflow},
@@ -207,6 +208,10 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
                          ? std::to_string(r.develop.fragileRepaired) + " developed from the positive part of the filter, " +
                                std::to_string(r.develop.fragileUnresolved) + " had no positive weight (written as 0)"
                          : std::string("kept as pbrt-v3 does (--negative-lobes positive repairs them)")));
+  if (r.develop.overflowPixels)
+    lines.push_back("warning: " + std::to_string(r.develop.overflowPixels) +
+                    " pixels overflowed pbrt-v3's float sums (inf or NaN); written as pbrt-v3 writes them "
+                    "(0 where its clamp meets a NaN); the default precision sums them exactly");
   if (r.write.halfOverflow)
     lines.push_back("warning: " + std::to_string(r.write.halfOverflow) + " values above 65504 clamped for half output");
   if (r.nonfinite.nan + r.nonfinite.inf)

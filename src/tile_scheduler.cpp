@@ -60,15 +60,6 @@ TileScheduler::TileScheduler(const std::vector<Film*>& films, int threads, const
   stats_.resize(films_.size());
 }
 
-// "camera sample (record index 12): negative L or weight, and --negative error is set"
-std::string InvalidMessage(const char* what, int cls, uint64_t index) {
-  const char* why = cls == kInvalidNaN ? "NaN in pFilm, L or weight"
-                    : cls == kInvalidInf ? "infinite pFilm, L or weight"
-                                         : (std::string(what) == "splat" ? "negative luminance" : "negative L or weight");
-  return std::string(what) + " (record index " + std::to_string(index) + ", 0-based over all inputs): " + why +
-         ", and " + (cls == kInvalidNegative ? "--negative" : "--invalid") + " error is set";
-}
-
 namespace {
 
 typedef int v8iu __attribute__((vector_size(32), aligned(4)));  // unaligned stores
@@ -239,8 +230,7 @@ void ResizeDiscarding(V& v, size_t n, size_t room) {
 void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts) {
   const Bounds2i cpb = film_.GetCroppedPixelBounds();
   const Point2f r = radius_;
-  const InvalidPolicy invalidPolicy = film_.Settings().invalid;
-  const InvalidPolicy negativePolicy = film_.Settings().negative;
+  const RecordPolicy policy{film_.Settings().invalid, film_.Settings().negative};
   const int tilesX = film_.TilesX();
   const size_t nFilms = films_.size();
   InvalidStats* invalid = segInvalid_.data() + s * nFilms;  // this segment's, per film
@@ -273,17 +263,13 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
         invalid[f].Add(cls, index);
     }
     if (!any) continue;  // out of reach: adds nothing, whatever the policy
-    if (cls >= 0) {
-      const InvalidPolicy policy = cls == kInvalidNegative ? negativePolicy : invalidPolicy;
-      if (policy == InvalidPolicy::Error) throw PolicyError(InvalidMessage("camera sample", cls, index), 1, i);
-      if (policy != InvalidPolicy::Keep) {
-        // Only a well-placed sample can be kept, and only under "zero".
-        const bool placed = cls == kInvalidNegative || (std::isfinite(rec.px) && std::isfinite(rec.py));
-        if (policy == InvalidPolicy::Drop || !placed) continue;
-        rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
-        rec.weight = 0.f;
-        for (size_t f = 0; f < nFilms; ++f) zeroed[f] += reaches[f];
-      }
+    const RecordAction action = SampleAction(cls, rec, policy);
+    if (action == RecordAction::Stop) throw PolicyError(InvalidMessage("camera sample", cls, index), 1, i);
+    if (action == RecordAction::Drop) continue;
+    if (action == RecordAction::Zero) {
+      rec.L[0] = rec.L[1] = rec.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
+      rec.weight = 0.f;
+      for (size_t f = 0; f < nFilms; ++f) zeroed[f] += reaches[f];
     }
     const PixelSpan fp = SampleFootprint(rec.px, rec.py, r, cpb);
     if (fp.Empty()) continue;  // a zeroed record whose pFilm is not placed
@@ -472,11 +458,8 @@ void TileScheduler::AddSplats(const SampleChunk& chunk, size_t f) {
     if (cls >= 0) {
       const uint64_t index = chunk.firstSplat + i;
       stats.splatInvalid.Add(cls, index);
-      // Negative-luminance splats are dropped as pbrt-v3 does, unless --negative error.
-      const InvalidPolicy policy = cls != kInvalidNegative ? s.invalid
-                                   : s.negative == InvalidPolicy::Error ? InvalidPolicy::Error
-                                                                        : InvalidPolicy::Drop;
-      if (policy == InvalidPolicy::Error) throw PolicyError(InvalidMessage("splat", cls, index), 2, i);
+      if (SplatAction(cls, {s.invalid, s.negative}) == RecordAction::Stop)
+        throw PolicyError(InvalidMessage("splat", cls, index), 2, i);
       continue;  // pbrt-v3 drops these (film.cpp 145-156); "zero" would add nothing either
     }
     // pbrt-v3 film.cpp 159-160: Floor(p), no half-pixel shift; ignored outside the crop.

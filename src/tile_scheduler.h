@@ -60,11 +60,6 @@ struct SchedulerStats {
   double binSeconds = 0, accumulateSeconds = 0, splatsSeconds = 0;
 };
 
-// "camera sample (record index 12, 0-based over all inputs): negative L or
-// weight, and --negative error is set": the message of a record refused by a
-// policy (what: "camera sample" or "splat"; cls: its InvalidClass).
-std::string InvalidMessage(const char* what, int cls, uint64_t index);
-
 class TileScheduler {
  public:
   // `engine`: the kernel's instruction set (also that of the binning pass),

@@ -58,4 +58,34 @@ int ClassifySplat(const Record& r, float v[3], ColorSpace color) {
   return -1;
 }
 
+RecordAction SampleAction(int cls, const Record& r, const RecordPolicy& p) {
+  if (cls < 0) return RecordAction::Add;
+  if (cls == kInvalidOutside) return RecordAction::Drop;  // out of reach: adds nothing, whatever the policy
+  switch (cls == kInvalidNegative ? p.negative : p.invalid) {
+    case InvalidPolicy::Error: return RecordAction::Stop;
+    case InvalidPolicy::Keep: return RecordAction::Add;
+    case InvalidPolicy::Drop: return RecordAction::Drop;
+    case InvalidPolicy::Zero:
+      // Only a placed sample can be zeroed: a negative one, or one whose pFilm is finite.
+      return cls == kInvalidNegative || (std::isfinite(r.px) && std::isfinite(r.py)) ? RecordAction::Zero
+                                                                                      : RecordAction::Drop;
+  }
+  return RecordAction::Drop;
+}
+
+RecordAction SplatAction(int cls, const RecordPolicy& p) {
+  if (cls < 0) return RecordAction::Add;
+  const InvalidPolicy policy = cls == kInvalidNegative ? p.negative : p.invalid;
+  return policy == InvalidPolicy::Error ? RecordAction::Stop : RecordAction::Drop;
+}
+
+std::string InvalidMessage(const char* what, int cls, uint64_t index) {
+  const bool splat = std::string(what) == "splat";
+  const char* why = cls == kInvalidNaN ? "NaN in pFilm, L or weight"
+                    : cls == kInvalidInf ? "infinite pFilm, L or weight"
+                                         : (splat ? "negative luminance" : "negative L or weight");
+  return std::string(what) + " (record index " + std::to_string(index) + ", 0-based over all inputs): " + why +
+         ", and " + (cls == kInvalidNegative ? "--negative" : "--invalid") + " error is set";
+}
+
 }  // namespace pbrtfilm
