@@ -227,3 +227,29 @@ TEST_CASE("every policy x record class gives one verdict on every path", "[repla
       CHECK((asSplat ? d.splatInvalid : d.sampleInvalid).count[b.cls] == 1);
     }
 }
+
+TEST_CASE("replay: pixels whose float sums overflow are counted; the image stays pbrt-v3's", "[replay]") {
+  Header h;
+  h.fullResolution = {4, 4};
+  std::vector<Record> s = RandomSamples({{0, 0}, {4, 4}}, 64, 3, 1.f);
+  s.push_back(MakeRecord(2.5f, 1.5f, 3e38f, 1.f));  // two of them: 6e38 overflows a float sum
+  s.push_back(MakeRecord(2.4f, 1.6f, 3e38f, 1.f));
+  const std::string in = TempPath("overflow.bin");
+  WriteFile(in, BinaryDump(h, s));
+  ReconstructOptions o;
+  o.read.inputs = {in};
+  o.film.filter = DefaultFilterParams(FilterKind::Box);
+  o.report.quiet = true;
+  o.film.pbrtReplay = true;
+  const ReconstructResult r = Reconstruct(o);
+  CHECK(r.develop.overflowPixels == 1);
+  const float* px = &r.image.rgb[(1 * 4 + 2) * 3];
+  const bool trueMean = std::isfinite(px[1]) && px[1] > 1e30f;
+  CHECK_FALSE(trueMean);  // pbrt-v3's inf or 0, not the mean
+  o.film.pbrtReplay = false;  // the default sums exactly: no overflow, the true mean
+  const ReconstructResult d = Reconstruct(o);
+  CHECK(d.develop.overflowPixels == 0);
+  const float* dp = &d.image.rgb[(1 * 4 + 2) * 3];
+  CHECK(std::isfinite(dp[1]));
+  CHECK(dp[1] > 1e37f);  // 6e38 over a handful of samples
+}
