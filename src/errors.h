@@ -52,4 +52,11 @@ class UsageError : public std::runtime_error {
 // the same float ("0.0625", "1e-30", "inf"), so a figure can be read back.
 std::string FloatText(float v);
 
+// Text from an input (a scene's token, a partial film's attribute) as a
+// message quotes it: at most `maxChars` characters on one line, valid UTF-8
+// whatever the bytes: control characters and bytes that are not well-formed
+// UTF-8 (overlong forms and surrogates included) shown as \xHH, a byte order
+// mark as \uFEFF, line breaks and tabs as spaces; "..." when cut.
+std::string QuotedText(const std::string& s, size_t maxChars = 60);
+
 }  // namespace pbrtfilm

@@ -144,7 +144,7 @@ uint64_t StrictCount(const Part& p, const std::string& key) {
   if (it == p.strings.end()) BadField(p, key, "missing");
   const std::string& v = it->second;
   if (v.empty() || v.size() > 19 || v.find_first_not_of("0123456789") != std::string::npos)
-    BadField(p, key, "\"" + v + "\" is not a count (expected a non-negative integer)");
+    BadField(p, key, "\"" + QuotedText(v) + "\" is not a count (expected a non-negative integer)");
   return std::stoull(v);
 }
 
@@ -159,7 +159,7 @@ void OneOf(const Part& p, const std::string& key, std::initializer_list<const ch
     if (it->second == a) return;
     list += (list.empty() ? "" : ", ") + std::string(a);
   }
-  BadField(p, key, "\"" + it->second + "\" is not one of " + list);
+  BadField(p, key, "\"" + QuotedText(it->second) + "\" is not one of " + list);
 }
 
 void ValidatePart(const Part& p) {
@@ -177,7 +177,8 @@ void ValidatePart(const Part& p) {
   std::ostringstream expect;
   expect << w.pMin.x << " " << w.pMax.x << " " << w.pMin.y << " " << w.pMax.y;
   if (cpb->second != expect.str())
-    BadField(p, "cropped_pixel_bounds", "\"" + cpb->second + "\" does not match the data window (" + expect.str() + ")");
+    BadField(p, "cropped_pixel_bounds",
+             "\"" + QuotedText(cpb->second) + "\" does not match the data window (" + expect.str() + ")");
   OneOf(p, "filter", {"box", "triangle", "gaussian", "mitchell", "sinc"}, true);
   OneOf(p, "color", {"rgb", "xyz"}, true);
   OneOf(p, "invalid_policy", {"drop", "zero", "error"}, false);
@@ -190,7 +191,7 @@ void ValidatePart(const Part& p) {
     const std::string& t = table->second;
     if (t.empty() || t.size() > 5 || t.find_first_not_of("0123456789") != std::string::npos || std::stoi(t) < 1 ||
         std::stoi(t) > 65536)
-      BadField(p, "filter_table", "\"" + t + "\" is not a table size (1..65536 or exact)");
+      BadField(p, "filter_table", "\"" + QuotedText(t) + "\" is not a table size (1..65536 or exact)");
   }
   StrictCount(p, "samples");
   StrictCount(p, "splats");
@@ -225,7 +226,7 @@ Part ReadHeader(const std::string& path) {
     const auto* mark = h.findTypedAttribute<Imf::StringAttribute>("pbrtfilm:partial");
     if (!mark) throw InputError(path + ": not a pbrtfilm partial film (no pbrtfilm:partial attribute)");
     if (mark->value() != kSchema)
-      throw InputError(path + ": partial film schema " + mark->value() + ", expected " + kSchema);
+      throw InputError(path + ": partial film schema \"" + QuotedText(mark->value()) + "\", expected " + kSchema);
     for (auto it = h.begin(); it != h.end(); ++it) {
       const std::string name = it.name();
       if (name.rfind("pbrtfilm:", 0) != 0) continue;
@@ -259,13 +260,48 @@ std::vector<std::string> MustAgreeFloats() {
   return k;
 }
 
+// One pixel's sums as a real run leaves them (planes: PlaneNames order): a
+// sample count that is a non-negative integer, sums of squares and positive
+// weights that are not negative, no sum without a sample, and, for a filter
+// without negative lobes, a weight sum that is not negative and is 0 only
+// with colour sums of 0 (every filter weight was 0, so was every f * L * w).
+void CheckPixelSums(const Part& p, const Film& film, Point2i px, const std::vector<double>& v) {
+  auto bad = [&](const std::string& why) {
+    throw InputError(p.path + ": pixel (" + std::to_string(px.x) + ", " + std::to_string(px.y) + "): " + why +
+                     ", which no pbrtfilm run writes");
+  };
+  auto num = [](double d) {
+    std::ostringstream s;
+    s.precision(17);
+    s << d;
+    return s.str();
+  };
+  const bool colour = v[kPlaneR] != 0 || v[kPlaneG] != 0 || v[kPlaneB] != 0;
+  if (film.HasStats()) {
+    const size_t sp = size_t(film.StatsPlane());
+    const double n = v[sp + kStatCount];
+    if (!(n >= 0) || n != std::floor(n)) bad("sample count " + num(n));
+    if (!(v[sp + kStatW2] >= 0)) bad("sum of squared weights " + num(v[sp + kStatW2]));
+    if (n == 0 && (colour || v[kPlaneWeight] != 0)) bad("no sample, but sums that are not 0");
+  }
+  if (film.LobePlanes() >= kLobePlanesWeight && !(v[kPlanePositiveWeight] >= 0))
+    bad("positive-weight sum " + num(v[kPlanePositiveWeight]));
+  if (!film.HasNegativeLobes()) {
+    const std::string filter = FilterName(film.Settings().filter.kind);
+    if (v[kPlaneWeight] < 0) bad("weight sum " + num(v[kPlaneWeight]) + " with the " + filter + " filter (no negative lobes)");
+    if (v[kPlaneWeight] == 0 && colour)
+      bad("weight sum 0 with colour sums (" + num(v[kPlaneR]) + ", " + num(v[kPlaneG]) + ", " + num(v[kPlaneB]) +
+          ") with the " + filter + " filter (no negative lobes)");
+  }
+}
+
 // --------------------------------------------------------------- provenance
 
 std::string Hex(uint64_t h) { return HashHex(h); }
 
 uint64_t ParseHex(const Part& p, const std::string& s) {
   if (s.size() != 16 || s.find_first_not_of("0123456789abcdef") != std::string::npos)
-    BadField(p, "provenance", "\"" + s + "\" is not a 16-digit hash");
+    BadField(p, "provenance", "\"" + QuotedText(s) + "\" is not a 16-digit hash");
   return std::stoull(s, nullptr, 16);
 }
 
@@ -276,28 +312,51 @@ std::vector<SourceComponent> ParseProvenance(const Part& p) {
   try {
     const nlohmann::json j = nlohmann::json::parse(it->second);
     if (j.value("schema", "") != "pbrtfilm-provenance/1") BadField(p, "provenance", "unknown schema");
+    // A count as a real run writes it: a non-negative integer (JSON's -5 or
+    // 2.5 would otherwise convert silently).
+    auto count = [&](const nlohmann::json& x, const char* what, uint64_t max) {
+      if (!x.is_number_unsigned() || x.get<uint64_t>() > max)
+        BadField(p, "provenance", std::string(what) + " " + QuotedText(x.dump()) + " is not a count");
+      return x.get<uint64_t>();
+    };
+    if (!j.at("components").is_array()) BadField(p, "provenance", "components is not a list");
     for (const auto& c : j.at("components")) {
       SourceComponent sc;
       sc.name = c.at("name").get<std::string>();
-      sc.bytes = c.at("bytes").get<uint64_t>();
-      sc.records = c.at("records").get<uint64_t>();
+      sc.bytes = count(c.at("bytes"), "bytes", UINT64_MAX);
+      sc.records = count(c.at("records"), "records", UINT64_MAX);
       sc.hash = ParseHex(p, c.at("hash").get<std::string>());
       const auto& w = c.at("window");
-      sc.window = {{w.at(0).get<int>(), w.at(2).get<int>()}, {w.at(1).get<int>(), w.at(3).get<int>()}};
+      int win[4];
+      for (int k = 0; k < 4; ++k) win[k] = int(count(w.at(size_t(k)), "window", 1u << 20));
+      sc.window = {{win[0], win[2]}, {win[1], win[3]}};
+      // the pixels of the run that read it: inside this film's data window
+      const Bounds2i& pw = p.window;
+      if (sc.window.Empty() || sc.window.pMin.x < pw.pMin.x || sc.window.pMin.y < pw.pMin.y ||
+          sc.window.pMax.x > pw.pMax.x || sc.window.pMax.y > pw.pMax.y)
+        BadField(p, "provenance",
+                 "the window x [" + std::to_string(win[0]) + ", " + std::to_string(win[1]) + ") y [" +
+                     std::to_string(win[2]) + ", " + std::to_string(win[3]) + ") of " + QuotedText(sc.name) +
+                     " is not inside the film's data window x [" + std::to_string(pw.pMin.x) + ", " +
+                     std::to_string(pw.pMax.x) + ") y [" + std::to_string(pw.pMin.y) + ", " + std::to_string(pw.pMax.y) +
+                     ")");
       if (c.contains("split")) {
         const auto& sp = c["split"];
         sc.split.present = true;
-        sc.split.index = sp.at("index").get<uint32_t>();
-        sc.split.count = sp.at("count").get<uint32_t>();
+        sc.split.index = uint32_t(count(sp.at("index"), "index", UINT32_MAX));
+        sc.split.count = uint32_t(count(sp.at("count"), "count", UINT32_MAX));
         sc.split.sourceHash = ParseHex(p, sp.at("source").get<std::string>());
-        sc.split.sourceRecords = sp.at("source_records").get<uint64_t>();
+        sc.split.sourceRecords = count(sp.at("source_records"), "source_records", UINT64_MAX);
         if (sc.split.count == 0 || sc.split.index >= sc.split.count)
           BadField(p, "provenance", "shard " + std::to_string(sc.split.index) + " of " + std::to_string(sc.split.count));
+        if (sc.records > sc.split.sourceRecords)
+          BadField(p, "provenance", "a shard of " + std::to_string(sc.split.sourceRecords) + " records holds " +
+                                        std::to_string(sc.records));
       }
       v.push_back(sc);
     }
   } catch (const nlohmann::json::exception& e) {
-    BadField(p, "provenance", std::string("malformed: ") + e.what());
+    BadField(p, "provenance", "malformed: " + QuotedText(e.what(), 200));
   }
   return v;
 }
@@ -307,7 +366,7 @@ bool Overlap(const Bounds2i& a, const Bounds2i& b) {
 }
 
 std::string Describe(const SourceComponent& c) {
-  std::string s = std::to_string(c.records) + " records of " + c.name;
+  std::string s = std::to_string(c.records) + " records of " + QuotedText(c.name, 200);
   if (c.split.present) s += " (shard " + std::to_string(c.split.index) + " of " + std::to_string(c.split.count) + ")";
   return s;
 }
@@ -315,9 +374,25 @@ std::string Describe(const SourceComponent& c) {
 // The checks of merge over the components of all parts; appends warnings.
 void CheckProvenance(const std::vector<Part>& parts, const std::vector<std::vector<SourceComponent>>& comps,
                      const MergeOptions& opts, std::vector<std::string>& warnings) {
-  for (size_t i = 0; i < parts.size(); ++i)
-    if (comps[i].empty())
-      warnings.push_back(parts[i].path + ": no provenance (written by an older pbrtfilm): duplicates cannot be detected");
+  // Every partial pbrtfilm writes says where its records came from, and they add up to its counts.
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const Part& p = parts[i];
+    if (comps[i].empty()) {
+      if (!opts.allowDuplicates)
+        throw InputError(p.path + ": pbrtfilm:provenance: " +
+                         (p.strings.count("provenance") ? "no component" : "missing") +
+                         ": every partial film pbrtfilm writes says where its records came from, and without it "
+                         "merge cannot tell duplicates (--allow-duplicates merges it anyway)");
+      warnings.push_back(p.path + ": no provenance: duplicates cannot be detected (--allow-duplicates)");
+      continue;
+    }
+    uint64_t records = 0;
+    for (const SourceComponent& c : comps[i]) records += c.records;
+    const uint64_t counted = StrictCount(p, "samples") + StrictCount(p, "splats");
+    if (records != counted)
+      BadField(p, "provenance", "its components hold " + std::to_string(records) +
+                                    " records, but pbrtfilm:samples + pbrtfilm:splats is " + std::to_string(counted));
+  }
   if (!opts.allowDuplicates) {
     for (size_t i = 0; i < parts.size(); ++i)
       for (size_t j = i + 1; j < parts.size(); ++j)
@@ -522,20 +597,27 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
       if (n == "splat.G") planeOf[size_t(k)] = 101;
       if (n == "splat.B") planeOf[size_t(k)] = 102;
     }
+    std::vector<double> vals(static_cast<size_t>(np)), planes(names.size());
     for (int y = p.window.pMin.y; y < p.window.pMax.y; ++y)
       for (int x = p.window.pMin.x; x < p.window.pMax.x; ++x) {
         const float* v = &buf[(size_t(y - p.window.pMin.y) * w + size_t(x - p.window.pMin.x)) * size_t(2 * np)];
+        std::fill(planes.begin(), planes.end(), 0.0);
         for (int k = 0; k < np; ++k) {
           const double val = double(v[2 * k]) + double(v[2 * k + 1]);
           if (!std::isfinite(val))
             throw InputError(p.path + ": accumulator " + p.channels[size_t(k)] + " at (" + std::to_string(x) + ", " +
                              std::to_string(y) + ") is " + (std::isnan(val) ? "NaN" : "infinite") +
                              " (a partial film holds finite sums only)");
+          vals[size_t(k)] = val;
+          if (planeOf[size_t(k)] >= 0 && planeOf[size_t(k)] < 100) planes[size_t(planeOf[size_t(k)])] = val;
+        }
+        CheckPixelSums(p, film, {x, y}, planes);
+        for (int k = 0; k < np; ++k) {
           const int q = planeOf[size_t(k)];
           if (q >= 100)
-            film.AddToSplat({x, y}, q - 100, val);
+            film.AddToSplat({x, y}, q - 100, vals[size_t(k)]);
           else if (q >= 0)
-            film.AddToPlane({x, y}, q, val);
+            film.AddToPlane({x, y}, q, vals[size_t(k)]);
         }
       }
     m.samples += StrictCount(p, "samples");

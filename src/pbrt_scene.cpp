@@ -134,46 +134,8 @@ const std::set<std::string> kParamTypes = {"float",  "integer", "bool",   "point
                                            "vector3", "point",  "vector", "normal",  "normal3", "string",
                                            "texture", "color",  "rgb",    "xyz",     "blackbody", "spectrum"};
 
-// Scene text as messages quote it: at most 60 characters on one line, valid
-// UTF-8, with control characters, a byte order mark and bytes that are not
-// UTF-8 shown escaped (a NUL byte neither cuts the message nor hides in it).
-std::string Shorten(const std::string& s) {
-  std::string o;
-  size_t shown = 0;
-  auto hex = [&](unsigned char c) {
-    char b[8];
-    std::snprintf(b, sizeof b, "\\x%02X", c);
-    o += b;
-  };
-  for (size_t i = 0; i < s.size() && shown < 60; ++shown) {
-    const unsigned char c = s[i];
-    if (c == '\n' || c == '\r' || c == '\t') {
-      o += ' ';
-      ++i;
-      continue;
-    }
-    if (c < 0x20 || c == 0x7f) {
-      hex(c);
-      ++i;
-      continue;
-    }
-    // a well-formed UTF-8 sequence is kept (U+FEFF, the byte order mark, shown as \uFEFF)
-    const size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
-    bool ok = n > 0 && i + n <= s.size();
-    for (size_t k = 1; ok && k < n; ++k) ok = (static_cast<unsigned char>(s[i + k]) >> 6) == 2;
-    if (!ok) {
-      hex(c);
-      ++i;
-      continue;
-    }
-    if (n == 3 && s.compare(i, 3, "\xEF\xBB\xBF") == 0)
-      o += "\\uFEFF";
-    else
-      o += s.substr(i, n);
-    i += n;
-  }
-  return shown >= 60 && o.size() < s.size() * 4 ? o + "..." : o;
-}
+// Scene text as messages quote it (errors.h).
+std::string Shorten(const std::string& s) { return QuotedText(s, 60); }
 
 // A number as pbrt's tokenizer reads one: decimal digits with an optional
 // sign, point and exponent. Not hex (0x10), inf or nan, which strtod takes.

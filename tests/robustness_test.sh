@@ -440,6 +440,43 @@ if command -v oiiotool >/dev/null; then
   tamper cpb 'pbrtfilm:cropped_pixel_bounds: .* does not match the data window' --attrib pbrtfilm:cropped_pixel_bounds "0 10 0 10"
   tamper nan 'accumulator .* at \(0, 0\) is NaN' --mulc nan
   tamper inf 'accumulator .* is infinite' --addc inf
+  # provenance that no run writes (none, no component, a window outside the
+  # film, a negative count, counts that do not add up, bytes that are not
+  # UTF-8) and pixel sums that no run writes: the partial rewritten with
+  # Debian's python3 and OpenImageIO (oiiotool would evaluate the {braces})
+  forge() {  # forge NAME REGEX PYTHON: d = the provenance (JSON), c = its first component, px[ch] = pixel (5, 3)
+    local name=$1 re=$2
+    /usr/bin/python3 - "$T/p0.exr" "$T/bad-$name.exr" "$3" <<'PY' || { fail "could not forge bad-$name.exr"; return; }
+import json, sys, OpenImageIO as oiio
+b = oiio.ImageBuf(sys.argv[1]); spec = b.spec(); pix = b.get_pixels(oiio.FLOAT); names = list(spec.channelnames)
+d = json.loads(spec.getattribute("pbrtfilm:provenance")); c = d["components"][0]
+class Px:
+    def __setitem__(self, ch, v): pix[3, 5, names.index(ch)] = v
+px = Px(); raw = None
+exec(sys.argv[3])
+if raw is not None: spec.attribute("pbrtfilm:provenance", raw)
+elif d is None: spec.erase_attribute("pbrtfilm:provenance")
+else: spec.attribute("pbrtfilm:provenance", json.dumps(d))
+o = oiio.ImageBuf(spec); o.set_pixels(oiio.ROI(), pix); assert o.write(sys.argv[2])
+PY
+    expect 1 "bad-$name.exr: $re" -- "$BIN" merge "$T/bad-$name.exr" "$T/p1.exr" -o "$T/m-$name.exr"
+    n=$((n+1)); [ ! -e "$T/m-$name.exr" ] || fail "merge of bad-$name.exr wrote an output"
+  }
+  forge noprov 'pbrtfilm:provenance: missing: every partial film pbrtfilm writes says where its records came from' "d = None"
+  forge emptyprov 'pbrtfilm:provenance: no component' "d['components'] = []"
+  forge provwin 'pbrtfilm:provenance: the window x \[0, 9999\) .* is not inside the film.s data window' "c['window'][1] = 9999"
+  forge provneg 'pbrtfilm:provenance: records -5 is not a count' "c['records'] = -5"
+  forge provsum 'pbrtfilm:provenance: its components hold 7 records, but pbrtfilm:samples \+ pbrtfilm:splats is' "c['records'] = 7"
+  forge provname 'pbrtfilm:provenance: the window .* of a\\x01b is not inside' "c['window'][0] = 500; c['name'] = 'a\\x01b'"
+  tamper provutf 'pbrtfilm:provenance: malformed: .*\\xFF' --attrib pbrtfilm:provenance "$(printf '[\xff')"
+  n=$((n+1)); "$BIN" merge "$T/bad-provutf.exr" "$T/p1.exr" -o "$T/m.exr" 2>&1 | iconv -f UTF-8 -t UTF-8 >/dev/null || fail "merge's message is not valid UTF-8"
+  expect 0 'no provenance: duplicates cannot be detected' -- "$BIN" merge "$T/bad-noprov.exr" "$T/p1.exr" -o "$T/m-noprov.exr" --allow-duplicates
+  forge negcount 'pixel \(5, 3\): sample count -3, which no pbrtfilm run writes' "px['stat.N.hi'] = -3; px['stat.N.lo'] = 0"
+  forge fraccount 'pixel \(5, 3\): sample count 2.5' "px['stat.N.hi'] = 2.5; px['stat.N.lo'] = 0"
+  forge nosample 'pixel \(5, 3\): no sample, but sums that are not 0' "px['stat.N.hi'] = 0; px['stat.N.lo'] = 0; px['sum.R.hi'] = 1"
+  forge zeroweight 'pixel \(5, 3\): weight sum 0 with colour sums \(1, ' "px['sum.W.hi'] = 0; px['sum.W.lo'] = 0; px['sum.R.hi'] = 1; px['sum.R.lo'] = 0"
+  forge negweight 'pixel \(5, 3\): weight sum -1 with the box filter \(no negative lobes\)' "px['sum.W.hi'] = -1; px['sum.W.lo'] = 0"
+  forge negw2 'pixel \(5, 3\): sum of squared weights -1' "px['stat.W2.hi'] = -1; px['stat.W2.lo'] = 0"
 else
   echo "note: no oiiotool; tampered partials not checked"
 fi
