@@ -4,13 +4,13 @@ C++ reader's checks and messages (src/sample_reader.cpp)."""
 from __future__ import annotations
 
 import json
-import re
 import warnings
 from typing import Iterator, Tuple
 
 import numpy as np
 
 from . import _format as F
+from . import _json as J
 from . import _settings as S
 from ._format import DumpError, DumpHeader, DumpWarning, ShardInfo
 from ._input import PEEK_MAX, ByteInput, PathLike
@@ -214,10 +214,6 @@ class _Obj(list):
     """A JSON object as its (key, value) pairs in document order (duplicates kept)."""
 
 
-def _reject_constant(name: str):
-    raise ValueError(f"invalid literal {name}")
-
-
 def _type_name(v) -> str:
     if v is None:
         return "null"
@@ -261,6 +257,28 @@ def _shown(v: str, max_bytes: int = 40) -> str:
     return out.decode("utf-8", "replace")
 
 
+#: The settings record's limits in a JSON dump (Capture in src/sample_reader_json.cpp).
+_SETTINGS_MAX_LEVELS, _SETTINGS_MAX_VALUES = 64, 65536
+#: No container of a valid dump lies deeper than this (the top object, then the settings
+#: record's levels); the JSON text is cut at the first one that does (J.decode).
+_CUT_DEPTH = 1 + _SETTINGS_MAX_LEVELS
+
+
+def _settings_too_big(v) -> bool:
+    """True where the C++ reader's capture of the settings record gives up: a value
+    more than 64 levels deep (the record itself is level 1) or over 65536 values."""
+    values = 0
+    todo = [(v, 1)]
+    while todo:
+        x, level = todo.pop()
+        values += 1
+        if values > _SETTINGS_MAX_VALUES or level > _SETTINGS_MAX_LEVELS:
+            return True
+        if isinstance(x, list):
+            todo.extend((y[1] if isinstance(x, _Obj) else y, level + 1) for y in x)
+    return False
+
+
 _TOP_KEYS = ("format", "version", "resolution", "crop_window", "color", "settings", "samples", "splats")
 _HEADER_KEYS = _TOP_KEYS[:6]
 
@@ -284,18 +302,17 @@ class _JsonReader:
             return bom + len(text[:pos].encode("utf-8"))
 
         start = len(text) - len(text.lstrip(" \t\n\r"))
-        dec = json.JSONDecoder(object_pairs_hook=_Obj, parse_constant=_reject_constant)
         try:
-            self.doc, end = dec.raw_decode(text, start)
-        except json.JSONDecodeError as e:
-            raise DumpError(self.file, f"malformed JSON: {e.msg}", offset(e.pos)) from None
-        except ValueError as e:  # NaN, Infinity: at the first such literal outside strings
-            at = start
-            for m in re.finditer(r'"(?:[^"\\]|\\.)*"|-?Infinity|NaN', text):
-                if not m.group().startswith('"'):
-                    at = m.start() + m.group().startswith("-")
-                    break
-            raise DumpError(self.file, f"malformed JSON: {e}", offset(at)) from None
+            # cut where no dump may nest (deeper than the settings record's 64 levels
+            # under the top object): _walk refuses the container found there, as
+            # the C++ reader refuses it on reaching it
+            self.doc, end, self._cut = J.decode(text, start, _Obj, cut_depth=_CUT_DEPTH)
+        except J.JsonFault as e:
+            raise DumpError(self.file, ("malformed JSON: " if e.syntax else "") + _shown(e.msg, 240),
+                            offset(e.pos)) from None
+        self._cut_offset = None if self._cut is None else offset(self._cut)
+        if self._cut is not None:
+            end = len(text)  # what follows the cut is never reached
         rest = len(text) - len(text[end:].lstrip(" \t\n\r"))
         self._trailing = offset(rest) if rest < len(text) else None
         self._items = self._walk()
@@ -368,6 +385,9 @@ class _JsonReader:
             elif key == "settings":
                 if not isinstance(v, _Obj):
                     raise self._fail(key, f"expected an object, found {t}")
+                if _settings_too_big(v):
+                    raise self._fail(key, f"record nested deeper than {_SETTINGS_MAX_LEVELS} levels or with over "
+                                          f"{_SETTINGS_MAX_VALUES} values")
                 try:
                     settings = S.check_settings(S._as_dict(v), f"{self.file}: settings")
                 except S.SettingsError as e:
@@ -404,6 +424,8 @@ class _JsonReader:
                 raise self._fail("", f'missing key "{k}"')
         if not published:
             yield self._header(version, resolution, crop, color, settings)
+        if self._cut_offset is not None:  # not reached: what nests that deep is refused above
+            raise DumpError(self.file, "JSON nested too deep", self._cut_offset)
         if self._trailing is not None:
             raise DumpError(self.file, "trailing data after the JSON document", self._trailing)
 
@@ -498,7 +520,10 @@ def read_dump(path: PathLike, max_records: int = DEFAULT_MAX_RECORDS,
     complete records of a cut-off last block and warns (DumpWarning) instead.
     Differences from the C++ for JSON: malformed JSON names Python's
     parser's message and position (as a byte offset), a syntax error after a
-    structural fault is reported first, and the 1 MiB token limit is not applied.
+    structural fault is reported first, and the 1 MiB token limit is applied
+    only to a number that overflows. Otherwise the verdicts are nlohmann's
+    (_json.py): overflowing numbers and lone surrogates are refused, deep
+    nesting is a DumpError, never a RecursionError.
     """
     inp, reader = _open(path, max_records, allow_truncated)
     with inp:

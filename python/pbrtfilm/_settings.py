@@ -190,18 +190,20 @@ def check_settings(s: Any, where: str) -> Dict[str, Any]:
     return s
 
 
-def _reject_constant(name: str):
-    raise ValueError(f"invalid literal {name}")
-
-
 def parse_settings(payload: bytes, where: str) -> Dict[str, Any]:
-    """A settings block's payload (UTF-8 JSON) parsed and checked."""
+    """A settings block's payload (UTF-8 JSON) parsed as nlohmann parses it (_json:
+    an overflowing number or a lone surrogate is refused, deep nesting is read) and checked."""
+    from . import _json as J
     try:
         text = payload.decode("utf-8")
-        s = json.loads(text, parse_constant=_reject_constant)
-    except (UnicodeDecodeError, ValueError) as e:
-        msg = "invalid UTF-8 byte" if isinstance(e, UnicodeDecodeError) else getattr(e, "msg", str(e))
-        raise SettingsError(f"{where}: malformed JSON: {msg}") from None
+    except UnicodeDecodeError:
+        raise SettingsError(f"{where}: malformed JSON: invalid UTF-8 byte") from None
+    try:
+        s, end, _ = J.decode(text, J._WS.match(text).end())
+        if J._WS.match(text, end).end() != len(text):
+            raise J.JsonFault(end, "Extra data")
+    except J.JsonFault as e:
+        raise SettingsError(f"{where}: {'malformed JSON: ' if e.syntax else ''}{e.msg}") from None
     return check_settings(s, where)
 
 

@@ -209,3 +209,74 @@ JSON_CASES = [
      "{f}: settings: full_resolution 5 x 3 differs from the header's 4 x 3"),
     ("settings_dup", "{" + _JHEAD2 + ', "settings": {}, "settings": {}}', "{f}: settings: duplicate key"),
 ]
+
+# Hostile JSON: what Python's json module accepts or cannot parse but nlohmann
+# refuses (or reads otherwise). Same message from both readers (test_cli).
+_DEEP = 100000
+_J2HEAD = _JHEAD.replace('"version": 1', '"version": 2')
+
+
+def _settings_doc(value: str) -> str:
+    return "{" + _J2HEAD + ', "settings": {"x": ' + value + "}}"
+
+
+JSON_CASES += [
+    ("deep_top", "[" * _DEEP + "]" * _DEEP, "{f}: (top level): expected an object, found array"),
+    ("deep_format", '{"format": ' + "[" * _DEEP + "]" * _DEEP + "}", "{f}: format: expected a string, found array"),
+    ("deep_samples", "{" + _JHEAD + ', "samples": ' + "[" * _DEEP + "]" * _DEEP + "}",
+     "{f}: samples[0]: expected an object, found array"),
+    ("deep_objects", "{" + _JHEAD + ', "samples": ' + '{"a": ' * _DEEP + "1" + "}" * _DEEP + "}",
+     "{f}: samples: expected an array, found object"),
+    ("deep_pFilm", "{" + _JHEAD + ', "samples": [{"pFilm": ' + "[" * _DEEP + "]" * _DEEP + ', "L": [1, 1, 1]}]}',
+     "{f}: samples[0].pFilm[0]: expected a number, found array"),
+    # never closed: the C++ reader stops at the first array it cannot take, before the end
+    ("deep_unclosed", "{" + _JHEAD + ', "samples": [{"pFilm": [' + "[" * _DEEP,
+     "{f}: samples[0].pFilm[0]: expected a number, found array"),
+    ("deep_settings", _settings_doc("[" * _DEEP + "]" * _DEEP),
+     "{f}: settings: record nested deeper than 64 levels or with over 65536 values"),
+    # the record is level 1: 64 levels hold; a value on level 65 does not
+    ("settings_65_levels", _settings_doc("[" * 63 + "1" + "]" * 63),
+     "{f}: settings: record nested deeper than 64 levels or with over 65536 values"),
+    ("settings_65537_values", _settings_doc("[" + ", ".join(["1"] * 65535) + "]"),
+     "{f}: settings: record nested deeper than 64 levels or with over 65536 values"),
+    ("overflow", "{" + _JHEAD + ', "samples": [{"pFilm": [1e999, 1], "L": [1, 1, 1]}]}',
+     "{f}:90: malformed JSON: number overflow parsing '1e999'"),
+    ("overflow_negative", "{" + _JHEAD + ', "splats": [{"pFilm": [1, 1], "L": [1, -1E+400, 1]}]}',
+     "{f}:107: malformed JSON: number overflow parsing '-1E+400'"),
+    ("overflow_weight", "{" + _JHEAD + ', "samples": [{"pFilm": [1, 1], "L": [1, 1, 1], "weight": 2e308}]}',
+     "{f}:123: malformed JSON: number overflow parsing '2e308'"),
+    ("overflow_crop", "{" + _JHEAD + ', "crop_window": [0, 1e999, 0, 1]}',
+     "{f}:86: malformed JSON: number overflow parsing '1e999'"),
+    ("overflow_settings", _settings_doc("1e999"), "{f}:85: malformed JSON: number overflow parsing '1e999'"),
+    ("overflow_integer", "{" + _JHEAD + ', "samples": [{"pFilm": [1' + "0" * 400 + ", 1]}]}",
+     "{f}:486: malformed JSON: number overflow parsing '1" + "0" * 214 + "..."),
+    ("number_over_1MiB", "{" + _JHEAD + ', "samples": [{"pFilm": [1' + "0" * (1 << 20) + ", 1]}]}",
+     "{f}:86: number longer than 1 MiB"),
+    # beyond 64 bits an integer is a double, as nlohmann reads it
+    ("version_beyond_64_bits", '{"format": "pbrt-samples", "version": 1' + "0" * 30 + "}",
+     "{f}: version: expected an integer, found a fraction"),
+    ("resolution_beyond_64_bits", '{"format": "pbrt-samples", "version": 1, "resolution": [1' + "0" * 30 + ", 3]}",
+     "{f}: resolution: expected an array of 2 integers, found 2 values, not all integers"),
+    ("surrogate_escaped_backslash", '{"format": "\\\\ud800", "version": 1}',
+     '{f}: format: expected "pbrt-samples", found "\\ud800"'),
+    ("surrogate_pair", '{"format": "\\ud83d\\ude00", "version": 1}',
+     '{f}: format: expected "pbrt-samples", found "\U0001F600"'),
+]
+
+# Malformed JSON where the C++ reader names the same byte offset with nlohmann's
+# words: (name, text, the Python reader's message). test_cli compares the offsets.
+_HIGH = "malformed JSON: invalid string: surrogate U+D800..U+DBFF must be followed by U+DC00..U+DFFF"
+_LOW = "malformed JSON: invalid string: surrogate U+DC00..U+DFFF must follow U+D800..U+DBFF"
+MALFORMED_JSON_CASES = [
+    ("surrogate_alone", '{"format": "\\ud800", "version": 1}', "{f}:18: " + _HIGH),
+    ("surrogate_at_end", '{"format": "ab\\uD800"}', "{f}:20: " + _HIGH),
+    ("surrogate_low_alone", '{"format": "\\udc00x"}', "{f}:17: " + _LOW),
+    ("surrogate_low_first", '{"format": "\\ude00\\ud83d"}', "{f}:17: " + _LOW),
+    ("surrogate_two_high", '{"format": "\\ud800\\ud800"}', "{f}:23: " + _HIGH),
+    ("surrogate_then_escape", '{"format": "\\ud800\\n"}', "{f}:19: " + _HIGH),
+    ("surrogate_key", "{" + _JHEAD + ', "\\ud800": 1}', "{f}:70: " + _HIGH),
+    ("surrogate_record_key", "{" + _JHEAD + ', "samples": [{"pFilm": [1, 1], "\\udbff": 1}]}', "{f}:100: " + _HIGH),
+    ("surrogate_settings", _settings_doc('"\\ud800"'), "{f}:88: " + _HIGH),
+    ("surrogate_in_array", "{" + _JHEAD + ', "samples": [{"pFilm": [1, "\\udfff"]}]}', "{f}:95: " + _LOW),
+    ("bad_escape", '{"format": "\\x41"}', "{f}:13: malformed JSON: Invalid \\escape"),
+]

@@ -14,7 +14,7 @@ import numpy as np
 from _util import (block, box_means, cli_error, header_bytes, needs_binary, read_pfm, run_pbrtfilm,
                    samples_off_edges, to_output_rgb)
 import pbrtfilm as pf  # noqa: E402
-from _cases import BINARY_CASES, JSON_CASES  # noqa: E402
+from _cases import BINARY_CASES, JSON_CASES, MALFORMED_JSON_CASES  # noqa: E402
 
 try:
     import OpenImageIO as oiio
@@ -85,6 +85,36 @@ class SameMessages(unittest.TestCase):
         info = json.loads(run_pbrtfilm("info", "--json", path).stdout)
         self.assertEqual([str(w.message) for w in caught], info["warnings"])
         self.assertEqual(len(caught), 1)
+
+    def test_malformed_json_faults(self) -> None:
+        # Lone surrogates, a bad escape: the same file and byte offset (the words are Python's / nlohmann's).
+        for name, text, expected in MALFORMED_JSON_CASES:
+            with self.subTest(name):
+                path = os.path.join(self.dir, name)
+                with open(path, "w") as f:
+                    f.write(text)
+                py, cpp = self.python_error(path), cli_error("info", path)
+                self.assertEqual(py, expected.format(f=path))
+                self.assertEqual(py.split(": malformed JSON: ")[0], cpp.split(": malformed JSON: ")[0])
+                if name.startswith("surrogate"):  # nlohmann's words are those of the Python reader
+                    self.assertIn(py.split(": malformed JSON: ")[1].split(": ")[-1], cpp)
+
+    def test_binary_settings_verdicts(self) -> None:
+        # Accepted by both (nested deeper than Python's json recurses), refused by both at the same block.
+        deep = b'{"renderer": {"name": "mine"}, "zeta": ' + b"[" * 100000 + b"]" * 100000 + b"}"
+        for name, payload, ok in [("deep", deep, True), ("inf", b'{"zeta": -1e999}', False),
+                                  ("sur", b'{"zeta": "\\udc00"}', False)]:
+            with self.subTest(name):
+                path = os.path.join(self.dir, name + ".bin")
+                with open(path, "wb") as f:
+                    f.write(header_bytes(version=2) + struct.pack("<II", 128, len(payload)) + payload
+                            + struct.pack("<II6f", 1, 1, 1.5, 1.5, 1, 1, 1, 1))
+                if ok:
+                    run_pbrtfilm("info", path)
+                    self.assertEqual(sum(len(r) for _, r in pf.read_dump(path)), 1)
+                else:
+                    py, cpp = self.python_error(path), cli_error("info", path)
+                    self.assertEqual(py.split(": malformed JSON: ")[0], cpp.split(": malformed JSON: ")[0])
 
     def test_malformed_json_offset(self) -> None:
         path = os.path.join(self.dir, "m.json")

@@ -14,7 +14,7 @@ import numpy as np
 
 from _util import HERE, block, header_bytes  # noqa: E402 (sets sys.path)
 import pbrtfilm as pf  # noqa: E402
-from _cases import BINARY_CASES, JSON_CASES  # noqa: E402
+from _cases import BINARY_CASES, JSON_CASES, MALFORMED_JSON_CASES  # noqa: E402
 
 R1 = (1.5, 1.5, 0.25, 0.5, 1.0, 1.0)
 R2 = (2.25, 0.75, 1.0, 2.0, 3.0, 0.5)
@@ -57,6 +57,23 @@ class Messages(Tmp):
             with self.subTest(name):
                 path = self.put(name + ".json", text)
                 self.assertEqual(str(self.error(path)), expected.format(f=path))
+
+    def test_malformed_json_faults(self) -> None:
+        # lone surrogates: refused where Python's json would read them (nlohmann refuses them)
+        for name, text, expected in MALFORMED_JSON_CASES:
+            with self.subTest(name):
+                path = self.put(name + ".json", text)
+                self.assertEqual(str(self.error(path)), expected.format(f=path))
+
+    def test_hostile_json_is_a_dump_error(self) -> None:
+        # Deep nesting is a DumpError naming the file and the place, never a RecursionError,
+        # from read_header as from read_dump; so is an overflowing number.
+        for name, text in [("deep", '{"format": ' + "[" * 100000), ("inf", '{"format": "pbrt-samples", "version": 1e999}')]:
+            with self.subTest(name):
+                path = self.put(name + ".json", text)
+                with self.assertRaises(pf.DumpError) as cm:
+                    pf.read_header(path)
+                self.assertTrue(str(cm.exception).startswith(path + ":"), str(cm.exception))
 
     def test_header_faults_from_read_header(self) -> None:
         path = self.put("v.bin", header_bytes(version=3))
@@ -276,6 +293,23 @@ class Version2(Tmp):
             f"{path}:141: block 6: ancillary extension kind 255 (8 bytes) unknown to this version: "
             "skipped (it holds no records)"])
         self.assertTrue(all(issubclass(w.category, pf.DumpWarning) for w in caught))
+
+    def test_binary_settings_as_nlohmann_reads_them(self) -> None:
+        # A record nested deeper than Python's json can recurse is read (nlohmann's parser is
+        # iterative: the C++ reader accepts it); an overflowing number or a lone surrogate is refused.
+        deep = b'{"renderer": {"name": "mine"}, "zeta": ' + b"[" * 100000 + b"]" * 100000 + b"}"
+        path = self.put("deep.bin", header_bytes(version=2) + _ext(128, deep) + block(1, [R1]))
+        self.assertEqual(pf.read_header(path).settings["renderer"], {"name": "mine"})
+        self.assertEqual(len(list(pf.read_dump(path))), 1)
+        path = self.put("top.bin", header_bytes(version=2) + _ext(128, b"[" * 100000 + b"]" * 100000))
+        self.assertEqual(str(self.error(path)), f"{path}:48: block 1: settings: expected a JSON object, found an array")
+        for name, payload, message in [
+                ("inf", b'{"zeta": 1e999}', "malformed JSON: number overflow parsing '1e999'"),
+                ("sur", b'{"renderer": {"name": "\\ud800"}}',
+                 "malformed JSON: invalid string: surrogate U+D800..U+DBFF must be followed by U+DC00..U+DFFF")]:
+            with self.subTest(name):
+                path = self.put(name + ".bin", header_bytes(version=2) + _ext(128, payload))
+                self.assertEqual(str(self.error(path)), f"{path}:48: block 1: settings: {message}")
 
     def test_json_settings(self) -> None:
         doc = ('{"format": "pbrt-samples", "version": 2, "resolution": [4, 3], '
