@@ -8,6 +8,8 @@ import numbers
 import os
 import stat
 import sys
+import threading
+import warnings
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
@@ -17,6 +19,33 @@ from . import _settings as S
 from ._input import PathLike
 
 _counter = itertools.count()
+
+# The targets (resolved paths) of this process's open writers: a second writer
+# on one of them is refused at open (_claim), before it makes any file.
+_open_targets: set = set()
+_open_targets_lock = threading.Lock()
+
+
+def _claim(target: str, shown: str) -> None:
+    with _open_targets_lock:
+        if target in _open_targets:
+            raise OSError(errno.EBUSY, "another DumpWriter of this process is writing this file "
+                                       "(close or abort it first)", shown)
+        _open_targets.add(target)
+
+
+def _release(target: str) -> None:
+    with _open_targets_lock:
+        _open_targets.discard(target)
+
+
+def _identity(path: str):
+    """What a file is, to tell whether someone replaced or rewrote it: None if absent."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return None
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
 
 def _check_resolution(resolution) -> Tuple[int, int]:
@@ -76,10 +105,21 @@ class DumpWriter:
     Each ``add_*`` call writes its records at once as blocks of at most
     ``block_records`` records, converting one block at a time to float32 (no
     copy of the whole input). The file is written under a temporary name in the
-    target's folder (``.pbrtfilm-PID-N.tmp``) and renamed onto the target by a
-    clean ``close()`` / end of the ``with`` block; an exception inside the block,
-    ``abort()``, a failed write or a writer dropped unclosed removes it, leaving
-    any old file untouched.
+    target's folder (``.pbrtfilm-PID-N.tmp``, created exclusively) and renamed
+    onto the target by a clean ``close()`` / end of the ``with`` block; an
+    exception inside the block, ``abort()`` or a failed write removes it, leaving
+    any old file untouched. A writer garbage-collected unclosed does the same and
+    emits a ResourceWarning (its dump is lost).
+
+    A symbolic link as the path: the link's target is written (the temporary
+    file in the target's folder, renamed onto the resolved target); the link
+    stays a link. One target, one writer: a second DumpWriter of this process
+    on a file another one is writing raises OSError (``errno.EBUSY``) at once,
+    and ``close()`` refuses to rename over a target that changed since this
+    writer opened it (replaced, rewritten or created by another process): it
+    raises FileExistsError, discards this dump and keeps the other file. That
+    check and the rename are two steps: a writer that lands between them is
+    still overwritten.
     ``"-"`` (standard output), an existing FIFO or character device are written
     in place, as the C++ tool does. Every write is checked: a failure raises
     OSError naming the target (a full disk: ``errno.ENOSPC``).
@@ -102,9 +142,11 @@ class DumpWriter:
         self.samples_written = 0
         self.splats_written = 0
         self.blocks_written = 0
-        self._closed = False
+        self._closed = True  # until the file is open: a writer that failed to open has nothing to clean
         self._fd = -1
         self._tmp: Optional[str] = None
+        self._target: Optional[str] = None  # the resolved path renamed onto, claimed in _open_targets
+        self._target_was = None
         self._owns_fd = True
         if isinstance(path, str) and path == "-":
             self.path = "-"
@@ -124,14 +166,29 @@ class DumpWriter:
             if st is not None and (stat.S_ISFIFO(st.st_mode) or stat.S_ISCHR(st.st_mode)):
                 self._fd = os.open(self.path, os.O_WRONLY | os.O_CLOEXEC)
             else:
-                folder = os.path.dirname(self.path) or "."
-                while self._fd < 0:
-                    tmp = os.path.join(folder, f".pbrtfilm-{os.getpid()}-{next(_counter)}.tmp")
-                    try:
-                        self._fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
-                        self._tmp = tmp
-                    except FileExistsError:
-                        continue
+                # a symbolic link: write its target (the link stays a link)
+                target = os.path.realpath(self.path)
+                _claim(target, self.path)
+                self._target = target
+                try:
+                    self._target_was = _identity(target)
+                    folder = os.path.dirname(target)
+                    while self._fd < 0:
+                        tmp = os.path.join(folder, f".pbrtfilm-{os.getpid()}-{next(_counter)}.tmp")
+                        try:
+                            self._fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+                            self._tmp = tmp
+                        except FileExistsError:
+                            continue
+                except OSError as e:  # named by the target, not by the temporary file
+                    self._release()
+                    where = "" if target == os.path.abspath(self.path) else f" (the link's target {target})"
+                    raise OSError(e.errno, f"{e.strerror}: cannot create the dump's temporary file in "
+                                           f"{folder}{where}", self.path) from None
+                except BaseException:
+                    self._release()
+                    raise
+        self._closed = False
         try:
             self._write(F.pack_header(self.resolution, self.crop_window, F.COLOR_CODES[color],
                                       version=self.version))
@@ -206,18 +263,28 @@ class DumpWriter:
             if self._owns_fd:
                 os.close(fd)
             if self._tmp is not None:
-                os.replace(self._tmp, self.path)
+                if _identity(self._target) != self._target_was:
+                    raise FileExistsError(errno.EEXIST, "changed since this DumpWriter opened it (another writer "
+                                                        "wrote it): not overwritten, this dump is discarded",
+                                          self.path)
+                os.replace(self._tmp, self._target)
                 self._tmp = None
                 if self.fsync:
-                    dfd = os.open(os.path.dirname(self.path) or ".", os.O_RDONLY | os.O_DIRECTORY)
+                    dfd = os.open(os.path.dirname(self._target), os.O_RDONLY | os.O_DIRECTORY)
                     try:
                         os.fsync(dfd)
                     finally:
                         os.close(dfd)
             self._closed = True
+            self._release()
         except BaseException:
             self.abort()
             raise
+
+    def _release(self) -> None:
+        if self._target is not None:
+            _release(self._target)
+            self._target = None
 
     def abort(self) -> None:
         """Gives up: closes and removes the temporary file (the target stays as it was)."""
@@ -234,6 +301,7 @@ class DumpWriter:
                 pass
             self._tmp = None
         self._closed = True
+        self._release()
 
     @property
     def closed(self) -> bool:
@@ -250,4 +318,10 @@ class DumpWriter:
 
     def __del__(self) -> None:
         if not getattr(self, "_closed", True):
-            self.abort()
+            try:
+                gone = ("its temporary file is removed, no dump was made" if self._tmp is not None
+                        else "what it wrote stays incomplete")
+                warnings.warn(f"DumpWriter({self.path!r}) was garbage-collected, not closed: {gone}",
+                              ResourceWarning, source=self)
+            finally:
+                self.abort()

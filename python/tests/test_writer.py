@@ -307,3 +307,104 @@ class Settings(Base):
                     pf.DumpWriter(self.path, (16, 9), settings=settings)
                 self.assertEqual(str(cm.exception), message)
                 self.assertEqual(os.listdir(self.dir), [])
+
+
+class Misuse(Base):
+    """A writer dropped unclosed, two writers on one target, a missing folder, a symbolic link."""
+
+    def test_dropped_unclosed_warns_and_leaves_nothing(self) -> None:
+        import gc
+        import warnings
+        w = pf.DumpWriter(self.path, (4, 4))
+        w.add_samples(self.p, self.L)
+        self.assertEqual(len(self.leftovers()), 1)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            del w
+            gc.collect()
+        msgs = [str(c.message) for c in caught if issubclass(c.category, ResourceWarning)]
+        self.assertEqual(len(msgs), 1, [str(c.message) for c in caught])
+        self.assertIn(self.path, msgs[0])
+        self.assertIn("not closed", msgs[0])
+        self.assertFalse(os.path.exists(self.path))   # no final file
+        self.assertEqual(self.leftovers(), [])        # no temporary file
+
+    def test_a_writer_that_failed_to_open_does_not_warn(self) -> None:
+        import gc
+        import warnings
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            with self.assertRaises(OSError):
+                pf.DumpWriter(os.path.join(self.dir, "no", "such.bin"), (4, 4))
+            gc.collect()
+        self.assertEqual([c for c in caught if issubclass(c.category, ResourceWarning)], [])
+
+    def test_second_writer_on_an_open_target_is_refused(self) -> None:
+        first = pf.DumpWriter(self.path, (4, 4))
+        first.add_samples(self.p, self.L)
+        for name in (self.path, os.path.join(self.dir, ".", "dump.bin")):  # the same file, however named
+            with self.subTest(name):
+                with self.assertRaises(OSError) as cm:
+                    pf.DumpWriter(name, (8, 8))
+                self.assertEqual(cm.exception.errno, errno.EBUSY)
+                self.assertEqual(cm.exception.filename, name)
+        self.assertEqual(len(self.leftovers()), 1)    # the refused one made no file
+        first.close()
+        self.assertEqual(pf.read_header(self.path).resolution, (4, 4))
+        with pf.DumpWriter(self.path, (8, 8)) as again:  # free once the first is closed
+            again.add_samples(self.p, self.L)
+        self.assertEqual(pf.read_header(self.path).resolution, (8, 8))
+
+    def test_target_changed_since_open_is_not_overwritten(self) -> None:
+        for before in (None, b"the old file\n"):
+            with self.subTest(old_file=before is not None):
+                if before is not None:
+                    with open(self.path, "wb") as f:
+                        f.write(before)
+                elif os.path.exists(self.path):
+                    os.unlink(self.path)
+                w = pf.DumpWriter(self.path, (4, 4))
+                w.add_samples(self.p, self.L)
+                # another process (the C++ tool, another interpreter) writes the target meanwhile
+                subprocess.run([sys.executable, "-c", "import sys; open(sys.argv[1], 'wb').write(b'theirs')",
+                                self.path], check=True)
+                with self.assertRaises(FileExistsError) as cm:
+                    w.close()
+                self.assertEqual(cm.exception.filename, self.path)
+                self.assertIn("changed since", str(cm.exception))
+                self.assertTrue(w.closed)
+                with open(self.path, "rb") as f:
+                    self.assertEqual(f.read(), b"theirs")  # the other writer's file is kept
+                self.assertEqual(self.leftovers(), [])
+
+    def test_missing_folder_names_the_target(self) -> None:
+        target = os.path.join(self.dir, "no", "such.bin")
+        with self.assertRaises(FileNotFoundError) as cm:
+            pf.DumpWriter(target, (4, 4))
+        self.assertEqual(cm.exception.filename, target)
+        self.assertNotIn(".tmp", str(cm.exception))
+
+    def test_symbolic_link_target_is_written_through_the_link(self) -> None:
+        real_dir = os.path.join(self.dir, "real")
+        os.mkdir(real_dir)
+        real = os.path.join(real_dir, "dump.bin")
+        with open(real, "wb") as f:
+            f.write(b"old")
+        link = os.path.join(self.dir, "link.bin")
+        os.symlink(os.path.join("real", "dump.bin"), link)
+        w = pf.DumpWriter(link, (4, 4))
+        w.add_samples(self.p, self.L)
+        tmps = [n for n in os.listdir(real_dir) if n.endswith(".tmp")]
+        self.assertEqual(len(tmps), 1)                # the temporary file is in the target's folder
+        self.assertEqual(self.leftovers(), [])
+        w.close()
+        self.assertTrue(os.path.islink(link))         # the link stays a link ...
+        self.assertEqual(os.readlink(link), os.path.join("real", "dump.bin"))
+        self.assertEqual(sum(len(r) for _, r in pf.read_dump(real)), 50)  # ... onto the new dump
+        self.assertEqual([n for n in os.listdir(real_dir) if n.endswith(".tmp")], [])
+        # a dangling link: its target is created
+        os.unlink(real)
+        with pf.DumpWriter(link, (4, 4)) as w:
+            w.add_samples(self.p, self.L)
+        self.assertTrue(os.path.islink(link))
+        self.assertEqual(pf.read_header(real).resolution, (4, 4))
