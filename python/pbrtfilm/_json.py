@@ -128,6 +128,28 @@ def _first_lone_surrogate(text: str, limit: int) -> Optional[JsonFault]:
         pos = body_end
 
 
+def first_long_string(text: str, wanted: set) -> Optional[int]:
+    """The index of the opening quote of the first string token whose raw bytes
+    between the quotes exceed 1 MiB (the C++ reader's token limit) and whose value
+    is one of ``wanted``; None if there is none."""
+    pos = 0
+    while True:
+        q = text.find('"', pos)
+        if q < 0:
+            return None
+        m = _STRING.match(text, q)
+        body = m.end() - q - 2
+        if body * 4 > MAX_TOKEN_BYTES and len(text[q + 1:m.end() - 1].encode("utf-8", "surrogatepass")) > MAX_TOKEN_BYTES:
+            try:
+                if scanstring(text, q + 1, True)[0] in wanted:
+                    return q
+            except ValueError:
+                pass
+        if m.end() == q + 1 or not m.group().endswith('"'):
+            return None
+        pos = m.end()
+
+
 class _IterParser:
     """A JSON parser without recursion, for what Python's json cannot nest. Grammar,
     strings (json's scanstring) and numbers as json's; objects as ``object_pairs_hook``

@@ -279,6 +279,23 @@ def _settings_too_big(v) -> bool:
     return False
 
 
+def _long_strings(v, chars: int) -> set:
+    """The strings (keys and values) of a JSON value longer than ``chars`` characters."""
+    out = set()
+    todo = [v]
+    while todo:
+        x = todo.pop()
+        if isinstance(x, str):
+            if len(x) > chars:
+                out.add(x)
+        elif isinstance(x, _Obj):
+            for k, y in x:
+                todo += (k, y)
+        elif isinstance(x, list):
+            todo += x
+    return out
+
+
 _TOP_KEYS = ("format", "version", "resolution", "crop_window", "color", "settings", "samples", "splats")
 _HEADER_KEYS = _TOP_KEYS[:6]
 
@@ -314,6 +331,16 @@ class _JsonReader:
         if self._cut is not None:
             end = len(text)  # what follows the cut is never reached
         rest = len(text) - len(text[end:].lstrip(" \t\n\r"))
+        # A string over 1 MiB is refused by the C++ reader (its token limit); where Python
+        # would take one (a settings record), it is found here and refused at its quote.
+        self._long_string_at = None
+        if len(text) > J.MAX_TOKEN_BYTES and isinstance(self.doc, _Obj):
+            for key, v in self.doc:
+                if key == "settings" and isinstance(v, _Obj) and not _settings_too_big(v):
+                    long = _long_strings(v, J.MAX_TOKEN_BYTES // 6)  # 6 bytes at most per character (\\uXXXX)
+                    at = J.first_long_string(text, long) if long else None
+                    self._long_string_at = None if at is None else offset(at)
+                    break
         self._trailing = offset(rest) if rest < len(text) else None
         self._items = self._walk()
         first = next(self._items)
@@ -388,6 +415,8 @@ class _JsonReader:
                 if _settings_too_big(v):
                     raise self._fail(key, f"record nested deeper than {_SETTINGS_MAX_LEVELS} levels or with over "
                                           f"{_SETTINGS_MAX_VALUES} values")
+                if self._long_string_at is not None:
+                    raise DumpError(self.file, "string longer than 1 MiB", self._long_string_at)
                 try:
                     settings = S.check_settings(S._as_dict(v), f"{self.file}: settings")
                 except S.SettingsError as e:
@@ -521,7 +550,8 @@ def read_dump(path: PathLike, max_records: int = DEFAULT_MAX_RECORDS,
     Differences from the C++ for JSON: malformed JSON names Python's
     parser's message and position (as a byte offset), a syntax error after a
     structural fault is reported first, and the 1 MiB token limit is applied
-    only to a number that overflows. Otherwise the verdicts are nlohmann's
+    only where Python would take the token (an overflowing number, a string of
+    the settings record; a string that long elsewhere is refused anyway). Otherwise the verdicts are nlohmann's
     (_json.py): overflowing numbers and lone surrogates are refused, deep
     nesting is a DumpError, never a RecursionError.
     """

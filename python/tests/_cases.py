@@ -280,3 +280,10 @@ MALFORMED_JSON_CASES = [
     ("surrogate_in_array", "{" + _JHEAD + ', "samples": [{"pFilm": [1, "\\udfff"]}]}', "{f}:95: " + _LOW),
     ("bad_escape", '{"format": "\\x41"}', "{f}:13: malformed JSON: Invalid \\escape"),
 ]
+
+# The C++ reader's 1 MiB token limit, where Python would take the string (a settings record).
+JSON_CASES += [
+    ("settings_string_over_1MiB", _settings_doc('"' + "a" * (1 << 20) + 'b"'), "{f}:81: string longer than 1 MiB"),
+    ("settings_key_over_1MiB", "{" + _J2HEAD + ', "settings": {"' + "\\u00e9" * 180000 + '": 1}}',
+     "{f}:76: string longer than 1 MiB"),
+]
