@@ -1274,8 +1274,17 @@ int RunExplain(ExplainArgs& a, CLI::App& sub) {
     const std::vector<Point2i> bright = BrightestPixels(eo.rec, a.topPixels);
     eo.pixels.insert(eo.pixels.end(), bright.begin(), bright.end());
   }
-  const std::vector<PixelExplanation> e = Explain(eo);
-  std::fputs((a.json ? ExplainJson(e) : ExplainText(e, eo)).c_str(), stdout);
+  // the report streams: each pixel's lines as soon as the pass is over and it is finished
+  const bool array = a.json && eo.pixels.size() != 1;
+  bool first = true;
+  if (array) std::fputs("[\n", stdout);
+  ExplainEach(eo, [&](PixelExplanation&& e) {
+    const std::string part = a.json ? ExplainJsonPixel(e, array) : ExplainText(e);
+    if (array && !first) std::fputs(",\n", stdout);
+    std::fputs(part.c_str(), stdout);
+    first = false;
+  });
+  if (array) std::fputs("\n]\n", stdout);
   return kExitOk;
 }
 

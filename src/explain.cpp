@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sys/stat.h>
 #include <queue>
 #include <unordered_map>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include "film.h"
 #include "filter_table.h"
 #include "footprint.h"
+#include "memory_budget.h"
 #include "validity.h"
 
 namespace pbrtfilm {
@@ -56,6 +58,12 @@ bool HeapLess(const Target::Entry& a, const Target::Entry& b) {
 }  // namespace
 
 std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
+  std::vector<PixelExplanation> out;
+  ExplainEach(o, [&](PixelExplanation&& e) { out.push_back(std::move(e)); });
+  return out;
+}
+
+void ExplainEach(const ExplainOptions& o, const std::function<void(PixelExplanation&&)>& each) {
   const ReconstructOptions& f = o.rec;
   f.Validate();
   if (o.pixels.empty()) throw UsageError("explain: no pixel given (--pixel X Y or --top-pixels N)");
@@ -82,6 +90,32 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
   }
   const FilterTable table = FilterTable::Make(f.film.filter, f.film.tableSize);
   const std::vector<InputInfo> inputs = src->Inputs();
+  {
+    // What the pass holds: per pixel two heaps of at most --top records each,
+    // and no more records than the inputs hold, each reaching at most its
+    // footprint's pixels (a record is at least 24 bytes, binary or JSON).
+    uint64_t longest = 0, records = 0;
+    bool bounded = true;
+    for (const InputInfo& in : inputs) longest = std::max<uint64_t>(longest, in.name.size());
+    for (const std::string& path : f.read.inputs) {
+      struct stat st {};
+      if (path != "-" && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
+        records += uint64_t(st.st_size) / sizeof(Record);
+      else
+        bounded = false;
+    }
+    const uint64_t entry = sizeof(Target::Entry) + (longest > 15 ? longest + 1 : 0);
+    const uint64_t area = uint64_t(2 * std::ceil(f.film.filter.radius.x) + 2) * uint64_t(2 * std::ceil(f.film.filter.radius.y) + 2);
+    uint64_t held = uint64_t(targets.size()) * 2 * uint64_t(o.top);
+    if (bounded) held = std::min(held, records * area);
+    MemoryEstimate me;
+    me.baseline = CurrentRssBytes();
+    me.Add("top records (" + std::to_string(targets.size()) + " pixels x --top " + std::to_string(o.top) + ")",
+           held * entry);
+    me.Add("pixels", uint64_t(targets.size()) * (sizeof(Target) + 64));
+    me.Add("chunk", uint64_t(ro.chunkRecords) * sizeof(Record) * 2);
+    CheckMemory(me, "explain", "ask for fewer pixels (--pixel, --top-pixels) or a smaller --top");
+  }
   const ColorSpace color = h.color;
   const double scale = double(f.develop.scale), splatScale = double(f.develop.splatScale);
   auto wanted = [&](const std::vector<Target::Entry>& heap, double key) {
@@ -207,7 +241,6 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
       out[k] = (v + splatScale * srgb[k]) * scale;
     }
   };
-  std::vector<PixelExplanation> out;
   for (Target& t : targets) {
     PixelExplanation e;
     e.pixel = t.p;
@@ -251,9 +284,10 @@ std::vector<PixelExplanation> Explain(const ExplainOptions& o) {
     if (removedSamples == t.samples) s[0] = s[1] = s[2] = w = 0;
     if (removedSplats == t.splats) sp[0] = sp[1] = sp[2] = 0;
     develop(s, w, sp, e.without);
-    out.push_back(std::move(e));
+    std::vector<Target::Entry>().swap(t.heapS);  // this pixel's records are in e now
+    std::vector<Target::Entry>().swap(t.heapP);
+    each(std::move(e));
   }
-  return out;
 }
 
 std::vector<Point2i> BrightestPixels(const ReconstructOptions& o, int n) {
@@ -282,10 +316,16 @@ std::vector<Point2i> BrightestPixels(const ReconstructOptions& o, int n) {
   return px;
 }
 
-std::string ExplainText(const std::vector<PixelExplanation>& all, const ExplainOptions& o) {
+std::string ExplainText(const std::vector<PixelExplanation>& all) {
+  std::string s;
+  for (const PixelExplanation& e : all) s += ExplainText(e);
+  return s;
+}
+
+std::string ExplainText(const PixelExplanation& e) {
   std::ostringstream s;
   s.precision(7);
-  for (const PixelExplanation& e : all) {
+  {
     s << "pixel (" << e.pixel.x << ", " << e.pixel.y << "): value " << e.value[0] << " " << e.value[1] << " "
       << e.value[2] << " from " << e.samples << " camera sample" << (e.samples == 1 ? "" : "s") << " (weight sum "
       << e.weightSum << ") and " << e.splats << " splat" << (e.splats == 1 ? "" : "s") << "\n";
@@ -304,7 +344,6 @@ std::string ExplainText(const std::vector<PixelExplanation>& all, const ExplainO
     s << "value without these " << e.top.size() << ": " << e.without[0] << " " << e.without[1] << " " << e.without[2]
       << "\n";
   }
-  (void)o;
   return s.str();
 }
 
@@ -314,10 +353,9 @@ static nlohmann::json Num(double v) {
   return v;
 }
 
-std::string ExplainJson(const std::vector<PixelExplanation>& all) {
+static nlohmann::json PixelJson(const PixelExplanation& e) {
   using nlohmann::json;
-  json arr = json::array();
-  for (const PixelExplanation& e : all) {
+  {
     json top = json::array();
     for (const Contribution& c : e.top)
       top.push_back({{"kind", c.kind == 1 ? "sample" : "splat"},
@@ -331,15 +369,31 @@ std::string ExplainJson(const std::vector<PixelExplanation>& all) {
                      {"filter_weight", Num(c.filterWeight)},
                      {"value", {Num(c.value[0]), Num(c.value[1]), Num(c.value[2])}},
                      {"share", Num(c.share)}});
-    arr.push_back({{"pixel", {e.pixel.x, e.pixel.y}},
+    return json{{"pixel", {e.pixel.x, e.pixel.y}},
                    {"value", {Num(e.value[0]), Num(e.value[1]), Num(e.value[2])}},
                    {"value_without_top", {Num(e.without[0]), Num(e.without[1]), Num(e.without[2])}},
                    {"samples", e.samples},
                    {"splats", e.splats},
                    {"weight_sum", Num(e.weightSum)},
-                   {"top", top}});
+                   {"top", top}};
   }
+}
+
+std::string ExplainJson(const std::vector<PixelExplanation>& all) {
+  nlohmann::json arr = nlohmann::json::array();
+  for (const PixelExplanation& e : all) arr.push_back(PixelJson(e));
   return (arr.size() == 1 ? arr[0] : arr).dump(2) + "\n";
+}
+
+std::string ExplainJsonPixel(const PixelExplanation& e, bool inArray) {
+  const std::string d = PixelJson(e).dump(2);
+  if (!inArray) return d + "\n";
+  std::string o = "  ";  // as nlohmann indents an element of an array
+  for (char c : d) {
+    o += c;
+    if (c == '\n') o += "  ";
+  }
+  return o;
 }
 
 }  // namespace pbrtfilm

@@ -2,6 +2,7 @@
 // One streaming pass over the dump in bounded memory (a top-K heap per pixel),
 // with the film settings, filter and validity policies of `reconstruct`.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,14 +39,25 @@ struct PixelExplanation {
   std::vector<Contribution> top;  // largest |luminance part| first
 };
 
-std::vector<PixelExplanation> Explain(const ExplainOptions& o);
+// One pass over the dump, then each pixel's explanation in the order of
+// o.pixels, handed to `each` as soon as it is finished (its records are then
+// freed): the report streams. Before reading, the memory the pass holds (the
+// top records of every pixel, bounded by the records the inputs can hold) is
+// checked against what the process may use (memory_budget.h): beyond it,
+// InputError before allocating, with both figures.
+void ExplainEach(const ExplainOptions& o, const std::function<void(PixelExplanation&&)>& each);
+std::vector<PixelExplanation> Explain(const ExplainOptions& o);  // ExplainEach, collected
 // The n pixels of largest luminance in the reconstruction (ties: the first in
 // row order), for --top-pixels: a full reconstruction in memory, so the
 // dump is read twice (refused on stdin).
 std::vector<Point2i> BrightestPixels(const ReconstructOptions& o, int n);
 
-std::string ExplainText(const std::vector<PixelExplanation>& e, const ExplainOptions& o);
+std::string ExplainText(const PixelExplanation& e);  // one pixel's lines
+std::string ExplainText(const std::vector<PixelExplanation>& e);
 // {"pixel": [x, y], "value": [r, g, b], "value_without_top": [...], "top": [...]}, an array of them for several pixels
 std::string ExplainJson(const std::vector<PixelExplanation>& e);
+// The same streamed: one pixel's object, indented as an element of the array when `inArray`
+// (the caller writes "[\n", ",\n" between the elements and "\n]\n").
+std::string ExplainJsonPixel(const PixelExplanation& e, bool inArray);
 
 }  // namespace pbrtfilm

@@ -73,6 +73,23 @@ std::string DirOf(const std::string& path) {
 
 std::atomic<unsigned> g_counter{0};
 
+// The file a path names, its symbolic links followed (each one relative to
+// the folder of the link), existing or not: an output that is a link is
+// written where the link points, and the link stays a link.
+std::string FollowLinks(const std::string& path) {
+  std::string p = path;
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat st {};
+    if (::lstat(p.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return p;
+    std::vector<char> buf(size_t(st.st_size > 0 ? st.st_size : 4096) + 1);
+    const ssize_t n = ::readlink(p.c_str(), buf.data(), buf.size());
+    if (n < 0 || size_t(n) >= buf.size()) return p;  // changed under us: the rename will tell
+    const std::string link(buf.data(), size_t(n));
+    p = link[0] == '/' ? link : DirOf(p) + "/" + link;
+  }
+  throw InputError("output " + path + ": too many levels of symbolic links");
+}
+
 constexpr size_t kBufferBytes = 1 << 20;
 
 }  // namespace
@@ -120,8 +137,9 @@ OutputFile::OutputFile(const std::string& target, const OutputOptions& opts) : t
     std::fflush(stdout);  // what stdio already holds goes first
     fd_ = 1;
   } else {
+    final_ = FollowLinks(target);
     struct stat st {};
-    if (::stat(target.c_str(), &st) == 0) {
+    if (::stat(final_.c_str(), &st) == 0) {
       if (S_ISDIR(st.st_mode)) throw InputError("output " + target + ": is a directory");
       if (S_ISFIFO(st.st_mode) || S_ISCHR(st.st_mode)) {
         fd_ = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
@@ -132,7 +150,7 @@ OutputFile::OutputFile(const std::string& target, const OutputOptions& opts) : t
       }
     }
     if (fd_ < 0) {
-      const std::string dir = DirOf(target);
+      const std::string dir = DirOf(final_);
       struct stat ds {};
       if (::stat(dir.c_str(), &ds) != 0 || !S_ISDIR(ds.st_mode))
         throw InputError("output " + target + ": folder " + dir + " does not exist");
@@ -242,11 +260,11 @@ void OutputFile::Commit() {
       fd_ = -1;
       ownsFd_ = false;
       if (::close(fd) != 0) Fail(errno, "close failed");
-      if (::rename(tmp_.c_str(), target_.c_str()) != 0) Fail(errno, "cannot rename the finished file into place");
+      if (::rename(tmp_.c_str(), final_.c_str()) != 0) Fail(errno, "cannot rename the finished file into place");
       Unregister(slot_);
       committed_ = true;
       if (opts_.fsync) {
-        const std::string dir = DirOf(target_);
+        const std::string dir = DirOf(final_);
         const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
         const bool ok = dfd >= 0 && ::fsync(dfd) == 0;
         const int err = errno;

@@ -77,6 +77,7 @@ class OutputFile {
   [[noreturn]] void Fail(int err, const std::string& what);
 
   std::string target_, tmp_;
+  std::string final_;  // what the temporary file is renamed onto: target_, its symbolic links followed
   OutputOptions opts_;
   int fd_ = -1;
   bool ownsFd_ = false;

@@ -532,5 +532,32 @@ n=$((n+1)); [ ! -e "$d-0.bin" ] || fail "split -o DIR wrote $d-0.bin"
 expect 2 '--radius: 1e-300 is out of the range of a float \(it would be 0\)' -- "$BIN" reconstruct "$EX" -o "$T/r.exr" --radius 1e-300
 expect 2 'filter radius 2000 is unusable' -- "$BIN" reconstruct "$EX" -o "$T/r.exr" --filter gaussian --radius 2000
 
+# explain is bounded: what its pass would hold is checked before reading
+# (exit 1 with both figures, nothing on stdout); a small ask runs in the same
+# limit, and the report streams pixel by pixel (several pixels: one JSON array)
+expect 1 'explain needs .*top records \(5000 pixels x --top 1000000\).* but this process may use .*ulimit -v 250000\); ask for fewer pixels' -- \
+  sh -c "ulimit -v 250000; '$BIN' explain '$EX' --top-pixels 5000 --top 1000000 > '$T/ex.out'"
+n=$((n+1)); [ ! -s "$T/ex.out" ] || fail "a refused explain wrote a report"
+expect 0 '^pixel \(3, 3\)' -- sh -c "ulimit -v 250000; '$BIN' explain '$EX' --pixel 3 3 --top 5"
+expect 0 '^3 \[3, 3\] \[4, 3\]$' -- sh -c "'$BIN' explain '$EX' --pixel 3 3 --pixel 4 3 --top-pixels 1 --top 2 --json | /usr/bin/python3 -c \"import json,sys; d=json.load(sys.stdin); print(len(d), d[0]['pixel'], d[1]['pixel'])\""
+
+# an output that is a symbolic link: the file it points to is written (by a
+# temporary file in that file's folder, renamed onto it), the link stays a link
+d=$T/links; mkdir -p "$d/real" "$d/other"
+echo old > "$d/real/img.pfm"
+ln -s real/img.pfm "$d/rel.pfm"; ln -s "$d/rel.pfm" "$d/other/chain.pfm"; ln -s real/new.pfm "$d/dangling.pfm"
+ln -s loop1.pfm "$d/loop2.pfm"; ln -s loop2.pfm "$d/loop1.pfm"
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$d/other/chain.pfm" -q
+n=$((n+1)); { [ -L "$d/rel.pfm" ] && [ -L "$d/other/chain.pfm" ] && [ "$(readlink "$d/rel.pfm")" = real/img.pfm ]; } || fail "an output link was replaced"
+n=$((n+1)); [ "$(head -c 2 "$d/real/img.pfm")" = PF ] || fail "the link's target was not written"
+expect 0 '' -- "$BIN" reconstruct "$EX" -o "$d/dangling.pfm" -q
+n=$((n+1)); { [ -L "$d/dangling.pfm" ] && [ -f "$d/real/new.pfm" ]; } || fail "a dangling output link was not written through"
+n=$((n+1)); [ -z "$(find "$d" -name '.pbrtfilm-*')" ] || fail "temporary files left in $d"
+expect 1 'loop1.pfm: too many levels of symbolic links' -- "$BIN" reconstruct "$EX" -o "$d/loop1.pfm" -q
+# a link to an input is that input: refused, the input untouched
+cp "$EX" "$d/in.bin"; ln -s in.bin "$d/in-link.bin"; sum0=$(cksum < "$d/in.bin")
+expect 2 "is also an input" -- "$BIN" annotate "$d/in.bin" -o "$d/in-link.bin" --pbrt-scene "$SRC/data/example.pbrt"
+n=$((n+1)); [ "$(cksum < "$d/in.bin")" = "$sum0" ] || fail "an input was overwritten through a link"
+
 echo "$((n - fails))/$n robustness checks passed"
 [ "$fails" = 0 ]
