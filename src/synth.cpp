@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "memory_budget.h"
 #include "dump_writer.h"
 #include "errors.h"
 #include "parallel.h"
@@ -281,6 +282,10 @@ Image ReferenceImage(const SceneParams& s, const FilterParams& filter, int order
   ValidateFilterParams(filter);
   const Geometry g = Geo(s);
   const GL gl(order);
+  MemoryEstimate e;  // the guard every command has (memory_budget.h)
+  e.baseline = CurrentRssBytes();
+  e.Add("reference image", uint64_t(s.resolution.x) * uint64_t(s.resolution.y) * 3 * sizeof(float));
+  CheckMemory(e, "synth --reference", "a smaller --resolution");
   Image img;
   img.fullResolution = s.resolution;
   img.dataWindow = {{0, 0}, s.resolution};

@@ -541,6 +541,10 @@ n=$((n+1)); [ ! -s "$T/ex.out" ] || fail "a refused explain wrote a report"
 expect 0 '^pixel \(3, 3\)' -- sh -c "ulimit -v 250000; '$BIN' explain '$EX' --pixel 3 3 --top 5"
 expect 0 '^3 \[3, 3\] \[4, 3\]$' -- sh -c "'$BIN' explain '$EX' --pixel 3 3 --pixel 4 3 --top-pixels 1 --top 2 --json | /usr/bin/python3 -c \"import json,sys; d=json.load(sys.stdin); print(len(d), d[0]['pixel'], d[1]['pixel'])\""
 
+expect 1 'synth --reference needs .*reference image.* but this process may use .*a smaller --resolution' -- \
+  sh -c "ulimit -v 250000; '$BIN' synth constant --resolution 20000 20000 --spp 1 --reference '$T/synth-ref.exr'"
+n=$((n+1)); [ ! -e "$T/synth-ref.exr" ] || fail "a refused synth wrote its reference"
+
 # an output that is a symbolic link: the file it points to is written (by a
 # temporary file in that file's folder, renamed onto it), the link stays a link
 d=$T/links; mkdir -p "$d/real" "$d/other"
