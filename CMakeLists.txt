@@ -41,6 +41,9 @@ include(GNUInstallDirs)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# Compressed dumps (src/compress.h): Debian's libzstd-dev and zlib1g-dev.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(ZLIB REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -53,6 +56,7 @@ add_library(pbrtfilm_core STATIC
   src/filters.cpp
   src/filter_table.cpp
   src/sample_reader.cpp
+  src/compress.cpp
   src/dump_settings.cpp
   src/sample_reader_json.cpp
   src/film.cpp
@@ -89,7 +93,7 @@ target_include_directories(pbrtfilm_core PUBLIC src include ${CMAKE_BINARY_DIR}/
 set_target_properties(pbrtfilm_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm_core PUBLIC OpenEXR::OpenEXR
-  nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS})
+  nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS} PkgConfig::ZSTD ZLIB::ZLIB)
 
 # OpenImageIO, loaded with dlopen only for PNG/TIFF/HDR output (src/oiio_module.h).
 add_library(pbrtfilm_oiio MODULE src/oiio_module.cpp)

@@ -2,7 +2,9 @@
 # Installs the Debian packages pbrtfilm needs to build, test and benchmark,
 # and those of the farm tests (scripts/test-slurm.sh: slurm-wlm, munge;
 # scripts/test-farm-ssh.sh: openssh-server, rsync) and of the Python module
-# (python/: python3-numpy, python3-openimageio). Installs only what is
+# (python/: python3-numpy, python3-openimageio; python3-zstandard for
+# compressed dumps). libzstd-dev and zlib1g-dev read and write compressed
+# dumps (zstd, the CLI, makes test inputs). Installs only what is
 # missing; prints nothing when everything is there. dpkg-dev gives cpack the
 # dependency list of the .deb (dpkg-shlibdeps); man-db checks the man page.
 set -euo pipefail
@@ -11,6 +13,7 @@ pkgs=(build-essential cmake pkg-config
       libcli11-dev nlohmann-json3-dev catch2
       clang libclang-rt-14-dev parallel gnuplot-nox python3 python3-numpy python3-openimageio
       slurm-wlm munge openssh-server openssh-client rsync iproute2
+      libzstd-dev zlib1g-dev zstd python3-zstandard
       dpkg-dev man-db)
 installed=$(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${pkgs[@]}" 2>/dev/null || true)
 missing=()

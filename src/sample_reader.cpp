@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "compress.h"
 #include "dump_settings.h"
 #include "errors.h"
 #include "memory_budget.h"
@@ -57,7 +58,30 @@ ByteInput::~ByteInput() {
   if (ownsFd_ && fd_ >= 0) ::close(fd_);
 }
 
+void ByteInput::StartDecoding(StreamCodec c) {
+  if (dec_ || offset_ != 0) throw InputError(name_ + ": internal: decoding started twice or after reading");
+  compressedSize_ = size_;
+  dec_ = StreamDecoder::Make(c, name_, [this](void* dst, size_t n) { return SourceRead(dst, n, false); });
+  dec_->Prime(buf_.data() + pos_, len_ - pos_);  // the bytes looked at for the magic
+  pos_ = len_ = 0;
+  size_ = 0;  // the decompressed size is not known
+  if (buf_.size() < kBufferBytes) buf_.resize(kBufferBytes);
+}
+
 size_t ByteInput::RawRead(void* dst, size_t n, bool whole) {
+  if (!dec_) return SourceRead(dst, n, whole);
+  auto* p = static_cast<unsigned char*>(dst);
+  size_t got = 0;
+  while (got < n) {
+    const size_t k = dec_->Decode(p + got, n - got);
+    if (k == 0) break;
+    got += k;
+    if (!whole) break;
+  }
+  return got;
+}
+
+size_t ByteInput::SourceRead(void* dst, size_t n, bool whole) {
   if (mem_) {
     const size_t k = std::min(n, memSize_ - memPos_);
     std::memcpy(dst, mem_ + memPos_, k);
@@ -284,6 +308,15 @@ class BinaryReader final : public SampleSource {
       size_t n = size_t(std::min<uint64_t>(left_, limit - chunk.Size()));
       size_t old = dst.size();
       dst.resize(old + n);
+      if (packed_) {  // a compressed block, decoded when its header was read
+        // Messages place record k of the block at the block's offset + 24 k.
+        chunk.spans.push_back(RecordSpan{kind_, false, old, n, blockAt_ + packedPos_ * sizeof(Record), block_,
+                                         blockRecords_});
+        std::memcpy(dst.data() + old, packedRecs_.data() + packedPos_, n * sizeof(Record));
+        packedPos_ += n;
+        left_ -= n;
+        continue;
+      }
       chunk.spans.push_back(RecordSpan{kind_, false, old, n, in_->Offset(), block_, blockRecords_});
       size_t got = in_->Read(dst.data() + old, n * sizeof(Record));
       if (got < n * sizeof(Record)) {
@@ -448,6 +481,8 @@ class BinaryReader final : public SampleSource {
     ++block_;
     kind_ = U32(b);
     uint64_t count = U32(b + 4);
+    packed_ = false;
+    if (header_.version >= 2 && kind_ == kPackedBlock) return ReadPackedBlock(count, at);
     if (header_.version >= 2 && kind_ >= 3 && kind_ <= 255) {
       SkipExtension(kind_, count, at);
       return std::nullopt;
@@ -469,6 +504,58 @@ class BinaryReader final : public SampleSource {
                        " remain (truncated dump; --allow-truncated keeps the complete records)");
     }
     return true;
+  }
+
+  // A compressed record block (kind 3, src/compress.h): read whole and
+  // decoded here, on the thread that reads (the read-ahead worker of a run,
+  // while the previous chunk is classified). True when it holds records, nullopt
+  // when a cut-off block was dropped under --allow-truncated.
+  std::optional<bool> ReadPackedBlock(uint64_t bytes, uint64_t at) {
+    const std::string& f = in_->Name();
+    const std::string block = "block " + std::to_string(block_) + ": compressed block: ";
+    if (bytes < kPackedHeaderBytes)
+      throw InputError::AtOffset(f, at + 4, block + std::to_string(bytes) + " payload bytes, fewer than its " +
+                                                std::to_string(kPackedHeaderBytes) + "-byte sub-header");
+    unsigned char sub[kPackedHeaderBytes];
+    const size_t gotSub = in_->Read(sub, sizeof sub);
+    if (gotSub < sizeof sub) return PackedCut(at, 0);
+    const PackedHeader ph = ReadPackedHeader(sub);
+    const std::string problem = PackedHeaderProblem(ph, bytes);
+    if (!problem.empty()) throw InputError::AtOffset(f, at + 8, block + problem);
+    const uint64_t frameBytes = bytes - kPackedHeaderBytes;
+    if (in_->Size() && frameBytes > in_->Size() - in_->Offset() && !opts_.allowTruncated)
+      throw InputError::AtOffset(f, at, block + std::to_string(bytes) + " payload bytes announced but only " +
+                                            std::to_string(in_->Size() - in_->Offset() + kPackedHeaderBytes) +
+                                            " remain (truncated dump; --allow-truncated drops the block's " +
+                                            std::to_string(ph.count) + " records)");
+    frame_.resize(size_t(frameBytes));
+    if (in_->Read(frame_.data(), frame_.size()) < frame_.size()) return PackedCut(at, ph.count);
+    packedRecs_.resize(ph.count);
+    const std::string err = UnpackRecords(frame_.data(), frame_.size(), ph.count, packedRecs_.data(), scratch_);
+    if (!err.empty()) throw InputError::AtOffset(f, at + 8 + kPackedHeaderBytes, block + err);
+    ++stats_.blocks;
+    kind_ = ph.kind;
+    left_ = ph.count;
+    blockRecords_ = ph.count;
+    blockAt_ = at;
+    packedPos_ = 0;
+    packed_ = true;
+    return true;
+  }
+
+  // The input ends inside a compressed block: its records cannot be decoded.
+  std::optional<bool> PackedCut(uint64_t at, uint32_t count) {
+    const std::string& f = in_->Name();
+    const std::string lost = count ? std::to_string(count) + " records" : std::string("its records");
+    if (!opts_.allowTruncated)
+      throw InputError::AtOffset(f, at, "block " + std::to_string(block_) + ": compressed block: input ends inside "
+                                            "the block, " + lost + " lost (truncated dump; --allow-truncated keeps "
+                                            "the blocks before it)");
+    stats_.truncatedRecordsLost += count;
+    stats_.warnings.push_back(f + ":" + std::to_string(at) + ": block " + std::to_string(block_) +
+                              " (compressed) is truncated: " + lost + " lost");
+    done_ = true;
+    return false;
   }
 
   void Truncated(uint64_t lost, uint64_t at) {
@@ -494,6 +581,11 @@ class BinaryReader final : public SampleSource {
   bool done_ = false;
   std::set<uint32_t> skippedKinds_;
   uint64_t blockRecords_ = 0;
+  // The current compressed block, decoded, and how far it was handed out.
+  bool packed_ = false;
+  size_t packedPos_ = 0;
+  RecordVector packedRecs_;
+  std::vector<unsigned char> frame_, scratch_;
 };
 
 // Several inputs as one stream. All headers are read up front so that a
@@ -612,8 +704,8 @@ struct Compression {
 };
 
 const Compression kCompressions[] = {
-    {"gzip", "\x1f\x8b", 2, "zcat/zstdcat"},
-    {"zstd", "\x28\xb5\x2f\xfd", 4, "zcat/zstdcat"},
+    {"gzip", "\x1f\x8b", 2, ""},
+    {"zstd", "\x28\xb5\x2f\xfd", 4, ""},
     {"xz", "\xfd" "7zXZ\0", 6, "xzcat"},
     {"bzip2", "BZh", 3, "bzcat"},  // and a block size digit, checked below
 };
@@ -625,14 +717,23 @@ bool IsBlank(int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 std::unique_ptr<SampleSource> OpenDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts) {
   // Judged from the first bytes only, each looked at as it arrives (a pipe
   // may not send more until we answer).
+  // gzip and zstd are decoded here, below both readers (so a compressed JSON
+  // dump reads too); the other two are named with their tool.
   for (const Compression& c : kCompressions) {
     if (!StartsWith(*in, c.magic, c.magicBytes)) continue;
     if (c.name == std::string("bzip2")) {
       const int level = in->PeekByte(3);
       if (level < '1' || level > '9') continue;
     }
-    throw InputError::AtOffset(in->Name(), 0, std::string("compressed input (") + c.name + "): decompress with " +
-                                                  c.tools + " and read from -");
+    const bool ours = c.name == std::string("gzip") || c.name == std::string("zstd");
+    if (in->Decoding())
+      throw InputError::AtOffset(in->Name(), 0, std::string("compressed twice (") + c.name +
+                                                    " inside the outer stream): decompress the outer one first");
+    if (!ours)
+      throw InputError::AtOffset(in->Name(), 0, std::string("compressed input (") + c.name + "): decompress with " +
+                                                    c.tools + " and read from -");
+    in->StartDecoding(c.name == std::string("gzip") ? StreamCodec::Gzip : StreamCodec::Zstd);
+    return OpenDump(std::move(in), opts);
   }
   // JSON: the first byte that is not blank (after a UTF-8 byte order mark)
   // opens an object or an array. Blanks past the look-ahead cannot start a

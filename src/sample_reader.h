@@ -1,7 +1,8 @@
 // Streaming readers for sample dumps: binary v1 and JSON, from files or stdin
 // ("-"). A reader hands out chunks of at most `chunkRecords` records, so
 // memory stays bounded whatever the size of the dump. The encoding is detected
-// from the content ('{' -> JSON, "PBRTSMP\0" -> binary), not the file name.
+// from the content ('{' -> JSON, "PBRTSMP\0" -> binary), not the file name;
+// gzip and zstd input (whole-stream compression) is decoded on the way in.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -60,6 +61,8 @@ class SampleSource {
 std::unique_ptr<SampleSource> OpenDump(const std::string& path, const ReaderOptions& opts);
 
 class ByteInput;
+class StreamDecoder;
+enum class StreamCodec;
 // The same from an opened input (a file, stdin or memory, see ByteInput).
 std::unique_ptr<SampleSource> OpenDump(std::unique_ptr<ByteInput> in, const ReaderOptions& opts);
 
@@ -87,6 +90,12 @@ class ByteInput {
   // Reads from memory that outlives the input (fuzzers, tests).
   static std::unique_ptr<ByteInput> FromMemory(const std::string& name, const void* data, size_t size);
   ~ByteInput();
+  // From here on hands out the decompressed stream: the input (nothing
+  // consumed yet) is gzip or zstd. Offset() counts decompressed bytes, Size()
+  // is 0 (unknown); a corrupt or truncated stream throws from the reads.
+  void StartDecoding(StreamCodec c);
+  bool Decoding() const { return bool(dec_); }
+  uint64_t CompressedSize() const { return compressedSize_; }
   ByteInput(const ByteInput&) = delete;
   ByteInput& operator=(const ByteInput&) = delete;
   // Reads up to n bytes; returns the count (short only at end of input).
@@ -111,13 +120,15 @@ class ByteInput {
   int fd_ = -1;
   bool ownsFd_ = false;
   std::string name_;
-  uint64_t offset_ = 0, size_ = 0;
+  uint64_t offset_ = 0, size_ = 0, compressedSize_ = 0;
   std::vector<unsigned char> buf_;
+  std::unique_ptr<StreamDecoder> dec_;
   const unsigned char* mem_ = nullptr;
   size_t memSize_ = 0, memPos_ = 0;
   size_t pos_ = 0, len_ = 0;
-  // One read() (whole: until n bytes or end of input).
+  // One read() (whole: until n bytes or end of input), decoded when decoding.
   size_t RawRead(void* dst, size_t n, bool whole);
+  size_t SourceRead(void* dst, size_t n, bool whole);  // the file, pipe or memory itself
   bool Fill();  // one read() into the buffer; false at end of input
 };
 
