@@ -403,7 +403,8 @@ struct SplitArgs {
   std::string prefix;
   int n = 2;
   size_t chunk = 4096;
-  bool quiet = false, fsync = false;
+  bool quiet = false, fsync = false, compress = false;
+  int level = kDefaultPackLevel;
 };
 
 void AddSplit(CLI::App& app, SplitArgs& a) {
@@ -417,6 +418,10 @@ void AddSplit(CLI::App& app, SplitArgs& a) {
                 "4096); binary files are cut into N contiguous runs of equal size")
       ->check(CLI::Range(1, 1 << 30));
   s->add_flag("--fsync", a.fsync, "fsync every shard and its folder before exiting 0");
+  s->add_flag("--compress", a.compress,
+              "Write the shards' records as compressed record blocks (format version 2, kind 3: byte planes and "
+              "zstd, lossless; docs/SAMPLE_FORMAT.md)");
+  s->add_option("--compress-level", a.level, "zstd level of --compress (1 .. 19; default 3)")->check(CLI::Range(1, 19));
   s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
 
@@ -442,7 +447,10 @@ int RunSplit(const SplitArgs& a) {
   Header h = src->GetHeader();
   h.split = SplitInfo{true, 0, uint32_t(a.n), 0, 0};
   std::vector<std::unique_ptr<BinaryDumpWriter>> out;
-  for (auto& sh : shards) out.push_back(std::make_unique<BinaryDumpWriter>(sh.path, h, OutputOptions{a.fsync}));
+  for (auto& sh : shards) {
+    out.push_back(std::make_unique<BinaryDumpWriter>(sh.path, h, OutputOptions{a.fsync}));
+    if (a.compress) out.back()->SetCompression(a.level);
+  }
   // Records are dealt, not chunks. With the total T known (binary files, from
   // their block headers) shard s gets the records [ceil(s T / N), ceil((s+1) T / N))
   // in dump order. Otherwise (stdin, JSON) pieces go round-robin, one record
@@ -507,7 +515,8 @@ int RunSplit(const SplitArgs& a) {
 
 struct AnnotateArgs {
   AnnotateOptions o;
-  bool quiet = false;
+  bool quiet = false, compress = false;
+  int level = kDefaultPackLevel;
 };
 
 void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
@@ -515,7 +524,7 @@ void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
       "annotate", "Copy a dump with the settings of the scene it was rendered from (a self-describing dump)");
   s->footer(std::string("\nThe copy is format version 2 with a settings record (docs/SAMPLE_FORMAT.md) read from the "
                         "scene's Film, PixelFilter, Sampler and Integrator; its records are the input's, byte for byte "
-                        "and block for block. reconstruct, explain, info and merge then need no filter options.\n\n"
+                        "and block for block (with --compress: the same records in compressed blocks). reconstruct, explain, info and merge then need no filter options.\n\n"
                         "Examples:\n  pbrtfilm annotate data/example.bin --pbrt-scene data/example.pbrt -o example-v2.bin\n"
                         "  pbrtfilm reconstruct example-v2.bin -o example.exr\n") +
             kExitCodes);
@@ -525,13 +534,19 @@ void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
   s->add_flag("--replace", a.o.replace,
               "The input already records settings that differ from the scene's: write the scene's (else an error)");
   s->add_flag("--fsync", a.o.fsync, "fsync the output and its folder before exiting 0");
+  s->add_flag("--compress", a.compress,
+              "Write the records as compressed record blocks (kind 3: byte planes and zstd, lossless; the same records "
+              "in the same order, in blocks of up to 65536)");
+  s->add_option("--compress-level", a.level, "zstd level of --compress (1 .. 19; default 3)")->check(CLI::Range(1, 19));
   s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
 
 int RunAnnotate(const AnnotateArgs& a) {
   if (a.o.output == "-") throw UsageError("annotate: -o - is not supported: give a file name");
   CheckOutputPaths({a.o.input, a.o.scene}, {{"output", a.o.output}});
-  const AnnotateResult r = Annotate(a.o);
+  AnnotateOptions o = a.o;
+  if (a.compress) o.compress = a.level;
+  const AnnotateResult r = Annotate(o);
   for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   if (!r.replaced.empty()) std::fprintf(stderr, "pbrtfilm: warning: replaced the dump's settings: %s\n", r.replaced.c_str());
   if (!a.quiet) {

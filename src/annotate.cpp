@@ -35,6 +35,7 @@ AnnotateResult Annotate(const AnnotateOptions& o) {
   h.settings = rec;
   h.version = 2;
   BinaryDumpWriter w(o.output, h, OutputOptions{o.fsync});
+  if (o.compress) w.SetCompression(o.compress);
   SampleChunk c;
   uint64_t block = 0;
   while (src->Next(c)) {

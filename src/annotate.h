@@ -16,6 +16,7 @@ struct AnnotateOptions {
   std::string input, scene, output;
   bool replace = false;  // an input whose own record differs from the scene's: replace it (else an error)
   bool fsync = false;
+  int compress = 0;  // > 0: write compressed record blocks (kind 3) at this zstd level
 };
 
 struct AnnotateResult {

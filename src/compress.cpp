@@ -43,8 +43,7 @@ class DecoderBase : public StreamDecoder {
                      StreamCodecName(codec_) + ": " + what);
   }
   [[noreturn]] void Truncated() const {
-    Fail("the input ends inside a compressed frame (truncated compressed stream; " +
-         std::string(codec_ == StreamCodec::Gzip ? "gzip -t" : "zstd -t") + " tells)");
+    Fail("the input ends inside a compressed frame (truncated compressed stream)");
   }
 
   StreamCodec codec_;

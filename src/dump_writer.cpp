@@ -39,7 +39,7 @@ void BinaryDumpWriter::WriteHeader() {
   std::memcpy(b, "PBRTSMP\0", 8);
   // Version 2 only when there is an extension block to write: a dump without
   // one stays readable by every reader of version 1.
-  const uint32_t version = h.settings ? 2 : 1, headerBytes = h.split.present ? 88 : 48, color = uint32_t(h.color),
+  const uint32_t version = h.settings || level_ ? 2 : 1, headerBytes = h.split.present ? 88 : 48, color = uint32_t(h.color),
                  reserved = 0;
   std::memcpy(b + 8, &version, 4);
   std::memcpy(b + 12, &headerBytes, 4);
@@ -71,8 +71,14 @@ void BinaryDumpWriter::SetSplit(const SplitInfo& s) {
   out_.WriteAt(x, sizeof x, 48);
 }
 
+void BinaryDumpWriter::SetCompression(int level) {
+  if (headerWritten_) throw InputError(out_.Target() + ": compression must be chosen before the first block");
+  level_ = std::max(1, level);
+}
+
 void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
   if (n > 0) WriteHeader();
+  if (level_) return Pack(kind, recs, n);
   while (n > 0) {
     const uint32_t count = uint32_t(std::min<size_t>(n, 1u << 20));
     const uint32_t head[2] = {kind, count};
@@ -85,16 +91,49 @@ void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
 
 void BinaryDumpWriter::BeginBlock(uint32_t kind, uint32_t count) {
   WriteHeader();
+  if (level_) {
+    beginKind_ = kind;
+    beginLeft_ = count;
+    return;
+  }
   const uint32_t head[2] = {kind, count};
   out_.Write(head, sizeof head);
 }
 
 void BinaryDumpWriter::WriteRecords(const Record* recs, size_t n) {
-  if (n) out_.Write(recs, sizeof(Record) * n);
+  if (!n) return;
+  if (level_) {
+    if (n > beginLeft_) throw InputError(out_.Target() + ": more records than the block announced");
+    beginLeft_ -= n;
+    return Pack(beginKind_, recs, n);
+  }
+  out_.Write(recs, sizeof(Record) * n);
+}
+
+void BinaryDumpWriter::Pack(uint32_t kind, const Record* recs, size_t n) {
+  while (n > 0) {
+    if (pendingKind_ != kind) FlushPacked();
+    pendingKind_ = kind;
+    const size_t k = std::min<size_t>(n, kPackedBlockRecords - pending_.size());
+    pending_.insert(pending_.end(), recs, recs + k);
+    recs += k;
+    n -= k;
+    if (pending_.size() == kPackedBlockRecords) FlushPacked();
+  }
+}
+
+void BinaryDumpWriter::FlushPacked() {
+  if (pending_.empty()) return;
+  const std::vector<unsigned char> payload = PackRecords(pendingKind_, pending_.data(), pending_.size(), level_);
+  const uint32_t head[2] = {kPackedBlock, uint32_t(payload.size())};
+  out_.Write(head, sizeof head);
+  out_.Write(payload.data(), payload.size());
+  pending_.clear();
 }
 
 void BinaryDumpWriter::Close() {
   WriteHeader();
+  FlushPacked();
   out_.Commit();
 }
 

@@ -1,11 +1,12 @@
 // Writes sample dumps in the binary format (docs/SAMPLE_FORMAT.md: version 1,
-// or 2 with a settings record), as a
+// or 2 with a settings record or compressed record blocks), as a
 // stream of blocks through a checked OutputFile: the file appears under its
 // name only when Close succeeds, and every write error is reported.
 #pragma once
 #include <string>
 
 #include "output_file.h"
+#include "compress.h"
 #include "samples.h"
 
 namespace pbrtfilm {
@@ -28,14 +29,25 @@ class BinaryDumpWriter {
   // Fills in the shard extension (a header opened with h.split.present has
   // room for it; the figures are known only once the whole input is read).
   void SetSplit(const SplitInfo& s);
+  // Writes the records as compressed record blocks (kind 3, version 2) of up
+  // to kPackedBlockRecords records of one kind in a row, at zstd `level`:
+  // the same records in the same order, not the same block boundaries.
+  // Allowed until the first block is written.
+  void SetCompression(int level);
   void Close();  // flush, close, rename into place; throws InputError on failure
   const std::string& Path() const { return out_.Target(); }
 
  private:
   void WriteHeader();
+  void Pack(uint32_t kind, const Record* recs, size_t n);  // into pending_, flushed when full
+  void FlushPacked();
   OutputFile out_;
   Header header_;
   bool headerWritten_ = false;
+  int level_ = 0;  // 0: plain blocks
+  uint32_t pendingKind_ = 0, beginKind_ = 0;
+  uint64_t beginLeft_ = 0;  // records still due to the block BeginBlock announced
+  RecordVector pending_;
 };
 
 }  // namespace pbrtfilm

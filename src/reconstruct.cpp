@@ -21,6 +21,7 @@
 #include <limits>
 #include <cstring>
 
+#include "compress.h"
 #include "errors.h"
 #include "json_util.h"
 #include "partial.h"
@@ -429,6 +430,16 @@ std::optional<std::pair<uint64_t, uint64_t>> ScanCountsOf(const std::vector<std:
       if (::pread(fd, b, 8, off_t(off)) != 8 || blocks > (1 << 22)) {
         ok = false;
         break;
+      }
+      if (b[0] == kPackedBlock) {  // a compressed record block: its sub-header has the kind and count
+        uint32_t sub[3];
+        if (b[1] < kPackedHeaderBytes || ::pread(fd, sub, 12, off_t(off + 8)) != 12 || (sub[1] != 1 && sub[1] != 2)) {
+          ok = false;
+          break;
+        }
+        (sub[1] == 2 ? splats : samples) += sub[2];
+        off += 8 + uint64_t(b[1]);
+        continue;
       }
       if (b[0] >= kFirstExtensionBlock) {  // version 2's extension blocks: b[1] payload bytes
         off += 8 + uint64_t(b[1]);
