@@ -2,7 +2,7 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
 
-add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp)
+add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp test_compress.cpp)
 target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})

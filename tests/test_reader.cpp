@@ -449,11 +449,12 @@ TEST_CASE("JSON: messages quoting the input stay on one short line", "[reader][j
 }
 
 TEST_CASE("compressed input is recognised and named", "[reader][errors]") {
-  const std::string tail = ": decompress with zcat/zstdcat and read from -";
-  CHECK(ErrorOf("d.bin.gz", std::string("\x1f\x8b\x08\x00", 4) + std::string(40, '\0')) ==
-        TempPath("d.bin.gz") + ":0: compressed input (gzip)" + tail);
-  CHECK(ErrorOf("d.bin.zst", std::string("\x28\xb5\x2f\xfd\x04\x58", 6) + std::string(40, 'x')) ==
-        TempPath("d.bin.zst") + ":0: compressed input (zstd)" + tail);
+  // gzip and zstd are decoded (tests/test_compress.cpp): these are cut off.
+  CHECK(ErrorOf("d.bin.gz", std::string("\x1f\x8b\x08\x00", 4)) ==
+        TempPath("d.bin.gz") + ":0 (compressed 4): gzip: the input ends inside a compressed frame (truncated "
+                               "compressed stream)");
+  CHECK_THAT(ErrorOf("d.bin.zst", std::string("\x28\xb5\x2f\xfd\x04\x58", 6) + std::string(40, 'x')),
+             Catch::StartsWith(TempPath("d.bin.zst") + ":0 (compressed ") && Catch::Contains("): zstd: "));
   CHECK(ErrorOf("d.bin.xz", std::string("\xfd" "7zXZ\0\0\x04", 8) + std::string(40, 'x')) ==
         TempPath("d.bin.xz") + ":0: compressed input (xz): decompress with xzcat and read from -");
   CHECK(ErrorOf("d.bin.bz2", "BZh91AY&SY" + std::string(40, 'x')) ==
@@ -465,7 +466,7 @@ TEST_CASE("compressed input is recognised and named", "[reader][errors]") {
   // From memory (stdin and pipes take the same path through ByteInput).
   const std::string gz = std::string("\x1f\x8b", 2) + "rest";
   CHECK_THROWS_WITH(OpenDump(ByteInput::FromMemory("mem", gz.data(), gz.size()), {}),
-                    "mem:0: compressed input (gzip)" + tail);
+                    Catch::StartsWith("mem:0 (compressed ") && Catch::Contains("): gzip: "));
 }
 
 TEST_CASE("a pipe is judged on its first bytes while the writer holds it open", "[reader][errors]") {
@@ -478,7 +479,13 @@ TEST_CASE("a pipe is judged on its first bytes while the writer holds it open", 
       {"GARBAGE!", ":0: wrong magic"},
       {"GA", ":0: wrong magic"},
       {"PBRX", ":0: wrong magic"},
-      {std::string("\x1f\x8b", 2), ":0: compressed input (gzip)"},
+      // "GARBAGE!", gzip and zstd: decoded as they arrive
+      {std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00\x02\x03\x73\x77\x0c\x72\x72\x74\x77\x55\x04\x00\x86\xc7\x69"
+                   "\x50\x08\x00\x00\x00",
+                   28),
+       ":0: wrong magic"},
+      {std::string("\x28\xb5\x2f\xfd\x04\x58\x41\x00\x00\x47\x41\x52\x42\x41\x47\x45\x21\x15\x1e\x93\x5d", 21),
+       ":0: wrong magic"},
       {"  \n{x", ":4: malformed JSON"},
       {R"({"format":"pbrt-samples","version":1,"resolution":[4,3],"samples":[{"pFilm":[1,1],"L":[1,2]})",
        ": samples[0].L: expected 3 numbers, found 2"},
