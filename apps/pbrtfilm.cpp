@@ -524,7 +524,7 @@ void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
       "annotate", "Copy a dump with the settings of the scene it was rendered from (a self-describing dump)");
   s->footer(std::string("\nThe copy is format version 2 with a settings record (docs/SAMPLE_FORMAT.md) read from the "
                         "scene's Film, PixelFilter, Sampler and Integrator; its records are the input's, byte for byte "
-                        "and block for block (with --compress: the same records in compressed blocks). reconstruct, explain, info and merge then need no filter options.\n\n"
+                        "and block for block (with --compress: in compressed blocks). reconstruct, explain, info and merge then need no filter options.\n\n"
                         "Examples:\n  pbrtfilm annotate data/example.bin --pbrt-scene data/example.pbrt -o example-v2.bin\n"
                         "  pbrtfilm reconstruct example-v2.bin -o example.exr\n") +
             kExitCodes);
@@ -536,7 +536,7 @@ void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
   s->add_flag("--fsync", a.o.fsync, "fsync the output and its folder before exiting 0");
   s->add_flag("--compress", a.compress,
               "Write the records as compressed record blocks (kind 3: byte planes and zstd, lossless; the same records "
-              "in the same order, in blocks of up to 65536)");
+              "in the same blocks)");
   s->add_option("--compress-level", a.level, "zstd level of --compress (1 .. 19; default 3)")->check(CLI::Range(1, 19));
   s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
@@ -555,6 +555,48 @@ int RunAnnotate(const AnnotateArgs& a) {
     std::fprintf(stderr, "pbrtfilm: %llu camera samples, %llu splats in %llu blocks -> %s (settings: %s)\n",
                  (unsigned long long)r.samples, (unsigned long long)r.splats, (unsigned long long)r.blocks,
                  a.o.output.c_str(), l.c_str());
+  }
+  return kExitOk;
+}
+
+struct CompressArgs {
+  CompressOptions o;
+  bool quiet = false, plain = false;
+};
+
+void AddCompress(CLI::App& app, CompressArgs& a) {
+  CLI::App* s = app.add_subcommand("compress", "Copy a dump with every block compressed (lossless, 2-4x smaller)");
+  s->footer(std::string("\nThe copy is binary format version 2 whose blocks are compressed record blocks (kind 3, "
+                        "docs/SAMPLE_FORMAT.md): each block's records as 24 byte planes, compressed with zstd. The "
+                        "records come back bit for bit, block for block, with the settings record and the shard "
+                        "extension, so every image made from the copy is the input's. The input may be any dump, "
+                        "gzip or zstd streams included; --plain writes plain blocks (for readers that do not know "
+                        "kind 3). Every command reads the copy (and gzip and zstd streams) directly.\n\n"
+                        "Examples:\n  pbrtfilm compress data/example.bin -o example-z.bin\n"
+                        "  pbrtfilm compress example-z.bin --plain -o example-plain.bin\n") +
+            kExitCodes);
+  s->add_option("input", a.o.input, "The dump (binary or JSON, gzip or zstd streams too; - reads stdin)")->required();
+  s->add_option("-o,--output", a.o.output, "The compressed dump (binary)")->required();
+  s->add_option("--level", a.o.level, "zstd level (1 .. 19; default 3, bench/COMPRESSION.md)")->check(CLI::Range(1, 19));
+  s->add_flag("--plain", a.plain, "Write plain blocks instead (decompress a compressed dump)");
+  s->add_flag("--fsync", a.o.fsync, "fsync the output and its folder before exiting 0");
+  s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
+}
+
+int RunCompress(const CompressArgs& a) {
+  if (a.o.output == "-") throw UsageError("compress: -o - is not supported: give a file name");
+  CheckOutputPaths({a.o.input}, {{"output", a.o.output}});
+  CompressOptions o = a.o;
+  if (a.plain) o.level = 0;
+  const CompressResult r = CompressDump(o);
+  for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+  if (!a.quiet) {
+    struct stat st {};
+    const uint64_t out = ::stat(a.o.output.c_str(), &st) == 0 ? uint64_t(st.st_size) : 0;
+    std::fprintf(stderr, "pbrtfilm: %llu camera samples, %llu splats in %llu blocks, %llu bytes -> %s, %llu bytes (%.2fx)\n",
+                 (unsigned long long)r.samples, (unsigned long long)r.splats, (unsigned long long)r.blocks,
+                 (unsigned long long)r.bytesIn, a.o.output.c_str(), (unsigned long long)out,
+                 out ? double(r.bytesIn) / double(out) : 0.0);
   }
   return kExitOk;
 }
@@ -1322,6 +1364,8 @@ int main(int argc, char** argv) {
   AddExplain(app, explain);
   AnnotateArgs annotate;
   AddAnnotate(app, annotate);
+  CompressArgs compress;
+  AddCompress(app, compress);
   MergeArgs develop;
   AddDevelop(app, develop);
   AddExampleFooters(app);
@@ -1415,6 +1459,7 @@ int main(int argc, char** argv) {
     if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);
     if (auto* sub = app.get_subcommand("explain"); sub->parsed()) rc = RunExplain(explain, *sub);
     if (app.get_subcommand("annotate")->parsed()) rc = RunAnnotate(annotate);
+    if (app.get_subcommand("compress")->parsed()) rc = RunCompress(compress);
     FinishStdout();  // standard output is a file too: exit 0 only if it was written
     return rc;
   } catch (const UsageError& e) {

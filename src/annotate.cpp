@@ -7,6 +7,49 @@
 
 namespace pbrtfilm {
 
+namespace {
+
+// Every record of `src` into `w`, block for block (a JSON dump: one block
+// per run of records of a kind).
+void CopyRecords(SampleSource& src, BinaryDumpWriter& w, uint64_t& samples, uint64_t& splats, uint64_t& blocks) {
+  SampleChunk c;
+  uint64_t block = 0;
+  while (src.Next(c)) {
+    for (const RecordSpan& sp : c.spans) {
+      const RecordVector& v = sp.kind == 1 ? c.samples : c.splats;
+      if (sp.json) {  // a JSON dump has no blocks: one per run of records
+        w.WriteBlock(sp.kind, v.data() + sp.first, sp.count);
+        blocks += sp.count > 0;
+      } else {
+        if (sp.block != block) {  // the input's block, with its own count
+          w.BeginBlock(sp.kind, uint32_t(sp.blockRecords));
+          block = sp.block;
+          ++blocks;
+        }
+        w.WriteRecords(v.data() + sp.first, sp.count);
+      }
+    }
+    samples += c.samples.size();
+    splats += c.splats.size();
+  }
+}
+
+}  // namespace
+
+CompressResult CompressDump(const CompressOptions& o) {
+  CompressResult res;
+  ReaderOptions ro;
+  const std::unique_ptr<SampleSource> src = OpenDump(o.input, ro);
+  Header h = src->GetHeader();
+  BinaryDumpWriter w(o.output, h, OutputOptions{o.fsync});
+  if (o.level > 0) w.SetCompression(o.level);
+  CopyRecords(*src, w, res.samples, res.splats, res.blocks);
+  res.warnings = src->Stats().warnings;
+  res.bytesIn = src->BytesRead();
+  w.Close();
+  return res;
+}
+
 AnnotateResult Annotate(const AnnotateOptions& o) {
   AnnotateResult res;
   const PbrtScene sc = ReadPbrtScene(o.scene);
@@ -36,26 +79,7 @@ AnnotateResult Annotate(const AnnotateOptions& o) {
   h.version = 2;
   BinaryDumpWriter w(o.output, h, OutputOptions{o.fsync});
   if (o.compress) w.SetCompression(o.compress);
-  SampleChunk c;
-  uint64_t block = 0;
-  while (src->Next(c)) {
-    for (const RecordSpan& sp : c.spans) {
-      const RecordVector& v = sp.kind == 1 ? c.samples : c.splats;
-      if (sp.json) {  // a JSON dump has no blocks: one per run of records
-        w.WriteBlock(sp.kind, v.data() + sp.first, sp.count);
-        res.blocks += sp.count > 0;
-      } else {
-        if (sp.block != block) {  // the input's block, with its own count
-          w.BeginBlock(sp.kind, uint32_t(sp.blockRecords));
-          block = sp.block;
-          ++res.blocks;
-        }
-        w.WriteRecords(v.data() + sp.first, sp.count);
-      }
-    }
-    res.samples += c.samples.size();
-    res.splats += c.splats.size();
-  }
+  CopyRecords(*src, w, res.samples, res.splats, res.blocks);
   res.warnings = src->Stats().warnings;
   w.Close();
   return res;

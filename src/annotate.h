@@ -28,4 +28,19 @@ struct AnnotateResult {
 
 AnnotateResult Annotate(const AnnotateOptions& o);
 
+// pbrtfilm compress: the same copy (records, blocks, settings record, shard
+// extension) with every block compressed (kind 3 at zstd `level`), or with
+// `level` 0 every block plain (a dump for readers that do not know kind 3).
+// The input may be any dump, gzip/zstd streams included.
+struct CompressOptions {
+  std::string input, output;
+  int level = 3;
+  bool fsync = false;
+};
+struct CompressResult {
+  uint64_t samples = 0, splats = 0, blocks = 0, bytesIn = 0, bytesOut = 0;
+  std::vector<std::string> warnings;
+};
+CompressResult CompressDump(const CompressOptions& o);
+
 }  // namespace pbrtfilm

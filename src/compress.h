@@ -58,10 +58,6 @@ constexpr uint32_t kPackedBlock = 3;
 constexpr uint32_t kPackedLayoutPlanes = 1;
 constexpr uint32_t kPackedHeaderBytes = 16;
 constexpr uint32_t kMaxPackedRecords = 1u << 20;
-// What the writers put in one block (records of one kind in a row): large
-// enough for the planes to compress (bench/COMPRESSION.md), small enough for
-// a block to stay in cache while it is decoded.
-constexpr uint32_t kPackedBlockRecords = 1u << 16;
 constexpr int kDefaultPackLevel = 3;
 
 // Byte planes: planes[j * n + i] = byte j of record i (j < 24), and back.

@@ -92,6 +92,7 @@ void BinaryDumpWriter::WriteBlock(uint32_t kind, const Record* recs, size_t n) {
 void BinaryDumpWriter::BeginBlock(uint32_t kind, uint32_t count) {
   WriteHeader();
   if (level_) {
+    if (beginLeft_ > 0) throw InputError(out_.Target() + ": a block begun before the last one was complete");
     beginKind_ = kind;
     beginLeft_ = count;
     return;
@@ -105,29 +106,39 @@ void BinaryDumpWriter::WriteRecords(const Record* recs, size_t n) {
   if (level_) {
     if (n > beginLeft_) throw InputError(out_.Target() + ": more records than the block announced");
     beginLeft_ -= n;
-    return Pack(beginKind_, recs, n);
+    pendingKind_ = beginKind_;
+    while (n > 0) {
+      const size_t k = std::min<size_t>(n, kMaxPackedRecords - pending_.size());
+      pending_.insert(pending_.end(), recs, recs + k);
+      recs += k;
+      n -= k;
+      if (pending_.size() == kMaxPackedRecords || beginLeft_ == 0) FlushPacked();
+    }
+    return;
   }
   out_.Write(recs, sizeof(Record) * n);
 }
 
+// One compressed block per block, as the plain writer writes them: a block
+// is a renderer's unit (pbrt-v3's recorder: one merged FilmTile), which
+// --precision pbrt-v3 replays as such; blocks are cut at kMaxPackedRecords.
 void BinaryDumpWriter::Pack(uint32_t kind, const Record* recs, size_t n) {
   while (n > 0) {
-    if (pendingKind_ != kind) FlushPacked();
-    pendingKind_ = kind;
-    const size_t k = std::min<size_t>(n, kPackedBlockRecords - pending_.size());
-    pending_.insert(pending_.end(), recs, recs + k);
+    const size_t k = std::min<size_t>(n, kMaxPackedRecords);
+    const std::vector<unsigned char> payload = PackRecords(kind, recs, k, level_);
+    const uint32_t head[2] = {kPackedBlock, uint32_t(payload.size())};
+    out_.Write(head, sizeof head);
+    out_.Write(payload.data(), payload.size());
     recs += k;
     n -= k;
-    if (pending_.size() == kPackedBlockRecords) FlushPacked();
   }
 }
 
+// The records of a block begun with BeginBlock, once they are all there (or
+// kMaxPackedRecords of them).
 void BinaryDumpWriter::FlushPacked() {
   if (pending_.empty()) return;
-  const std::vector<unsigned char> payload = PackRecords(pendingKind_, pending_.data(), pending_.size(), level_);
-  const uint32_t head[2] = {kPackedBlock, uint32_t(payload.size())};
-  out_.Write(head, sizeof head);
-  out_.Write(payload.data(), payload.size());
+  Pack(pendingKind_, pending_.data(), pending_.size());
   pending_.clear();
 }
 

@@ -29,17 +29,17 @@ class BinaryDumpWriter {
   // Fills in the shard extension (a header opened with h.split.present has
   // room for it; the figures are known only once the whole input is read).
   void SetSplit(const SplitInfo& s);
-  // Writes the records as compressed record blocks (kind 3, version 2) of up
-  // to kPackedBlockRecords records of one kind in a row, at zstd `level`:
-  // the same records in the same order, not the same block boundaries.
-  // Allowed until the first block is written.
+  // Writes every block as a compressed record block (kind 3, version 2) at
+  // zstd `level`: the same records in the same blocks (cut at
+  // kMaxPackedRecords, as plain blocks are at 2^20). Allowed until the first
+  // block is written.
   void SetCompression(int level);
   void Close();  // flush, close, rename into place; throws InputError on failure
   const std::string& Path() const { return out_.Target(); }
 
  private:
   void WriteHeader();
-  void Pack(uint32_t kind, const Record* recs, size_t n);  // into pending_, flushed when full
+  void Pack(uint32_t kind, const Record* recs, size_t n);  // writes kind-3 blocks
   void FlushPacked();
   OutputFile out_;
   Header header_;

@@ -182,7 +182,7 @@ TEST_CASE("a kind-3 dump reads as the records that were written", "[reader][comp
     const Read r = ReadBytes("packed.bin", d, chunk);
     CHECK(SameBytes(r.samples, s));
     CHECK(SameBytes(r.splats, sp));
-    CHECK(r.stats.blocks == 2);  // the writer's pieces of one kind make one block
+    CHECK(r.stats.blocks == 8);  // one compressed block per block written: 7 of samples, 1 of splats
   }
   // And with a settings record first (the writer keeps it uncompressed).
   const std::string p = TempPath("packed-settings.bin");
@@ -201,8 +201,8 @@ TEST_CASE("a kind-3 dump reads as the records that were written", "[reader][comp
   std::memcpy(&first, &ds[48], 4);
   CHECK(first == kSettingsBlock);
   CHECK(SameBytes(ReadBytes("ps.bin", ds).samples, s));
-  // Blocks longer than the writer's block size are cut, records kept in order.
-  const std::vector<Record> many = RandomSamples({{0, 0}, {64, 48}}, kPackedBlockRecords + 10, 9);
+  // Blocks longer than a compressed block may be are cut, records kept in order.
+  const std::vector<Record> many = RandomSamples({{0, 0}, {64, 48}}, kMaxPackedRecords + 10, 9);
   const std::string dm = PackedDump(many, {}, many.size());
   const Read rm = ReadBytes("many.bin", dm, 1 << 20);
   CHECK(SameBytes(rm.samples, many));
