@@ -104,16 +104,18 @@ printf 'GARBAGE!' >&3
 expect 1 'fifo:0: wrong magic' -- timeout 20 "$BIN" info "$T/fifo"
 printf 'GA' >&3
 expect 1 'fifo:0: wrong magic' -- timeout 20 "$BIN" reconstruct "$T/fifo" -o "$T/fifo.exr"
-printf '\037\213' >&3
-expect 1 'fifo:0: compressed input \(gzip\)' -- timeout 20 "$BIN" info "$T/fifo"
+printf 'GARBAGE!' | gzip -c >&3  # decoded as it arrives
+expect 1 'fifo:0: wrong magic' -- timeout 20 "$BIN" info "$T/fifo"
 printf '{x' >&3
 expect 1 'fifo:1: malformed JSON' -- timeout 20 "$BIN" info "$T/fifo"
 exec 3>&-
-# Compressed input says how to read it
+# gzip and zstd input is read directly (tests/compress_test.sh); xz and bzip2 say how to read them
 gzip -c "$EX" > "$T/ex.bin.gz"
-expect 1 "ex.bin.gz:0: compressed input \(gzip\): decompress with zcat/zstdcat and read from -" -- "$BIN" reconstruct "$T/ex.bin.gz" -o "$T/gz.exr"
-expect 1 "<stdin>:0: compressed input \(gzip\)" -- sh -c "'$BIN' info - < '$T/ex.bin.gz'"
+expect 0 'camera samples: +116032' -- "$BIN" info "$T/ex.bin.gz"
+expect 0 'camera samples: +116032' -- sh -c "'$BIN' info - < '$T/ex.bin.gz'"
 expect 0 'camera samples: +116032' -- sh -c "zcat '$T/ex.bin.gz' | '$BIN' info -"
+printf 'BZh91AY&SY' > "$T/ex.bin.bz2"
+expect 1 "ex.bin.bz2:0: compressed input \(bzip2\): decompress with bzcat and read from -" -- "$BIN" info "$T/ex.bin.bz2"
 # JSON: a byte order mark is fine, data after the document is not
 printf '\357\273\277\n' > "$T/bom.json"; cat "$SRC/data/tiny.json" >> "$T/bom.json"
 expect 0 '' -- "$BIN" reconstruct "$T/bom.json" -o "$T/bom.exr" -q
