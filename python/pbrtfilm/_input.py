@@ -32,9 +32,19 @@ class ByteInput:
         self.size: Optional[int] = st.st_size if stat.S_ISREG(st.st_mode) else None
         self.offset = 0  # bytes consumed
         self._buf = bytearray()
+        self.decoding = False  # a gzip or zstd stream, decoded (start_decoding)
 
     def close(self) -> None:
         self._raw.close()
+
+    def start_decoding(self, codec: str) -> None:
+        """From here on the decoded gzip or zstd stream (nothing consumed yet):
+        offsets count decoded bytes, the size is unknown (_compress.Decoder)."""
+        from ._compress import Decoder
+        self._raw = Decoder(self._raw, codec, bytes(self._buf), self.name)
+        self._buf = bytearray()
+        self.size = None
+        self.decoding = True
 
     def __enter__(self) -> "ByteInput":
         return self

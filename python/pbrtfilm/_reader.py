@@ -10,6 +10,7 @@ from typing import Iterator, Tuple
 
 import numpy as np
 
+from . import _compress as C
 from . import _format as F
 from . import _settings as S
 from ._format import DumpError, DumpHeader, DumpWarning, ShardInfo
@@ -18,8 +19,8 @@ from ._input import PEEK_MAX, ByteInput, PathLike
 DEFAULT_MAX_RECORDS = 1 << 20
 
 _COMPRESSIONS = (
-    ("gzip", b"\x1f\x8b", "zcat/zstdcat"),
-    ("zstd", b"\x28\xb5\x2f\xfd", "zcat/zstdcat"),
+    ("gzip", b"\x1f\x8b", ""),  # decoded
+    ("zstd", b"\x28\xb5\x2f\xfd", ""),
     ("xz", b"\xfd7zXZ\0", "xzcat"),
     ("bzip2", b"BZh", "bzcat"),  # and a block size digit
 )
@@ -31,13 +32,20 @@ def _starts_with(inp: ByteInput, magic: bytes) -> bool:
 
 
 def _detect(inp: ByteInput) -> str:
-    """'binary' or 'json', judged from the first bytes as OpenDump does; compressed input is refused."""
+    """'binary' or 'json', judged from the first bytes as OpenDump does; gzip and
+    zstd streams are decoded (inp.start_decoding), xz and bzip2 refused."""
     for name, magic, tools in _COMPRESSIONS:
         if not _starts_with(inp, magic):
             continue
         if name == "bzip2" and not (ord("1") <= inp.peek_byte(3) <= ord("9")):
             continue
-        raise DumpError(inp.name, f"compressed input ({name}): decompress with {tools} and read from -", 0)
+        if inp.decoding:
+            raise DumpError(inp.name, f"compressed twice ({name} inside the outer stream): decompress the outer "
+                            "one first", 0)
+        if name not in ("gzip", "zstd"):
+            raise DumpError(inp.name, f"compressed input ({name}): decompress with {tools} and read from -", 0)
+        inp.start_decoding(name)
+        return _detect(inp)
     i = 3 if _starts_with(inp, b"\xef\xbb\xbf") else 0
     while True:
         if i >= PEEK_MAX:
@@ -173,6 +181,13 @@ class _BinaryReader:
             self.block += 1
             block = self.block
             kind, count = F._BLOCK.unpack(b)
+            if v2 and kind == C.KIND_PACKED:  # a compressed record block
+                got = C.packed_block(inp, f, block, count, at, self.allow_truncated)
+                if got is None:
+                    return
+                for i in range(0, len(got[1]), self.max_records):
+                    yield F.KIND_NAMES[got[0]], got[1][i:i + self.max_records]
+                continue
             if v2 and 3 <= kind <= 255:
                 self._skip_extension(kind, count, at)
                 continue

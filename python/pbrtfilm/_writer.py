@@ -8,10 +8,11 @@ import numbers
 import os
 import stat
 import sys
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from . import _compress as C
 from . import _format as F
 from . import _settings as S
 from ._input import PathLike
@@ -73,6 +74,11 @@ class DumpWriter:
     checked first as pbrtfilm's reader checks it: a field of the wrong type or
     value raises ValueError naming it, before any file is made.
 
+    ``compress=True`` (or a zstd level 1 .. 19; True is 3) writes every block as
+    a compressed record block (kind 3, version 2: byte planes and zstd,
+    lossless, 2-4x smaller; needs the zstandard module, Debian's
+    python3-zstandard).
+
     Each ``add_*`` call writes its records at once as blocks of at most
     ``block_records`` records, converting one block at a time to float32 (no
     copy of the whole input). The file is written under a temporary name in the
@@ -87,11 +93,19 @@ class DumpWriter:
 
     def __init__(self, path: PathLike, resolution: Sequence[int], crop_window: Optional[Sequence[float]] = None,
                  color: str = "rgb", *, block_records: int = 1 << 20, fsync: bool = False,
-                 settings: Optional[dict] = None) -> None:
+                 settings: Optional[dict] = None, compress: Union[bool, int] = False) -> None:
         self.resolution = _check_resolution(resolution)
         self.crop_window = _check_crop(crop_window, self.resolution)
         payload = None if settings is None else S.encode_settings(settings, self.resolution, self.crop_window)
-        self.version = F.VERSION if payload is None else F.VERSION_SETTINGS
+        # compress: True (zstd level 3) or a level 1..19: compressed record blocks (kind 3, version 2)
+        if compress is True:
+            compress = C.DEFAULT_LEVEL
+        if compress is not False and not (isinstance(compress, numbers.Integral) and 1 <= compress <= 19):
+            raise ValueError(f"compress {compress!r}, expected True, False or a zstd level 1 .. 19")
+        if compress and not C.have_zstd():
+            raise RuntimeError("DumpWriter(compress=...) " + C.NEED_ZSTD)
+        self.compress = int(compress)
+        self.version = F.VERSION if payload is None and not self.compress else F.VERSION_SETTINGS
         if color not in F.COLOR_CODES:
             raise ValueError(f"color {color!r}, expected 'rgb' or 'xyz'")
         self.color = color
@@ -175,8 +189,13 @@ class DumpWriter:
             recs["pFilm"] = p[start:end]
             recs["L"] = lv[start:end]
             recs["weight"] = 1.0 if w is None else (w if isinstance(w, float) else w[start:end])
-            self._write(F._BLOCK.pack(kind, end - start))
-            self._write(recs)
+            if self.compress:
+                for i in range(0, len(recs), C.MAX_PACKED_RECORDS):
+                    packed = C.pack_records(kind, recs[i:i + C.MAX_PACKED_RECORDS], self.compress)
+                    self._write(F._BLOCK.pack(C.KIND_PACKED, len(packed)) + packed)
+            else:
+                self._write(F._BLOCK.pack(kind, end - start))
+                self._write(recs)
             self.blocks_written += 1
         return n
 

@@ -70,8 +70,11 @@ BINARY_CASES = [
      "{f}:80: trailing garbage: 5 bytes after the last block, too short for a block header"),
     ("shard", _shard(3, 2), "{f}:56: shard extension: shard 3 of 2 is not a shard"),
     ("shard_zero", _shard(0, 0), "{f}:56: shard extension: shard 0 of 0 is not a shard"),
-    ("gzip", b"\x1f\x8b\x08\0\0\0\0\0", "{f}:0: compressed input (gzip): decompress with zcat/zstdcat and read from -"),
-    ("zstd", b"\x28\xb5\x2f\xfd\0\0", "{f}:0: compressed input (zstd): decompress with zcat/zstdcat and read from -"),
+    # gzip and zstd streams are decoded: these are cut off
+    ("gzip", b"\x1f\x8b\x08\0\0\0\0\0",
+     "{f}:0 (compressed 8): gzip: the input ends inside a compressed frame (truncated compressed stream)"),
+    ("zstd", b"\x28\xb5\x2f\xfd\0\0",
+     "{f}:0 (compressed 6): zstd: the input ends inside a compressed frame (truncated compressed stream)"),
     ("xz", b"\xfd7zXZ\0\0\0", "{f}:0: compressed input (xz): decompress with xzcat and read from -"),
     ("bzip2", b"BZh91AY&SY", "{f}:0: compressed input (bzip2): decompress with bzcat and read from -"),
     ("bzip_not", b"BZhx", '{f}:0: wrong magic, expected "PBRTSMP\\0" (not a pbrt sample dump)'),
@@ -81,9 +84,20 @@ BINARY_CASES = [
     ("v2_critical", _V2 + block(1, [_R]) + _ext(7, b"abc"),
      "{f}:80: block 2: critical extension kind 7 (3 bytes), which this version of pbrtfilm cannot read "
      "(a newer writer?): its records cannot be skipped"),
-    ("v2_critical3", _V2 + _ext(3, b""),
-     "{f}:48: block 1: critical extension kind 3 (0 bytes), which this version of pbrtfilm cannot read "
-     "(a newer writer?): its records cannot be skipped"),
+    # kind 3, the compressed record block: its sub-header is checked
+    ("v2_packed_short", _V2 + _ext(3, b""),
+     "{f}:52: block 1: compressed block: 0 payload bytes, fewer than its 16-byte sub-header"),
+    ("v2_packed_layout", _V2 + _ext(3, struct.pack("<IIII", 2, 1, 1, 0) + b"x"),
+     "{f}:56: block 1: compressed block: layout 2 unknown to this version (expected 1, byte planes)"),
+    ("v2_packed_kind", _V2 + _ext(3, struct.pack("<IIII", 1, 4, 1, 0) + b"x"),
+     "{f}:56: block 1: compressed block: record kind 4, expected 1 (samples) or 2 (splats)"),
+    ("v2_packed_count", _V2 + _ext(3, struct.pack("<IIII", 1, 1, 0, 0) + b"x"),
+     "{f}:56: block 1: compressed block: record count 0, expected 1 .. 1048576"),
+    ("v2_packed_cut", _V2 + _ext(3, struct.pack("<IIII", 1, 1, 5, 0) + b"x", count=40),
+     "{f}:48: block 1: compressed block: 40 payload bytes announced but only 17 remain (truncated dump; "
+     "--allow-truncated drops the block's 5 records)"),
+    ("v2_packed_frame", _V2 + _ext(3, struct.pack("<IIII", 1, 1, 5, 0) + b"not a frame"),
+     "{f}:72: block 1: compressed block: zstd: not a zstd frame"),
     ("v2_kind256", _V2 + _ext(256, b""),
      "{f}:48: block 1: unknown kind 256, expected 1 (samples) or 2 (splats) or an extension (3 .. 255)"),
     ("v2_kind0", _V2 + block(0, []),
