@@ -9,6 +9,7 @@
 #include "pbrtfilm/dump.h"
 #include "pbrtfilm/reconstruct.h"
 
+#include "compress.h"
 #include "dump_settings.h"
 #include "dump_writer.h"
 #include "engine_options.h"
@@ -104,11 +105,26 @@ struct DumpWriter::Impl {
 
   void Write(uint32_t kind, const DumpRecord* r, size_t n) {
     if (n == 0) return;
+    // Compressed blocks are made on the calling thread, before the lock:
+    // threads flushing at once compress in parallel.
+    std::vector<std::vector<unsigned char>> packed;
+    if (options.compress) {
+      try {
+        const Record* recs = reinterpret_cast<const Record*>(r);
+        for (size_t i = 0; i < n; i += kMaxPackedRecords)
+          packed.push_back(PackRecords(kind, recs + i, std::min<size_t>(kMaxPackedRecords, n - i), options.compress));
+      } catch (const std::exception& e) {
+        throw Error(path + ": " + e.what());
+      }
+    }
     std::lock_guard<std::mutex> lk(m);
     if (closed) throw Error(path + ": the dump writer is closed");
     if (!error.empty()) throw Error(error);
     try {
-      w->WriteBlock(kind, reinterpret_cast<const Record*>(r), n);
+      if (options.compress)
+        for (const auto& p : packed) w->WritePacked(p);
+      else
+        w->WriteBlock(kind, reinterpret_cast<const Record*>(r), n);
       (kind == 1 ? samples : splats) += n;
     } catch (const std::exception& e) {
       error = e.what();
@@ -123,12 +139,16 @@ DumpWriter::DumpWriter(const std::string& path, const DumpOptions& options) : im
   if (options.color != DumpColor::RGB && options.color != DumpColor::XYZ)
     throw Error(path + ": DumpOptions::color " + std::to_string(uint32_t(options.color)) +
                 " is neither DumpColor::RGB (0) nor XYZ (1)");
+  if (options.compress < 0 || options.compress > 19)
+    throw Error(path + ": DumpOptions::compress " + std::to_string(options.compress) +
+                " is not 0 (plain blocks) nor a zstd level 1 .. 19");
   Translated([&] {
     const Header h = ToHeader(options);
     ValidateHeader(h, path, false);
     OutputOptions oo;
     oo.fsync = options.fsync;
     impl_->w = std::make_unique<BinaryDumpWriter>(path, h, oo);
+    if (options.compress) impl_->w->SetCompression(options.compress);
     return 0;
   });
 }

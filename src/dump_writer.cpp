@@ -125,13 +125,17 @@ void BinaryDumpWriter::WriteRecords(const Record* recs, size_t n) {
 void BinaryDumpWriter::Pack(uint32_t kind, const Record* recs, size_t n) {
   while (n > 0) {
     const size_t k = std::min<size_t>(n, kMaxPackedRecords);
-    const std::vector<unsigned char> payload = PackRecords(kind, recs, k, level_);
-    const uint32_t head[2] = {kPackedBlock, uint32_t(payload.size())};
-    out_.Write(head, sizeof head);
-    out_.Write(payload.data(), payload.size());
+    WritePacked(PackRecords(kind, recs, k, level_));
     recs += k;
     n -= k;
   }
+}
+
+void BinaryDumpWriter::WritePacked(const std::vector<unsigned char>& payload) {
+  WriteHeader();
+  const uint32_t head[2] = {kPackedBlock, uint32_t(payload.size())};
+  out_.Write(head, sizeof head);
+  out_.Write(payload.data(), payload.size());
 }
 
 // The records of a block begun with BeginBlock, once they are all there (or

@@ -34,6 +34,8 @@ class BinaryDumpWriter {
   // kMaxPackedRecords, as plain blocks are at 2^20). Allowed until the first
   // block is written.
   void SetCompression(int level);
+  // A kind-3 block whose payload was made with PackRecords (on another thread).
+  void WritePacked(const std::vector<unsigned char>& payload);
   void Close();  // flush, close, rename into place; throws InputError on failure
   const std::string& Path() const { return out_.Target(); }
 

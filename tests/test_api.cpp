@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -107,6 +108,50 @@ TEST_CASE("API: threads write through per-thread buffers; blocks land whole, in 
   }
   CHECK(off == bytes.size());
   CHECK(blocks == size_t(2 * kThreads * kTiles));
+}
+
+TEST_CASE("API: compressed blocks (DumpOptions::compress) read back bit for bit, block for block", "[api]") {
+  pbrtfilm::DumpOptions o;
+  o.width = 64;
+  o.height = 32;
+  const std::string plain = Temp("plain.bin"), packed = Temp("packed.bin");
+  for (int level : {0, 3}) {
+    o.compress = level;
+    pbrtfilm::DumpWriter w(level ? packed : plain, o);
+    std::vector<std::thread> ts;
+    for (int t = 0; t < 3; ++t)
+      ts.emplace_back([&, t] {
+        pbrtfilm::DumpWriter::Buffer b = w.NewBuffer();
+        for (int i = 0; i < 3000; ++i) {
+          b.AddSample(float(i % 64) + 0.25f, float(t * 8) + 0.5f, float(i) * 0.001f, float(t), 1.f / float(i + 1), 1.f);
+          if (i % 1000 == 999) b.Flush();
+        }
+      });
+    for (auto& t : ts) t.join();
+    w.Close();
+  }
+  const std::string a = Slurp(plain), b = Slurp(packed);
+  CHECK(b.size() * 2 < a.size());
+  uint32_t version, kind;
+  std::memcpy(&version, &b[8], 4);
+  std::memcpy(&kind, &b[48], 4);
+  CHECK(version == 2);
+  CHECK(kind == 3);
+  // The same records in the same blocks: the threads' flush order may differ
+  // between the two runs, so compare the set of blocks.
+  auto blocks = [](const std::string& path) {
+    pbrtfilm::DumpReader r(path, 1000);
+    std::vector<std::string> v;
+    std::vector<pbrtfilm::DumpRecord> s, p;
+    while (r.Next(s, p)) v.emplace_back(reinterpret_cast<const char*>(s.data()), s.size() * sizeof(s[0]));
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto pa = blocks(plain), pb = blocks(packed);
+  CHECK(pa.size() == 9);
+  CHECK(pa == pb);
+  o.compress = 20;
+  CHECK_THROWS_WITH(pbrtfilm::DumpWriter(Temp("bad.bin"), o), Catch::Contains("DumpOptions::compress 20"));
 }
 
 TEST_CASE("API: errors are pbrtfilm::Error naming the file; nothing is left behind", "[api]") {

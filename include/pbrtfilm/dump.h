@@ -71,6 +71,10 @@ struct DumpOptions {
   DumpColor color = DumpColor::RGB;
   bool fsync = false;  // Close fsyncs the file and its folder (durable across a power loss)
   DumpSettings settings;  // recorded when settings.renderer is set (DumpWriter::SetSettings: later)
+  // 1 .. 19: every block is written compressed at this zstd level (format
+  // version 2, kind 3: lossless, 2-4x smaller, made on the flushing thread;
+  // docs/SAMPLE_FORMAT.md); 0: plain blocks.
+  int compress = 0;
 };
 
 // One record, the 24 bytes of the binary format: a camera sample (pFilm, L,
