@@ -24,7 +24,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
 #if defined(PBRTFILM_FUZZ_JSON)
     auto src = OpenJsonDump(ByteInput::FromMemory("fuzz.json", data, size), ro);
 #else
-    auto src = OpenBinaryDump(ByteInput::FromMemory("fuzz.bin", data, size), ro);
+    // gzip and zstd streams go through OpenDump's detection (the stream
+    // decoders); everything else straight to the binary reader (kind-3
+    // compressed record blocks included).
+    const bool stream = size >= 2 && ((data[0] == 0x1f && data[1] == 0x8b) ||
+                                      (size >= 4 && data[0] == 0x28 && data[1] == 0xb5 && data[2] == 0x2f && data[3] == 0xfd));
+    auto src = stream ? OpenDump(ByteInput::FromMemory("fuzz.bin.z", data, size), ro)
+                      : OpenBinaryDump(ByteInput::FromMemory("fuzz.bin", data, size), ro);
 #endif
     const Header& h = src->GetHeader();
     const bool small = int64_t(h.fullResolution.x) * h.fullResolution.y <= 4096;
