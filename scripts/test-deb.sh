@@ -21,6 +21,9 @@ trap cleanup EXIT
 (cd "$BUILD" && rm -f pbrtfilm_*.deb && cpack -G DEB >"$T/cpack.log" 2>&1) || { cat "$T/cpack.log"; exit 1; }
 DEB=$(ls "$BUILD"/pbrtfilm_*.deb)
 expect 0 'Depends: .*libopenexr.*libopenimageio' -- dpkg-deb -I "$DEB"
+# compressed dumps: libzstd and zlib, found by dpkg-shlibdeps as the others
+expect 0 'Depends: .*libzstd1' -- dpkg-deb -I "$DEB"
+expect 0 'Depends: .*zlib1g' -- dpkg-deb -I "$DEB"
 expect 0 'usr/bin/pbrtfilm' -- dpkg-deb -c "$DEB"
 expect 0 'usr/lib/pbrtfilm/libpbrtfilm_oiio.so' -- dpkg-deb -c "$DEB"
 # Debian's layout: the man page gzip -9n compressed (no plain one), the

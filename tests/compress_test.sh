@@ -98,6 +98,10 @@ for s in plain packed; do
   "$BIN" merge "$s-part0.exr" "$s-part1.exr" "$s-part2.exr" -o "merged-$s.pfm" -q || fail "merge $s"
 done
 same merged-plain.pfm merged-packed.pfm "merge of partials from compressed shards"
+# a partial film made from a gzip'd shard merges with the others
+"$BIN" reconstruct plain-1.bin.gz -o gz-part1.exr --pbrt-scene "$SCENE" --partial -q || fail "partial of a gzip shard"
+"$BIN" merge plain-part0.exr gz-part1.exr plain-part2.exr -o merged-gz.pfm -q || fail "merge with a gzip shard's partial"
+same merged-plain.pfm merged-gz.pfm "merge of a partial from a gzip shard"
 "$BIN" reconstruct raw.bin -o whole.exr --pbrt-scene "$SCENE" -q
 "$BIN" merge packed-part0.exr packed-part1.exr packed-part2.exr -o merged-packed.exr -q
 expect 0 '' -- "$BIN" compare merged-packed.exr whole.exr --fail-max 0
