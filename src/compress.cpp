@@ -65,14 +65,17 @@ class ZstdDecoder final : public DecoderBase {
     if (n == 0) return 0;
     for (;;) {
       const bool have = NeedInput();
+      const size_t before = pos_;
       ZSTD_inBuffer in{buf_.data(), len_, pos_};
       ZSTD_outBuffer out{dst, n, 0};
       const size_t r = ZSTD_decompressStream(ctx_, &out, &in);
-      consumed_ += in.pos - pos_;
+      consumed_ += in.pos - before;
       pos_ = in.pos;
       if (ZSTD_isError(r)) Fail(ZSTD_getErrorName(r));
       produced_ += out.pos;
-      if (in.pos > 0 || out.pos > 0) frameDone_ = r == 0;
+      // r == 0: a frame is complete (and flushed); a call that did nothing
+      // (no input left) says nothing about it
+      if (in.pos != before || out.pos > 0) frameDone_ = r == 0;
       if (out.pos > 0) return out.pos;
       if (!have && pos_ == len_) {
         if (!frameDone_) Truncated();

@@ -148,6 +148,9 @@ void BinaryDumpWriter::FlushPacked() {
 
 void BinaryDumpWriter::Close() {
   WriteHeader();
+  if (beginLeft_ > 0)
+    throw InputError(out_.Target() + ": the last block lacks " + std::to_string(beginLeft_) +
+                     " of the records it announced (nothing written)");
   FlushPacked();
   out_.Commit();
 }

@@ -351,3 +351,30 @@ TEST_CASE("kind-3 blocks: truncation at every block and corruption are errors", 
   v1[8] = 1;
   CHECK_THAT(ErrorOfBytes("v1.bin", v1), Catch::Contains("block 1: unknown kind 3"));
 }
+
+TEST_CASE("a compressed block written in pieces is one block; a short one is refused", "[reader][compress]") {
+  const std::vector<Record> s = Awkward(100, 15);
+  const std::string p = TempPath("pieces.bin");
+  {
+    BinaryDumpWriter w(p, Hd());
+    w.SetCompression(3);
+    w.BeginBlock(1, 100);
+    w.WriteRecords(s.data(), 40);
+    w.WriteRecords(s.data() + 40, 60);
+    w.BeginBlock(2, 10);
+    w.WriteRecords(s.data(), 10);
+    w.Close();
+  }
+  const Read r = ReadBytes("pieces.bin", ReadFileBytes(p));
+  CHECK(SameBytes(r.samples, s));
+  CHECK(r.splats.size() == 10);
+  CHECK(r.stats.blocks == 2);
+  const std::string q = TempPath("short.bin");
+  BinaryDumpWriter w(q, Hd());
+  w.SetCompression(3);
+  w.BeginBlock(1, 100);
+  w.WriteRecords(s.data(), 40);
+  CHECK_THROWS_WITH(w.BeginBlock(1, 5), Catch::Contains("a block begun before the last one was complete"));
+  CHECK_THROWS_WITH(w.WriteRecords(s.data(), 61), Catch::Contains("more records than the block announced"));
+  CHECK_THROWS_WITH(w.Close(), Catch::Contains("lacks 60 of the records it announced"));
+}
