@@ -403,7 +403,8 @@ struct SplitArgs {
   std::string prefix;
   int n = 2;
   size_t chunk = 4096;
-  bool quiet = false, fsync = false;
+  bool quiet = false, fsync = false, compress = false;
+  int level = kDefaultPackLevel;
 };
 
 void AddSplit(CLI::App& app, SplitArgs& a) {
@@ -417,6 +418,10 @@ void AddSplit(CLI::App& app, SplitArgs& a) {
                 "4096); binary files are cut into N contiguous runs of equal size")
       ->check(CLI::Range(1, 1 << 30));
   s->add_flag("--fsync", a.fsync, "fsync every shard and its folder before exiting 0");
+  s->add_flag("--compress", a.compress,
+              "Write the shards' records as compressed record blocks (format version 2, kind 3: byte planes and "
+              "zstd, lossless; docs/SAMPLE_FORMAT.md)");
+  s->add_option("--compress-level", a.level, "zstd level of --compress (1 .. 19; default 3)")->check(CLI::Range(1, 19));
   s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
 
@@ -442,7 +447,10 @@ int RunSplit(const SplitArgs& a) {
   Header h = src->GetHeader();
   h.split = SplitInfo{true, 0, uint32_t(a.n), 0, 0};
   std::vector<std::unique_ptr<BinaryDumpWriter>> out;
-  for (auto& sh : shards) out.push_back(std::make_unique<BinaryDumpWriter>(sh.path, h, OutputOptions{a.fsync}));
+  for (auto& sh : shards) {
+    out.push_back(std::make_unique<BinaryDumpWriter>(sh.path, h, OutputOptions{a.fsync}));
+    if (a.compress) out.back()->SetCompression(a.level);
+  }
   // Records are dealt, not chunks. With the total T known (binary files, from
   // their block headers) shard s gets the records [ceil(s T / N), ceil((s+1) T / N))
   // in dump order. Otherwise (stdin, JSON) pieces go round-robin, one record
@@ -507,7 +515,8 @@ int RunSplit(const SplitArgs& a) {
 
 struct AnnotateArgs {
   AnnotateOptions o;
-  bool quiet = false;
+  bool quiet = false, compress = false;
+  int level = kDefaultPackLevel;
 };
 
 void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
@@ -515,7 +524,7 @@ void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
       "annotate", "Copy a dump with the settings of the scene it was rendered from (a self-describing dump)");
   s->footer(std::string("\nThe copy is format version 2 with a settings record (docs/SAMPLE_FORMAT.md) read from the "
                         "scene's Film, PixelFilter, Sampler and Integrator; its records are the input's, byte for byte "
-                        "and block for block. reconstruct, explain, info and merge then need no filter options.\n\n"
+                        "and block for block (with --compress: in compressed blocks). reconstruct, explain, info and merge then need no filter options.\n\n"
                         "Examples:\n  pbrtfilm annotate data/example.bin --pbrt-scene data/example.pbrt -o example-v2.bin\n"
                         "  pbrtfilm reconstruct example-v2.bin -o example.exr\n") +
             kExitCodes);
@@ -525,13 +534,19 @@ void AddAnnotate(CLI::App& app, AnnotateArgs& a) {
   s->add_flag("--replace", a.o.replace,
               "The input already records settings that differ from the scene's: write the scene's (else an error)");
   s->add_flag("--fsync", a.o.fsync, "fsync the output and its folder before exiting 0");
+  s->add_flag("--compress", a.compress,
+              "Write the records as compressed record blocks (kind 3: byte planes and zstd, lossless; the same records "
+              "in the same blocks)");
+  s->add_option("--compress-level", a.level, "zstd level of --compress (1 .. 19; default 3)")->check(CLI::Range(1, 19));
   s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
 }
 
 int RunAnnotate(const AnnotateArgs& a) {
   if (a.o.output == "-") throw UsageError("annotate: -o - is not supported: give a file name");
   CheckOutputPaths({a.o.input, a.o.scene}, {{"output", a.o.output}});
-  const AnnotateResult r = Annotate(a.o);
+  AnnotateOptions o = a.o;
+  if (a.compress) o.compress = a.level;
+  const AnnotateResult r = Annotate(o);
   for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
   if (!r.replaced.empty()) std::fprintf(stderr, "pbrtfilm: warning: replaced the dump's settings: %s\n", r.replaced.c_str());
   if (!a.quiet) {
@@ -540,6 +555,48 @@ int RunAnnotate(const AnnotateArgs& a) {
     std::fprintf(stderr, "pbrtfilm: %llu camera samples, %llu splats in %llu blocks -> %s (settings: %s)\n",
                  (unsigned long long)r.samples, (unsigned long long)r.splats, (unsigned long long)r.blocks,
                  a.o.output.c_str(), l.c_str());
+  }
+  return kExitOk;
+}
+
+struct CompressArgs {
+  CompressOptions o;
+  bool quiet = false, plain = false;
+};
+
+void AddCompress(CLI::App& app, CompressArgs& a) {
+  CLI::App* s = app.add_subcommand("compress", "Copy a dump with every block compressed (lossless, 2-4x smaller)");
+  s->footer(std::string("\nThe copy is binary format version 2 whose blocks are compressed record blocks (kind 3, "
+                        "docs/SAMPLE_FORMAT.md): each block's records as 24 byte planes, compressed with zstd. The "
+                        "records come back bit for bit, block for block, with the settings record and the shard "
+                        "extension, so every image made from the copy is the input's. The input may be any dump, "
+                        "gzip or zstd streams included; --plain writes plain blocks (for readers that do not know "
+                        "kind 3). Every command reads the copy (and gzip and zstd streams) directly.\n\n"
+                        "Examples:\n  pbrtfilm compress data/example.bin -o example-z.bin\n"
+                        "  pbrtfilm compress example-z.bin --plain -o example-plain.bin\n") +
+            kExitCodes);
+  s->add_option("input", a.o.input, "The dump (binary or JSON, gzip or zstd streams too; - reads stdin)")->required();
+  s->add_option("-o,--output", a.o.output, "The compressed dump (binary)")->required();
+  s->add_option("--level", a.o.level, "zstd level (1 .. 19; default 3, bench/COMPRESSION.md)")->check(CLI::Range(1, 19));
+  s->add_flag("--plain", a.plain, "Write plain blocks instead (decompress a compressed dump)");
+  s->add_flag("--fsync", a.o.fsync, "fsync the output and its folder before exiting 0");
+  s->add_flag("-q,--quiet", a.quiet, "No summary on stderr (warnings are still printed)");
+}
+
+int RunCompress(const CompressArgs& a) {
+  if (a.o.output == "-") throw UsageError("compress: -o - is not supported: give a file name");
+  CheckOutputPaths({a.o.input}, {{"output", a.o.output}});
+  CompressOptions o = a.o;
+  if (a.plain) o.level = 0;
+  const CompressResult r = CompressDump(o);
+  for (auto& w : r.warnings) std::fprintf(stderr, "pbrtfilm: warning: %s\n", w.c_str());
+  if (!a.quiet) {
+    struct stat st {};
+    const uint64_t out = ::stat(a.o.output.c_str(), &st) == 0 ? uint64_t(st.st_size) : 0;
+    std::fprintf(stderr, "pbrtfilm: %llu camera samples, %llu splats in %llu blocks, %llu bytes -> %s, %llu bytes (%.2fx)\n",
+                 (unsigned long long)r.samples, (unsigned long long)r.splats, (unsigned long long)r.blocks,
+                 (unsigned long long)r.bytesIn, a.o.output.c_str(), (unsigned long long)out,
+                 out ? double(r.bytesIn) / double(out) : 0.0);
   }
   return kExitOk;
 }
@@ -1316,6 +1373,8 @@ int main(int argc, char** argv) {
   AddExplain(app, explain);
   AnnotateArgs annotate;
   AddAnnotate(app, annotate);
+  CompressArgs compress;
+  AddCompress(app, compress);
   MergeArgs develop;
   AddDevelop(app, develop);
   AddExampleFooters(app);
@@ -1409,6 +1468,7 @@ int main(int argc, char** argv) {
     if (auto* sub = app.get_subcommand("synth"); sub->parsed()) rc = RunSynth(synth, *sub);
     if (auto* sub = app.get_subcommand("explain"); sub->parsed()) rc = RunExplain(explain, *sub);
     if (app.get_subcommand("annotate")->parsed()) rc = RunAnnotate(annotate);
+    if (app.get_subcommand("compress")->parsed()) rc = RunCompress(compress);
     FinishStdout();  // standard output is a file too: exit 0 only if it was written
     return rc;
   } catch (const UsageError& e) {

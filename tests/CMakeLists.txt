@@ -2,7 +2,7 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
 
-add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp)
+add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp test_compress.cpp)
 target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
@@ -66,6 +66,10 @@ add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $
 add_test(NAME help_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_examples.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 # The docs stand alone: README.md's and docs/*.md's relative links resolve inside the repository.
 add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/doc_links.sh ${CMAKE_SOURCE_DIR})
+
+# Compressed dumps: gzip/zstd streams and kind-3 blocks give the raw dump's
+# image bit for bit; truncation and corruption are one-line errors.
+add_test(NAME compress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/compress_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 
 # The multi-machine recipe, run locally through GNU parallel.
 add_test(NAME farm_parallel COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
