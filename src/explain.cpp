@@ -94,15 +94,29 @@ void ExplainEach(const ExplainOptions& o, const std::function<void(PixelExplanat
     // What the pass holds: per pixel two heaps of at most --top records each,
     // and no more records than the inputs hold, each reaching at most its
     // footprint's pixels (a record is at least 24 bytes, binary or JSON).
+    // The records: counted from the block headers of binary dumps (compressed
+    // blocks included); a JSON file holds at most a record per 24 bytes; a
+    // compressed stream or a pipe has no bound but --top's.
     uint64_t longest = 0, records = 0;
     bool bounded = true;
     for (const InputInfo& in : inputs) longest = std::max<uint64_t>(longest, in.name.size());
-    for (const std::string& path : f.read.inputs) {
-      struct stat st {};
-      if (path != "-" && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
-        records += uint64_t(st.st_size) / sizeof(Record);
-      else
-        bounded = false;
+    const DumpCounts counted = f.read.source ? DumpCounts{} : ScanCounts(f.read.inputs);
+    if (counted.known) {
+      records = counted.samples + counted.splats;
+    } else {
+      for (const std::string& path : f.read.inputs) {
+        struct stat st {};
+        unsigned char magic[4] = {0, 0, 0, 0};
+        FILE* fp = path != "-" && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) ? std::fopen(path.c_str(), "rb") : nullptr;
+        const bool read = fp && std::fread(magic, 1, 4, fp) == 4;
+        if (fp) std::fclose(fp);
+        const bool stream = (magic[0] == 0x1f && magic[1] == 0x8b) ||
+                            (magic[0] == 0x28 && magic[1] == 0xb5 && magic[2] == 0x2f && magic[3] == 0xfd);
+        if (read && !stream)
+          records += uint64_t(st.st_size) / sizeof(Record);
+        else if (fp == nullptr || stream)
+          bounded = false;
+      }
     }
     const uint64_t entry = sizeof(Target::Entry) + (longest > 15 ? longest + 1 : 0);
     const uint64_t area = uint64_t(2 * std::ceil(f.film.filter.radius.x) + 2) * uint64_t(2 * std::ceil(f.film.filter.radius.y) + 2);
