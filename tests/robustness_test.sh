@@ -535,15 +535,19 @@ expect 2 'filter radius 2000 is unusable' -- "$BIN" reconstruct "$EX" -o "$T/r.e
 # explain is bounded: what its pass would hold is checked before reading
 # (exit 1 with both figures, nothing on stdout); a small ask runs in the same
 # limit, and the report streams pixel by pixel (several pixels: one JSON array)
+if [ "$SANITIZED" = 0 ]; then
 expect 1 'explain needs .*top records \(5000 pixels x --top 1000000\).* but this process may use .*ulimit -v 250000\); ask for fewer pixels' -- \
   sh -c "ulimit -v 250000; '$BIN' explain '$EX' --top-pixels 5000 --top 1000000 > '$T/ex.out'"
 n=$((n+1)); [ ! -s "$T/ex.out" ] || fail "a refused explain wrote a report"
 expect 0 '^pixel \(3, 3\)' -- sh -c "ulimit -v 250000; '$BIN' explain '$EX' --pixel 3 3 --top 5"
+fi
 expect 0 '^3 \[3, 3\] \[4, 3\]$' -- sh -c "'$BIN' explain '$EX' --pixel 3 3 --pixel 4 3 --top-pixels 1 --top 2 --json | /usr/bin/python3 -c \"import json,sys; d=json.load(sys.stdin); print(len(d), d[0]['pixel'], d[1]['pixel'])\""
 
+if [ "$SANITIZED" = 0 ]; then
 expect 1 'synth --reference needs .*reference image.* but this process may use .*a smaller --resolution' -- \
   sh -c "ulimit -v 250000; '$BIN' synth constant --resolution 20000 20000 --spp 1 --reference '$T/synth-ref.exr'"
 n=$((n+1)); [ ! -e "$T/synth-ref.exr" ] || fail "a refused synth wrote its reference"
+fi
 
 # an output that is a symbolic link: the file it points to is written (by a
 # temporary file in that file's folder, renamed onto it), the link stays a link
