@@ -97,6 +97,18 @@ if [ -f "$REC/pbrtfilm_recorder.cpp" ]; then
     # 23 tiles' blocks (the empty tile writes none), 2 splat blocks per thread
     expect 0 ' 31 blocks' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
     expect 0 'crop window: +0 1 0.25 1 ' -- "$P/bin/pbrtfilm" info "$T/rec.bin"
+    # "integer sampledumpcompress" 3: every record block compressed (kind 3), the
+    # same blocks and records (read back through DumpReader), the same image
+    # as its plain copy's.
+    expect 0 '80000 splats in 8 blocks, 32 blocks, 31 compressed at zstd level 3: ok' -- "${RUN[@]}" --compress 3 "$T/rec-z.bin"
+    expect 0 'camera samples: +12327 ' -- "$P/bin/pbrtfilm" info "$T/rec-z.bin"
+    expect 0 '' -- "$P/bin/pbrtfilm" compress --plain -q "$T/rec-z.bin" -o "$T/rec-zp.bin"
+    expect 0 '' -- "$P/bin/pbrtfilm" reconstruct "$T/rec-z.bin" -o "$T/rec-z.pfm"
+    expect 0 '' -- "$P/bin/pbrtfilm" reconstruct "$T/rec-zp.bin" -o "$T/rec-zp.pfm"
+    n=$((n+1)); cmp -s "$T/rec-z.pfm" "$T/rec-zp.pfm" || fail "recorder: a compressed dump's image is not its plain copy's"
+    expect 1 'cannot create the sample dump.*compress 20 is not 0' -- "${RUN[@]}" --compress 20 "$T/rec-z20.bin"
+    expect 1 'File too large.*|incomplete and was not written' -- "${RUN[@]}" --compress 3 --fsize 10000 "$T/rec-zf.bin"
+    n=$((n+1)); [ ! -e "$T/rec-zf.bin" ] || fail "recorder: a compressed dump that could not be written is there"
     # No silent partial dump: a write failure, a tile never merged, a record after
     # the close, and an unwritable place all end with status 1 and leave no file.
     expect 1 'File too large.*|incomplete and was not written' -- "${RUN[@]}" --fsize 100000 "$T/rec-fsize.bin"

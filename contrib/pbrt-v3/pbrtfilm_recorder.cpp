@@ -115,23 +115,25 @@ struct Recorder::ThreadSplats {
 };
 
 Recorder::Recorder(const std::string &path, int width, int height, float x0,
-                   float x1, float y0, float y1)
+                   float x1, float y0, float y1, int compress)
     : path_(path), id_(nextRecorderId++) {
     pbrtfilm::DumpOptions options;
     options.width = width;
     options.height = height;
     options.cropWindow = {{x0, x1, y0, y1}};
     options.color = pbrtfilm::DumpColor::RGB;
+    options.compress = compress;
     writer_.reset(new pbrtfilm::DumpWriter(path, options));
 }
 
 std::unique_ptr<Recorder> Recorder::OpenOrExit(const std::string &path,
                                                int width, int height, float x0,
-                                               float x1, float y0, float y1) {
+                                               float x1, float y0, float y1,
+                                               int compress) {
     if (path.empty()) return nullptr;
     try {
         return std::unique_ptr<Recorder>(
-            new Recorder(path, width, height, x0, x1, y0, y1));
+            new Recorder(path, width, height, x0, x1, y0, y1, compress));
     } catch (const std::exception &e) {
         std::fprintf(stderr,
                      "pbrtfilm recorder: cannot create the sample dump "

@@ -7,6 +7,8 @@
 // How pbrt-v3 uses it (see pbrt-v3.patch):
 //   Film      owns a Recorder (film parameter "string sampledump"), made by
 //             Recorder::OpenOrExit in CreateFilm; nullptr when not recording.
+//             "integer sampledumpcompress" N (1 .. 19; 0 or absent: off)
+//             writes every block compressed at zstd level N.
 //   FilmTile  owns a TileBuffer bound to the film's Recorder; every
 //             FilmTile::AddSample goes into it, on the tile's worker thread,
 //             without locks.
@@ -68,15 +70,19 @@ class Recorder {
 
     // Creates the dump (its temporary file) for a film of width x height
     // pixels with crop window [x0, x1] x [y0, y1] (NDC, as pbrt's
-    // "cropwindow" after its clamping). Throws pbrtfilm::Error.
+    // "cropwindow" after its clamping). compress: 0 writes plain blocks;
+    // 1 .. 19 writes every block compressed at that zstd level
+    // (pbrtfilm::DumpOptions::compress: kind-3 blocks, lossless, made on the
+    // flushing thread). Throws pbrtfilm::Error (also for another level).
     Recorder(const std::string &path, int width, int height, float x0,
-             float x1, float y0, float y1);
+             float x1, float y0, float y1, int compress = 0);
     // For pbrt: nullptr when path is empty (not recording); when the dump
     // cannot be created, reports it on stderr and ends the process (1).
+    // compress: the film parameter "integer sampledumpcompress".
     static std::unique_ptr<Recorder> OpenOrExit(const std::string &path,
                                                 int width, int height,
                                                 float x0, float x1, float y0,
-                                                float y1);
+                                                float y1, int compress = 0);
     // Not closed: the temporary file is removed, no dump appears (reported
     // on stderr when anything was recorded).
     ~Recorder();

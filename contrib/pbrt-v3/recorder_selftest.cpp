@@ -15,6 +15,11 @@
 //                                        OUT.bin removed
 //   recorder_selftest --late-settings OUT.bin  SetRender after the first block:
 //                                        the record can no longer come first: exit 1
+//   recorder_selftest --compress N OUT.bin  the same as the first, every block
+//                                        written compressed at zstd level N
+//                                        (kind 3; "integer sampledumpcompress" N);
+//                                        their records are checked as read back
+//                                        by pbrtfilm::DumpReader
 //
 // Exit status: 0 checks passed, 1 the recorder refused (expected in the
 // failure modes), 2 usage, 4 a check failed.
@@ -53,9 +58,10 @@ void Check(bool ok, const std::string& what) {
 int TileSamples(int tile) { return tile == kEmptyTile ? 0 : 100 + 37 * tile; }
 
 struct Block {
-  uint32_t kind;
-  std::vector<pbrtfilm::DumpRecord> records;
+  uint32_t kind;  // a compressed block's: the kind of its records (1, 2)
+  std::vector<pbrtfilm::DumpRecord> records;  // a compressed block's: filled by FillPacked
   std::string payload;  // an extension block's (kind 128: the settings record)
+  bool packed = false;  // a compressed record block (kind 3)
 };
 
 std::vector<Block> ReadBlocks(const std::string& path) {
@@ -79,6 +85,15 @@ std::vector<Block> ReadBlocks(const std::string& path) {
       if (pos + count > data.size()) break;
       b.payload.assign(data.data() + pos, count);
       pos += count;
+      if (b.kind == 3 && b.payload.size() >= 16) {  // layout, kind, count, reserved, frame
+        uint32_t head[4];
+        std::memcpy(head, b.payload.data(), 16);
+        Check(head[0] == 1 && head[3] == 0, path + ": a compressed block's layout 1, reserved 0");
+        b.packed = true;
+        b.kind = head[1];
+        b.records.resize(head[2]);
+        b.payload.clear();
+      }
       blocks.push_back(std::move(b));
       continue;
     }
@@ -92,20 +107,52 @@ std::vector<Block> ReadBlocks(const std::string& path) {
   return blocks;
 }
 
+// The records of the compressed blocks, from DumpReader: each kind's records
+// come in file order, so the blocks of a kind take them one after the other.
+void FillPacked(const std::string& path, std::vector<Block>& blocks) {
+  std::vector<pbrtfilm::DumpRecord> all[2], s, p;
+  pbrtfilm::DumpReader reader(path);
+  while (reader.Next(s, p)) {
+    all[0].insert(all[0].end(), s.begin(), s.end());
+    all[1].insert(all[1].end(), p.begin(), p.end());
+  }
+  size_t used[2] = {0, 0};
+  for (Block& b : blocks) {
+    if (b.kind != 1 && b.kind != 2) continue;
+    const int k = int(b.kind) - 1;
+    if (used[k] + b.records.size() > all[k].size()) {
+      Check(false, path + ": DumpReader reads fewer records than the blocks hold");
+      return;
+    }
+    if (b.packed)
+      std::copy(all[k].begin() + used[k], all[k].begin() + used[k] + b.records.size(), b.records.begin());
+    else
+      Check(std::equal(b.records.begin(), b.records.end(), all[k].begin() + used[k],
+                       [](const pbrtfilm::DumpRecord& x, const pbrtfilm::DumpRecord& y) {
+                         return std::memcmp(&x, &y, sizeof x) == 0;
+                       }),
+            path + ": DumpReader reads a plain block's records");
+    used[k] += b.records.size();
+  }
+  Check(used[0] == all[0].size() && used[1] == all[1].size(), path + ": DumpReader reads more records than the blocks hold");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string mode, path;
   long long fsize = 0;
+  int compress = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--fsize" && i + 1 < argc) mode = a, fsize = std::atoll(argv[++i]);
+    else if (a == "--compress" && i + 1 < argc) compress = std::atoi(argv[++i]);
     else if (a == "--unmerged" || a == "--late" || a == "--late-settings") mode = a;
     else if (path.empty() && a[0] != '-') path = a;
     else path.clear(), i = argc;
   }
   if (path.empty()) {
-    std::fprintf(stderr, "usage: recorder_selftest [--fsize N | --unmerged | --late | --late-settings] OUT.bin\n");
+    std::fprintf(stderr, "usage: recorder_selftest [--compress N] [--fsize N | --unmerged | --late | --late-settings] OUT.bin\n");
     return 2;
   }
   if (mode == "--fsize") {
@@ -116,7 +163,7 @@ int main(int argc, char** argv) {
 
   // What pbrt does: CreateFilm opens the dump (the full resolution, the crop window).
   std::unique_ptr<pbrtfilm_recorder::Recorder> dump =
-      pbrtfilm_recorder::Recorder::OpenOrExit(path, kWidth, kHeight, 0.f, 1.f, 0.25f, 1.f);
+      pbrtfilm_recorder::Recorder::OpenOrExit(path, kWidth, kHeight, 0.f, 1.f, 0.25f, 1.f, compress);
   // CreateFilm: the film's filter (Filter::Describe and its radius), scale,
   // maxsampleluminance, in pbrt's Float; MakeIntegrator: the sampler's count
   // and the splat scale as BDPTIntegrator::Render computes it.
@@ -193,7 +240,12 @@ int main(int argc, char** argv) {
   for (int tile = 0; tile < kTiles; ++tile) expectSamples += TileSamples(tile);
   Check(samplesWritten == expectSamples, "Samples() counts every sample");
   Check(splatsWritten == uint64_t(kThreads) * kSplatsPerThread, "Splats() counts every splat");
-  const std::vector<Block> blocks = ReadBlocks(path);
+  std::vector<Block> blocks = ReadBlocks(path);
+  FillPacked(path, blocks);
+  size_t packed = 0;
+  for (const Block& b : blocks) packed += b.packed;
+  // Every record block compressed, or none.
+  Check(packed == (compress ? blocks.size() - 1 : 0), "every record block compressed when asked, none otherwise");
   std::vector<int> merged;
   std::vector<int> splatBlocks(kThreads, 0);
   std::vector<float> nextSplat(kThreads, 0.f);
@@ -265,9 +317,10 @@ int main(int argc, char** argv) {
   while (reader.Next(s, p)) ns += s.size(), np += p.size();
   Check(ns == expectSamples && np == splatsWritten, "DumpReader reads every record");
 
+  const std::string how = compress ? ", " + std::to_string(packed) + " compressed at zstd level " + std::to_string(compress) : "";
   std::printf("recorder_selftest: settings record, %llu camera samples in %zu blocks, %llu splats in %d blocks, "
-              "%zu blocks: %s\n",
+              "%zu blocks%s: %s\n",
               (unsigned long long)expectSamples, merged.size(), (unsigned long long)splatsWritten,
-              kThreads * 2, blocks.size(), failures ? "FAIL" : "ok");
+              kThreads * 2, blocks.size(), how.c_str(), failures ? "FAIL" : "ok");
   return failures ? 4 : 0;
 }
