@@ -5,6 +5,7 @@
 #include <string>
 
 #include "errors.h"
+#include "parallel.h"
 
 namespace pbrtfilm {
 
@@ -66,12 +67,14 @@ std::unique_ptr<SampleSource> ChunkFeed::Open(const ReadOptions& o) const {
   ro.chunkRecords = chunkRecords_;
   ro.liveChunkRecords = &live_;
   ro.allowTruncated = o.allowTruncated;
+  ro.deferDecode = true;  // Run decodes compressed blocks on the workers
   return o.source ? o.source(ro) : OpenDumps(o.inputs, ro);
 }
 
 void ChunkFeed::Run(SampleSource& src, TileScheduler& films, bool progressOn,
                     const std::function<void(const SampleChunk&)>& onChunk) {
   SampleChunk chunk, next, accumulating;
+  std::vector<unsigned char> frames;
   uint64_t nSamples = 0, nSplats = 0;
   Progress progress(progressOn, src.TotalBytes());
   auto read = [&](SampleChunk& c) {
@@ -80,8 +83,19 @@ void ChunkFeed::Run(SampleSource& src, TileScheduler& films, bool progressOn,
     readSeconds_ += Seconds(r0, Clock::now());
     return more;
   };
+  // A chunk's compressed blocks are decoded by the workers, one task per
+  // block, in the listing phase of the chunk before it (the first chunk in
+  // a phase of its own).
+  auto decodeTasks = [](SampleChunk& c) {
+    return TileScheduler::AfterTasks{[&c] { return c.pending.size(); }, [&c](size_t i) { DecodeBlock(c, i); }};
+  };
   const size_t tileCount = size_t(films.TileCount());
   bool more = read(chunk);
+  if (!chunk.pending.empty()) {
+    const TileScheduler::AfterTasks first = decodeTasks(chunk);
+    ParallelFor(films.Threads(), first.Count(), first.run);
+    chunk.pending.clear();
+  }
   while (more) {
     progress.Update(nSamples + nSplats, src.BytesRead());
     chunk.firstSample = nSamples;
@@ -92,7 +106,13 @@ void ChunkFeed::Run(SampleSource& src, TileScheduler& films, bool progressOn,
     const size_t records = chunk.samples.size();
     bool nextMore = false;
     try {
-      films.Process(&chunk, [&] { nextMore = read(next); });
+      // Process decodes what read(next) leaves pending. Only the chunk being
+      // read and decoded holds compressed frames: one buffer goes round.
+      next.Clear();
+      std::swap(next.frames, frames);
+      films.Process(&chunk, [&] { nextMore = read(next); }, decodeTasks(next));
+      next.pending.clear();
+      std::swap(next.frames, frames);
     } catch (const PolicyError& e) {  // name the file and where in it
       throw InputError(chunk.Where(src.Inputs()[chunk.input].name, e.kind, e.indexInChunk) + ": " + e.what());
     }
@@ -102,7 +122,9 @@ void ChunkFeed::Run(SampleSource& src, TileScheduler& films, bool progressOn,
       std::swap(accumulating, chunk);
     else if (accumulating.samples.capacity() > 0)
       accumulating = SampleChunk();
-    if (records >= chunkRecords_ && chunkRecords_ < scatteredChunk_ && films.ActiveTiles() * 2 > tileCount) {
+    // (A chunk that ends before a compressed block it has no room for is
+    // full too: at least half of the chunk size.)
+    if (records * 2 >= chunkRecords_ && chunkRecords_ < scatteredChunk_ && films.ActiveTiles() * 2 > tileCount) {
       chunkRecords_ = scatteredChunk_;  // takes effect from the chunk after `next`
       live_.store(scatteredChunk_, std::memory_order_relaxed);
     }

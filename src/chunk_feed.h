@@ -23,7 +23,9 @@ namespace pbrtfilm {
 //   share them and their classification (TileScheduler: one scheduler for
 //   all the films);
 // - the read-ahead: the next chunk is read by a worker of the scheduler
-//   while it classifies the current one.
+//   while it classifies the current one; its compressed blocks (kind 3)
+//   are decoded by the workers, one task per block, while the current
+//   chunk is listed (the reader leaves them pending: deferDecode).
 class ChunkFeed {
  public:
   explicit ChunkFeed(const ReadOptions& o);

@@ -240,6 +240,7 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
   const RecordRules rules{cpb, fs.filter.radius, ColorSpace::RGB, {fs.invalid, fs.negative}, false};
   RecordTally tally;
   while (src.Next(chunk)) try {
+    DecodeBlocks(chunk);  // a run's source leaves compressed blocks to its consumer
     chunk.firstSample = nSamples;
     chunk.firstSplat = nSplats;
     if (xyzInput)  // pbrt-v3 films are RGB: each record's XYZ to RGB first, in float

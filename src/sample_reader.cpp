@@ -278,6 +278,28 @@ uint32_t U32(const unsigned char* p) {
   return v;
 }
 
+InputError DecodeError(const PendingBlock& b, const std::string& err) {
+  return InputError::AtOffset(b.file, b.offset, "block " + std::to_string(b.block) + ": compressed block: " + err);
+}
+
+}  // namespace
+
+void DecodeBlock(SampleChunk& chunk, size_t i) {
+  const PendingBlock& b = chunk.pending[i];
+  RecordVector& dst = b.kind == 1 ? chunk.samples : chunk.splats;
+  thread_local std::vector<unsigned char> scratch;
+  const std::string err = UnpackRecords(chunk.frames.data() + b.frameAt, b.frameBytes, b.count, dst.data() + b.first,
+                                        scratch);
+  if (!err.empty()) throw DecodeError(b, err);
+}
+
+void DecodeBlocks(SampleChunk& chunk) {
+  for (size_t i = 0; i < chunk.pending.size(); ++i) DecodeBlock(chunk, i);
+  chunk.pending.clear();
+}
+
+namespace {
+
 class BinaryReader final : public SampleSource {
  public:
   BinaryReader(std::unique_ptr<ByteInput> in, const ReaderOptions& opts)
@@ -304,6 +326,14 @@ class BinaryReader final : public SampleSource {
     ReserveChunk(chunk, limit);
     while (!done_ && chunk.Size() < limit) {
       if (left_ == 0 && !ReadBlockHeader()) break;
+      if (framed_) {  // a compressed block, read but not decoded
+        if (opts_.deferDecode && blockRecords_ <= limit) {
+          if (blockRecords_ > limit - chunk.Size()) break;  // whole, in the next chunk
+          HandOutFrame(chunk);
+          continue;
+        }
+        DecodeFrame();  // here: the caller wants records, or the block outgrows a chunk
+      }
       RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;
       size_t n = size_t(std::min<uint64_t>(left_, limit - chunk.Size()));
       size_t old = dst.size();
@@ -481,7 +511,7 @@ class BinaryReader final : public SampleSource {
     ++block_;
     kind_ = U32(b);
     uint64_t count = U32(b + 4);
-    packed_ = false;
+    packed_ = framed_ = false;
     if (header_.version >= 2 && kind_ == kPackedBlock) return ReadPackedBlock(count, at);
     if (header_.version >= 2 && kind_ >= 3 && kind_ <= 255) {
       SkipExtension(kind_, count, at);
@@ -506,10 +536,10 @@ class BinaryReader final : public SampleSource {
     return true;
   }
 
-  // A compressed record block (kind 3, src/compress.h): read whole and
-  // decoded here, on the thread that reads (the read-ahead worker of a run,
-  // while the previous chunk is classified). True when it holds records, nullopt
-  // when a cut-off block was dropped under --allow-truncated.
+  // A compressed record block (kind 3, src/compress.h): read whole; Next
+  // decodes it (DecodeFrame) or, under ReaderOptions::deferDecode, hands it
+  // out undecoded for the run's workers (HandOutFrame). True when it holds
+  // records, nullopt when a cut-off block was dropped under --allow-truncated.
   std::optional<bool> ReadPackedBlock(uint64_t bytes, uint64_t at) {
     const std::string& f = in_->Name();
     const std::string block = "block " + std::to_string(block_) + ": compressed block: ";
@@ -530,17 +560,43 @@ class BinaryReader final : public SampleSource {
                                             std::to_string(ph.count) + " records)");
     frame_.resize(size_t(frameBytes));
     if (in_->Read(frame_.data(), frame_.size()) < frame_.size()) return PackedCut(at, ph.count);
-    packedRecs_.resize(ph.count);
-    const std::string err = UnpackRecords(frame_.data(), frame_.size(), ph.count, packedRecs_.data(), scratch_);
-    if (!err.empty()) throw InputError::AtOffset(f, at + 8 + kPackedHeaderBytes, block + err);
     ++stats_.blocks;
     kind_ = ph.kind;
     left_ = ph.count;
     blockRecords_ = ph.count;
     blockAt_ = at;
-    packedPos_ = 0;
-    packed_ = true;
+    framed_ = true;
     return true;
+  }
+
+  // Where a decoding error of the current compressed block points: its frame.
+  PendingBlock Pending(size_t first) const {
+    return PendingBlock{kind_, uint32_t(blockRecords_), first, 0, frame_.size(), in_->Name(),
+                        blockAt_ + 8 + kPackedHeaderBytes, block_};
+  }
+
+  void DecodeFrame() {
+    packedRecs_.resize(size_t(blockRecords_));
+    const PendingBlock b = Pending(0);
+    const std::string err = UnpackRecords(frame_.data(), frame_.size(), b.count, packedRecs_.data(), scratch_);
+    if (!err.empty()) throw DecodeError(b, err);
+    framed_ = false;
+    packed_ = true;
+    packedPos_ = 0;
+  }
+
+  // The whole block into the chunk, as room for its records and its frame.
+  void HandOutFrame(SampleChunk& chunk) {
+    RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;
+    const size_t old = dst.size(), n = size_t(blockRecords_);
+    dst.resize(old + n);
+    chunk.spans.push_back(RecordSpan{kind_, false, old, n, blockAt_, block_, blockRecords_});
+    PendingBlock b = Pending(old);
+    b.frameAt = chunk.frames.size();
+    chunk.frames.insert(chunk.frames.end(), frame_.begin(), frame_.end());
+    chunk.pending.push_back(std::move(b));
+    framed_ = false;
+    left_ = 0;
   }
 
   // The input ends inside a compressed block: its records cannot be decoded.
@@ -581,8 +637,9 @@ class BinaryReader final : public SampleSource {
   bool done_ = false;
   std::set<uint32_t> skippedKinds_;
   uint64_t blockRecords_ = 0;
-  // The current compressed block, decoded, and how far it was handed out.
-  bool packed_ = false;
+  // The current compressed block: read (framed_), or decoded (packed_) and
+  // how far it was handed out.
+  bool framed_ = false, packed_ = false;
   size_t packedPos_ = 0;
   RecordVector packedRecs_;
   std::vector<unsigned char> frame_, scratch_;

@@ -21,7 +21,17 @@ struct ReaderOptions {
   // chunk (the consumer may grow it while reading goes on).
   const std::atomic<size_t>* liveChunkRecords = nullptr;
   bool allowTruncated = false;  // keep the complete records of a cut-off dump
+  // Compressed record blocks that fit in the chunk are read but not decoded:
+  // the chunk lists them (SampleChunk::pending) and the consumer decodes them
+  // (DecodeBlock), on its workers. Off: Next hands out decoded records.
+  bool deferDecode = false;
 };
+
+// Decodes pending block i of the chunk into its records (any thread; blocks
+// of one chunk in parallel). Throws InputError naming the file and block.
+void DecodeBlock(SampleChunk& chunk, size_t i);
+// Every pending block of the chunk, on this thread; then none is pending.
+void DecodeBlocks(SampleChunk& chunk);
 
 // Counts a reader keeps about what it read (for reports and metadata).
 struct ReadStats {

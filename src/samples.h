@@ -103,10 +103,26 @@ struct RecordSpan {
   uint64_t blockRecords = 0;  // binary: the record count of that whole block (its header's)
 };
 
+// A compressed record block (kind 3) whose records a chunk holds but has not
+// decoded yet: its frame is frames[frameAt, frameAt + frameBytes), its
+// records go to samples or splats (kind) from index `first`. The reader
+// leaves them so (ReaderOptions::deferDecode) for the run's workers to
+// decode, block by block, beside the other work (sample_reader.h DecodeBlock).
+struct PendingBlock {
+  uint32_t kind;
+  uint32_t count;
+  size_t first;
+  size_t frameAt, frameBytes;
+  std::string file;  // for a decoding error: "FILE:OFFSET: block N: compressed block: ..."
+  uint64_t offset, block;
+};
+
 struct SampleChunk {
   RecordVector samples;
   RecordVector splats;
   std::vector<RecordSpan> spans;
+  std::vector<PendingBlock> pending;  // empty once decoded
+  std::vector<unsigned char> frames;
   uint64_t firstSample = 0;
   uint64_t firstSplat = 0;
   uint32_t input = 0;  // which input of a multi-input stream the records come from
@@ -114,6 +130,8 @@ struct SampleChunk {
     samples.clear();
     splats.clear();
     spans.clear();
+    pending.clear();
+    frames.clear();
   }
   // "FILE:OFFSET" or "FILE: samples[12]" for record i of `kind`, or FILE alone.
   std::string Where(const std::string& file, uint32_t kind, size_t i) const;

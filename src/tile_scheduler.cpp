@@ -316,7 +316,7 @@ void TileScheduler::StartClassify(SampleChunk& chunk) {
   multi_.resize(segments_);
 }
 
-void TileScheduler::Fill(SampleChunk& chunk) {
+void TileScheduler::Fill(SampleChunk& chunk, const AfterTasks& after) {
   const size_t n = chunk.samples.size(), segments = segments_;
   const int nTiles = film_.TileCount();
   const size_t nFilms = films_.size();
@@ -363,8 +363,9 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   const int tilesX = film_.TilesX();
   // the chunk's splats (serial, dump order), one task per film, go first
   const size_t splatTasks = chunk.splats.empty() ? 0 : nFilms;
-  ParallelFor(threads_, splatTasks + segments, [&](size_t k) {
+  ParallelFor(threads_, splatTasks + segments + after.Count(), [&](size_t k) {
     if (k < splatTasks) return AddSplats(chunk, k);
+    if (k >= splatTasks + segments) return after.run(k - splatTasks - segments);
     const size_t s = k - splatTasks;
     const size_t b = n * s / segments, e = n * (s + 1) / segments;
     uint32_t* cursor = counts_.data() + s * size_t(nTiles);
@@ -406,7 +407,7 @@ void TileScheduler::AccumulateTile(size_t k) {
   AddSamplesToTile(job, filledRecords_ + b, nullptr, n);
 }
 
-void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& side) {
+void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& side, const AfterTasks& after) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   size_t segments = 0;
@@ -435,12 +436,17 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
   if (incoming) {
     if (incoming->samples.empty()) {
       activeTiles_.clear();
-      if (!incoming->splats.empty())
-        ParallelFor(threads_, films_.size(), [&](size_t f) { AddSplats(*incoming, f); });
+      const size_t splatTasks = incoming->splats.empty() ? 0 : films_.size();
+      ParallelFor(threads_, splatTasks + after.Count(), [&](size_t k) {
+        if (k < splatTasks) return AddSplats(*incoming, k);
+        after.run(k - splatTasks);
+      });
     } else {
-      Fill(*incoming);
+      Fill(*incoming, after);
     }
     for (SchedulerStats& st : stats_) st.binSeconds += std::chrono::duration<double>(Clock::now() - t1).count();
+  } else {
+    ParallelFor(threads_, after.Count(), after.run);
   }
 }
 

@@ -83,13 +83,22 @@ class TileScheduler {
   // are accumulated from where they are): keep them untouched and in the same
   // storage until then (swapping the SampleChunk object is fine, its
   // vectors' buffers move with it); otherwise `incoming` may be reused.
-  void Process(SampleChunk* incoming, const std::function<void()>& side = {});
+  // `after` are tasks that need `side` done (decoding the chunk it read):
+  // they run in the second phase, beside the listing, after its tasks.
+  // (how many is asked once `side` is done).
+  struct AfterTasks {
+    std::function<size_t()> count;
+    std::function<void(size_t)> run;
+    size_t Count() const { return count ? count() : 0; }
+  };
+  void Process(SampleChunk* incoming, const std::function<void()>& side = {}, const AfterTasks& after = {});
   // Process(&chunk) then Process(nullptr).
   void AddChunk(SampleChunk& chunk);
   bool HoldsIncoming() const { return filled_ && !copy_; }
   // Film k's counts (the phases' wall times are those of the shared pass).
   const SchedulerStats& Stats(size_t film = 0) const { return stats_[film]; }
   size_t Films() const { return films_.size(); }
+  int Threads() const { return threads_; }
   int TileCount() const { return film_.TileCount(); }
   // Tiles the last chunk given to Process reached.
   size_t ActiveTiles() const { return activeTiles_.size(); }
@@ -99,7 +108,7 @@ class TileScheduler {
  private:
   void StartClassify(SampleChunk& chunk);
   void ClassifySegment(SampleChunk& chunk, size_t s);
-  void Fill(SampleChunk& chunk);
+  void Fill(SampleChunk& chunk, const AfterTasks& after);
   void AccumulateTile(size_t k);
   void FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts);
   void AddSplats(const SampleChunk& chunk, size_t f);

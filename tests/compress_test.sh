@@ -51,6 +51,15 @@ for prec in double float pbrt-v3; do
     same "raw-$prec.pfm" "$v-$prec.pfm" "$v --precision $prec"
   done
 done
+# Whatever the chunking (blocks larger than a chunk are decoded by the reader,
+# the others by the workers, several to a chunk) and the thread count.
+for t in 1 3; do
+  for c in 500 5000 50000; do
+    "$BIN" reconstruct k3.bin -o "k3-$t-$c.pfm" --pbrt-scene "$SCENE" -q --threads $t --chunk-records $c ||
+      fail "k3 --threads $t --chunk-records $c"
+    same raw-double.pfm "k3-$t-$c.pfm" "k3.bin --threads $t --chunk-records $c"
+  done
+done
 # EXR with its metadata: the same bytes when the input is named the same (stdin)
 "$BIN" reconstruct - -o stdin-raw.exr --filter gaussian -q < raw.bin
 for v in $variants; do

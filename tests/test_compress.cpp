@@ -49,15 +49,22 @@ struct Read {
   ReadStats stats;
 };
 
-Read ReadBytes(const std::string& name, const std::string& bytes, size_t chunk = 100, bool allowTruncated = false) {
+// Deferred: compressed blocks come out pending and are decoded here, as a
+// run's workers do (ReaderOptions::deferDecode, DecodeBlock), in reverse
+// order to show that the blocks of a chunk do not depend on each other.
+Read ReadBytes(const std::string& name, const std::string& bytes, size_t chunk = 100, bool allowTruncated = false,
+               bool deferred = false) {
   ReaderOptions o;
   o.chunkRecords = chunk;
   o.allowTruncated = allowTruncated;
+  o.deferDecode = deferred;
   auto src = OpenDump(ByteInput::FromMemory(name, bytes.data(), bytes.size()), o);
   Read r;
   SampleChunk c;
   while (src->Next(c)) {
     REQUIRE(c.Size() <= chunk);
+    if (!deferred) REQUIRE(c.pending.empty());
+    for (size_t i = c.pending.size(); i-- > 0;) DecodeBlock(c, i);
     r.samples.insert(r.samples.end(), c.samples.begin(), c.samples.end());
     r.splats.insert(r.splats.end(), c.splats.begin(), c.splats.end());
   }
@@ -65,9 +72,10 @@ Read ReadBytes(const std::string& name, const std::string& bytes, size_t chunk =
   return r;
 }
 
-std::string ErrorOfBytes(const std::string& name, const std::string& bytes, bool allowTruncated = false) {
+std::string ErrorOfBytes(const std::string& name, const std::string& bytes, bool allowTruncated = false,
+                         bool deferred = false) {
   try {
-    ReadBytes(name, bytes, 100, allowTruncated);
+    ReadBytes(name, bytes, 100, allowTruncated, deferred);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -178,12 +186,14 @@ TEST_CASE("a kind-3 dump reads as the records that were written", "[reader][comp
   uint32_t version;
   std::memcpy(&version, &d[8], 4);
   CHECK(version == 2);
-  for (size_t chunk : {size_t(1), size_t(7), size_t(100), size_t(5000)}) {
-    const Read r = ReadBytes("packed.bin", d, chunk);
-    CHECK(SameBytes(r.samples, s));
-    CHECK(SameBytes(r.splats, sp));
-    CHECK(r.stats.blocks == 8);  // one compressed block per block written: 7 of samples, 1 of splats
-  }
+  for (bool deferred : {false, true})
+    for (size_t chunk : {size_t(1), size_t(7), size_t(100), size_t(333), size_t(700), size_t(5000)}) {
+      INFO("chunk " << chunk << (deferred ? ", decoded by the consumer" : ""));
+      const Read r = ReadBytes("packed.bin", d, chunk, false, deferred);
+      CHECK(SameBytes(r.samples, s));
+      CHECK(SameBytes(r.splats, sp));
+      CHECK(r.stats.blocks == 8);  // one compressed block per block written: 7 of samples, 1 of splats
+    }
   // And with a settings record first (the writer keeps it uncompressed).
   const std::string p = TempPath("packed-settings.bin");
   Header h = Hd();
@@ -207,6 +217,49 @@ TEST_CASE("a kind-3 dump reads as the records that were written", "[reader][comp
   const Read rm = ReadBytes("many.bin", dm, 1 << 20);
   CHECK(SameBytes(rm.samples, many));
   CHECK(rm.stats.blocks == 2);
+  CHECK(SameBytes(ReadBytes("many.bin", dm, 1 << 20, false, true).samples, many));
+}
+
+TEST_CASE("deferred decoding: whole blocks that fit are left to the consumer", "[reader][compress]") {
+  const std::vector<Record> s = Awkward(2000, 15), sp = Awkward(300, 16);
+  const std::string d = PackedDump(s, sp);  // blocks of 333 samples (the last 2000 - 6 * 333), then 300 splats
+  ReaderOptions o;
+  o.chunkRecords = 700;
+  o.deferDecode = true;
+  auto src = OpenDump(ByteInput::FromMemory("packed.bin", d.data(), d.size()), o);
+  SampleChunk c;
+  std::vector<size_t> sizes, pending;
+  std::vector<Record> got;
+  while (src->Next(c)) {
+    sizes.push_back(c.Size());
+    pending.push_back(c.pending.size());
+    for (const PendingBlock& b : c.pending) CHECK(b.count <= 333);
+    DecodeBlocks(c);
+    CHECK(c.pending.empty());
+    got.insert(got.end(), c.samples.begin(), c.samples.end());
+  }
+  // Whole blocks while they fit (a third of 333 does not; the last 2 do), none cut.
+  CHECK(sizes == std::vector<size_t>{666, 666, 668, 300});
+  CHECK(pending == std::vector<size_t>{2, 2, 3, 1});
+  CHECK(SameBytes(got, s));
+  // A block larger than the chunk is decoded by the reader and handed out in
+  // pieces, as without deferring.
+  o.chunkRecords = 100;
+  src = OpenDump(ByteInput::FromMemory("packed.bin", d.data(), d.size()), o);
+  got.clear();
+  while (src->Next(c)) {
+    for (const PendingBlock& b : c.pending) CHECK(b.count == 2);  // only the last block of samples fits
+    DecodeBlocks(c);
+    CHECK(c.Size() <= 100);
+    got.insert(got.end(), c.samples.begin(), c.samples.end());
+  }
+  CHECK(SameBytes(got, s));
+  // A decoding error names the block's frame, whichever thread decodes it.
+  const std::vector<size_t> at = BlockOffsets(d);
+  std::string bad = d;
+  bad[at[1] + 8 + 16 + 7] ^= 0x40;
+  const std::string e = ErrorOfBytes("packed.bin", bad, false, true);
+  CHECK_THAT(e, Catch::StartsWith("packed.bin:" + std::to_string(at[1] + 24) + ": block 2: compressed block: "));
 }
 
 TEST_CASE("gzip and zstd streams read as the dump inside them", "[reader][compress]") {
@@ -310,13 +363,15 @@ TEST_CASE("kind-3 blocks: truncation at every block and corruption are errors", 
     // its sub-header, in its frame
     for (size_t cut : {at[k] + 3, at[k] + 8 + 5, at[k] + 8 + 16 + 3, (at[k] + end) / 2, end - 1}) {
       INFO("block " << k + 1 << " cut at " << cut);
-      const std::string e = ErrorOfBytes("k3.bin", d.substr(0, cut));
-      CHECK_THAT(e, Catch::StartsWith("k3.bin:"));
-      CHECK(e != "no error");
-      // --allow-truncated keeps the whole blocks before the cut, and says what was lost
-      const Read r = ReadBytes("k3.bin", d.substr(0, cut), 100, true);
-      CHECK(r.samples.size() == 300 * ((k + 1) / 2));
-      CHECK(r.stats.warnings.size() == 1);
+      for (bool deferred : {false, true}) {
+        const std::string e = ErrorOfBytes("k3.bin", d.substr(0, cut), false, deferred);
+        CHECK_THAT(e, Catch::StartsWith("k3.bin:"));
+        CHECK(e != "no error");
+        // --allow-truncated keeps the whole blocks before the cut, and says what was lost
+        const Read r = ReadBytes("k3.bin", d.substr(0, cut), 400, true, deferred);
+        CHECK(r.samples.size() == 300 * ((k + 1) / 2));
+        CHECK(r.stats.warnings.size() == 1);
+      }
     }
   }
   // The sub-header's fields are checked.
