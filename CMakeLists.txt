@@ -74,6 +74,7 @@ add_library(pbrtfilm_core STATIC
   src/film_output.cpp
   src/report.cpp
   src/reference_error.cpp
+  src/bench.cpp
   src/verdict.cpp
   src/compare.cpp
   src/info.cpp

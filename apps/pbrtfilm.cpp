@@ -35,6 +35,7 @@
 #include "reconstruct.h"
 #include "report.h"
 #include "annotate.h"
+#include "bench.h"
 #include "settings_resolve.h"
 #include "compare.h"
 #include "verdict.h"
@@ -1010,6 +1011,9 @@ struct ReconstructArgs {
   std::vector<FilterParams> filters;  // the --filter / radius combinations
   std::vector<int> tables;            // --filter-table list (0 = exact)
   DisplayArgs display;                // --exposure, --tonemap (reconstruct only)
+  // What the render itself used, where the scene or the dump's record says (bench)
+  std::optional<FilterParams> recorded;
+  std::optional<long long> renderSpp;
 };
 
 // The film and filter options, shared by reconstruct and explain.
@@ -1120,6 +1124,18 @@ void ResolveFilmSettings(ReconstructArgs& a, CLI::App& sub) {
   in.given = GivenSettingOptions(sub);
   in.prefer = a.prefer;
   const std::optional<FilterParams> base = ResolveSettings(in, a.o);
+  // the render's own filter, whatever the options say (the scene's when both
+  // are given and --prefer-settings does not say dump: they agree otherwise)
+  if (sc && a.prefer != "dump")
+    a.recorded = sc->filter;
+  else if (h.settings && h.settings->filter)
+    a.recorded = *h.settings->filter;
+  else if (sc)
+    a.recorded = sc->filter;
+  if (h.settings && h.settings->samplesPerPixel)
+    a.renderSpp = *h.settings->samplesPerPixel;
+  else if (sc)
+    a.renderSpp = sc->samplesPerPixel;
   a.filters = FinishFilterList(a.filter, sub, base ? &*base : nullptr);
   a.o.film.filter = a.filters[0];
   SetFilterOrigin(a.o, in.given);
@@ -1294,6 +1310,101 @@ std::vector<ReconstructOptions> ExpandFilms(const ReconstructArgs& a) {
   return films;
 }
 
+struct BenchArgs {
+  ReconstructArgs film;
+  std::string precision = "double", spp = "all", reference, json, csv, plot;
+  std::vector<int> threads;
+  int repeat = 3;
+  double psnrPeak = 1;
+  bool quiet = false;
+};
+
+void AddBench(CLI::App& app, BenchArgs& a) {
+  CLI::App* s = app.add_subcommand(
+      "bench", "Run time against error on your dump: every configuration of a cross product timed and measured");
+  s->footer(std::string("\nEvery combination of --filter (and its radii), --filter-table, --precision, --spp and "
+                        "--threads is reconstructed on its own, --repeat times (the median and min wall time, and "
+                        "the phases), and measured against --reference: RMSE, relMSE, PSNR, max abs and where. "
+                        "Without --reference the rows with fewer spp are measured against the dump's full image of "
+                        "the same configuration, and every row gets the reference-free estimate from half buffers "
+                        "(docs/STATS.md). The render's own configuration (from the dump's settings record or "
+                        "--pbrt-scene) is always a row, marked R; rows on the Pareto front of time against error "
+                        "are marked *. The table goes to stdout; --json, --csv and --plot (a PNG drawn by gnuplot) "
+                        "for scripts and people.\n") +
+            kExitCodes);
+  s->add_option("inputs", a.film.o.read.inputs, "Sample dumps (binary or JSON; not stdin: each configuration reads them again)")
+      ->required();
+  AddFilmOptions(s, a.film);
+  s->add_option("--precision", a.precision, "Comma list of double, float, pbrt-v3 (default double)");
+  s->add_option("--spp", a.spp,
+                "Comma list of samples per pixel: the first K camera samples of each pixel (reconstruct --spp), "
+                "or all (default all)");
+  s->add_option("--threads", a.threads, "Comma list of worker thread counts (default: all cores)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 4096));
+  s->add_option("--repeat", a.repeat, "Runs of each configuration (default 3): the median and the min are reported")
+      ->check(CLI::Range(1, 1000));
+  s->add_option("--reference", a.reference, "The converged image (EXR or PFM): each row's error against it");
+  s->add_option("--psnr-peak", a.psnrPeak, "The peak of PSNR (default 1)");
+  s->add_option("--json", a.json, "Write the rows as JSON (schema pbrtfilm-bench/1, docs/STATS.md; - = stdout)");
+  s->add_option("--csv", a.csv, "Write the rows as CSV (- = stdout)");
+  s->add_option("--plot", a.plot, "Draw error against time and against spp, log-log, into this PNG (gnuplot)");
+  s->add_flag("-q,--quiet", a.quiet, "No table on stdout and no progress bar");
+}
+
+int RunBenchCommand(BenchArgs& a, CLI::App& sub) {
+  for (const std::string& in : a.film.o.read.inputs)
+    if (in == "-") throw UsageError("bench reads its inputs once per configuration: give files, not stdin (-)");
+  if (!(a.psnrPeak > 0 && std::isfinite(a.psnrPeak))) throw UsageError("--psnr-peak must be a finite number > 0");
+  std::vector<NamedPath> outputs;
+  for (const auto& [name, path] : {std::pair<const char*, std::string>{"--json", a.json}, {"--csv", a.csv}, {"--plot", a.plot}})
+    if (!path.empty()) outputs.push_back({name, path});
+  std::vector<std::string> inputs = a.film.o.read.inputs;
+  if (!a.reference.empty()) inputs.push_back(a.reference);
+  CheckOutputPaths(inputs, outputs);
+  if (!a.plot.empty() && a.plot == "-") throw UsageError("--plot needs a file name");
+  if (!a.plot.empty()) CheckGnuplot(a.plot);  // before the work, not after it
+  a.film.o.report.quiet = true;
+  FinishReconstructArgs(a.film, sub);
+  BenchOptions o;
+  o.base = a.film.o;
+  o.filters = a.film.filters;
+  o.tables = a.film.tables;
+  o.precisions = SplitList(a.precision);
+  for (const std::string& k : SplitList(a.spp)) {
+    if (k == "all") {
+      o.spps.push_back(0);
+      continue;
+    }
+    char* end = nullptr;
+    const long v = std::strtol(k.c_str(), &end, 10);
+    if (k.empty() || *end || v < 1 || v > (1L << 24))
+      throw UsageError("--spp: expected 1 .. 16777216 or all (or a comma list of them), found \"" + a.spp + "\"");
+    o.spps.push_back(uint32_t(v));
+  }
+  o.spps.erase(std::unique(o.spps.begin(), o.spps.end()), o.spps.end());
+  o.threads = a.threads;
+  if (a.film.recorded) o.recorded = a.film.recorded;
+  if (a.film.renderSpp && *a.film.renderSpp > 0 && *a.film.renderSpp < (1LL << 32))
+    o.renderSpp = uint32_t(*a.film.renderSpp);
+  o.repeat = a.repeat;
+  o.reference = a.reference;
+  o.psnrPeak = a.psnrPeak;
+  o.progress = !a.quiet && isatty(2);
+  const BenchResult r = RunBench(o);
+  // files first: a table on stdout that says "done" comes after them
+  auto writeText = [](const std::string& path, const std::string& text) {
+    OutputFile f(path);
+    f.Write(text);
+    f.Commit();
+  };
+  if (!a.plot.empty()) BenchPlot(r, a.plot);
+  if (!a.json.empty()) writeText(a.json, BenchJson(r).dump(2) + "\n");
+  if (!a.csv.empty()) writeText(a.csv, BenchCsv(r));
+  if (!a.quiet) std::fputs(BenchTable(r).c_str(), stdout);
+  return kExitOk;
+}
+
 struct ExplainArgs {
   ReconstructArgs film;
   std::vector<int> pixels;  // x y pairs
@@ -1375,6 +1486,8 @@ int main(int argc, char** argv) {
   AddAnnotate(app, annotate);
   CompressArgs compress;
   AddCompress(app, compress);
+  BenchArgs bench;
+  AddBench(app, bench);
   MergeArgs develop;
   AddDevelop(app, develop);
   AddExampleFooters(app);
@@ -1469,6 +1582,7 @@ int main(int argc, char** argv) {
     if (auto* sub = app.get_subcommand("explain"); sub->parsed()) rc = RunExplain(explain, *sub);
     if (app.get_subcommand("annotate")->parsed()) rc = RunAnnotate(annotate);
     if (app.get_subcommand("compress")->parsed()) rc = RunCompress(compress);
+    if (auto* sub = app.get_subcommand("bench"); sub->parsed()) rc = RunBenchCommand(bench, *sub);
     FinishStdout();  // standard output is a file too: exit 0 only if it was written
     return rc;
   } catch (const UsageError& e) {

@@ -1,25 +1,25 @@
 #!/usr/bin/env python3
-"""Run time against error: for a grid of scene x filter x table x precision x spp, reconstruct
-a synthetic dump (pbrtfilm synth), time it, and measure the error against the
-scene's exactly filtered reference (pbrtfilm compare: RMSE, relMSE, max abs).
-Writes bench/error.csv, bench/error.json, bench/error.md and bench/error.png.
-   scripts/bench_error.py [--quick]   (run through scripts/bench-error.sh)"""
+"""Run time against error: for a grid of scene x filter x table x precision x spp, `pbrtfilm bench`
+times each configuration of a synthetic dump (pbrtfilm synth) and measures its error against the
+scene's exactly filtered reference (RMSE, relMSE, max abs). Writes error.{csv,json,md,png} into
+OUTDIR.   scripts/bench_error.py PBRTFILM OUTDIR [--quick]   (run through scripts/bench-error.sh)"""
 import csv, json, os, subprocess, sys, tempfile, time
 
-root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-pf = os.path.join(root, "build", "pbrtfilm")
+if len(sys.argv) < 3:
+    sys.exit(__doc__)
+pf, out_dir = sys.argv[1], sys.argv[2]
 quick = "--quick" in sys.argv
 scenes = ["zoneplate", "edge", "hdrdisc", "constant"]
 filters = ["box", "triangle", "gaussian", "mitchell", "sinc"]
 tables = ["16", "64", "256", "exact"]
 spps = [4, 16, 64] if quick else [4, 16, 64, 256]
 res = ["64", "64"] if quick else ["128", "128"]
+repeat = 1 if quick else 3
 work = tempfile.mkdtemp(prefix="pbrtfilm-err-")
-out_dir = os.path.join(root, "bench")
 
 def run(args):
     p = subprocess.run(args, capture_output=True, text=True)
-    if p.returncode not in (0, 3):
+    if p.returncode != 0:
         sys.exit("failed: %s\n%s" % (" ".join(args), p.stderr))
     return p.stdout
 
@@ -35,22 +35,17 @@ for scene in scenes:
         run([pf, "synth", scene, "-o", dump, "--resolution", *res, "--spp", str(spp), "--seed", "7"])
         for f in filters:
             ref = os.path.join(work, "ref-%s-%s.exr" % (scene, f))
-            for t in tables:
-              for prec in (["double", "float"] if t in ("16", "exact") else ["double"]):
-                img = os.path.join(work, "out.exr")
-                best = None
-                for _ in range(1 if quick else 2):
-                    t0 = time.perf_counter()
-                    run([pf, "reconstruct", dump, "-o", img, "--filter", f, "--filter-table", t, "-q", "--threads", "2",
-                         "--precision", prec])
-                    dt = time.perf_counter() - t0
-                    best = dt if best is None else min(best, dt)
-                m = json.loads(run([pf, "compare", img, ref, "--json"]))
-                rows.append(dict(scene=scene, filter=f, table=t, precision=prec, spp=spp, seconds=round(best, 4),
-                                 rmse=m["rmse"], relmse=m["relmse"], max_abs=m["max_abs"],
+            js = os.path.join(work, "bench.json")
+            run([pf, "bench", dump, "--reference", ref, "--filter", f, "--filter-table", ",".join(tables),
+                 "--precision", "double,float", "--threads", "2", "--repeat", str(repeat), "--json", js, "-q"])
+            for r in json.load(open(js))["rows"]:
+                t = str(r["filter_table"])
+                rows.append(dict(scene=scene, filter=f, table=t, precision=r["precision"], spp=spp,
+                                 seconds=round(r["wall_s"], 5), rmse=r["rmse"], relmse=r["rel_mse"],
+                                 max_abs=r["max_abs"], rmse_estimate=r["rmse_estimate"],
                                  quadrature_error=qerr[(scene, f)]))
-                print("%-9s %-8s %-5s %-6s %4d spp  %.3f s  RMSE %.3e  relMSE %.3e  max %.3e" %
-                      (scene, f, t, prec, spp, best, m["rmse"], m["relmse"], m["max_abs"]), flush=True)
+                print("%-9s %-8s %-5s %-6s %4d spp  %.4f s  RMSE %.3e  relMSE %.3e  max %.3e" %
+                      (scene, f, t, r["precision"], spp, r["wall_s"], r["rmse"], r["rel_mse"], r["max_abs"]), flush=True)
 
 os.makedirs(out_dir, exist_ok=True)
 with open(os.path.join(out_dir, "error.csv"), "w", newline="") as fh:
@@ -69,7 +64,7 @@ with open(os.path.join(out_dir, "error.md"), "w") as md:
     md.write("# Run time against error\n\n`scripts/bench-error.sh` on %s x %s synthetic scenes (`pbrtfilm synth`, stratified "
              "samples, seed 7), 2 threads, best of %d runs (whole process). Error against the exactly filtered reference "
              "(continuous filter, piecewise Gauss-Legendre; its own error, max |ref(12) - ref(24)|, is in the last column). "
-             "Full grid: `bench/error.csv`.\n\n" % (res[0], res[1], 1 if quick else 2))
+             "Full grid: `bench/error.csv`.\n\n" % (res[0], res[1], repeat))
     md.write("## RMSE against spp (exact filter evaluation)\n\n| scene | filter | " +
              " | ".join("%d spp" % s for s in spps) + " | quadrature error |\n|---|---|" + "---|" * (len(spps) + 1) + "\n")
     for scene in scenes:
@@ -125,4 +120,4 @@ for scene in scenes[:3]:
     gp.append("plot " + ", ".join(parts))
 gp.append("unset multiplot")
 subprocess.run(["gnuplot"], input="\n".join(gp), text=True, check=True)
-print("wrote bench/error.csv, bench/error.json, bench/error.md, bench/error.png")
+print("wrote %s/error.{csv,json,md,png}" % out_dir)

@@ -70,6 +70,8 @@ add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/doc_links.sh ${CMAKE
 # Compressed dumps: gzip/zstd streams and kind-3 blocks give the raw dump's
 # image bit for bit; truncation and corruption are one-line errors.
 add_test(NAME compress COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/compress_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+# pbrtfilm bench: rows, errors, outputs and refusals (small dumps; no timing asserted).
+add_test(NAME bench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 
 # The multi-machine recipe, run locally through GNU parallel.
 add_test(NAME farm_parallel COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})

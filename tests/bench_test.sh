@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# pbrtfilm bench (docs/STATS.md "bench --json"): the cross product's rows,
+# their errors against a reference, against the dump's full image and from
+# the half-buffer estimate, the render's own row, the Pareto marks, JSON /
+# CSV / PNG outputs, and its refusals. Small dumps; no timing is asserted.
+#   bench_test.sh PBRTFILM SOURCE_DIR
+set -u
+BIN=$(readlink -f "$1"); SRC=$(cd "$2" && pwd)
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/test_lib.sh"
+cd "$T"
+PY=/usr/bin/python3
+R=$SRC/tests/data/pbrt-v3-recorded
+
+# ------------------------------------------- a synthetic scene, its exact image
+"$BIN" synth zoneplate -o zp.bin --resolution 48 32 --spp 64 --seed 3 -q || fail "synth"
+"$BIN" synth zoneplate --resolution 48 32 --reference zp-ref.exr --filter gaussian >/dev/null || fail "synth --reference"
+expect 0 'pbrtfilm bench: 8 configurations' -- "$BIN" bench zp.bin --reference zp-ref.exr --filter box,gaussian \
+  --spp 1,4,16,all --repeat 1 --threads 2 --json zp.json --csv zp.csv --plot zp.png
+$PY - zp.json zp.csv <<'PY' || fail "zoneplate: rows"
+import csv, json, sys
+d = json.load(open(sys.argv[1]))
+assert d["schema"] == "pbrtfilm-bench/1" and d["reference"].endswith("zp-ref.exr"), d["reference"]
+rows = d["rows"]
+assert len(rows) == 8, len(rows)
+need = ["filter", "radius", "spp", "wall_s", "rmse", "rel_mse", "psnr", "rmse_estimate", "pareto", "render"]
+for r in rows:
+    for k in need:
+        assert k in r, k
+    assert r["rmse"] is not None and r["rmse"] > 0 and r["error_against"] == "reference", r
+    assert r["rmse_estimate"] is not None and r["rmse_estimate"] > 0, r
+    assert r["wall_s"] > 0 and r["wall_min_s"] <= r["wall_s"], r
+# sorted by time; at least one row on the front, the fastest one among them
+assert [r["wall_s"] for r in rows] == sorted(r["wall_s"] for r in rows)
+assert rows[0]["pareto"]
+# the errors fall as spp grows, for each filter
+for f in ("box", "gaussian"):
+    e = [r["rmse"] for r in sorted((r for r in rows if r["filter"] == f), key=lambda r: r["spp_limit"] or 1e9)]
+    assert e == sorted(e, reverse=True) and e[0] > 2 * e[-1], (f, e)
+# CSV: the same rows
+c = list(csv.DictReader(open(sys.argv[2])))
+assert len(c) == 8 and set(need) - {"radius"} <= set(c[0].keys())
+assert sorted(float(r["rmse"]) for r in c) == sorted(r["rmse"] for r in rows)
+PY
+n=$((n+1)); [ "$(head -c 8 zp.png | od -An -tx1 | tr -d ' ')" = 89504e470d0a1a0a ] || fail "--plot: not a PNG"
+n=$((n+1)); [ "$(stat -c %s zp.png)" -gt 10000 ] || fail "--plot: a PNG of $(stat -c %s zp.png) bytes"
+
+# Without a reference: the rows with fewer spp against the dump's full image,
+# every row with the estimate; the table says so.
+expect 0 'against the dump.s full image' -- "$BIN" bench zp.bin --filter gaussian --spp 4,16,all --repeat 1 --json noref.json
+$PY - noref.json <<'PY' || fail "no reference: rows"
+import json, sys
+rows = json.load(open(sys.argv[1]))["rows"]
+assert len(rows) == 3
+for r in rows:
+    assert r["rmse_estimate"] is not None and r["rmse_estimate"] > 0, r
+    if r["spp_limit"] is None:
+        assert r["rmse"] is None and r["error_against"] is None, r
+    else:
+        assert r["rmse"] > 0 and r["error_against"] == "full dump image", r
+PY
+
+# ----------------------------------- a real pbrt-v3 render, pbrt's image as the reference
+# The render's own configuration is a row (R); its pbrt-v3 replay of every
+# sample is pbrt's image: error 0. Fewer samples, more error.
+expect 0 '^R?\*? +mitchell' -- "$BIN" bench "$R/b-mitchell-crop.bin" --pbrt-scene "$R/b-mitchell-crop.pbrt" \
+  --reference "$R/b-mitchell-crop.pfm" --filter mitchell,box --precision double,pbrt-v3 --spp 2,8,all --repeat 1 \
+  --json real.json
+$PY - real.json <<'PY' || fail "pbrt-v3 case: rows"
+import json, sys
+rows = json.load(open(sys.argv[1]))["rows"]
+own = [r for r in rows if r["render"]]
+assert len(own) == 1 and own[0]["filter"] == "mitchell" and own[0]["spp"] == 16, own
+v3 = {r["spp_limit"]: r for r in rows if r["filter"] == "mitchell" and r["precision"] == "pbrt-v3"}
+assert v3[None]["rmse"] == 0 and v3[None]["psnr"] is None, v3[None]
+assert v3[2]["rmse"] > v3[8]["rmse"] > 0, (v3[2]["rmse"], v3[8]["rmse"])
+for f in ("mitchell", "box"):
+    e = {r["spp_limit"]: r["rmse"] for r in rows if r["filter"] == f and r["precision"] == "double"}
+    assert e[2] > e[8] > e[None], (f, e)
+PY
+# bdpt: splats keep their share under --spp
+expect 0 'pbrtfilm bench: 2 configurations' -- "$BIN" bench "$R/c-bdpt-clamp-scale.bin" \
+  --pbrt-scene "$R/c-bdpt-clamp-scale.pbrt" --spp 4,all --repeat 1 --json bdpt.json
+$PY - bdpt.json <<'PY' || fail "bdpt: rows"
+import json, sys
+rows = json.load(open(sys.argv[1]))["rows"]
+assert all(r["render"] == (r["spp_limit"] is None) for r in rows), rows
+four = [r for r in rows if r["spp_limit"] == 4][0]
+assert four["rmse"] > 0 and four["error_against"] == "full dump image", four
+PY
+
+# What cannot be made is left out and said; nothing that can be made is lost.
+expect 0 'left out: box r0.5 texact pbrt-v3: --precision pbrt-v3 uses' -- "$BIN" bench zp.bin --filter box \
+  --filter-table 16,exact --precision double,pbrt-v3 --repeat 1
+# ----------------------------------------------------------------- refusals
+expect 2 'give files, not stdin' -- sh -c "'$BIN' bench - --filter box < zp.bin"
+expect 2 '--precision' -- "$BIN" bench zp.bin --filter box --precision quad
+expect 2 '--spp: expected' -- "$BIN" bench zp.bin --filter box --spp 0
+expect 1 'nothere.bin' -- "$BIN" bench nothere.bin --filter box
+"$BIN" synth zoneplate --resolution 40 32 --reference small-ref.exr --filter box >/dev/null
+expect 4 'small-ref.exr' -- "$BIN" bench zp.bin --filter box --reference small-ref.exr --repeat 1
+# no gnuplot: exit 1, no PNG, and no other output either (it is checked first)
+mkdir nognuplot
+expect 1 'gnuplot' -- env PATH="$T/nognuplot" "$BIN" bench zp.bin --filter box --repeat 1 --plot np.png --json np.json
+n=$((n+1)); [ ! -e np.png ] && [ ! -e np.json ] || fail "no gnuplot: an output was left"
+n=$((n+1)); ls | grep -q 'pbrtfilm-tmp' && fail "a temporary file was left"
+echo "$n checks, $fails failures"
+[ $fails = 0 ]
