@@ -71,6 +71,7 @@ add_library(pbrtfilm_core STATIC
   src/image_info.cpp
   src/reconstruct.cpp
   src/chunk_feed.cpp
+  src/sample_select.cpp
   src/film_output.cpp
   src/report.cpp
   src/reference_error.cpp

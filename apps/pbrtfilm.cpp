@@ -1062,9 +1062,18 @@ void AddReconstruct(CLI::App& app, ReconstructArgs& a) {
                 "A pixel is fragile if sum w <= 0 or |sum w| < T * sum |w| (default 0.01)");
   r->add_option("--aov", a.aovs,
                 "Extra EXR/TIFF channels, comma-separated: weight (filter weight sum), count (samples whose "
-                "footprint reached the pixel), variance (of the pixel's luminance estimate)")
+                "footprint reached the pixel), variance (of the pixel's luminance estimate, and per channel "
+                "variance.R/G/B from the half buffers), half (half0.R ... half1.B: the means of the even and the "
+                "odd samples of each pixel)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"weight", "count", "variance"}));
+      ->check(CLI::IsMember({"weight", "count", "variance", "half"}));
+  r->add_option("--spp", a.o.film.sppLimit,
+                "Keep the first K camera samples of each pixel, in dump order, and a K/N share of the splats: the "
+                "K-spp image (docs/ERROR_ESTIMATE.md)")
+      ->check(CLI::Range(1u, 1u << 30));
+  r->add_flag("--estimate-error", a.o.film.halfBuffers,
+              "Estimate the image's error from its half buffers, without a reference (summary, --stats-json "
+              "error_estimate; docs/ERROR_ESTIMATE.md)");
   r->add_option("--precision", a.precision,
                 "double (default: exact, double sums, no colour round trip), float (per-pixel float sums, to measure "
                 "what they cost) or pbrt-v3 (pbrt-v3's own float film replayed: its 16x16 FilmTiles, merge order, "

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <stdexcept>
 
 #include "errors.h"
 #include "partial.h"
@@ -58,7 +59,7 @@ FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const
     return r;
   }
   const Bounds2i dw = film.GetCroppedPixelBounds();
-  if (SpecOf(job.format).banded && job.aovs.empty()) {
+  if (SpecOf(job.format).banded && job.aovs.empty() && !job.halves) {
     // the counts the metadata needs, from a first pass in bands; the writer
     // develops the bands again as it writes them
     const int bandRows = BandRows(dw.Width(), dw.Height());
@@ -93,8 +94,9 @@ FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const
   Image img = Develop(film, job.develop, &r.develop);
   r.nonfinite = ApplyNonfinitePolicy(img, job.nonfinite, out.Target());
   if (job.reference) r.error = ImageError(img, *job.reference, job.referencePath, job.rules);
+  if (job.halves) r.estimate = EstimateFromHalves(img, job.halves, job.halfWeights);
   std::vector<std::pair<std::string, std::vector<float>>> aovs;
-  for (const std::string& a : job.aovs) aovs.push_back({a, AovChannel(film, a)});
+  for (const std::string& a : job.aovs) AppendAovChannels(film, a, job.halves, job.halfWeights, aovs);
   filmPtr.reset();  // the image and its AOVs hold it all
   const Metadata md = metadata(r.develop, r.nonfinite);
   const auto t1 = Clock::now();
@@ -102,6 +104,48 @@ FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const
   r.write = WriteImage(out, job.format, img, job.write, md, aovs);
   r.writeSeconds = Seconds(t1, Clock::now());
   return r;
+}
+
+void AppendAovChannels(const Film& film, const std::string& name, const std::vector<Image>* halves,
+                       const std::vector<std::vector<float>>* halfWeights,
+                       std::vector<std::pair<std::string, std::vector<float>>>& out) {
+  static const char* const kRgb[3] = {"R", "G", "B"};
+  if (name == "half") {
+    if (!halves || halves->size() != 2) throw std::logic_error("--aov half without half buffers");
+    for (int h = 0; h < 2; ++h)
+      for (int c = 0; c < 3; ++c) {
+        const Image& img = (*halves)[size_t(h)];
+        std::vector<float> ch(img.rgb.size() / 3);
+        for (size_t p = 0; p < ch.size(); ++p) ch[p] = img.rgb[p * 3 + size_t(c)];
+        out.push_back({"half" + std::to_string(h) + "." + kRgb[c], std::move(ch)});
+      }
+    return;
+  }
+  out.push_back({name, AovChannel(film, name)});
+  if (name != "variance" || !halves || halves->size() != 2) return;
+  const Image &h0 = (*halves)[0], &h1 = (*halves)[1];
+  const size_t px = h0.rgb.size() / 3;
+  const bool weighted = halfWeights && halfWeights->size() == 2 && (*halfWeights)[0].size() == px &&
+                        (*halfWeights)[1].size() == px;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<float> ch(px);
+    for (size_t p = 0; p < px; ++p) {
+      double a = 0.5;
+      if (weighted && (*halfWeights)[0][p] > 0 && (*halfWeights)[1][p] > 0)
+        a = double((*halfWeights)[0][p]) / (double((*halfWeights)[0][p]) + double((*halfWeights)[1][p]));
+      const double d = double(h0.rgb[p * 3 + size_t(c)]) - double(h1.rgb[p * 3 + size_t(c)]);
+      ch[p] = float(a * (1 - a) * d * d);
+    }
+    out.push_back({std::string("variance.") + kRgb[c], std::move(ch)});
+  }
+}
+
+ErrorEstimate EstimateFromHalves(const Image& img, const std::vector<Image>* halves,
+                                 const std::vector<std::vector<float>>* halfWeights) {
+  if (!halves || halves->size() != 2) return ErrorEstimate{};
+  static const std::vector<float> none;
+  const bool w = halfWeights && halfWeights->size() == 2;
+  return EstimateError(img, (*halves)[0], (*halves)[1], w ? (*halfWeights)[0] : none, w ? (*halfWeights)[1] : none);
 }
 
 }  // namespace pbrtfilm

@@ -11,6 +11,7 @@
 #include "image_writer.h"
 #include "reconstruct_options.h"
 #include "reference_error.h"
+#include "sample_select.h"
 
 namespace pbrtfilm {
 
@@ -24,6 +25,11 @@ struct FilmOutputJob {
   const Image* reference = nullptr;    // --reference: the error of the written image against it
   std::string referencePath;
   PixelRules rules;                    // the pixels over each are counted (ErrorStats::diff)
+  // Half buffers (sample_select.h): the two half images and their weight
+  // sums, for the "half" and per-channel "variance" channels and the error
+  // estimate (FilmOutputResult::estimate); null without them.
+  const std::vector<Image>* halves = nullptr;
+  const std::vector<std::vector<float>>* halfWeights = nullptr;
 };
 
 struct FilmOutputResult {
@@ -32,7 +38,19 @@ struct FilmOutputResult {
   WriteStats write;
   ErrorStats error;                    // against job.reference
   double developSeconds = 0, writeSeconds = 0;
+  ErrorEstimate estimate;              // from job.halves
 };
+
+// The channels of AOV `name` of `film`: "weight", "count", "variance" (the
+// luminance variance, and with half buffers also variance.R, variance.G,
+// variance.B: a(1-a)(H0 - H1)^2 per channel, sample_select.h), "half"
+// (half0.R ... half1.B, from `halves`).
+void AppendAovChannels(const Film& film, const std::string& name, const std::vector<Image>* halves,
+                       const std::vector<std::vector<float>>* halfWeights,
+                       std::vector<std::pair<std::string, std::vector<float>>>& out);
+// The estimate from the half buffers, or an unavailable one.
+ErrorEstimate EstimateFromHalves(const Image& img, const std::vector<Image>* halves,
+                                 const std::vector<std::vector<float>>* halfWeights);
 
 // The image's metadata, from the develop and non-finite counts (known before
 // the first byte is written).

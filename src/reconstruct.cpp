@@ -30,6 +30,7 @@
 #include "accumulate_kernel.h"
 #include "engine_options.h"
 #include "footprint.h"
+#include "sample_select.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
@@ -105,7 +106,7 @@ static ReconstructResult ReplayRun(const ReconstructOptions& opts, SampleSource&
                                    Clock::time_point t0) {
   ReplayOptions ro;
   ro.film = res.settings;
-  ro.splatScale = opts.develop.splatScale;
+  ro.splatScale = res.developSplatScale;
   ro.scale = opts.develop.scale;
   ro.threads = res.threads;
   res.sampleBounds = SampleBounds(res.croppedPixelBounds, opts.film.filter.radius);
@@ -218,6 +219,18 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
   return runs;
 }
 
+// The error estimate from a film's half buffers (none with fewer than two
+// camera samples in every pixel: a half is then empty).
+static ErrorEstimate HalfEstimate(const ReconstructResult& res, const Image& img) {
+  if (res.halves.size() != 2) return {};
+  if (res.spp.maxSamplesPerPixel < 2) {
+    ErrorEstimate e;
+    e.unavailable = "no pixel has two camera samples: half 1 is empty";
+    return e;
+  }
+  return EstimateFromHalves(img, &res.halves, &res.halfWeights);
+}
+
 // A film after the last chunk: its counts and timings, and (unless the caller
 // develops it into its writer, OutputSettings::deferDevelop) its image.
 static ReconstructResult FinishRun(FilmRun& run, const SchedulerStats& stats, const SampleSource& src,
@@ -233,10 +246,14 @@ static ReconstructResult FinishRun(FilmRun& run, const SchedulerStats& stats, co
   res.timings.accumulate = Seconds(t1, t2);
   const auto d0 = Clock::now();
   if (!o.write.partial && !o.write.deferDevelop) {
-    res.image = Develop(*res.film, DevelopOptions{o.develop.splatScale, o.develop.scale, res.threads}, &res.develop);
+    res.image = Develop(*res.film, DevelopOptions{res.developSplatScale, o.develop.scale, res.threads}, &res.develop);
     res.nonfinite = ApplyNonfinitePolicy(res.image, o.develop.nonfinite, o.write.output);
-    for (const std::string& a : o.develop.aovs) res.aovs.push_back({a, AovChannel(*res.film, a)});
+    const std::vector<Image>* halves = res.halves.empty() ? nullptr : &res.halves;
+    for (const std::string& a : o.develop.aovs) AppendAovChannels(*res.film, a, halves, &res.halfWeights, res.aovs);
     if (res.reference) res.error = ImageError(res.image, *res.reference, o.report.reference, o.report.verdict.rules);
+    if (halves) res.errorEstimate = HalfEstimate(res, res.image);
+    res.halves.clear();  // the channels hold them
+    res.halfWeights.clear();
     res.film.reset();  // the image holds it all
   }
   res.timings.develop = Seconds(d0, Clock::now());
@@ -306,15 +323,79 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   if (films.empty()) throw UsageError("no film to reconstruct");
   for (const ReconstructOptions& f : films) f.Validate();
   const ReconstructOptions& opts = films[0];  // inputs, reading, threads, memory: shared by the films
+  for (const ReconstructOptions& f : films)
+    if (f.film.sppLimit != opts.film.sppLimit || f.film.dumpSpp != opts.film.dumpSpp)
+      throw UsageError("--spp: the films of one run read the same samples (one --spp for all)");
   auto t0 = Clock::now();
   ChunkFeed feed(opts.read);
-  const std::unique_ptr<SampleSource> src = feed.Open(opts.read);
+  std::unique_ptr<SampleSource> src = feed.Open(opts.read);
   std::vector<FilmRun> runs = PrepareRuns(films, *src, feed);
   t0 += AttachReference(opts.report.reference, runs);
-  if (opts.film.pbrtReplay) return {ReplayRun(opts, *src, runs[0].res, t0)};
+  // --spp and half buffers: each camera sample's index within its pixel (sample_select.h)
+  const bool anyHalves = std::any_of(films.begin(), films.end(), [](auto& f) { return f.WantsHalves(); });
+  SampleSelector* selector = nullptr;
+  if (opts.film.sppLimit || anyHalves) {
+    SelectOptions so;
+    so.sppLimit = opts.film.sppLimit;
+    so.halves = anyHalves;
+    so.dumpSpp = opts.film.dumpSpp;
+    const Header& h = src->GetHeader();
+    if (!so.dumpSpp && h.settings && h.settings->samplesPerPixel && *h.settings->samplesPerPixel > 0)
+      so.dumpSpp = uint64_t(*h.settings->samplesPerPixel);
+    Bounds2i area = SampleBounds(runs[0].res.croppedPixelBounds, opts.film.filter.radius);
+    for (size_t k = 0; k < runs.size(); ++k) {
+      const Bounds2i b = SampleBounds(runs[k].res.croppedPixelBounds, films[k].film.filter.radius);
+      area.pMin.x = std::min(area.pMin.x, b.pMin.x), area.pMin.y = std::min(area.pMin.y, b.pMin.y);
+      area.pMax.x = std::max(area.pMax.x, b.pMax.x), area.pMax.y = std::max(area.pMax.y, b.pMax.y);
+    }
+    so.pixels = {{area.pMin.x - 2, area.pMin.y - 2}, {area.pMax.x + 2, area.pMax.y + 2}};
+    auto sel = std::make_unique<SampleSelector>(std::move(src), so);
+    selector = sel.get();
+    src = std::move(sel);
+    for (size_t k = 0; k < runs.size(); ++k) {
+      ReconstructResult::Spp& sp = runs[k].res.spp;
+      sp.limit = so.sppLimit;
+      sp.dumpSpp = so.dumpSpp;
+      sp.splatScaleFactor = selector->SplatScaleFactor();
+    }
+  }
+  for (size_t k = 0; k < runs.size(); ++k)
+    runs[k].res.developSplatScale = float(double(films[k].develop.splatScale) * runs[k].res.spp.splatScaleFactor);
+  auto finishSelection = [&] {
+    if (!selector) return;
+    for (FilmRun& run : runs) {
+      const SelectStats& st = selector->Selection();
+      run.res.spp.samplesLeftOut = st.samplesLeftOut;
+      run.res.spp.splatsLeftOut = st.splatsLeftOut;
+      run.res.spp.unindexed = st.unindexed;
+      run.res.spp.maxSamplesPerPixel = st.maxIndex;
+    }
+  };
+  if (opts.film.pbrtReplay) {
+    ReconstructResult r = ReplayRun(opts, *src, runs[0].res, t0);
+    if (selector) {
+      runs[0].res = std::move(r);
+      finishSelection();
+      r = std::move(runs[0].res);
+    }
+    return {std::move(r)};
+  }
   std::vector<Film*> accumulators;  // one scheduler for all: each chunk classified once
   for (FilmRun& run : runs) accumulators.push_back(run.res.film.get());
+  // the half buffers: two more films per film that wants them, after the films
+  std::vector<std::pair<size_t, std::array<std::shared_ptr<Film>, 2>>> halfFilms;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    if (!films[k].WantsHalves()) continue;
+    FilmSettings hs = runs[k].res.settings;
+    hs.stats = false;
+    halfFilms.push_back({k, {std::make_shared<Film>(hs), std::make_shared<Film>(hs)}});
+    for (auto& h : halfFilms.back().second) accumulators.push_back(h.get());
+  }
   auto sched = std::make_unique<TileScheduler>(accumulators, runs[0].res.threads, opts.engine);
+  for (size_t i = 0; i < halfFilms.size(); ++i) {
+    sched->SelectHalf(runs.size() + 2 * i, 0);
+    sched->SelectHalf(runs.size() + 2 * i + 1, 1);
+  }
   const auto t1 = Clock::now();
   const bool provenance = std::any_of(films.begin(), films.end(), [](auto& f) { return f.write.partial; });
   const bool evidence = std::any_of(films.begin(), films.end(), [](auto& f) { return f.report.GatherEvidence(); });
@@ -326,6 +407,15 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   std::vector<SchedulerStats> stats;
   for (size_t k = 0; k < runs.size(); ++k) stats.push_back(sched->Stats(k));
   sched.reset();  // its chunk buffers
+  finishSelection();
+  for (auto& [k, hf] : halfFilms) {  // developed now: each half takes half of the (kept) splats, so twice their scale
+    ReconstructResult& res = runs[k].res;
+    for (auto& h : hf) {
+      res.halves.push_back(Develop(*h, DevelopOptions{2 * res.developSplatScale, films[k].develop.scale, res.threads}));
+      res.halfWeights.push_back(AovChannel(*h, "weight"));
+      h.reset();
+    }
+  }
   std::vector<ReconstructResult> out;
   for (size_t k = 0; k < runs.size(); ++k) out.push_back(FinishRun(runs[k], stats[k], *src, feed, t0, t1, t2));
   return out;
@@ -362,8 +452,8 @@ void ReconstructOptions::Validate() const {
   if (o.read.threads < 0) throw UsageError("--threads must be >= 1");
   bool stats = o.write.partial;
   for (const std::string& a : o.develop.aovs) {
-    if (a != "weight" && a != "count" && a != "variance")
-      throw UsageError("--aov: unknown channel \"" + a + "\", expected weight, count or variance");
+    if (a != "weight" && a != "count" && a != "variance" && a != "half")
+      throw UsageError("--aov: unknown channel \"" + a + "\", expected weight, count, variance or half");
     stats |= a == "count" || a == "variance";
   }
   if (o.film.floatAccumulation && stats)
@@ -376,6 +466,12 @@ void ReconstructOptions::Validate() const {
     if (o.film.lobes == LobePolicy::Positive)
       throw UsageError("--precision pbrt-v3 keeps pbrt-v3's values; --negative-lobes positive does not apply");
   }
+  if (o.film.sppLimit && o.write.partial)
+    throw UsageError("--spp: a partial film (--partial) keeps every sample for merge; reconstruct --spp without --partial");
+  if (o.film.halfBuffers && o.write.partial)
+    throw UsageError("--estimate-error: a partial film (--partial) is no image to estimate; merge it first");
+  if (o.film.halfBuffers && o.film.pbrtReplay)
+    throw UsageError("--estimate-error: --precision pbrt-v3 replays pbrt-v3's float film, which has no half buffers");
   if (!o.report.reference.empty()) CheckReferenceName(o.report.reference);
   if (!o.report.reference.empty() && o.write.partial)
     throw UsageError("--reference measures an image's error; a partial film (--partial) is not one (merge it first)");
@@ -518,6 +614,12 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
           filmBytes / tiles * *counts.reachedTiles);
   else
     e.Add("film", filmBytes);
+  if (o.WantsHalves())  // two films without the statistics planes, then their images and weight sums
+    e.Add("half buffers", 2 * Film::RequiredBytes(cpb, planes - (stats ? 4 : 0)) + px * 2 * 4 * sizeof(float));
+  if (o.WantsHalves() || o.film.sppLimit) {  // sample_select.h: one counter per pixel of the sample bounds
+    const Bounds2i sb = SampleBounds(cpb, o.film.filter.radius);
+    e.Add("sample index counters", uint64_t(sb.Width() + 4) * uint64_t(sb.Height() + 4) * sizeof(uint32_t));
+  }
   if (!o.report.reference.empty())  // read whole, float RGB over the full resolution
     e.Add("reference", uint64_t(h.fullResolution.x) * uint64_t(h.fullResolution.y) * 3 * sizeof(float));
   if (!counts.known || counts.splats) e.Add("splats", px * 3 * sizeof(double));
@@ -645,9 +747,13 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
       res.write = WriteImage(*images[k], fmt, res.image, wo, MakeMetadata(res, f), res.aovs);
       res.timings.write = Seconds(t1, Clock::now());
     } else {
-      const FilmOutputJob job{fmt, wo, DevelopOptions{f.develop.splatScale, f.develop.scale, res.threads},
-                              f.develop.nonfinite, f.develop.aovs, f.write.partial, res.reference.get(),
-                              f.report.reference, f.report.verdict.rules};
+      FilmOutputJob job{fmt, wo, DevelopOptions{res.developSplatScale, f.develop.scale, res.threads},
+                        f.develop.nonfinite, f.develop.aovs, f.write.partial, res.reference.get(),
+                        f.report.reference, f.report.verdict.rules};
+      if (!res.halves.empty()) {
+        job.halves = &res.halves;
+        job.halfWeights = &res.halfWeights;
+      }
       const FilmOutputResult w = WriteFilm(*images[k], std::move(res.film), job, [&](const DevelopStats& d, const NonfiniteStats& n) {
         res.develop = d;
         res.nonfinite = n;
@@ -655,6 +761,12 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
       });
       res.write = w.write;
       res.error = w.error;
+      if (!res.halves.empty()) {
+        res.errorEstimate = w.estimate;
+        if (res.spp.maxSamplesPerPixel < 2) res.errorEstimate = HalfEstimate(res, Image{});
+        res.halves.clear();
+        res.halfWeights.clear();
+      }
       res.timings.develop += w.developSeconds;
       res.timings.write = w.writeSeconds;
       res.timings.total += w.developSeconds;

@@ -13,6 +13,7 @@
 #include "engine_options.h"
 #include "film.h"
 #include "reconstruct_options.h"
+#include "sample_select.h"
 #include "reference_error.h"
 #include "settings_resolve.h"
 #include "image_writer.h"
@@ -57,6 +58,21 @@ struct ReconstructResult {
   std::vector<uint64_t> inputHashes, inputRecords;   // per input: RecordsHash and count of its records
   Evidence evidence;                                 // ReportSettings::GatherEvidence(): what the records show
   bool dryRun = false;
+  // --spp K (FilmOptions::sppLimit): what the selection left out.
+  struct Spp {
+    uint32_t limit = 0;                 // 0: off
+    uint64_t dumpSpp = 0;               // N used for the splats' share (0: unknown)
+    uint64_t samplesLeftOut = 0, splatsLeftOut = 0;
+    uint64_t unindexed = 0;             // camera samples that took no index (reach no pixel)
+    uint32_t maxSamplesPerPixel = 0;    // the most camera samples one pixel had in the dump
+    double splatScaleFactor = 1;        // N / K on the splat scale (1: all kept)
+  } spp;
+  float developSplatScale = 1.f;        // the splat scale developed with (DevelopSettings::splatScale x the factor)
+  // Half buffers (FilmOptions::WantsHalves): the two half images, developed,
+  // and their weight sums; the estimate of the image's error from them.
+  std::vector<Image> halves;
+  std::vector<std::vector<float>> halfWeights;
+  ErrorEstimate errorEstimate;
 };
 
 // The crop window against the dump's resolution (it must cover a pixel).

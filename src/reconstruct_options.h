@@ -65,13 +65,31 @@ struct FilmOptions {
   double lobeThreshold = 1e-2;
   bool floatAccumulation = false;             // --precision float
   bool pbrtReplay = false;                    // --precision pbrt-v3: pbrt-v3's float film, bit for bit (replay.h)
+  // --spp K: the first K camera samples of each pixel in dump order, and a
+  // K/N share of the splats (sample_select.h); 0 = every record. The films
+  // of one run share it.
+  uint32_t sppLimit = 0;
+  // N, the dump's samples per pixel (the splats' share under sppLimit); 0 =
+  // the dump's settings record's, if it records one.
+  uint64_t dumpSpp = 0;
+  // Accumulate the two half buffers (even / odd sample index within the
+  // pixel) for the reference-free error estimate (ReconstructResult::
+  // errorEstimate) without writing them; --aov half and --aov variance turn
+  // them on too.
+  bool halfBuffers = false;
+  bool WantsHalves(const std::vector<std::string>& aovs) const {
+    if (halfBuffers) return true;
+    for (const std::string& a : aovs)
+      if (a == "half" || a == "variance") return true;
+    return false;
+  }
 };
 
 struct DevelopSettings {
   float splatScale = 1.f;
   float scale = 1.f;
   NonfinitePolicy nonfinite = NonfinitePolicy::Keep;
-  std::vector<std::string> aovs;              // extra channels: weight, count, variance
+  std::vector<std::string> aovs;              // extra channels: weight, count, variance, half
 };
 
 struct OutputSettings {
@@ -127,6 +145,7 @@ struct ReconstructOptions {
   // policies, crop values, scales, NaN anywhere, output format combinations):
   // throws UsageError naming the option.
   void Validate() const;
+  bool WantsHalves() const { return film.WantsHalves(develop.aovs); }
 };
 
 }  // namespace pbrtfilm

@@ -39,6 +39,34 @@ Verdict FilmVerdict(const ReconstructResult& r, const ReconstructOptions& o) {
   return r.error.have ? Judge(r.error.diff, o.report.verdict) : Verdict{};
 }
 
+// Half buffers: the reference-free estimate (sample_select.h), null without them.
+static nlohmann::json EstimateJson(const ReconstructResult& r, const ReconstructOptions& o) {
+  using json = nlohmann::json;
+  if (!o.WantsHalves() || o.film.pbrtReplay || o.write.partial) return nullptr;
+  const ErrorEstimate& e = r.errorEstimate;
+  return {{"estimator", "half-buffers"},
+          {"mse", e.have ? json(e.mse) : json(nullptr)},
+          {"rmse", e.have ? json(e.rmse) : json(nullptr)},
+          {"rel_mse", e.have ? json(e.relMse) : json(nullptr)},
+          {"values", e.values},
+          {"nonfinite_values", e.nonfinite},
+          {"unavailable", e.have ? json(nullptr) : json(e.unavailable)}};
+}
+
+// --spp K: what the selection kept, null without it.
+static nlohmann::json SppJson(const ReconstructResult& r) {
+  using json = nlohmann::json;
+  if (!r.spp.limit) return nullptr;
+  return {{"limit", r.spp.limit},
+          {"dump_spp", r.spp.dumpSpp ? json(r.spp.dumpSpp) : json(nullptr)},
+          {"max_samples_per_pixel", r.spp.maxSamplesPerPixel},
+          {"samples_left_out", r.spp.samplesLeftOut},
+          {"splats_left_out", r.spp.splatsLeftOut},
+          {"samples_unindexed", r.spp.unindexed},
+          {"splat_scale_factor", r.spp.splatScaleFactor},
+          {"splat_scale", r.developSplatScale}};
+}
+
 // --reference: the figures (null where nothing was comparable) and the verdict.
 static nlohmann::json ErrorJson(const ReconstructResult& r, const ReconstructOptions& o) {
   using json = nlohmann::json;
@@ -133,6 +161,8 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
         {"records_per_second", double(r.stats.samples + r.stats.splats) / busy},
         {"megabytes_per_second", double(r.read.bytes) / 1e6 / busy}}},
       {"error", ErrorJson(r, o)},
+      {"error_estimate", EstimateJson(r, o)},
+      {"spp", SppJson(r)},
       {"memory", {{"peak_rss_bytes", r.peakRssBytes}, {"film_bytes", r.filmBytes},
                   {"chunk_bytes", uint64_t(r.chunkRecords) * sizeof(Record)},
                   {"estimated_peak_bytes", r.estimate.Total()}}},
@@ -265,6 +295,24 @@ std::vector<std::string> ReportLines(const ReconstructResult& r, const Reconstru
       e << "error against " << r.error.reference << ": none (nothing comparable)";
     if (r.error.nonfinite) e << "; " << r.error.nonfinite << " non-finite values not compared";
     lines.push_back(e.str());
+  }
+  if (r.spp.limit) {
+    std::ostringstream e;
+    e << "--spp " << r.spp.limit << ": the first " << r.spp.limit << " camera samples of each pixel ("
+      << r.spp.samplesLeftOut << " left out; the dump has up to " << r.spp.maxSamplesPerPixel << " per pixel)";
+    if (r.stats.splats || r.spp.splatsLeftOut)
+      e << ", " << r.stats.splats << " of " << (r.stats.splats + r.spp.splatsLeftOut) << " splats at splat scale "
+        << r.developSplatScale;
+    lines.push_back(e.str());
+  }
+  if (o.WantsHalves() && !o.film.pbrtReplay && !o.write.partial) {
+    const ErrorEstimate& e = r.errorEstimate;
+    std::ostringstream t;
+    if (e.have)
+      t << "error estimate (half buffers, no reference): RMSE " << e.rmse << ", relMSE " << e.relMse;
+    else
+      t << "error estimate (half buffers): none (" << e.unavailable << ")";
+    lines.push_back(t.str());
   }
   return lines;
 }

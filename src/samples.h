@@ -110,9 +110,13 @@ struct SampleChunk {
   uint64_t firstSample = 0;
   uint64_t firstSplat = 0;
   uint32_t input = 0;  // which input of a multi-input stream the records come from
+  // With half buffers on (sample_select.h): per camera sample, the half it
+  // goes to (0 or 1, its index within its pixel modulo 2); empty otherwise.
+  std::vector<uint8_t> half;
   void Clear() {
     samples.clear();
     splats.clear();
+    half.clear();
     spans.clear();
   }
   // "FILE:OFFSET" or "FILE: samples[12]" for record i of `kind`, or FILE alone.

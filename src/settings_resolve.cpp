@@ -147,6 +147,13 @@ std::optional<FilterParams> ResolveSettings(const SettingsInputs& in, Reconstruc
   r.Pick<float>("splat_scale", "--splat-scale", sceneSplat, dumpSplat, o.develop.splatScale, eqF, showF);
   if (sc && !sceneSplat && !dumpSplat && !r.Given("--splat-scale"))
     throw UsageError(in.sceneFile + ": the splat scale is not in the scene: " + sc->splatScaleWhy);
+  // N, the samples per pixel (the splats' share under --spp): the record's, else the scene's sampler's.
+  if (!o.film.dumpSpp) {
+    if (d && d->samplesPerPixel && *d->samplesPerPixel > 0)
+      o.film.dumpSpp = uint64_t(*d->samplesPerPixel);
+    else if (sc && sc->samplesPerPixel > 0)
+      o.film.dumpSpp = uint64_t(sc->samplesPerPixel);
+  }
   // The scene's lines for the summary and the metadata.
   if (sc) {
     o.report.sceneFile = in.sceneFile;

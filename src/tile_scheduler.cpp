@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "accumulate_kernel.h"
@@ -58,6 +59,13 @@ TileScheduler::TileScheduler(const std::vector<Film*>& films, int threads, const
       narrow_.push_back(r);
   }
   stats_.resize(films_.size());
+  half_.assign(films_.size(), -1);
+}
+
+void TileScheduler::SelectHalf(size_t film, int half) {
+  if (film >= films_.size() || (half != 0 && half != 1)) throw UsageError("SelectHalf: no such film or half");
+  half_[film] = half;
+  anyHalf_ = true;
 }
 
 namespace {
@@ -335,6 +343,11 @@ void TileScheduler::Fill(SampleChunk& chunk) {
   // (bench/NOTES.md, session 3: "scattered dumps keep the copy").
   const Listing listing = engine_.listing;
   copy_ = listing == Listing::Auto ? mixed * 2 > n / 8 : listing == Listing::Copy;
+  if (anyHalf_) {  // the half films pick their records by index
+    if (chunk.half.size() != n) throw std::logic_error("TileScheduler: a chunk without its halves (SampleChunk::half)");
+    copy_ = false;
+    filledHalf_ = chunk.half.data();
+  }
   // Prefix sums, tile-major then segment-major: a tile's list is in dump order.
   tileStart_.resize(size_t(nTiles) + 1);
   activeTiles_.clear();
@@ -392,6 +405,15 @@ void TileScheduler::AccumulateTile(size_t k) {
   job.pixels = film.TilePixels(t);
   job.planeStride = film.PlaneStride();
   const uint32_t b = tileStart_[size_t(t)], n = tileStart_[size_t(t) + 1] - b;
+  if (half_[f] >= 0) {  // a half buffer: the tile's records of its half, in dump order
+    thread_local std::vector<uint32_t> picked;
+    picked.clear();
+    const uint32_t* list = order_.data() + b;
+    const uint8_t want = uint8_t(half_[f]);
+    for (uint32_t i = 0; i < n; ++i)
+      if (filledHalf_[list[i]] == want) picked.push_back(list[i]);
+    return AddSamplesToTile(job, filledRecords_, picked.data(), picked.size());
+  }
   if (!copy_) return AddSamplesToTile(job, filledRecords_, order_.data() + b, n);
   if (n >= kTileSize * kTileSize / 8) {
     // A scattered dump's records reach the tile's lines in random order, and
@@ -430,6 +452,7 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
   });
   filled_ = false;
   filledRecords_ = nullptr;
+  filledHalf_ = nullptr;
   const auto t1 = Clock::now();
   for (SchedulerStats& st : stats_) st.accumulateSeconds += std::chrono::duration<double>(t1 - t0).count();
   if (incoming) {
@@ -451,7 +474,9 @@ void TileScheduler::AddSplats(const SampleChunk& chunk, size_t f) {
   const Bounds2i cpb = film.GetCroppedPixelBounds();
   const FilmSettings& s = film.Settings();
   const bool clamp = std::isfinite(s.maxSampleLuminance);
+  const int half = half_[f];
   for (size_t i = 0; i < chunk.splats.size(); ++i) {
+    if (half >= 0 && int((chunk.firstSplat + i) & 1) != half) continue;  // the other half's
     const Record& rec = chunk.splats[i];
     float v[3];
     const int cls = ClassifySplat(rec, v, s.header.color);

@@ -93,6 +93,12 @@ class TileScheduler {
   int TileCount() const { return film_.TileCount(); }
   // Tiles the last chunk given to Process reached.
   size_t ActiveTiles() const { return activeTiles_.size(); }
+  // Film `film` takes only the camera samples whose SampleChunk::half is
+  // `half` (0 or 1) and the splats whose stream index has that parity: a
+  // half buffer (sample_select.h). The chunks must then carry
+  // SampleChunk::half, and the tile lists are record indices whatever the
+  // listing (a copy would lose which record is which).
+  void SelectHalf(size_t film, int half);
   // Frees the per-chunk buffers (after the last chunk).
   void ReleaseBuffers();
 
@@ -132,6 +138,9 @@ class TileScheduler {
   size_t segments_ = 0;
   bool filled_ = false;  // the tile lists hold a chunk waiting for its accumulate phase
   std::vector<SchedulerStats> stats_;  // per film
+  std::vector<int> half_;              // per film: -1 every record, else the half it takes (SelectHalf)
+  bool anyHalf_ = false;
+  const uint8_t* filledHalf_ = nullptr;  // the filled chunk's SampleChunk::half
 };
 
 }  // namespace pbrtfilm
