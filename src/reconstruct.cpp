@@ -223,7 +223,8 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
 // camera samples in every pixel: a half is then empty).
 static ErrorEstimate HalfEstimate(const ReconstructResult& res, const Image& img) {
   if (res.halves.size() != 2) return {};
-  if (res.spp.maxSamplesPerPixel < 2) {
+  const uint32_t kept = res.spp.limit ? std::min(res.spp.limit, res.spp.maxSamplesPerPixel) : res.spp.maxSamplesPerPixel;
+  if (kept < 2) {
     ErrorEstimate e;
     e.unavailable = "no pixel has two camera samples: half 1 is empty";
     return e;
@@ -614,8 +615,6 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
           filmBytes / tiles * *counts.reachedTiles);
   else
     e.Add("film", filmBytes);
-  if (o.WantsHalves())  // two films without the statistics planes, then their images and weight sums
-    e.Add("half buffers", 2 * Film::RequiredBytes(cpb, planes - (stats ? 4 : 0)) + px * 2 * 4 * sizeof(float));
   if (o.WantsHalves() || o.film.sppLimit) {  // sample_select.h: one counter per pixel of the sample bounds
     const Bounds2i sb = SampleBounds(cpb, o.film.filter.radius);
     e.Add("sample index counters", uint64_t(sb.Width() + 4) * uint64_t(sb.Height() + 4) * sizeof(uint32_t));
@@ -634,7 +633,10 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
     buffers = std::min<uint64_t>(3, std::max<uint64_t>(1, (total + chunk - 1) / std::max<uint64_t>(chunk, 1)));
     chunk = std::min<uint64_t>(chunk, total);
   }
-  const uint64_t chunks = chunk * (buffers * sizeof(Record) + 9);
+  uint64_t chunks = chunk * (buffers * sizeof(Record) + 9);
+  // half buffers: two films (no statistics planes) while the records come,
+  // their images and weight sums (released after the write) then
+  if (o.WantsHalves()) chunks += 2 * Film::RequiredBytes(cpb, planes - (stats ? 4 : 0));
   // The chunks are released before develop: the peak is the larger of the
   // splat phase (chunks) and the write phase (image and write buffers).
   uint64_t out = 0;
@@ -658,6 +660,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
         out += px * nch * sizeof(float) + (o.write.half ? px * nch * 2 : 0);
     }
   }
+  if (o.WantsHalves() && !o.write.partial) out += px * 2 * 4 * sizeof(float);
   if (chunks >= out)
     e.Add("chunks", chunks);
   else
@@ -763,7 +766,8 @@ std::vector<ReconstructResult> RunReconstructFilms(const std::vector<Reconstruct
       res.error = w.error;
       if (!res.halves.empty()) {
         res.errorEstimate = w.estimate;
-        if (res.spp.maxSamplesPerPixel < 2) res.errorEstimate = HalfEstimate(res, Image{});
+        if (std::min(res.spp.limit ? res.spp.limit : UINT32_MAX, res.spp.maxSamplesPerPixel) < 2)
+          res.errorEstimate = HalfEstimate(res, Image{});
         res.halves.clear();
         res.halfWeights.clear();
       }

@@ -50,6 +50,7 @@ static nlohmann::json EstimateJson(const ReconstructResult& r, const Reconstruct
           {"rel_mse", e.have ? json(e.relMse) : json(nullptr)},
           {"values", e.values},
           {"nonfinite_values", e.nonfinite},
+          {"pixels_half_empty", e.pixelsHalfEmpty},
           {"unavailable", e.have ? json(nullptr) : json(e.unavailable)}};
 }
 

@@ -152,6 +152,10 @@ ErrorEstimate EstimateError(const Image& full, const Image& h0, const Image& h1,
   double sum = 0, rel = 0;
   for (size_t p = 0; p < px; ++p) {
     double a = 0.5;
+    if (weighted && (w0[p] == 0 || w1[p] == 0)) {  // no sample of one half reaches it
+      ++e.pixelsHalfEmpty;
+      continue;
+    }
     if (weighted && w0[p] > 0 && w1[p] > 0) a = double(w0[p]) / (double(w0[p]) + double(w1[p]));
     for (int c = 0; c < 3; ++c) {
       const double v = full.rgb[p * 3 + size_t(c)], x = h0.rgb[p * 3 + size_t(c)], y = h1.rgb[p * 3 + size_t(c)];
@@ -170,7 +174,8 @@ ErrorEstimate EstimateError(const Image& full, const Image& h0, const Image& h1,
     }
   }
   if (e.values == 0) {
-    e.unavailable = "no value finite in the image and both halves";
+    e.unavailable = e.pixelsHalfEmpty ? "no pixel is reached by samples of both halves"
+                                      : "no value finite in the image and both halves";
     return e;
   }
   e.have = true;

@@ -87,7 +87,8 @@ class SampleSelector : public SampleSource {
 // finite in the image and both halves,
 //   MSE ~= mean( a (1 - a) (H0 - H1)^2 ),  a = W0 / (W0 + W1)
 // (W the halves' filter weight sums at the pixel, a = 1/2 where they are not
-// both positive). For independent halves E[(H0 - H1)^2] = V0 + V1 and the
+// both positive; a pixel where one of them is 0, no sample of that half
+// reaching it, is left out). For independent halves E[(H0 - H1)^2] = V0 + V1 and the
 // variance of the full pixel mean is a(1 - a)(V0 + V1), so this is an
 // unbiased estimate of the variance part of the MSE; the bias of the
 // weighted mean (O(1/n)) is not in it.
@@ -97,6 +98,7 @@ struct ErrorEstimate {
   double relMse = 0;           // mean( a(1-a)(H0-H1)^2 / (I^2 + 1e-2) ), the --reference relMSE's form
   uint64_t values = 0;         // values estimated (pixels x 3)
   uint64_t nonfinite = 0;      // values left out (not finite in the image or a half)
+  uint64_t pixelsHalfEmpty = 0;  // pixels left out: no sample of one of the halves reaches them
   std::string unavailable;     // why not, when !have
 };
 // `w0`, `w1`: the halves' weight sums per pixel (row-major over the image's

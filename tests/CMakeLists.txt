@@ -60,6 +60,14 @@ set_tests_properties(parity.pbrt_v3 PROPERTIES SKIP_RETURN_CODE 4)
 
 # CLI tests: exit codes, messages, README usage lines.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+# --spp and the half buffers (docs/ERROR_ESTIMATE.md): against records picked in Python;
+# the error estimate within 1.5x of the true error on the synth scenes
+if(PBRTFILM_PYTHON3)
+  add_test(NAME spp_half COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spp_half_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(spp_half PROPERTIES ENVIRONMENT "PBRTFILM_PYTHON3=${PBRTFILM_PYTHON3}")
+  add_test(NAME error_estimate COMMAND ${PBRTFILM_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/bench_error_estimate.py
+           --res 32 --check 1.5 $<TARGET_FILE:pbrtfilm>)
+endif()
 add_test(NAME settings COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/settings_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 # Every example of every subcommand's --help footer runs.

@@ -189,14 +189,16 @@ TEST_CASE("TIFF keeps the AOV names and the pbrtfilm metadata of the EXR, no cha
   OIIO::ImageBuf t(TempPath("aov.tif")), e(TempPath("aov.exr"));
   REQUIRE(t.init_spec(TempPath("aov.tif"), 0, 0));
   REQUIRE(e.init_spec(TempPath("aov.exr"), 0, 0));
-  CHECK(t.spec().nchannels == 6);
+  CHECK(t.spec().nchannels == 9);  // + variance.R, .G, .B from the half buffers (docs/ERROR_ESTIMATE.md)
   CHECK(t.spec().alpha_channel == -1);
   const nlohmann::json d = nlohmann::json::parse(t.spec().get_string_attribute("ImageDescription"));
   CHECK(d["schema"] == "pbrtfilm-tiff/1");
-  CHECK(d["channels"] == nlohmann::json({"R", "G", "B", "weight", "count", "variance"}));
+  CHECK(d["channels"] == nlohmann::json({"R", "G", "B", "weight", "count", "variance", "variance.R", "variance.G",
+                                         "variance.B"}));
   std::vector<std::string> exrNames = e.spec().channelnames;  // OpenEXR sorts them
   std::sort(exrNames.begin(), exrNames.end());
-  CHECK(exrNames == std::vector<std::string>({"B", "G", "R", "count", "variance", "weight"}));
+  CHECK(exrNames == std::vector<std::string>(
+                        {"B", "G", "R", "count", "variance", "variance.B", "variance.G", "variance.R", "weight"}));
   // Every pbrtfilm:* key of the EXR, with the same value (timings aside, none are stored).
   size_t keys = 0;
   for (const auto& p : e.spec().extra_attribs) {
