@@ -60,7 +60,7 @@ const std::map<std::string, std::string>& ValueWords() {
       {"--nonfinite", "keep zero error"},
       {"--kernel", "auto portable avx2"},
       {"--filter-table", "16 exact"},
-      {"--aov", "weight count variance"},
+      {"--aov", "weight count variance half"},
       {"--exr-compression", "none zip rle zips piz pxr24 b44 b44a dwaa dwab"},
       {"--sampling", "stratified random"},
       {"--order", "tile scanline random"},
