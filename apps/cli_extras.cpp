@@ -48,6 +48,12 @@ std::string ExamplesFooter(const std::string& subcommand) {
       {"synth",
        {"pbrtfilm synth zoneplate -o zoneplate.bin --spp 64 --reference zoneplate-ref.exr --filter gaussian",
         "pbrtfilm synth edge -o edge.bin --resolution 64 32 --order random"}},
+      {"bench",
+       {"pbrtfilm bench data/example.bin --pbrt-scene data/example.pbrt --filter box,gaussian,mitchell --spp 1,2,all "
+        "--repeat 1 --plot bench.png",
+        "pbrtfilm synth zoneplate -o zp.bin --spp 16 --reference zp-ref.exr --filter gaussian -q",
+        "pbrtfilm bench zp.bin --reference zp-ref.exr --filter gaussian --filter-table 16,exact --spp 4,16 --json "
+        "bench.json --csv bench.csv -q"}},
       {"explain",
        {"pbrtfilm explain data/example.bin --pixel 100 70 --top 5",
         "pbrtfilm explain data/example.bin --filter gaussian --top-pixels 3 --top 2 --json"}},

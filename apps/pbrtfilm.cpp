@@ -1380,18 +1380,18 @@ int RunBenchCommand(BenchArgs& a, CLI::App& sub) {
   o.filters = a.film.filters;
   o.tables = a.film.tables;
   o.precisions = SplitList(a.precision);
+  o.spps.clear();
   for (const std::string& k : SplitList(a.spp)) {
     if (k == "all") {
-      o.spps.push_back(0);
+      if (std::find(o.spps.begin(), o.spps.end(), 0u) == o.spps.end()) o.spps.push_back(0);
       continue;
     }
     char* end = nullptr;
     const long v = std::strtol(k.c_str(), &end, 10);
     if (k.empty() || *end || v < 1 || v > (1L << 24))
       throw UsageError("--spp: expected 1 .. 16777216 or all (or a comma list of them), found \"" + a.spp + "\"");
-    o.spps.push_back(uint32_t(v));
+    if (std::find(o.spps.begin(), o.spps.end(), uint32_t(v)) == o.spps.end()) o.spps.push_back(uint32_t(v));
   }
-  o.spps.erase(std::unique(o.spps.begin(), o.spps.end()), o.spps.end());
   o.threads = a.threads;
   if (a.film.recorded) o.recorded = a.film.recorded;
   if (a.film.renderSpp && *a.film.renderSpp > 0 && *a.film.renderSpp < (1LL << 32))

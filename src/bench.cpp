@@ -44,13 +44,20 @@ std::string RadiusText(const FilterParams& f) {
 
 std::string TableText(int t) { return t ? std::to_string(t) : "exact"; }
 
+// "mitchell B=0.2 C=0.4": the name, and the parameters the filter has.
+std::string FilterText(const FilterParams& f) {
+  std::string t = FilterName(f.kind);
+  for (const auto& [name, v] : FilterParamValues(f)) t += " " + name + "=" + Num(v, "%.3g");
+  return t;
+}
+
 // One filter configuration (the rows of one curve): everything but spp and threads.
 std::string SeriesKey(const BenchConfig& c) {
   return DescribeFilter(c.filter) + " | table " + TableText(c.table) + " | " + c.precision;
 }
 
 std::string SeriesLabel(const BenchConfig& c) {
-  return std::string(FilterName(c.filter.kind)) + " r" + RadiusText(c.filter) + " t" + TableText(c.table) + " " +
+  return FilterText(c.filter) + " r" + RadiusText(c.filter) + " t" + TableText(c.table) + " " +
          c.precision;
 }
 
@@ -64,21 +71,15 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// MERGE-PENDING: the --spp and half-buffer hooks (helper branch spp-half).
-void SetSppLimit(ReconstructOptions&, uint32_t k) {
-  if (k) throw UsageError("--spp: not yet");
-}
-void EnableEstimate(ReconstructOptions&) {}
-std::optional<std::pair<double, double>> Estimate(const ReconstructResult&) { return std::nullopt; }
-
 ReconstructOptions FilmOptionsFor(const BenchOptions& o, const BenchConfig& c) {
   ReconstructOptions r = o.base;
   r.film.filter = c.filter;
   r.film.tableSize = c.table;
   r.film.floatAccumulation = c.precision == "float";
   r.film.pbrtReplay = c.precision == "pbrt-v3";
-  SetSppLimit(r, c.spp);
-  EnableEstimate(r);  // half buffers for the estimate, not written
+  r.film.sppLimit = c.spp;
+  if (o.renderSpp && !r.film.dumpSpp) r.film.dumpSpp = *o.renderSpp;  // the splats' share
+  r.film.halfBuffers = !r.film.pbrtReplay;  // for the estimate, not written (pbrt-v3's film has none)
   r.read.threads = c.threads;
   r.report.quiet = true;
   r.report.progress = false;
@@ -135,10 +136,11 @@ BenchResult RunBench(const BenchOptions& o) {
         for (uint32_t k : o.spps)
           for (int th : threadList) configs.push_back(BenchConfig{f, t, p, k, th});
   // The render's own configuration is always a row: its filter, pbrt-v3's
-  // table, every sample.
+  // table, every sample, and pbrt-v3's own film where --precision lists it.
   std::optional<BenchConfig> render;
   if (o.recorded) {
-    render = BenchConfig{*o.recorded, 16, o.precisions[0], 0, threadList[0]};
+    const bool v3 = std::find(o.precisions.begin(), o.precisions.end(), "pbrt-v3") != o.precisions.end();
+    render = BenchConfig{*o.recorded, 16, v3 ? "pbrt-v3" : o.precisions[0], 0, threadList[0]};
     if (std::none_of(configs.begin(), configs.end(), [&](const BenchConfig& c) { return SameFilm(c, *render); }))
       configs.push_back(*render);
   }
@@ -169,7 +171,9 @@ BenchResult RunBench(const BenchOptions& o) {
   res.skipped = skipped;
   std::optional<Image> given;
   if (!o.reference.empty()) {
-    given = ReadReferenceImage(o.reference, header.fullResolution);
+    const std::array<float, 4> crop = o.base.film.crop ? *o.base.film.crop : header.cropWindow;
+    const Bounds2i cpb = CroppedPixelBounds(header.fullResolution, crop);
+    given = ReadReferenceImage(o.reference, header.fullResolution, &cpb);
     res.referenceNote = "errors against " + o.reference;
   } else {
     res.referenceNote = "no --reference: rows with fewer spp are measured against the dump's full image of the same "
@@ -215,9 +219,9 @@ BenchResult RunBench(const BenchOptions& o) {
       if (std::fabs(row.walls[k] - row.wallMedian) < std::fabs(row.walls[mid] - row.wallMedian)) mid = k;
     row.phases = phases[mid];
     row.samples = last.stats.samples;
-    if (const auto est = Estimate(last)) {
-      row.rmseEstimate = est->first;
-      row.relMseEstimate = est->second;
+    if (last.errorEstimate.have) {
+      row.rmseEstimate = last.errorEstimate.rmse;
+      row.relMseEstimate = last.errorEstimate.relMse;
     }
     if (given) {
       row.error = ImageError(last.image, *given, o.reference);
@@ -264,7 +268,7 @@ std::string BenchTable(const BenchResult& r) {
     const BenchConfig& c = w.config;
     const bool e = w.error.Comparable();
     std::string mark = std::string(w.pareto ? "*" : "") + (w.render ? "R" : "");
-    cells.push_back({mark, FilterName(c.filter.kind), RadiusText(c.filter), TableText(c.table), c.precision,
+    cells.push_back({mark, FilterText(c.filter), RadiusText(c.filter), TableText(c.table), c.precision,
                      SppText(c, r.renderSpp), std::to_string(c.threads), Num(w.wallMedian, "%.4f"),
                      Num(w.wallMin, "%.4f"), e ? Num(w.error.rmse) : "-", e ? Num(w.error.relMse) : "-",
                      e ? Num(w.error.diff.Psnr(r.psnrPeak), "%.2f") : "-", e ? Num(w.error.maxAbs) : "-",
@@ -469,6 +473,18 @@ void BenchPlot(const BenchResult& r, const std::string& png) {
     hasSpp[k] = !bySpp.empty();
     data << "\n\n";
   }
+  // index 2K: the Pareto front, by time; 2K+1: the render's own rows
+  std::vector<std::pair<double, double>> front, own;
+  for (const BenchRow& w : r.rows) {
+    if (!std::isfinite(w.Error()) || !(w.Error() > 0)) continue;
+    if (w.pareto) front.push_back({w.wallMedian, w.Error()});
+    if (w.render) own.push_back({w.wallMedian, w.Error()});
+  }
+  std::sort(front.begin(), front.end());
+  for (auto* v : {&front, &own}) {
+    for (auto& p : *v) data << p.first << " " << p.second << "\n";
+    data << "\n\n";
+  }
   data.close();
   if (!data) throw InputError(png + ": cannot write gnuplot's data in " + dir);
   const std::string tmpPng = png + ".pbrtfilm-tmp-" + std::to_string(::getpid());
@@ -478,7 +494,8 @@ void BenchPlot(const BenchResult& r, const std::string& png) {
      << "set multiplot layout 1,2 title " << GnuplotString("pbrtfilm bench: " + r.referenceNote) << " font \",9\"\n"
      << "set logscale xy\nset grid\nset key outside bottom center horizontal maxrows 3 font \",9\"\n"
      << "set format y \"%.0e\"\n";
-  auto plot = [&](const std::string& xlabel, int offset, const std::vector<bool>& has, const char* style) {
+  auto plot = [&](const std::string& xlabel, int offset, const std::vector<bool>& has, const char* style,
+                  const std::string& extra) {
     gp << "set xlabel " << GnuplotString(xlabel) << "\nset ylabel \"RMSE (estimate where no reference)\"\n";
     std::string cmd;
     for (size_t k = 0; k < keys.size(); ++k) {
@@ -492,10 +509,19 @@ void BenchPlot(const BenchResult& r, const std::string& png) {
       gp << "unset logscale\nset label 1 \"no row has an error to plot\" at graph 0.5,0.5 center\n"
             "plot [0:1][0:1] NaN notitle\nunset label 1\nset logscale xy\n";
     else
-      gp << cmd << "\n";
+      gp << cmd << extra << "\n";
   };
-  plot("wall time, s (median)", 0, hasTime, "points");
-  plot("samples per pixel", 1, hasSpp, "linespoints");
+  // the front and the render's rows over the first panel's points
+  std::string extra;
+  const std::string d = GnuplotString(dir + "/data.txt");
+  if (!front.empty())
+    extra += ", " + d + " index " + std::to_string(2 * keys.size()) +
+             " using 1:2 with lines dt 2 lc rgb \"black\" title \"Pareto front\"";
+  if (!own.empty())
+    extra += ", " + d + " index " + std::to_string(2 * keys.size() + 1) +
+             " using 1:2 with points pt 6 ps 3 lc rgb \"red\" title \"the render's own\"";
+  plot("wall time, s (median)", 0, hasTime, "points", extra);
+  plot("samples per pixel", 1, hasSpp, "linespoints", "");
   gp << "unset multiplot\nset output\n";
   gp.close();
   if (!gp) throw InputError(png + ": cannot write the gnuplot script in " + dir);

@@ -268,7 +268,7 @@ static ReconstructResult FinishRun(FilmRun& run, const SchedulerStats& stats, co
 static Clock::duration AttachReference(const std::string& path, std::vector<FilmRun>& runs) {
   if (path.empty()) return {};
   const auto r0 = Clock::now();
-  auto ref = std::make_shared<const Image>(ReadReferenceImage(path, runs[0].res.header.fullResolution));
+  auto ref = std::make_shared<const Image>(ReadReferenceImage(path, runs[0].res.header.fullResolution, &runs[0].res.croppedPixelBounds));
   for (FilmRun& run : runs) {
     ErrorAccumulator(*ref, path, run.res.header.fullResolution, run.res.croppedPixelBounds);
     run.res.reference = ref;

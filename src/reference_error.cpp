@@ -24,7 +24,7 @@ static void CheckSize(const std::string& path, int w, int h, Point2i full) {
                      std::to_string(full.x) + " x " + std::to_string(full.y));
 }
 
-static Image ReadPfm(const std::string& path, Point2i full) {
+static Image ReadPfm(const std::string& path, Point2i full, const Bounds2i* crop) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CannotJudgeError(path + ": cannot open the reference image: " + std::strerror(errno));
   std::string magic;
@@ -36,10 +36,17 @@ static Image ReadPfm(const std::string& path, Point2i full) {
     throw CannotJudgeError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
   if (sep != '\n' && sep != ' ' && sep != '\t')
     throw CannotJudgeError(path + ": PFM: expected one whitespace byte (a newline) after the scale");
-  CheckSize(path, w, h, full);
   Image img;
   img.fullResolution = {w, h};
   img.dataWindow = {{0, 0}, {w, h}};
+  // A PFM has no windows: one of the crop's size is the crop (pbrt-v3
+  // writes a cropped render so).
+  if (crop && (w != full.x || h != full.y) && w == crop->Width() && h == crop->Height()) {
+    img.fullResolution = full;
+    img.dataWindow = *crop;
+  } else {
+    CheckSize(path, w, h, full);
+  }
   img.rgb.resize(size_t(w) * size_t(h) * 3);
   const bool little = scale < 0;
   uint32_t probe = 1;
@@ -108,13 +115,13 @@ void CheckReferenceName(const std::string& path) {
     throw UsageError("--reference " + path + ": expected an EXR or PFM image (float values)");
 }
 
-Image ReadReferenceImage(const std::string& path, Point2i full) {
+Image ReadReferenceImage(const std::string& path, Point2i full, const Bounds2i* crop) {
   CheckReferenceName(path);
   const std::string ext = Extension(path);
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
     throw CannotJudgeError(path + ": the reference must be a regular file (it is read before the work)");
-  if (ext == "pfm") return ReadPfm(path, full);
+  if (ext == "pfm") return ReadPfm(path, full, crop);
   return ReadExr(path, full);
 }
 

@@ -13,7 +13,9 @@ namespace pbrtfilm {
 // The reference, read whole: EXR (R, G, B as float, through OpenEXR) or PFM.
 // Its size is checked against the film's full resolution before its pixels
 // are read. Throws CannotJudgeError naming the file (UsageError: not EXR/PFM).
-Image ReadReferenceImage(const std::string& path, Point2i fullResolution);
+// A PFM (no windows) of the size of `crop` (the film's cropped pixel bounds),
+// when given, is taken as the crop: pbrt-v3 writes a cropped render so.
+Image ReadReferenceImage(const std::string& path, Point2i fullResolution, const Bounds2i* crop = nullptr);
 // Throws UsageError unless the name ends in .exr or .pfm.
 void CheckReferenceName(const std::string& path);
 

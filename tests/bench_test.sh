@@ -28,7 +28,9 @@ for r in rows:
     for k in need:
         assert k in r, k
     assert r["rmse"] is not None and r["rmse"] > 0 and r["error_against"] == "reference", r
-    assert r["rmse_estimate"] is not None and r["rmse_estimate"] > 0, r
+    # the estimate needs two samples a pixel (one in each half)
+    assert (r["rmse_estimate"] is None) == (r["spp_limit"] == 1), r
+    assert r["rmse_estimate"] is None or r["rmse_estimate"] > 0, r
     assert r["wall_s"] > 0 and r["wall_min_s"] <= r["wall_s"], r
 # sorted by time; at least one row on the front, the fastest one among them
 assert [r["wall_s"] for r in rows] == sorted(r["wall_s"] for r in rows)
@@ -51,7 +53,8 @@ expect 0 'against the dump.s full image' -- "$BIN" bench zp.bin --filter gaussia
 $PY - noref.json <<'PY' || fail "no reference: rows"
 import json, sys
 rows = json.load(open(sys.argv[1]))["rows"]
-assert len(rows) == 3
+# the three asked for, and the render's own: synth records a box filter
+assert len(rows) == 4 and [r["filter"] for r in rows if r["render"]] == ["box"], rows
 for r in rows:
     assert r["rmse_estimate"] is not None and r["rmse_estimate"] > 0, r
     if r["spp_limit"] is None:
@@ -63,20 +66,23 @@ PY
 # ----------------------------------- a real pbrt-v3 render, pbrt's image as the reference
 # The render's own configuration is a row (R); its pbrt-v3 replay of every
 # sample is pbrt's image: error 0. Fewer samples, more error.
-expect 0 '^R?\*? +mitchell' -- "$BIN" bench "$R/b-mitchell-crop.bin" --pbrt-scene "$R/b-mitchell-crop.pbrt" \
-  --reference "$R/b-mitchell-crop.pfm" --filter mitchell,box --precision double,pbrt-v3 --spp 2,8,all --repeat 1 \
-  --json real.json
+# (pbrt-v3 writes the crop: a PFM of the crop's size is taken as the crop.)
+expect 0 '^\*?R +mitchell B=0.2 C=0.4 +2 +16 +pbrt-v3 +16 \(all\)' -- "$BIN" bench "$R/b-mitchell-crop.bin" \
+  --pbrt-scene "$R/b-mitchell-crop.pbrt" --reference "$R/b-mitchell-crop.pfm" --precision double,pbrt-v3 \
+  --spp 2,8,all --repeat 1 --json real.json
 $PY - real.json <<'PY' || fail "pbrt-v3 case: rows"
 import json, sys
 rows = json.load(open(sys.argv[1]))["rows"]
+assert len(rows) == 6, len(rows)
 own = [r for r in rows if r["render"]]
-assert len(own) == 1 and own[0]["filter"] == "mitchell" and own[0]["spp"] == 16, own
-v3 = {r["spp_limit"]: r for r in rows if r["filter"] == "mitchell" and r["precision"] == "pbrt-v3"}
+assert len(own) == 1 and own[0]["precision"] == "pbrt-v3" and own[0]["spp"] == 16, own
+assert own[0]["filter_description"] == "mitchell radius 2 x 2 B 0.2 C 0.4", own
+v3 = {r["spp_limit"]: r for r in rows if r["precision"] == "pbrt-v3"}
 assert v3[None]["rmse"] == 0 and v3[None]["psnr"] is None, v3[None]
 assert v3[2]["rmse"] > v3[8]["rmse"] > 0, (v3[2]["rmse"], v3[8]["rmse"])
-for f in ("mitchell", "box"):
-    e = {r["spp_limit"]: r["rmse"] for r in rows if r["filter"] == f and r["precision"] == "double"}
-    assert e[2] > e[8] > e[None], (f, e)
+assert all(r["rmse_estimate"] is None for r in v3.values())  # pbrt-v3's film has no half buffers
+e = {r["spp_limit"]: r["rmse"] for r in rows if r["precision"] == "double"}
+assert e[2] > e[8] > e[None] > 0, e
 PY
 # bdpt: splats keep their share under --spp
 expect 0 'pbrtfilm bench: 2 configurations' -- "$BIN" bench "$R/c-bdpt-clamp-scale.bin" \

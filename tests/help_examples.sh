@@ -24,8 +24,9 @@ for sub in $subs; do
   D=$T/$sub; mkdir "$D"; ln -s "$SRC/data" "$D/data"
   while IFS= read -r line; do
     n=$((n+1))
-    if ! (cd "$D" && bash -o pipefail -c "$line") >"$D/log" 2>&1 || grep -qi 'error' "$D/log"; then
-      fail "$sub --help example: $line"; sed 's/^/   /' "$D/log" | head -5
+    # (stderr only: a table on stdout may well speak of errors)
+    if ! (cd "$D" && bash -o pipefail -c "$line") >"$D/log" 2>"$D/err" || grep -qi 'error' "$D/err"; then
+      fail "$sub --help example: $line"; cat "$D/err" "$D/log" | sed 's/^/   /' | head -5
     fi
   done <<<"$examples"
 done
