@@ -84,6 +84,10 @@ assert all(r["rmse_estimate"] is None for r in v3.values())  # pbrt-v3's film ha
 e = {r["spp_limit"]: r["rmse"] for r in rows if r["precision"] == "double"}
 assert e[2] > e[8] > e[None] > 0, e
 PY
+# reconstruct --reference takes pbrt-v3's cropped PFM as the crop too: the
+# replay is pbrt's image, to the bit
+expect 0 'RMSE 0, relMSE 0, max 0 ' -- "$BIN" reconstruct "$R/b-mitchell-crop.bin" --pbrt-scene "$R/b-mitchell-crop.pbrt" \
+  --precision pbrt-v3 -o v3.pfm --reference "$R/b-mitchell-crop.pfm" --fail-max 0
 # bdpt: splats keep their share under --spp
 expect 0 'pbrtfilm bench: 2 configurations' -- "$BIN" bench "$R/c-bdpt-clamp-scale.bin" \
   --pbrt-scene "$R/c-bdpt-clamp-scale.pbrt" --spp 4,all --repeat 1 --json bdpt.json
