@@ -65,6 +65,8 @@ add_library(pbrtfilm_core STATIC
   src/samples.cpp
   src/engine_options.cpp
   src/accumulate_kernel.cpp
+  src/accumulate_kernel_portable.cpp
+  src/accumulate_kernel_avx2.cpp
   src/tile_scheduler.cpp
   src/image_writer.cpp
   src/display_transform.cpp

@@ -1,89 +1,16 @@
 #include "accumulate_kernel.h"
 
-#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-#include <immintrin.h>
-#endif
-
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "accumulate_kernel_common.h"
 #include "color.h"
 #include "footprint.h"
-#include "simd.h"
 #include "tile_layout.h"
 
 namespace pbrtfilm {
 namespace {
-
-// Four lanes of one plane row (four neighbouring pixels of one channel), as
-// GCC vectors: two SSE2 operations on the portable build, one AVX operation
-// on the AVX2 build, the same IEEE operations lane by lane either way.
-// may_alias + aligned(8): the film stores plain doubles at any pixel offset.
-typedef double v4d __attribute__((vector_size(32), may_alias, aligned(8)));
-typedef double v4dv __attribute__((vector_size(32)));
-
-constexpr int kMaxLanes = kTileSize + 8;  // a footprint clipped to a tile, rounded up to 8 lanes
-
-// One axis of the filter table, copied into locals (the accumulator stores
-// may alias anything, so fields read through pointers would be reloaded).
-struct Axis {
-  float inv, bins, radius;
-  unsigned last;
-  const float* tab;
-  v8f lo, hi;  // tab[0..15] as two vectors when the table has <= 16 bins
-  bool exact;  // evaluate the filter (no table)
-  bool small;  // <= 16 bins: lookups by permutes
-};
-
-inline Axis MakeAxis(const FilterTable& t, int axis) {
-  Axis a{};
-  a.inv = axis == 0 ? t.invRadius.x : t.invRadius.y;
-  a.radius = axis == 0 ? t.filter.radius.x : t.filter.radius.y;
-  a.bins = float(t.size);
-  a.last = unsigned(t.size > 0 ? t.size - 1 : 0);
-  a.tab = t.size > 0 ? (axis == 0 ? t.tx.data() : t.ty.data()) : nullptr;
-  a.exact = t.size == 0;
-  a.small = t.size > 0 && t.size <= 16;
-  for (int i = 0; i < 8 && t.size > 0; ++i) {
-    a.lo[i] = a.tab[std::min(i, t.size - 1)];
-    a.hi[i] = a.tab[std::min(i + 8, t.size - 1)];
-  }
-  return a;
-}
-
-// GCC: no auto-vectorisation on top of the explicit vectors (clang has no such attribute)
-#if defined(__clang__)
-#define PF_NOVEC
-#else
-#define PF_NOVEC , optimize("no-tree-vectorize")
-#endif
-
-#define PF_NS portable
-#define PF_FN __attribute__((always_inline PF_NOVEC))
-#define PF_ENTRY __attribute__((noinline PF_NOVEC))
-#define PF_AVX2 0
-#define PF_BATCH_LANES 4
-#include "accumulate_kernel_body.inc"
-#undef PF_NS
-#undef PF_FN
-#undef PF_ENTRY
-#undef PF_AVX2
-#undef PF_BATCH_LANES
-
-#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-#define PF_NS avx2
-#define PF_FN __attribute__((always_inline, target("avx2") PF_NOVEC))
-#define PF_ENTRY __attribute__((noinline, target("avx2") PF_NOVEC))
-#define PF_AVX2 1
-#define PF_BATCH_LANES 16
-#include "accumulate_kernel_body.inc"
-#undef PF_NS
-#undef PF_FN
-#undef PF_ENTRY
-#undef PF_AVX2
-#undef PF_BATCH_LANES
-#endif
 
 // --filter-table exact: the continuous filter in double at the double offset
 // (pixel centre - pFilm) and double 2D weights, one record at a time. Which
@@ -148,9 +75,9 @@ void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* ind
 void AddSamplesToTile(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
   if (job.table->size == 0) return AddSamplesExact(job, base, index, n);
 #if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-  if (job.kernel == KernelIsa::AVX2) return avx2::AddSamples(job, base, index, n);
+  if (job.kernel == KernelIsa::AVX2) return AddSamplesAvx2(job, base, index, n);
 #endif
-  portable::AddSamples(job, base, index, n);
+  AddSamplesPortable(job, base, index, n);
 }
 
 }  // namespace pbrtfilm

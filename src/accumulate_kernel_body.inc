@@ -1,5 +1,5 @@
-// The accumulate loop, included twice by accumulate_kernel.cpp: once as namespace
-// `portable` (the compiler's baseline ISA) and once as namespace `avx2` with
+// The accumulate loop, included by accumulate_kernel_portable.cpp as namespace
+// `portable` (the compiler's baseline ISA) and by accumulate_kernel_avx2.cpp as `avx2` with
 // every function built for AVX2. PF_FN carries the function attributes and
 // PF_AVX2 selects the few spots written with intrinsics. Both builds perform
 // the same IEEE operations in the same order on every lane (no FMA), so they
