@@ -112,7 +112,19 @@ bool SampleSelector::Next(SampleChunk& chunk) {
       }
     }
   }
+  if (K) {  // the kept records' stream indices, for messages and counts
+    chunk.sampleIndex.resize(n);
+    for (size_t i = 0; i < n; ++i) chunk.sampleIndex[i] = seenSamples_ + i;
+    chunk.splatIndex.resize(chunk.splats.size());
+    for (size_t i = 0; i < chunk.splats.size(); ++i) chunk.splatIndex[i] = seenSplats_ + i;
+    seenSamples_ += n;
+    seenSplats_ += chunk.splats.size();
+  }
   if (dropped) {
+    size_t m = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (keep_[i]) chunk.sampleIndex[m++] = chunk.sampleIndex[i];
+    chunk.sampleIndex.resize(m);
     Compact(chunk.samples, keep_, samplePos);
     if (o_.halves) {
       size_t j = 0;
@@ -121,7 +133,13 @@ bool SampleSelector::Next(SampleChunk& chunk) {
       chunk.half.resize(j);
     }
   }
-  if (splatsDropped) Compact(chunk.splats, splatKeep, splatPos);
+  if (splatsDropped) {
+    size_t m = 0;
+    for (size_t i = 0; i < splatKeep.size(); ++i)
+      if (splatKeep[i]) chunk.splatIndex[m++] = chunk.splatIndex[i];
+    chunk.splatIndex.resize(m);
+    Compact(chunk.splats, splatKeep, splatPos);
+  }
   if (dropped || splatsDropped) {
     spans_.clear();
     for (const RecordSpan& sp : chunk.spans) {

@@ -77,6 +77,7 @@ class SampleSelector : public SampleSource {
   std::vector<uint32_t> counter_;
   uint64_t splatRemainder_ = 0, keptSplats_ = 0;
   bool keepAll_ = false;  // K >= N
+  uint64_t seenSamples_ = 0, seenSplats_ = 0;  // records read so far (SampleChunk::sampleIndex)
   SelectStats stats_;
   std::vector<uint8_t> keep_;
   std::vector<RecordSpan> spans_;

@@ -113,10 +113,18 @@ struct SampleChunk {
   // With half buffers on (sample_select.h): per camera sample, the half it
   // goes to (0 or 1, its index within its pixel modulo 2); empty otherwise.
   std::vector<uint8_t> half;
+  // With --spp (sample_select.h), which leaves records out: each kept
+  // record's index in the whole stream, the records left out counted; empty
+  // otherwise (then it is firstSample + i, firstSplat + i).
+  std::vector<uint64_t> sampleIndex, splatIndex;
+  uint64_t SampleIndex(size_t i) const { return sampleIndex.empty() ? firstSample + i : sampleIndex[i]; }
+  uint64_t SplatIndex(size_t i) const { return splatIndex.empty() ? firstSplat + i : splatIndex[i]; }
   void Clear() {
     samples.clear();
     splats.clear();
     half.clear();
+    sampleIndex.clear();
+    splatIndex.clear();
     spans.clear();
   }
   // "FILE:OFFSET" or "FILE: samples[12]" for record i of `kind`, or FILE alone.

@@ -252,7 +252,7 @@ void TileScheduler::FinishPending(SampleChunk& chunk, size_t s, uint32_t* counts
     // Few records come here (the tail of a segment, invalid or out of reach
     // ones, or lanes of a mixed batch): each is classified in full.
     const int cls = ClassifySample(rec, cpb, r);
-    const uint64_t index = chunk.firstSample + i;
+    const uint64_t index = chunk.SampleIndex(i);
     // Which films reach the record: all of them, unless it is placed (valid
     // or negative under the widest footprint) and a narrower film's
     // footprint misses it: then it is out of reach for that film (and not
@@ -481,7 +481,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk, size_t f) {
     float v[3];
     const int cls = ClassifySplat(rec, v, s.header.color);
     if (cls >= 0) {
-      const uint64_t index = chunk.firstSplat + i;
+      const uint64_t index = chunk.SplatIndex(i);
       stats.splatInvalid.Add(cls, index);
       if (SplatAction(cls, {s.invalid, s.negative}) == RecordAction::Stop)
         throw PolicyError(InvalidMessage("splat", cls, index), 2, i);

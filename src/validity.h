@@ -108,11 +108,11 @@ void VisitRecords(const SampleChunk& ch, const RecordRules& rules, RecordTally& 
   for (size_t i = 0; i < ch.samples.size(); ++i) {
     Record r = ch.samples[i];
     const int cls = ClassifySample(r, rules.croppedPixelBounds, rules.radius);
-    if (cls >= 0) tally.samples.Add(cls, ch.firstSample + i);
+    if (cls >= 0) tally.samples.Add(cls, ch.SampleIndex(i));
     if (!rules.countOnly) {
       const RecordAction a = SampleAction(cls, r, rules.policy);
       if (a == RecordAction::Stop)
-        throw PolicyError(InvalidMessage("camera sample", cls, ch.firstSample + i), 1, i);
+        throw PolicyError(InvalidMessage("camera sample", cls, ch.SampleIndex(i)), 1, i);
       if (a == RecordAction::Drop) continue;
       if (a == RecordAction::Zero) {
         r.L[0] = r.L[1] = r.L[2] = 0.f;  // pbrt-v3's integrator: black L, filter weight kept
@@ -126,10 +126,10 @@ void VisitRecords(const SampleChunk& ch, const RecordRules& rules, RecordTally& 
     const Record& r = ch.splats[i];
     float v[3];
     const int cls = ClassifySplat(r, v, rules.color);
-    if (cls >= 0) tally.splats.Add(cls, ch.firstSplat + i);
+    if (cls >= 0) tally.splats.Add(cls, ch.SplatIndex(i));
     if (!rules.countOnly) {
       const RecordAction a = SplatAction(cls, rules.policy);
-      if (a == RecordAction::Stop) throw PolicyError(InvalidMessage("splat", cls, ch.firstSplat + i), 2, i);
+      if (a == RecordAction::Stop) throw PolicyError(InvalidMessage("splat", cls, ch.SplatIndex(i)), 2, i);
       if (a != RecordAction::Add) continue;
     }
     onSplat(r, v, i, cls);

@@ -158,6 +158,26 @@ expect 2 "--spp: .*splats.*samples per pixel" -- "$P" reconstruct spnone.bin -o 
 printf 'Film "image" "integer xresolution" [ 8 ] "integer yresolution" [ 8 ]\nSampler "random" "integer pixelsamples" [ 4 ]\nIntegrator "bdpt"\nWorldBegin\nWorldEnd\n' > s.pbrt
 expect 0 "splats at splat scale 0.5" -- "$P" reconstruct spnone.bin -o x.exr --spp 2 --pbrt-scene s.pbrt
 
+# a record refused by a policy is named by its own place and stream index, the records left out counted
+cat > j.json <<'JEOF'
+{"format": "pbrt-samples", "version": 1, "resolution": [4, 3], "crop_window": [0, 1, 0, 1], "color": "rgb",
+ "samples": [
+  {"pFilm": [0.5, 0.5], "L": [1, 0, 0], "weight": 1},
+  {"pFilm": [0.6, 0.5], "L": [1, 0, 0], "weight": 1},
+  {"pFilm": [0.7, 0.5], "L": [1, 0, 0], "weight": 1},
+  {"pFilm": [1.5, 0.5], "L": [1, 0, 0], "weight": -1},
+  {"pFilm": [1.6, 0.5], "L": [1, 0, 0], "weight": -1}]}
+JEOF
+expect 1 "j.json: samples\[3\]: camera sample \(record index 3," -- "$P" reconstruct j.json -o x.exr --spp 1 --negative error
+expect 1 "j.json: samples\[3\]: camera sample \(record index 3," -- "$P" reconstruct j.json -o x.pfm --spp 1 --negative error --precision pbrt-v3
+# a refused record beyond the first K is left out before any policy sees it
+sed 's/"pFilm": \[1.5, 0.5\], "L": \[1, 0, 0\], "weight": -1/"pFilm": [1.5, 0.5], "L": [1, 0, 0], "weight": 1/' j.json > j2.json
+expect 0 "" -- "$P" reconstruct j2.json -o x.exr --spp 1 --negative error -q
+expect 1 "samples\[4\]: camera sample \(record index 4," -- "$P" reconstruct j2.json -o x.exr --spp 2 --negative error
+"$P" reconstruct j.json -o x.exr --spp 1 --stats-json jj.json -q
+n=$((n+1)); $PY -c "import json,sys; d=json.load(open('jj.json')); c=d['counts']; sys.exit(not (c['samples']==2 and c['samples_invalid']['negative']['first']==[3] and d['spp']['samples_left_out']==3))" ||
+  fail "--spp 1 counts: $(grep -A12 '"counts"' jj.json | head -14)"
+
 # usage errors name the option
 expect 2 "--spp" -- "$P" reconstruct zp-tile.bin -o x.exr --spp 0
 expect 2 "--spp" -- "$P" reconstruct zp-tile.bin -o x.exr --spp 2 --partial
