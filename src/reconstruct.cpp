@@ -335,14 +335,21 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   // --spp and half buffers: each camera sample's index within its pixel (sample_select.h)
   const bool anyHalves = std::any_of(films.begin(), films.end(), [](auto& f) { return f.WantsHalves(); });
   SampleSelector* selector = nullptr;
-  if (opts.film.sppLimit || anyHalves) {
+  uint64_t dumpSpp = opts.film.dumpSpp;
+  {
+    const Header& h = src->GetHeader();
+    if (!dumpSpp && h.settings && h.settings->samplesPerPixel && *h.settings->samplesPerPixel > 0)
+      dumpSpp = uint64_t(*h.settings->samplesPerPixel);
+  }
+  // K >= N keeps every record: no pass at all unless the halves need the indices
+  const bool selecting = opts.film.sppLimit && !(dumpSpp && opts.film.sppLimit >= dumpSpp);
+  if (opts.film.sppLimit && !selecting)
+    for (FilmRun& run : runs) run.res.spp.limit = opts.film.sppLimit, run.res.spp.dumpSpp = dumpSpp;
+  if (selecting || anyHalves) {
     SelectOptions so;
     so.sppLimit = opts.film.sppLimit;
     so.halves = anyHalves;
-    so.dumpSpp = opts.film.dumpSpp;
-    const Header& h = src->GetHeader();
-    if (!so.dumpSpp && h.settings && h.settings->samplesPerPixel && *h.settings->samplesPerPixel > 0)
-      so.dumpSpp = uint64_t(*h.settings->samplesPerPixel);
+    so.dumpSpp = dumpSpp;
     Bounds2i area = SampleBounds(runs[0].res.croppedPixelBounds, opts.film.filter.radius);
     for (size_t k = 0; k < runs.size(); ++k) {
       const Bounds2i b = SampleBounds(runs[k].res.croppedPixelBounds, films[k].film.filter.radius);
