@@ -1,9 +1,11 @@
 #include "docgen.h"
 
+#include <algorithm>
 #include <map>
 #include <sstream>
 #include <vector>
 
+#include "filters.h"
 #include "pbrtfilm/version.h"
 
 namespace {
@@ -48,24 +50,46 @@ std::string OptionValue(const CLI::Option* o) {
   return n > 1 && n < 100 ? " " + t + " x " + std::to_string(n) : " " + t;
 }
 
-// Value completions for options whose values are names.
+// Value completions for options whose values are names that no validator
+// lists (CompletionWords adds the validators' sets).
 const std::map<std::string, std::string>& ValueWords() {
   static const std::map<std::string, std::string> m = {
-      {"--filter", "box triangle gaussian mitchell sinc lanczos"},
       {"--format", "exr pfm png tif hdr"},
-      {"--invalid", "drop zero error"},
-      {"--negative", "keep drop zero error"},
-      {"--negative-lobes", "pbrt positive"},
-      {"--precision", "double float"},
-      {"--nonfinite", "keep zero error"},
-      {"--kernel", "auto portable avx2"},
       {"--filter-table", "16 exact"},
-      {"--aov", "weight count variance half"},
       {"--exr-compression", "none zip rle zips piz pxr24 b44 b44a dwaa dwab"},
-      {"--sampling", "stratified random"},
-      {"--order", "tile scanline random"},
   };
   return m;
+}
+
+// The values each option's own validator accepts (CLI11 writes an IsMember
+// set into the option's type name as "TEXT:{a,b,c}"), over every
+// subcommand, then the words above for options that take lists or names
+// without a set (--filter, --format): every value the CLI accepts.
+std::map<std::string, std::vector<std::string>> CompletionWords(CLI::App& app) {
+  std::map<std::string, std::vector<std::string>> words;
+  auto add = [&](const std::string& opt, const std::string& w) {
+    std::vector<std::string>& v = words[opt];
+    if (!w.empty() && std::find(v.begin(), v.end(), w) == v.end()) v.push_back(w);
+  };
+  for (CLI::App* s : Subcommands(app))
+    for (const CLI::Option* o : s->get_options([](const CLI::Option*) { return true; })) {
+      if (o->get_positional()) continue;
+      const std::string t = o->get_type_name();
+      const size_t b = t.find(":{"), e = t.find('}', b);
+      if (b == std::string::npos || e == std::string::npos) continue;
+      std::stringstream set(t.substr(b + 2, e - b - 2));
+      for (std::string w; std::getline(set, w, ',');)
+        for (const std::string& l : o->get_lnames()) add("--" + l, w);
+    }
+  for (const pbrtfilm::FilterSpec& f : pbrtfilm::AllFilters()) {  // the filter list: the filter specs
+    add("--filter", f.name);
+    if (f.alias) add("--filter", f.alias);
+  }
+  for (const auto& kv : ValueWords()) {
+    std::stringstream list(kv.second);
+    for (std::string w; list >> w;) add(kv.first, w);
+  }
+  return words;
 }
 
 }  // namespace
@@ -138,8 +162,12 @@ std::string BashCompletion(CLI::App& app) {
        "  fi\n"
        "  if [ \"$sub\" = help ]; then COMPREPLY=($(compgen -W \"" << subs << "\" -- \"$cur\")); return; fi\n"
        "  case $prev in\n";
-  for (const auto& kv : ValueWords())
-    b << "    " << kv.first << ") COMPREPLY=($(compgen -W \"" << kv.second << "\" -- \"$cur\")); return;;\n";
+  const auto words = CompletionWords(app);
+  for (const auto& kv : words) {
+    std::string list;
+    for (const std::string& w : kv.second) list += (list.empty() ? "" : " ") + w;
+    b << "    " << kv.first << ") COMPREPLY=($(compgen -W \"" << list << "\" -- \"$cur\")); return;;\n";
+  }
   // Options whose value is a path complete file names; other values (numbers) nothing.
   std::string fileOpts, numOpts;
   for (CLI::App* s : Subcommands(app))
@@ -147,7 +175,7 @@ std::string BashCompletion(CLI::App& app) {
       if (o->get_positional() || o->get_items_expected_max() == 0) continue;
       for (const std::string& l : o->get_lnames()) {
         const std::string n = "--" + l;
-        if (ValueWords().count(n)) continue;
+        if (words.count(n)) continue;
         const bool file = n == "--output" || n == "--stats-json" || n == "--pbrt-scene" || n == "--diff-image" ||
                           n == "--reference";
         std::string& list = file ? fileOpts : numOpts;

@@ -39,6 +39,8 @@ for scene in scenes:
             run([pf, "bench", dump, "--reference", ref, "--filter", f, "--filter-table", ",".join(tables),
                  "--precision", "double,float", "--threads", "2", "--repeat", str(repeat), "--json", js, "-q"])
             for r in json.load(open(js))["rows"]:
+                if r["filter"] != f:  # the dump's own row (synth records a box filter): not this table's
+                    continue
                 t = str(r["filter_table"])
                 rows.append(dict(scene=scene, filter=f, table=t, precision=r["precision"], spp=spp,
                                  seconds=round(r["wall_s"], 5), rmse=r["rmse"], relmse=r["rel_mse"],
@@ -61,10 +63,18 @@ def get(scene, f, t, spp, prec="double"):
 
 top = spps[-1]
 with open(os.path.join(out_dir, "error.md"), "w") as md:
-    md.write("# Run time against error\n\n`scripts/bench-error.sh` on %s x %s synthetic scenes (`pbrtfilm synth`, stratified "
-             "samples, seed 7), 2 threads, best of %d runs (whole process). Error against the exactly filtered reference "
-             "(continuous filter, piecewise Gauss-Legendre; its own error, max |ref(12) - ref(24)|, is in the last column). "
-             "Full grid: `bench/error.csv`.\n\n" % (res[0], res[1], repeat))
+    md.write("# Run time against error\n\n`scripts/bench-error.sh bench` runs `pbrtfilm bench` on each dump: %s x %s "
+             "synthetic scenes (`pbrtfilm synth`, stratified samples, seed 7, one dump per spp), 2 threads, the median of %d "
+             "runs of the reconstruction in the process (reading, accumulating, developing; no process start, no image "
+             "written). Error against the exactly filtered reference (continuous filter, piecewise Gauss-Legendre; its own "
+             "error, max |ref(12) - ref(24)|, is in the last column). Full grid: `bench/error.csv`; the reference-free "
+             "estimate of each row is in its `rmse_estimate` column (on these stratified dumps it overstates the error: "
+             "docs/ERROR_ESTIMATE.md).\n\n"
+             "The constant scene gives 0 at every spp and filter: the image is exactly 0.5 everywhere. The table of "
+             "2026-12-14 showed 2.334e-07 for all of them: the default film then took every sample through pbrt-v3's "
+             "RGB -> XYZ -> RGB matrices, which are not exact inverses (0.5 grey comes back as 0.50000037, 0.50000004, "
+             "0.49999978: an RMSE of 2.4e-07 in float); the default path has had no colour round trip since "
+             "(`--precision pbrt-v3` keeps it).\n\n" % (res[0], res[1], repeat))
     md.write("## RMSE against spp (exact filter evaluation)\n\n| scene | filter | " +
              " | ".join("%d spp" % s for s in spps) + " | quadrature error |\n|---|---|" + "---|" * (len(spps) + 1) + "\n")
     for scene in scenes:

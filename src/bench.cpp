@@ -79,7 +79,7 @@ ReconstructOptions FilmOptionsFor(const BenchOptions& o, const BenchConfig& c) {
   r.film.pbrtReplay = c.precision == "pbrt-v3";
   r.film.sppLimit = c.spp;
   if (o.renderSpp && !r.film.dumpSpp) r.film.dumpSpp = *o.renderSpp;  // the splats' share
-  r.film.halfBuffers = !r.film.pbrtReplay;  // for the estimate, not written (pbrt-v3's film has none)
+  r.film.halfBuffers = false;  // the timed runs are the plain film's
   r.read.threads = c.threads;
   r.report.quiet = true;
   r.report.progress = false;
@@ -219,9 +219,16 @@ BenchResult RunBench(const BenchOptions& o) {
       if (std::fabs(row.walls[k] - row.wallMedian) < std::fabs(row.walls[mid] - row.wallMedian)) mid = k;
     row.phases = phases[mid];
     row.samples = last.stats.samples;
-    if (last.errorEstimate.have) {
-      row.rmseEstimate = last.errorEstimate.rmse;
-      row.relMseEstimate = last.errorEstimate.relMse;
+    // The estimate from one more run, untimed, with the half buffers (they
+    // cost 40-100 % more: docs/ERROR_ESTIMATE.md); pbrt-v3's film has none.
+    if (!ro.film.pbrtReplay) {
+      ReconstructOptions halves = ro;
+      halves.film.halfBuffers = true;
+      const ReconstructResult h = Reconstruct(halves);
+      if (h.errorEstimate.have) {
+        row.rmseEstimate = h.errorEstimate.rmse;
+        row.relMseEstimate = h.errorEstimate.relMse;
+      }
     }
     if (given) {
       row.error = ImageError(last.image, *given, o.reference);

@@ -67,6 +67,8 @@ if(PBRTFILM_PYTHON3)
   set_tests_properties(spp_half PROPERTIES ENVIRONMENT "PBRTFILM_PYTHON3=${PBRTFILM_PYTHON3}")
   add_test(NAME error_estimate COMMAND ${PBRTFILM_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/bench_error_estimate.py
            --res 32 --check 1.5 $<TARGET_FILE:pbrtfilm>)
+  # a measurement (its code paths are spp_half's): the sanitizer stages leave it out (-LE statistics)
+  set_tests_properties(error_estimate PROPERTIES LABELS statistics)
 endif()
 add_test(NAME settings COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/settings_test.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})

@@ -53,6 +53,15 @@ n=$((n+1)); [ "$(comp pbrtfilm reconstruct --pbrt)" = --pbrt-scene ] || fail "co
 n=$((n+1)); [ "$(comp pbrtfilm reconstruct x.bin --filter mi)" = mitchell ] || fail "completion of a filter name"
 n=$((n+1)); [ "$(comp pbrtfilm info "$SRC/data/exa" | tr ' ' '\n' | sort)" = "$(ls -d "$SRC"/data/exa* | sort)" ] || fail "completion of a file name: $(comp pbrtfilm info "$SRC/data/exa")"
 n=$((n+1)); [ "$(comp pbrtfilm merge --requ)" = --require-complete ] || fail "completion of a merge option"
+# Every value an option's own set accepts (TEXT:{a,b,...} in each subcommand's help) is offered.
+for sub in $("$P/bin/pbrtfilm" help | awk '/^Subcommands:/{f=1;next} f && /^  [a-z]/{print $1} f && /^$/{exit}'); do
+  while read -r opt set; do
+    for v in $(tr -d '{}' <<<"${set#TEXT:}" | tr ',' ' '); do
+      n=$((n+1))
+      comp pbrtfilm "$sub" "$opt" "" | tr ' ' '\n' | grep -qx -- "$v" || fail "completion of $sub $opt lacks $v"
+    done
+  done < <("$P/bin/pbrtfilm" help "$sub" | grep -oE -- '--[a-z][a-z0-9-]+ TEXT:\{[^}]*\}')
+done
 # pkg-config: a program built with the flags it gives writes a dump the tool reads.
 cat > "$T/pc.cpp" <<'CPP'
 #include <pbrtfilm/pbrtfilm.h>
