@@ -63,6 +63,9 @@ void SplitSpan(const RecordSpan& sp, const std::vector<uint8_t>& keep, const std
 
 bool SampleSelector::Next(SampleChunk& chunk) {
   if (!inner_->Next(chunk)) return false;
+  // The selection reads every record's pFilm: compressed blocks the reader
+  // left for the workers are decoded here first (on this thread).
+  DecodeBlocks(chunk);
   const size_t n = chunk.samples.size();
   const uint32_t K = o_.sppLimit;
   const Bounds2i& px = o_.pixels;

@@ -60,6 +60,19 @@ for t in 1 3; do
     same raw-double.pfm "k3-$t-$c.pfm" "k3.bin --threads $t --chunk-records $c"
   done
 done
+# --spp K and the half buffers read the records' pFilm as the reader hands
+# them out: the same selection from compressed blocks
+"$BIN" reconstruct raw.bin -o spp-raw.exr --filter gaussian --spp 2 --aov half -q
+for v in $variants; do
+  for prec in double pbrt-v3; do
+    "$BIN" reconstruct "$v" -o "spp-$v-$prec.pfm" --filter gaussian --spp 2 --precision $prec -q || fail "--spp 2 of $v"
+    "$BIN" reconstruct raw.bin -o "spp-raw-$prec.pfm" --filter gaussian --spp 2 --precision $prec -q
+    same "spp-raw-$prec.pfm" "spp-$v-$prec.pfm" "$v --spp 2 --precision $prec"
+  done
+  "$BIN" reconstruct "$v" -o "spp-$v.exr" --filter gaussian --spp 2 --aov half -q || fail "--aov half of $v"
+  # every channel, the halves included
+  n=$((n+1)); oiiotool "spp-$v.exr" spp-raw.exr --diff --fail 0 >/dev/null 2>&1 || fail "$v --spp 2 --aov half differs"
+done
 # EXR with its metadata: the same bytes when the input is named the same (stdin)
 "$BIN" reconstruct - -o stdin-raw.exr --filter gaussian -q < raw.bin
 for v in $variants; do
