@@ -72,6 +72,7 @@ add_library(pbrtfilm_core STATIC
   src/display_transform.cpp
   src/image_info.cpp
   src/reconstruct.cpp
+  src/reconstruct_options.cpp
   src/chunk_feed.cpp
   src/sample_select.cpp
   src/film_output.cpp

@@ -1162,6 +1162,7 @@ void CheckArgsBeforeInputs(ReconstructArgs a, CLI::App& sub) {
   // as RunReconstructFilms checks them: the paths first, then the options
   std::vector<std::string> inputs = a.o.read.inputs;
   if (!a.o.report.reference.empty()) inputs.push_back(a.o.report.reference);
+  if (!a.scene.empty()) inputs.push_back(a.scene);  // --stats-json onto the scene file is refused too
   std::vector<NamedPath> outputs;
   if (!a.o.write.output.empty() && !a.o.report.dryRun) outputs.push_back({"output", a.o.write.output});
   if (!a.o.report.statsJson.empty()) outputs.push_back({"--stats-json", a.o.report.statsJson});
@@ -1362,16 +1363,24 @@ void AddBench(CLI::App& app, BenchArgs& a) {
 }
 
 int RunBenchCommand(BenchArgs& a, CLI::App& sub) {
-  for (const std::string& in : a.film.o.read.inputs)
+  for (const std::string& in : a.film.o.read.inputs) {
     if (in == "-") throw UsageError("bench reads its inputs once per configuration: give files, not stdin (-)");
+    struct stat st {};
+    if (::stat(in.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+      throw UsageError(in + ": bench reads its inputs once per configuration: give a regular file (not a FIFO, "
+                            "device or folder)");
+  }
+  for (const char* opt : {"--json", "--csv", "--plot", "--reference", "--pbrt-scene"})
+    if (sub.count(opt) && sub.get_option(opt)->as<std::string>().empty()) throw UsageError(std::string(opt) + ": an empty path");
   if (!(a.psnrPeak > 0 && std::isfinite(a.psnrPeak))) throw UsageError("--psnr-peak must be a finite number > 0");
+  if (a.plot == "-") throw UsageError("--plot needs a file name (a PNG), not stdout");
   std::vector<NamedPath> outputs;
   for (const auto& [name, path] : {std::pair<const char*, std::string>{"--json", a.json}, {"--csv", a.csv}, {"--plot", a.plot}})
     if (!path.empty()) outputs.push_back({name, path});
   std::vector<std::string> inputs = a.film.o.read.inputs;
-  if (!a.reference.empty()) inputs.push_back(a.reference);
+  for (const std::string* in : {&a.reference, &a.film.scene})
+    if (!in->empty()) inputs.push_back(*in);
   CheckOutputPaths(inputs, outputs);
-  if (!a.plot.empty() && a.plot == "-") throw UsageError("--plot needs a file name");
   if (!a.plot.empty()) CheckGnuplot(a.plot);  // before the work, not after it
   a.film.o.report.quiet = true;
   FinishReconstructArgs(a.film, sub);
@@ -1392,7 +1401,8 @@ int RunBenchCommand(BenchArgs& a, CLI::App& sub) {
       throw UsageError("--spp: expected 1 .. 16777216 or all (or a comma list of them), found \"" + a.spp + "\"");
     if (std::find(o.spps.begin(), o.spps.end(), uint32_t(v)) == o.spps.end()) o.spps.push_back(uint32_t(v));
   }
-  o.threads = a.threads;
+  for (int t : a.threads)
+    if (std::find(o.threads.begin(), o.threads.end(), t) == o.threads.end()) o.threads.push_back(t);
   if (a.film.recorded) o.recorded = a.film.recorded;
   if (a.film.renderSpp && *a.film.renderSpp > 0 && *a.film.renderSpp < (1LL << 32))
     o.renderSpp = uint32_t(*a.film.renderSpp);
@@ -1400,17 +1410,22 @@ int RunBenchCommand(BenchArgs& a, CLI::App& sub) {
   o.reference = a.reference;
   o.psnrPeak = a.psnrPeak;
   o.progress = !a.quiet && isatty(2);
+  // The outputs are opened before the work (a folder that is not there fails
+  // now, not after it) and appear whole, after it (OutputFile: symbolic
+  // links, FIFOs and devices are written as such, never replaced).
+  std::optional<OutputFile> json, csv, plot;
+  if (!a.plot.empty()) plot.emplace(a.plot);
+  if (!a.json.empty()) json.emplace(a.json);
+  if (!a.csv.empty()) csv.emplace(a.csv);
   const BenchResult r = RunBench(o);
-  // files first: a table on stdout that says "done" comes after them
-  auto writeText = [](const std::string& path, const std::string& text) {
-    OutputFile f(path);
-    f.Write(text);
-    f.Commit();
-  };
-  if (!a.plot.empty()) BenchPlot(r, a.plot);
-  if (!a.json.empty()) writeText(a.json, BenchJson(r).dump(2) + "\n");
-  if (!a.csv.empty()) writeText(a.csv, BenchCsv(r));
-  if (!a.quiet) std::fputs(BenchTable(r).c_str(), stdout);
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "pbrtfilm: %s\n", w.c_str());
+  if (plot) plot->Write(BenchPlot(r, a.plot));
+  if (json) json->Write(BenchJson(r).dump(2) + "\n");
+  if (csv) csv->Write(BenchCsv(r));
+  for (auto* f : {&plot, &json, &csv})
+    if (*f) (*f)->Commit();
+  // the table on stdout, unless a document goes there
+  if (!a.quiet && a.json != "-" && a.csv != "-") std::fputs(BenchTable(r).c_str(), stdout);
   return kExitOk;
 }
 

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <vector>
 
-#include "accumulate_kernel_common.h"
 #include "color.h"
 #include "footprint.h"
 #include "tile_layout.h"

@@ -39,4 +39,12 @@ struct TileJob {
 // that order; base[0..n) when index is null.
 void AddSamplesToTile(const TileJob& job, const Record* base, const uint32_t* index, size_t n);
 
+// Its builds (accumulate_kernel_portable.cpp, accumulate_kernel_avx2.cpp: one
+// translation unit per ISA), for AddSamplesToTile to choose from.
+void AddSamplesPortable(const TileJob& job, const Record* base, const uint32_t* index, size_t n);
+#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
+void AddSamplesAvx2(const TileJob& job, const Record* base, const uint32_t* index, size_t n);
+#endif
+
+
 }  // namespace pbrtfilm

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "accumulate_kernel.h"
 #include "accumulate_kernel_common.h"
 #include "color.h"
 #include "footprint.h"

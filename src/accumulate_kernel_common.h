@@ -7,7 +7,7 @@
 #pragma once
 #include <algorithm>
 
-#include "accumulate_kernel.h"
+#include "filter_table.h"
 #include "simd.h"
 #include "tile_layout.h"
 
@@ -58,11 +58,5 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
 #endif
 
 }  // namespace kernel_detail
-
-// The table kernel of each build, over records base[index[k]] (or base[k]).
-void AddSamplesPortable(const TileJob& job, const Record* base, const uint32_t* index, size_t n);
-#if defined(PBRTFILM_HAVE_AVX2_KERNEL)
-void AddSamplesAvx2(const TileJob& job, const Record* base, const uint32_t* index, size_t n);
-#endif
 
 }  // namespace pbrtfilm

@@ -2,6 +2,7 @@
 // accumulate_kernel_body.inc as namespace `portable` (accumulate_kernel_common.h).
 #include <cmath>
 
+#include "accumulate_kernel.h"
 #include "accumulate_kernel_common.h"
 #include "color.h"
 #include "footprint.h"

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/stat.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,9 +17,11 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "errors.h"
 #include "output_file.h"
+#include "report.h"
 #include "settings_resolve.h"
 
 extern char** environ;
@@ -156,7 +159,11 @@ BenchResult RunBench(const BenchOptions& o) {
         const std::string line = SeriesLabel(c) + ": " + e.what();
         if (std::find(skipped.begin(), skipped.end(), line) == skipped.end()) skipped.push_back(line);
       }
-    if (valid.empty()) throw UsageError("bench: no configuration can be made (" + skipped[0] + ")");
+    // (the render's own row alone is not what was asked for)
+    if (std::none_of(valid.begin(), valid.end(), [&](const BenchConfig& c) { return !render || !SameFilm(c, *render) ||
+                                                                                     c.precision != render->precision; }) &&
+        !skipped.empty())
+      throw UsageError("bench: none of the configurations asked for can be made (" + skipped[0] + ")");
     configs = std::move(valid);
   }
   ReadOptions probe = o.base.read;
@@ -230,9 +237,15 @@ BenchResult RunBench(const BenchOptions& o) {
         row.relMseEstimate = h.errorEstimate.relMse;
       }
     }
+    for (const std::string& line : ReportLines(last, ro))
+      if (line.rfind("warning: ", 0) == 0 && std::find(res.warnings.begin(), res.warnings.end(), line) == res.warnings.end())
+        res.warnings.push_back(line);
     if (given) {
       row.error = ImageError(last.image, *given, o.reference);
       row.errorAgainst = "reference";
+      if (!row.error.Comparable())  // as reconstruct --reference: never a table of nothing
+        throw CannotJudgeError(o.reference + ": nothing comparable: no value is finite in both the reference and the " +
+                               SeriesLabel(c) + " image");
     } else if (c.spp == 0) {
       fullImages[SeriesKey(c)] = last.image;
     } else {
@@ -402,29 +415,74 @@ std::string GnuplotString(const std::string& t) {
   return q + "\"";
 }
 
-// Runs gnuplot on `script`; "" on success, else what went wrong.
-std::string RunGnuplot(const std::string& script, const std::string& errFile) {
+// Runs gnuplot with `script` on its standard input; returns what it writes
+// on its standard output (the PNG). Nothing goes through a file: a signal
+// leaves nothing behind. Throws InputError naming `what` on a failure.
+std::string RunGnuplot(const std::string& script, const std::string& what) {
+  int in[2], out[2], err[2];
+  if (::pipe2(in, O_CLOEXEC) || ::pipe2(out, O_CLOEXEC) || ::pipe2(err, O_CLOEXEC))
+    throw InputError(what + ": cannot make pipes for gnuplot: " + std::strerror(errno));
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, errFile.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  std::vector<char*> argv = {const_cast<char*>("gnuplot"), const_cast<char*>(script.c_str()), nullptr};
+  posix_spawn_file_actions_adddup2(&fa, in[0], 0);
+  posix_spawn_file_actions_adddup2(&fa, out[1], 1);
+  posix_spawn_file_actions_adddup2(&fa, err[1], 2);
+  std::vector<char*> argv = {const_cast<char*>("gnuplot"), nullptr};
   pid_t pid = 0;
   const int rc = posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0)
-    return std::string("cannot run gnuplot (") + std::strerror(rc) + "; scripts/setup.sh installs it)";
+  for (int fd : {in[0], out[1], err[1]}) ::close(fd);
+  if (rc != 0) {
+    for (int fd : {in[1], out[0], err[0]}) ::close(fd);
+    throw InputError(what + ": cannot run gnuplot (" + std::strerror(rc) + "; scripts/setup.sh installs it)");
+  }
+  // the script goes in from a thread of its own while both outputs are read here
+  std::thread feeder([fd = in[1], &script] {
+    for (size_t done = 0; done < script.size();) {
+      const ssize_t k = ::write(fd, script.data() + done, script.size() - done);
+      if (k < 0 && errno == EINTR) continue;
+      if (k <= 0) break;  // gnuplot went away: its status says why
+      done += size_t(k);
+    }
+    ::close(fd);
+  });
+  std::string png, msg;
+  pollfd fds[2] = {{out[0], POLLIN, 0}, {err[0], POLLIN, 0}};
+  for (int open = 2; open > 0;) {
+    if (::poll(fds, 2, -1) < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    for (pollfd& f : fds) {
+      if (f.fd < 0 || !(f.revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      char buf[65536];
+      const ssize_t k = ::read(f.fd, buf, sizeof buf);
+      if (k < 0 && errno == EINTR) continue;
+      if (k <= 0) {
+        ::close(f.fd);
+        f.fd = -1;
+        --open;
+        continue;
+      }
+      (&f == &fds[0] ? png : msg).append(buf, size_t(k));
+    }
+  }
+  feeder.join();
   int status = 0;
   while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return std::string("waiting for gnuplot: ") + std::strerror(errno);
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
-  std::ifstream f(errFile);
-  std::string line, first;
-  while (std::getline(f, line))
-    if (line.find_first_not_of(" \t^") != std::string::npos) first = line;  // its last message
-  return "gnuplot failed (" +
-         (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : std::string("killed by a signal")) +
-         (first.empty() ? std::string(")") : "): " + first);
+    if (errno != EINTR) throw InputError(what + ": waiting for gnuplot: " + std::strerror(errno));
+  std::string last;  // its last message line
+  std::istringstream lines(msg);
+  for (std::string line; std::getline(lines, line);)
+    if (line.find_first_not_of(" \t^") != std::string::npos) last = line;
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw InputError(what + ": gnuplot failed (" +
+                     (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : std::string("killed by a signal")) +
+                     (last.empty() ? std::string(")") : "): " + last));
+  static const char kPng[8] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n'};
+  if (png.size() < 8 || std::memcmp(png.data(), kPng, 8) != 0)
+    throw InputError(what + ": gnuplot wrote no PNG" + (last.empty() ? std::string() : " (" + last + ")"));
+  return png;
 }
 
 }  // namespace
@@ -442,17 +500,7 @@ void CheckGnuplot(const std::string& png) {
   throw InputError(png + ": --plot needs gnuplot, which is not on the PATH (scripts/setup.sh installs it)");
 }
 
-void BenchPlot(const BenchResult& r, const std::string& png) {
-  char dirTemplate[] = "/tmp/pbrtfilm-plot-XXXXXX";
-  if (!mkdtemp(dirTemplate)) throw InputError(png + ": cannot make a temporary folder for gnuplot");
-  const std::string dir = dirTemplate;
-  struct Cleanup {
-    std::string d;
-    ~Cleanup() {
-      for (const char* f : {"/data.txt", "/plot.gp", "/err.txt"}) ::unlink((d + f).c_str());
-      ::rmdir(d.c_str());
-    }
-  } cleanup{dir};
+std::string BenchPlot(const BenchResult& r, const std::string& what) {
   // The series: one per filter configuration, in the order the rows first show them.
   std::vector<std::string> keys, labels;
   for (const BenchRow& w : r.rows)
@@ -462,25 +510,27 @@ void BenchPlot(const BenchResult& r, const std::string& png) {
     }
   const double pixels = std::max(1.0, double(r.resolution.x) * double(r.resolution.y));
   const int threads0 = r.rows.empty() ? 1 : r.rows.front().config.threads;
-  std::ofstream data(dir + "/data.txt");
-  // index 2k: (wall, error) of every row of series k; 2k+1: (spp, error) at one thread count, by spp
+  // The data as gnuplot datablocks: $t<k> (wall, error) of every row of
+  // series k; $s<k> (spp, error) at one thread count, by spp; $front, $own.
+  std::ostringstream gp;
+  gp.precision(17);
   std::vector<bool> hasTime(keys.size(), false), hasSpp(keys.size(), false);
   for (size_t k = 0; k < keys.size(); ++k) {
     std::vector<std::pair<double, double>> bySpp;
+    gp << "$t" << k << " << EOD\n";
     for (const BenchRow& w : r.rows) {
       if (SeriesKey(w.config) != keys[k] || !std::isfinite(w.Error()) || !(w.Error() > 0)) continue;
-      data << w.wallMedian << " " << w.Error() << "\n";
+      gp << w.wallMedian << " " << w.Error() << "\n";
       hasTime[k] = true;
       const double spp = w.config.spp ? double(w.config.spp) : r.renderSpp ? double(*r.renderSpp) : double(w.samples) / pixels;
       if (w.config.threads == threads0) bySpp.push_back({spp, w.Error()});
     }
-    data << "\n\n";
+    gp << "EOD\n$s" << k << " << EOD\n";
     std::sort(bySpp.begin(), bySpp.end());
-    for (auto& p : bySpp) data << p.first << " " << p.second << "\n";
+    for (auto& p : bySpp) gp << p.first << " " << p.second << "\n";
+    gp << "EOD\n";
     hasSpp[k] = !bySpp.empty();
-    data << "\n\n";
   }
-  // index 2K: the Pareto front, by time; 2K+1: the render's own rows
   std::vector<std::pair<double, double>> front, own;
   for (const BenchRow& w : r.rows) {
     if (!std::isfinite(w.Error()) || !(w.Error() > 0)) continue;
@@ -488,28 +538,23 @@ void BenchPlot(const BenchResult& r, const std::string& png) {
     if (w.render) own.push_back({w.wallMedian, w.Error()});
   }
   std::sort(front.begin(), front.end());
-  for (auto* v : {&front, &own}) {
-    for (auto& p : *v) data << p.first << " " << p.second << "\n";
-    data << "\n\n";
+  for (auto [name, v] : {std::pair<const char*, std::vector<std::pair<double, double>>*>{"$front", &front}, {"$own", &own}}) {
+    gp << name << " << EOD\n";
+    for (auto& p : *v) gp << p.first << " " << p.second << "\n";
+    gp << "EOD\n";
   }
-  data.close();
-  if (!data) throw InputError(png + ": cannot write gnuplot's data in " + dir);
-  const std::string tmpPng = png + ".pbrtfilm-tmp-" + std::to_string(::getpid());
-  std::ofstream gp(dir + "/plot.gp");
   gp << "set terminal pngcairo size 1400,560 enhanced font \"sans,10\"\n"
-     << "set output " << GnuplotString(tmpPng) << "\n"
      << "set multiplot layout 1,2 title " << GnuplotString("pbrtfilm bench: " + r.referenceNote) << " font \",9\"\n"
      << "set logscale xy\nset grid\nset key outside bottom center horizontal maxrows 3 font \",9\"\n"
      << "set format y \"%.0e\"\n";
-  auto plot = [&](const std::string& xlabel, int offset, const std::vector<bool>& has, const char* style,
+  auto plot = [&](const std::string& xlabel, const char* block, const std::vector<bool>& has, const char* style,
                   const std::string& extra) {
     gp << "set xlabel " << GnuplotString(xlabel) << "\nset ylabel \"RMSE (estimate where no reference)\"\n";
     std::string cmd;
     for (size_t k = 0; k < keys.size(); ++k) {
       if (!has[k]) continue;
-      cmd += std::string(cmd.empty() ? "plot " : ", ") + GnuplotString(dir + "/data.txt") + " index " +
-             std::to_string(2 * k + offset) + " using 1:2 with " + style + " pt " + std::to_string(5 + int(k % 8)) +
-             " ps 1.3 lw 1.5 title " + GnuplotString(labels[k]);
+      cmd += std::string(cmd.empty() ? "plot " : ", ") + block + std::to_string(k) + " using 1:2 with " + style +
+             " pt " + std::to_string(5 + int(k % 8)) + " ps 1.3 lw 1.5 title " + GnuplotString(labels[k]);
     }
     // gnuplot refuses a log axis with nothing on it: an empty panel says why
     if (cmd.empty())
@@ -520,29 +565,12 @@ void BenchPlot(const BenchResult& r, const std::string& png) {
   };
   // the front and the render's rows over the first panel's points
   std::string extra;
-  const std::string d = GnuplotString(dir + "/data.txt");
-  if (!front.empty())
-    extra += ", " + d + " index " + std::to_string(2 * keys.size()) +
-             " using 1:2 with lines dt 2 lc rgb \"black\" title \"Pareto front\"";
-  if (!own.empty())
-    extra += ", " + d + " index " + std::to_string(2 * keys.size() + 1) +
-             " using 1:2 with points pt 6 ps 3 lc rgb \"red\" title \"the render's own\"";
-  plot("wall time, s (median)", 0, hasTime, "points", extra);
-  plot("samples per pixel", 1, hasSpp, "linespoints", "");
-  gp << "unset multiplot\nset output\n";
-  gp.close();
-  if (!gp) throw InputError(png + ": cannot write the gnuplot script in " + dir);
-  const std::string err = RunGnuplot(dir + "/plot.gp", dir + "/err.txt");
-  struct stat st {};
-  if (!err.empty() || ::stat(tmpPng.c_str(), &st) != 0 || st.st_size == 0) {
-    ::unlink(tmpPng.c_str());
-    throw InputError(png + ": " + (err.empty() ? std::string("gnuplot wrote no image") : err));
-  }
-  if (::rename(tmpPng.c_str(), png.c_str()) != 0) {
-    const int e = errno;
-    ::unlink(tmpPng.c_str());
-    throw InputError(png + ": " + std::strerror(e));
-  }
+  if (!front.empty()) extra += ", $front using 1:2 with lines dt 2 lc rgb \"black\" title \"Pareto front\"";
+  if (!own.empty()) extra += ", $own using 1:2 with points pt 6 ps 3 lc rgb \"red\" title \"the render's own\"";
+  plot("wall time, s (median)", "$t", hasTime, "points", extra);
+  plot("samples per pixel", "$s", hasSpp, "linespoints", "");
+  gp << "unset multiplot\n";
+  return RunGnuplot(gp.str(), what);
 }
 
 }  // namespace pbrtfilm

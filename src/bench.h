@@ -64,6 +64,7 @@ struct BenchResult {
   int repeat = 1;
   std::optional<uint32_t> renderSpp;
   std::vector<std::string> skipped;  // combinations that cannot be made, and why
+  std::vector<std::string> warnings; // "warning: ..." of the runs (reconstruct's), each once
 };
 
 BenchResult RunBench(const BenchOptions& o);
@@ -71,10 +72,11 @@ BenchResult RunBench(const BenchOptions& o);
 std::string BenchTable(const BenchResult& r);   // for a terminal
 nlohmann::json BenchJson(const BenchResult& r); // schema pbrtfilm-bench/1 (docs/STATS.md)
 std::string BenchCsv(const BenchResult& r);
-// The plot (PNG, drawn by gnuplot): error against time, and error against
-// spp (log-log, one curve per filter configuration). Throws InputError when
-// gnuplot is missing or fails; never leaves a partial file.
-void BenchPlot(const BenchResult& r, const std::string& png);
+// The plot (the bytes of a PNG drawn by gnuplot, through pipes: no file is
+// made): error against time, and error against spp (log-log, one curve per
+// filter configuration). Throws InputError naming `what` when gnuplot is
+// missing or fails.
+std::string BenchPlot(const BenchResult& r, const std::string& what);
 // Throws InputError naming `png` unless gnuplot is on the PATH.
 void CheckGnuplot(const std::string& png);
 

@@ -131,6 +131,10 @@ void AppendAovChannels(const Film& film, const std::string& name, const std::vec
     std::vector<float> ch(px);
     for (size_t p = 0; p < px; ++p) {
       double a = 0.5;
+      if (weighted && ((*halfWeights)[0][p] == 0 || (*halfWeights)[1][p] == 0)) {
+        ch[p] = 0.f;  // no sample of one half reaches it (a = 0 or 1): nothing to estimate from
+        continue;
+      }
       if (weighted && (*halfWeights)[0][p] > 0 && (*halfWeights)[1][p] > 0)
         a = double((*halfWeights)[0][p]) / (double((*halfWeights)[0][p]) + double((*halfWeights)[1][p]));
       const double d = double(h0.rgb[p * 3 + size_t(c)]) - double(h1.rgb[p * 3 + size_t(c)]);

@@ -18,7 +18,6 @@
 #include <sstream>
 
 #include "errors.h"
-#include "reconstruct.h"
 
 namespace pbrtfilm {
 

@@ -13,6 +13,7 @@
 #include "engine_options.h"
 #include "film.h"
 #include "reconstruct_options.h"
+#include "reconstruct_result.h"
 #include "sample_select.h"
 #include "reference_error.h"
 #include "settings_resolve.h"
@@ -24,60 +25,8 @@
 
 namespace pbrtfilm {
 
-struct Timings {
-  double setup = 0;    // open inputs, read headers, allocate the film
-  double read = 0;     // seconds spent reading (by a worker, overlapping the accumulate phase)
-  double accumulate = 0;  // the pass over the records: binning, accumulating, adding splats
-  double develop = 0;
-  double write = 0;
-  double total = 0;
-};
-
-struct ReconstructResult {
-  Header header;
-  FilmSettings settings;
-  Bounds2i croppedPixelBounds, sampleBounds;
-  Image image;
-  std::shared_ptr<const Image> reference;  // --reference, read before the work
-  ErrorStats error;                        // the image's error against it
-  SchedulerStats stats;
-  DevelopStats develop;
-  ReadStats read;
-  WriteStats write;
-  Timings timings;
-  int threads = 1;
-  size_t chunkRecords = 0;
-  uint64_t peakRssBytes = 0;
-  uint64_t filmBytes = 0;
-  std::string kernel;
-  std::vector<std::pair<std::string, std::vector<float>>> aovs;
-  std::shared_ptr<Film> film;  // the accumulators, kept for --partial
-  NonfiniteStats nonfinite;
-  MemoryEstimate estimate;     // --dry-run
-  std::vector<InputInfo> inputs;                     // --partial: provenance
-  std::vector<uint64_t> inputHashes, inputRecords;   // per input: RecordsHash and count of its records
-  Evidence evidence;                                 // ReportSettings::GatherEvidence(): what the records show
-  bool dryRun = false;
-  // --spp K (FilmOptions::sppLimit): what the selection left out.
-  struct Spp {
-    uint32_t limit = 0;                 // 0: off
-    uint64_t dumpSpp = 0;               // N used for the splats' share (0: unknown)
-    uint64_t samplesLeftOut = 0, splatsLeftOut = 0;
-    uint64_t unindexed = 0;             // camera samples that took no index (reach no pixel)
-    uint32_t maxSamplesPerPixel = 0;    // the most camera samples one pixel had in the dump
-    double splatScaleFactor = 1;        // N / K on the splat scale (1: all kept)
-  } spp;
-  float developSplatScale = 1.f;        // the splat scale developed with (DevelopSettings::splatScale x the factor)
-  // Half buffers (FilmOptions::WantsHalves): the two half images, developed,
-  // and their weight sums; the estimate of the image's error from them.
-  std::vector<Image> halves;
-  std::vector<std::vector<float>> halfWeights;
-  ErrorEstimate errorEstimate;
-};
-
 // The crop window against the dump's resolution (it must cover a pixel).
 void CheckCrop(const Header& dump, const std::array<float, 4>& crop);
-WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);
 
 
 // Record counts of binary dumps on regular files, read from the block headers.

@@ -14,6 +14,7 @@
 #include "display_transform.h"
 #include "engine_options.h"
 #include "film.h"
+#include "image_writer.h"
 #include "sample_reader.h"
 #include "verdict.h"
 
@@ -147,5 +148,8 @@ struct ReconstructOptions {
   void Validate() const;
   bool WantsHalves() const { return film.WantsHalves(develop.aovs); }
 };
+
+// The writer's options of a run (its threads for the writer's bands).
+WriteOptions WriteOptionsFor(const ReconstructOptions& o, int threads);
 
 }  // namespace pbrtfilm

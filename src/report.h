@@ -7,7 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "image_writer.h"
-#include "reconstruct.h"
+#include "reconstruct_options.h"
+#include "reconstruct_result.h"
 
 namespace pbrtfilm {
 

@@ -12,7 +12,7 @@ SampleSelector::SampleSelector(std::unique_ptr<SampleSource> inner, const Select
   // K >= N: the K-spp image is the dump's own. (A pixel may hold a few more
   // than N camera samples: a pFilm of x + u with u just below 1 rounds to
   // x + 1 in float and lands in the next pixel; they are kept too.)
-  if (o_.dumpSpp && o_.sppLimit >= o_.dumpSpp) o_.sppLimit = 0, keepAll_ = true;
+  if (o_.oneInput && o_.dumpSpp && o_.sppLimit >= o_.dumpSpp) o_.sppLimit = 0, keepAll_ = true;
   counter_.assign(size_t(std::max<int64_t>(0, o_.pixels.Area())), 0);
 }
 

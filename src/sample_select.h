@@ -44,6 +44,7 @@ struct SelectOptions {
   bool halves = false;        // fill SampleChunk::half
   Bounds2i pixels;            // the pixels whose samples take an index
   uint64_t dumpSpp = 0;       // N, for the splats' share; 0: unknown (splats are then an error under sppLimit)
+  bool oneInput = true;       // K >= N keeps every sample only when N is the stream's (one input)
 };
 
 struct SelectStats {

@@ -114,5 +114,49 @@ mkdir nognuplot
 expect 1 'gnuplot' -- env PATH="$T/nognuplot" "$BIN" bench zp.bin --filter box --repeat 1 --plot np.png --json np.json
 n=$((n+1)); [ ! -e np.png ] && [ ! -e np.json ] || fail "no gnuplot: an output was left"
 n=$((n+1)); ls | grep -q 'pbrtfilm-tmp' && fail "a temporary file was left"
+# --plot, --json and --csv go through checked output files: a symbolic link
+# writes its target and stays a link, a missing folder fails before the work
+touch target.png; ln -s target.png link.png
+expect 0 'pbrtfilm bench' -- "$BIN" bench zp.bin --filter box --spp 4 --repeat 1 --plot link.png
+n=$((n+1)); [ -L link.png ] && [ "$(head -c 4 target.png | od -An -c | tr -d ' ')" = '211PNG' ] || fail "--plot onto a link"
+expect 1 'nofolder' -- "$BIN" bench zp.bin --filter box --spp 4 --repeat 1 --plot nofolder/b.png
+# A signal while gnuplot draws (a gnuplot that signals its parent): exit
+# 128 + 15, and nothing is left, here or in /tmp
+mkdir -p sig; printf '#!/bin/sh\nkill -TERM $PPID\nexec sleep 0.2\n' > sig/gnuplot; chmod +x sig/gnuplot
+before=$(ls -d /tmp/pbrtfilm-plot-* 2>/dev/null | wc -l)
+expect 143 '' -- env PATH="$T/sig:$PATH" "$BIN" bench zp.bin --filter box --spp 4 --repeat 1 -q --plot s.png --json s.json
+n=$((n+1)); [ ! -e s.png ] && [ ! -e s.json ] && ! ls | grep -q 'pbrtfilm-tmp\|\.tmp' || fail "a signal left files: $(ls)"
+n=$((n+1)); [ "$(ls -d /tmp/pbrtfilm-plot-* 2>/dev/null | wc -l)" = "$before" ] || fail "a signal left a folder in /tmp"
+# --json - is the only thing on stdout; the scene file is an input
+"$BIN" bench zp.bin --filter box --spp 4 --repeat 1 --json - 2>/dev/null | $PY -m json.tool >/dev/null || fail "--json - is not JSON alone"
+n=$((n+1))
+cp "$R/b-mitchell-crop.pbrt" scene.pbrt
+expect 2 'scene.pbrt' -- "$BIN" bench "$R/b-mitchell-crop.bin" --pbrt-scene scene.pbrt --spp 4 --repeat 1 --json scene.pbrt
+expect 2 'scene.pbrt' -- "$BIN" reconstruct "$R/b-mitchell-crop.bin" --pbrt-scene scene.pbrt -o x.pfm --stats-json scene.pbrt
+n=$((n+1)); cmp -s scene.pbrt "$R/b-mitchell-crop.pbrt" || fail "the scene file was overwritten"
+# a FIFO input is refused at once (each configuration reads the inputs again)
+mkfifo in.fifo
+expect 2 'in.fifo: bench reads its inputs once per configuration' -- "$BIN" bench in.fifo --filter box
+# a reference with nothing finite: cannot judge (exit 4), as reconstruct --reference
+$PY -c "
+import struct, sys
+w, h = 48, 32
+sys.stdout.buffer.write(b'PF\n%d %d\n-1.0\n' % (w, h) + struct.pack('<f', float('nan')) * (w * h * 3))" > nan.pfm
+expect 4 'nan.pfm: nothing comparable' -- "$BIN" bench zp.bin --filter box --spp 4 --repeat 1 --reference nan.pfm
+# the runs' warnings are said, also under -q
+expect 0 "warning: .*out of reach" -- "$BIN" bench "$SRC/data/example.bin" --repeat 1 -q
+
+# --spp N of two dumps of the same pixels keeps N per pixel, not every sample
+"$BIN" reconstruct zp.bin zp.bin -o two.exr --filter box --spp 64 --stats-json two.json -q || fail "--spp 64 of two dumps"
+n=$((n+1)); $PY - two.json <<'PY' || fail "--spp 64 of two 64-spp dumps"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["spp"]["samples_left_out"] > 0, d["spp"]
+PY
+# variance.R/G/B where one half is empty (1 spp): 0, as the luminance variance
+"$BIN" reconstruct zp.bin -o v1.exr --filter box --spp 1 --aov half,variance -q
+n=$((n+1)); oiiotool v1.exr --ch variance.R,variance.G,variance.B --printstats 2>/dev/null | grep -q 'Stats Max: 0.000000 0.000000 0.000000' ||
+  fail "variance.RGB with an empty half: $(oiiotool v1.exr --ch variance.R,variance.G,variance.B --printstats | grep Max)"
+
 echo "$n checks, $fails failures"
 [ $fails = 0 ]
