@@ -1397,8 +1397,8 @@ int RunBenchCommand(BenchArgs& a, CLI::App& sub) {
     }
     char* end = nullptr;
     const long v = std::strtol(k.c_str(), &end, 10);
-    if (k.empty() || *end || v < 1 || v > (1L << 24))
-      throw UsageError("--spp: expected 1 .. 16777216 or all (or a comma list of them), found \"" + a.spp + "\"");
+    if (k.empty() || *end || v < 1 || v > (1L << 30))  // reconstruct --spp's range
+      throw UsageError("--spp: expected 1 .. 1073741824 or all (or a comma list of them), found \"" + a.spp + "\"");
     if (std::find(o.spps.begin(), o.spps.end(), uint32_t(v)) == o.spps.end()) o.spps.push_back(uint32_t(v));
   }
   for (int t : a.threads)
