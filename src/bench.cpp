@@ -41,7 +41,7 @@ std::string Num(double v, const char* fmt = "%.4g") {
 }
 
 std::string RadiusText(const FilterParams& f) {
-  const std::string x = Num(f.radius.x, "%g"), y = Num(f.radius.y, "%g");
+  const std::string x = FloatText(f.radius.x), y = FloatText(f.radius.y);
   return x == y ? x : x + "x" + y;
 }
 

@@ -39,4 +39,12 @@ inline Bounds2i Intersect(const Bounds2i& a, const Bounds2i& b) {
   return r;
 }
 
+// The smallest bounds holding both.
+inline Bounds2i Union(const Bounds2i& a, const Bounds2i& b) {
+  Bounds2i r;
+  r.pMin = {std::min(a.pMin.x, b.pMin.x), std::min(a.pMin.y, b.pMin.y)};
+  r.pMax = {std::max(a.pMax.x, b.pMax.x), std::max(a.pMax.y, b.pMax.y)};
+  return r;
+}
+
 }  // namespace pbrtfilm

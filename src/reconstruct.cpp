@@ -355,11 +355,8 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
     so.dumpSpp = dumpSpp;
     so.oneInput = oneInput;
     Bounds2i area = SampleBounds(runs[0].res.croppedPixelBounds, opts.film.filter.radius);
-    for (size_t k = 0; k < runs.size(); ++k) {
-      const Bounds2i b = SampleBounds(runs[k].res.croppedPixelBounds, films[k].film.filter.radius);
-      area.pMin.x = std::min(area.pMin.x, b.pMin.x), area.pMin.y = std::min(area.pMin.y, b.pMin.y);
-      area.pMax.x = std::max(area.pMax.x, b.pMax.x), area.pMax.y = std::max(area.pMax.y, b.pMax.y);
-    }
+    for (size_t k = 1; k < runs.size(); ++k)
+      area = Union(area, SampleBounds(runs[k].res.croppedPixelBounds, films[k].film.filter.radius));
     so.pixels = {{area.pMin.x - 2, area.pMin.y - 2}, {area.pMax.x + 2, area.pMax.y + 2}};
     auto sel = std::make_unique<SampleSelector>(std::move(src), so);
     selector = sel.get();
@@ -373,23 +370,17 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   }
   for (size_t k = 0; k < runs.size(); ++k)
     runs[k].res.developSplatScale = float(double(films[k].develop.splatScale) * runs[k].res.spp.splatScaleFactor);
-  auto finishSelection = [&] {
+  auto finishSelection = [&](ReconstructResult& res) {  // what the selection left out, once read
     if (!selector) return;
-    for (FilmRun& run : runs) {
-      const SelectStats& st = selector->Selection();
-      run.res.spp.samplesLeftOut = st.samplesLeftOut;
-      run.res.spp.splatsLeftOut = st.splatsLeftOut;
-      run.res.spp.unindexed = st.unindexed;
-      run.res.spp.maxSamplesPerPixel = st.maxIndex;
-    }
+    const SelectStats& st = selector->Selection();
+    res.spp.samplesLeftOut = st.samplesLeftOut;
+    res.spp.splatsLeftOut = st.splatsLeftOut;
+    res.spp.unindexed = st.unindexed;
+    res.spp.maxSamplesPerPixel = st.maxIndex;
   };
   if (opts.film.pbrtReplay) {
     ReconstructResult r = ReplayRun(opts, *src, runs[0].res, t0);
-    if (selector) {
-      runs[0].res = std::move(r);
-      finishSelection();
-      r = std::move(runs[0].res);
-    }
+    finishSelection(r);
     return {std::move(r)};
   }
   std::vector<Film*> accumulators;  // one scheduler for all: each chunk classified once
@@ -419,7 +410,7 @@ std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOpt
   std::vector<SchedulerStats> stats;
   for (size_t k = 0; k < runs.size(); ++k) stats.push_back(sched->Stats(k));
   sched.reset();  // its chunk buffers
-  finishSelection();
+  for (FilmRun& run : runs) finishSelection(run.res);
   for (auto& [k, hf] : halfFilms) {  // developed now: each half takes half of the (kept) splats, so twice their scale
     ReconstructResult& res = runs[k].res;
     for (auto& h : hf) {

@@ -326,13 +326,13 @@ class BinaryReader final : public SampleSource {
     ReserveChunk(chunk, limit);
     while (!done_ && chunk.Size() < limit) {
       if (left_ == 0 && !ReadBlockHeader()) break;
-      if (framed_) {  // a compressed block, read but not decoded
+      if (framed_) {  // a compressed block whose frame is next in the input
         if (opts_.deferDecode && blockRecords_ <= limit) {
           if (blockRecords_ > limit - chunk.Size()) break;  // whole, in the next chunk
-          HandOutFrame(chunk);
+          if (!HandOutFrame(chunk)) break;
           continue;
         }
-        DecodeFrame();  // here: the caller wants records, or the block outgrows a chunk
+        if (!DecodeFrame()) break;  // here: the caller wants records, or the block outgrows a chunk
       }
       RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;
       size_t n = size_t(std::min<uint64_t>(left_, limit - chunk.Size()));
@@ -536,10 +536,11 @@ class BinaryReader final : public SampleSource {
     return true;
   }
 
-  // A compressed record block (kind 3, src/compress.h): read whole; Next
-  // decodes it (DecodeFrame) or, under ReaderOptions::deferDecode, hands it
-  // out undecoded for the run's workers (HandOutFrame). True when it holds
-  // records, nullopt when a cut-off block was dropped under --allow-truncated.
+  // A compressed record block (kind 3, src/compress.h): its sub-header,
+  // checked. Next then reads the frame and decodes it (DecodeFrame) or, under
+  // ReaderOptions::deferDecode, reads it straight into the chunk, undecoded,
+  // for the run's workers (HandOutFrame). True when it holds records, nullopt
+  // when a cut-off block was dropped under --allow-truncated.
   std::optional<bool> ReadPackedBlock(uint64_t bytes, uint64_t at) {
     const std::string& f = in_->Name();
     const std::string block = "block " + std::to_string(block_) + ": compressed block: ";
@@ -558,45 +559,65 @@ class BinaryReader final : public SampleSource {
                                             std::to_string(in_->Size() - in_->Offset() + kPackedHeaderBytes) +
                                             " remain (truncated dump; --allow-truncated drops the block's " +
                                             std::to_string(ph.count) + " records)");
-    frame_.resize(size_t(frameBytes));
-    if (in_->Read(frame_.data(), frame_.size()) < frame_.size()) return PackedCut(at, ph.count);
-    ++stats_.blocks;
     kind_ = ph.kind;
     left_ = ph.count;
     blockRecords_ = ph.count;
     blockAt_ = at;
+    frameBytes_ = size_t(frameBytes);
     framed_ = true;
+    return true;
+  }
+
+  // Reads the current block's frame into dst (frameBytes_ of room); false
+  // when the input ends inside it (PackedCut: an error, or the end under
+  // --allow-truncated).
+  bool ReadFrame(unsigned char* dst) {
+    framed_ = false;
+    if (in_->Read(dst, frameBytes_) < frameBytes_) {
+      left_ = 0;
+      PackedCut(blockAt_, uint32_t(blockRecords_));  // throws, or ends the input
+      return false;
+    }
+    ++stats_.blocks;
     return true;
   }
 
   // Where a decoding error of the current compressed block points: its frame.
   PendingBlock Pending(size_t first) const {
-    return PendingBlock{kind_, uint32_t(blockRecords_), first, 0, frame_.size(), in_->Name(),
+    return PendingBlock{kind_, uint32_t(blockRecords_), first, 0, frameBytes_, in_->Name(),
                         blockAt_ + 8 + kPackedHeaderBytes, block_};
   }
 
-  void DecodeFrame() {
+  bool DecodeFrame() {
+    frame_.resize(frameBytes_);
+    if (!ReadFrame(frame_.data())) return false;
     packedRecs_.resize(size_t(blockRecords_));
     const PendingBlock b = Pending(0);
     const std::string err = UnpackRecords(frame_.data(), frame_.size(), b.count, packedRecs_.data(), scratch_);
     if (!err.empty()) throw DecodeError(b, err);
-    framed_ = false;
     packed_ = true;
     packedPos_ = 0;
+    return true;
   }
 
-  // The whole block into the chunk, as room for its records and its frame.
-  void HandOutFrame(SampleChunk& chunk) {
+  // The whole block into the chunk: room for its records, and its frame read
+  // in place.
+  bool HandOutFrame(SampleChunk& chunk) {
+    const size_t at = chunk.frames.size();
+    chunk.frames.resize(at + frameBytes_);
+    if (!ReadFrame(chunk.frames.data() + at)) {
+      chunk.frames.resize(at);
+      return false;
+    }
     RecordVector& dst = kind_ == 1 ? chunk.samples : chunk.splats;
     const size_t old = dst.size(), n = size_t(blockRecords_);
     dst.resize(old + n);
     chunk.spans.push_back(RecordSpan{kind_, false, old, n, blockAt_, block_, blockRecords_});
     PendingBlock b = Pending(old);
-    b.frameAt = chunk.frames.size();
-    chunk.frames.insert(chunk.frames.end(), frame_.begin(), frame_.end());
+    b.frameAt = at;
     chunk.pending.push_back(std::move(b));
-    framed_ = false;
     left_ = 0;
+    return true;
   }
 
   // The input ends inside a compressed block: its records cannot be decoded.
@@ -640,6 +661,7 @@ class BinaryReader final : public SampleSource {
   // The current compressed block: read (framed_), or decoded (packed_) and
   // how far it was handed out.
   bool framed_ = false, packed_ = false;
+  size_t frameBytes_ = 0;
   size_t packedPos_ = 0;
   RecordVector packedRecs_;
   std::vector<unsigned char> frame_, scratch_;
