@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-60}; WHICH=${2:-all}
-CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPBRTFILM_FUZZ=ON -DBUILD_TESTING=OFF >/dev/null
+CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG" -DPBRTFILM_FUZZ=ON -DBUILD_TESTING=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target fuzz_binary fuzz_json fuzz_merge >/dev/null
 for kind in binary json merge; do
   [ "$WHICH" = all ] || [ "$WHICH" = both ] || [ "$WHICH" = "$kind" ] || continue

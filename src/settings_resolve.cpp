@@ -267,15 +267,15 @@ std::vector<std::string> Findings(const Evidence& e, const ReconstructOptions& o
   if (e.outOfReach && origins.Origin("filter") == SettingSource::Default && e.haveExtent) {
     const double reach = std::max({double(cpb.pMin.x) - e.lo.x, double(cpb.pMin.y) - e.lo.y,
                                    double(e.hi.x) - cpb.pMax.x, double(e.hi.y) - cpb.pMax.y});
-    const int px = int(std::ceil(reach));
+    const double px = std::ceil(reach);  // (a double: a wild sample reaches past any int)
     std::ostringstream s;
     s << e.outOfReach << " camera samples (" << pct(e.outOfReach, e.samples)
       << ") are out of reach of the assumed filter (" << DescribeFilter(o.film.filter)
       << ", the built-in default; its sample bounds x [" << sb.pMin.x << ", " << sb.pMax.x << ") y [" << sb.pMin.y
       << ", " << sb.pMax.y << ")): they reach " << FloatText(float(reach)) << " pixel" << (reach == 1 ? "" : "s")
       << " beyond the " << (cpb.Width() == h.fullResolution.x && cpb.Height() == h.fullResolution.y ? "image" : "crop")
-      << ", as far as pbrt samples for a filter of radius between " << FloatText(px - 0.5f) << " and "
-      << FloatText(px + 0.5f) << "; state the filter with --filter and --radius, or --pbrt-scene SCENE";
+      << ", as far as pbrt samples for a filter of radius between " << FloatText(float(px - 0.5)) << " and "
+      << FloatText(float(px + 0.5)) << "; state the filter with --filter and --radius, or --pbrt-scene SCENE";
     out.push_back(s.str());
   }
   const bool fullCrop = h.cropWindow == std::array<float, 4>{0.f, 1.f, 0.f, 1.f} && !o.film.crop &&

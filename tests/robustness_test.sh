@@ -34,7 +34,8 @@ cd "$T"
 # Under AddressSanitizer the process maps terabytes of shadow memory and its
 # RSS is not the tool's: the ulimit -v and RSS-estimate checks do not apply.
 SANITIZED=0
-if ldd "$BIN" 2>/dev/null | grep -q 'libasan\|libtsan'; then SANITIZED=1; echo "note: sanitizer build; memory-limit checks skipped"; fi
+# (a sanitizer's runtime: GCC's is a shared library, clang's is linked in; both name its entry)
+if grep -qa '__asan_init\|__tsan_init' "$BIN" 2>/dev/null; then SANITIZED=1; echo "note: sanitizer build; memory-limit checks skipped"; fi
 
 # ---------------------------------------------------------------- full disks
 # Every kind of output, each over an old file that must survive byte for byte.
