@@ -81,9 +81,11 @@ add_library(pbrtfilm_core STATIC
   src/bench.cpp
   src/verdict.cpp
   src/compare.cpp
+  src/compare_verdict.cpp
   src/info.cpp
   src/partial.cpp
   src/dump_writer.cpp
+  src/shard_split.cpp
   src/synth.cpp
   src/output_file.cpp
   src/memory_budget.cpp
