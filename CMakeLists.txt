@@ -133,7 +133,12 @@ set_target_properties(pbrtfilm_lib PROPERTIES OUTPUT_NAME pbrtfilm EXPORT_NAME p
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 add_dependencies(pbrtfilm_lib pbrtfilm_oiio)
 
-add_executable(pbrtfilm apps/pbrtfilm.cpp apps/docgen.cpp apps/cli_extras.cpp)
+# The CLI: main.cpp's table of subcommands, one file each (apps/cli/commands.h).
+add_executable(pbrtfilm apps/cli/main.cpp apps/cli/options.cpp apps/cli/help.cpp apps/cli/film_args.cpp
+  apps/cli/reconstruct.cpp apps/cli/compare.cpp apps/cli/info.cpp apps/cli/merge.cpp apps/cli/split.cpp
+  apps/cli/synth.cpp apps/cli/explain.cpp apps/cli/annotate.cpp apps/cli/compress.cpp apps/cli/bench.cpp
+  apps/docgen.cpp)
+target_include_directories(pbrtfilm PRIVATE apps)
 target_compile_options(pbrtfilm PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm PRIVATE pbrtfilm_core CLI11::CLI11)
 add_dependencies(pbrtfilm pbrtfilm_oiio)

@@ -1,7 +1,7 @@
 // Errors carry where they happened, so a user can find the bad byte:
 //   "dump.bin:1048: block 3: unknown kind 7, expected 1 or 2"
 //   "scene.json: samples[12].L: expected an array of 3 numbers, found string"
-// Exit codes (apps/pbrtfilm.cpp): 0 success, 1 bad input or I/O, 2 usage, 3 a verdict failed (beyond a
+// Exit codes (apps/cli/main.cpp): 0 success, 1 bad input or I/O, 2 usage, 3 a verdict failed (beyond a
 // threshold), 4 cannot judge (src/verdict.h).
 #pragma once
 #include <cstdint>
