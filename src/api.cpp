@@ -1,14 +1,18 @@
 // The public API (include/pbrtfilm/): thin wrappers over the tool's own
 // writer, reader and pipeline, so a renderer gets the same checks, messages
 // and bits as the command line. Internal errors become pbrtfilm::Error.
+#include <cmath>
 #include <cstring>
+#include <map>
 #include <mutex>
 
 #include <nlohmann/json.hpp>
 
 #include "pbrtfilm/dump.h"
 #include "pbrtfilm/reconstruct.h"
+#include "pbrtfilm/tools.h"
 
+#include "compare_verdict.h"
 #include "compress.h"
 #include "dump_settings.h"
 #include "dump_writer.h"
@@ -16,6 +20,7 @@
 #include "errors.h"
 #include "reconstruct.h"
 #include "sample_reader.h"
+#include "shard_split.h"
 
 namespace pbrtfilm {
 
@@ -413,6 +418,73 @@ FilmImage ReconstructRecords(const DumpOptions& header, const std::vector<DumpRe
       return OpenDump(ByteInput::FromMemory("records", bytes.data(), bytes.size()), ro);
     };
     return ToImage(Reconstruct(o));
+  });
+}
+
+SplitReport SplitDump(const std::vector<std::string>& inputs, const std::string& prefix, const SplitSettings& settings) {
+  return Translated([&] {
+    ShardSplitOptions o;
+    o.inputs = inputs;
+    o.prefix = prefix;
+    o.shards = settings.shards;
+    o.chunkRecords = settings.chunkRecords;
+    o.compress = settings.compress;
+    o.fsync = settings.fsync;
+    ShardSplitResult r = SplitIntoShards(o);
+    SplitReport out;
+    out.shards = std::move(r.paths);
+    out.records = std::move(r.records);
+    out.total = r.total;
+    out.warnings = std::move(r.warnings);
+    return out;
+  });
+}
+
+namespace {
+
+// The settings as compare's options (by their names, in the CLI's order), checked as the CLI checks them.
+VerdictOptions ToVerdictOptions(const CompareSettings& s) {
+  const std::pair<const char*, const std::optional<double>*> given[] = {
+      {"--fail-threshold", &s.failThreshold}, {"--fail-relative", &s.failRelative}, {"--fail-percent", &s.failPercent},
+      {"--hard-fail", &s.hardFail},           {"--fail-rmse", &s.failRmse},         {"--fail-relmse", &s.failRelmse},
+      {"--fail-max", &s.failMax},             {"--fail-psnr", &s.failPsnr},         {"--warn-threshold", &s.warnThreshold},
+      {"--warn-relative", &s.warnRelative},   {"--warn-percent", &s.warnPercent},   {"--hard-warn", &s.hardWarn},
+      {"--warn-rmse", &s.warnRmse},           {"--warn-relmse", &s.warnRelmse},     {"--warn-max", &s.warnMax},
+      {"--warn-psnr", &s.warnPsnr},           {"--psnr-peak", &s.psnrPeak}};
+  std::map<std::string, double> byName;  // the CLI's order: by option name
+  for (const auto& [name, value] : given)
+    if (*value) byName[name] = **value;
+  ThresholdArgs t;
+  t.numbers.assign(byName.begin(), byName.end());
+  t.allowFailures = s.allowFailures;
+  t.allowWarnings = s.allowWarnings;
+  return MakeVerdictOptions(t, true);
+}
+
+}  // namespace
+
+ImageComparison CompareImageFiles(const std::string& a, const std::string& b, const CompareSettings& settings) {
+  return Translated([&] {
+    if (!(settings.relEps > 0 && std::isfinite(settings.relEps))) throw UsageError("relEps must be a finite number > 0");
+    const VerdictOptions vo = ToVerdictOptions(settings);
+    const JudgedComparison j = CompareAndJudge(a, b, vo, settings.relEps);
+    ImageComparison c;
+    c.verdict = j.verdict.Name();
+    c.pass = j.verdict.level == Verdict::Pass || j.verdict.level == Verdict::Warn;
+    c.exitCode = j.verdict.ExitCode();
+    c.reasons = j.verdict.Reasons();
+    const DiffStats& d = j.result.stats;
+    c.comparable = j.read && d.Comparable();
+    if (c.comparable) {
+      c.rmse = d.rmse, c.relMse = d.relMse, c.maxAbs = d.maxAbs, c.meanAbs = d.meanAbs, c.psnr = d.Psnr(vo.psnrPeak);
+      c.maxX = d.maxX, c.maxY = d.maxY, c.maxChannel = d.maxC;
+    }
+    c.pixels = d.pixels;
+    c.values = d.values;
+    c.pixelsFailing = d.failing;
+    c.pixelsWarning = d.warning;
+    c.json = CompareJson(a, b, vo, j);
+    return c;
   });
 }
 

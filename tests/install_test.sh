@@ -10,7 +10,7 @@ T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/test_lib.sh"
 P=$T/prefix
 cmake --install "$BUILD" --prefix "$P" >"$T/install.log" 2>&1 || { cat "$T/install.log"; fail "cmake --install"; }
-for f in bin/pbrtfilm include/pbrtfilm/pbrtfilm.h include/pbrtfilm/dump.h include/pbrtfilm/reconstruct.h \
+for f in bin/pbrtfilm include/pbrtfilm/pbrtfilm.h include/pbrtfilm/dump.h include/pbrtfilm/reconstruct.h include/pbrtfilm/tools.h \
          include/pbrtfilm/version.h lib/pbrtfilm/libpbrtfilm_oiio.so lib/cmake/pbrtfilm/pbrtfilmConfig.cmake \
          lib/cmake/pbrtfilm/pbrtfilmConfigVersion.cmake lib/pkgconfig/pbrtfilm.pc share/man/man1/pbrtfilm.1 \
          share/bash-completion/completions/pbrtfilm lib/python3/dist-packages/pbrtfilm/__init__.py \

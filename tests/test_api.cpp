@@ -6,14 +6,17 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include "pbrtfilm/pbrtfilm.h"
 
@@ -288,4 +291,179 @@ TEST_CASE("API: misuse of the writer never loses records silently nor hangs", "[
     CHECK_THROWS_WITH(pbrtfilm::DumpWriter(Temp("c7.bin"), o), Catch::Contains("c7.bin: DumpOptions::color 7"));
     CHECK_FALSE(Exists(Temp("c7.bin")));
   }
+}
+
+namespace {
+
+// A record's bytes, as a key (every record of the tests below is distinct).
+std::string Key(const pbrtfilm::DumpRecord& r) { return std::string(reinterpret_cast<const char*>(&r), sizeof r); }
+
+// An RGB PFM of w x h pixels, `rgb` top row first (PFM stores the bottom row first).
+void WritePfm(const std::string& path, int w, int h, const std::vector<float>& rgb) {
+  std::ofstream f(path, std::ios::binary);
+  f << "PF\n" << w << " " << h << "\n-1.0\n";
+  for (int y = h - 1; y >= 0; --y) f.write(reinterpret_cast<const char*>(&rgb[size_t(y) * w * 3]), std::streamsize(w) * 12);
+}
+
+// A w x h dump of these blocks, in order: (1 camera samples or 2 splats, the records); its path.
+std::string WriteDump(const std::string& name, int w, int h,
+                      const std::vector<std::pair<int, std::vector<pbrtfilm::DumpRecord>>>& blocks) {
+  pbrtfilm::DumpOptions o;
+  o.width = w;
+  o.height = h;
+  pbrtfilm::DumpWriter out(Temp(name), o);
+  for (const auto& [kind, recs] : blocks)
+    if (kind == 1)
+      out.WriteSamples(recs.data(), recs.size());
+    else
+      out.WriteSplats(recs.data(), recs.size());
+  out.Close();
+  return Temp(name);
+}
+
+std::string Run(const std::string& cmd) {
+  std::string out;
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[4096];
+    for (size_t k; (k = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, k);
+    pclose(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("API: SplitDump deals every record into exactly one of N shards, in contiguous runs", "[api]") {
+  std::vector<pbrtfilm::DumpRecord> samples, splats;
+  for (int i = 0; i < 1000; ++i)
+    samples.push_back({{float(i % 32) + 0.25f, float(i / 32 % 16) + 0.5f}, {float(i), 1.f, 2.f}, 1.f});
+  for (int i = 0; i < 10; ++i) splats.push_back({{float(i) + 0.5f, 3.5f}, {0.5f, float(i), 0.25f}, 1.f});
+  const std::string path = WriteDump("split-src.bin", 32, 16,
+                                     {{1, {samples.begin(), samples.begin() + 600}},
+                                      {2, splats},
+                                      {1, {samples.begin() + 600, samples.end()}}});
+  pbrtfilm::SplitSettings s;
+  s.shards = 3;
+  const pbrtfilm::SplitReport r = pbrtfilm::SplitDump({path}, Temp("api-shard"), s);
+  REQUIRE(r.shards.size() == 3);
+  CHECK(r.shards[2] == Temp("api-shard-2.bin"));
+  CHECK(r.total == 1010);
+  // the total is known (a binary file): shard k holds [ceil(k T / 3), ceil((k+1) T / 3))
+  CHECK(r.records == std::vector<uint64_t>{337, 337, 336});
+  std::map<std::string, int> seen;  // record -> shard
+  std::vector<pbrtfilm::DumpRecord> stream;  // the shards' records, shard after shard
+  for (size_t k = 0; k < r.shards.size(); ++k) {
+    pbrtfilm::DumpReader in(r.shards[k]);
+    CHECK(in.Header().width == 32);
+    std::vector<pbrtfilm::DumpRecord> a, b;
+    uint64_t n = 0;
+    while (in.Next(a, b)) {
+      for (const auto* v : {&a, &b})
+        for (const pbrtfilm::DumpRecord& rec : *v) {
+          CHECK(seen.emplace(Key(rec), int(k)).second);  // in no other shard, nor twice in this one
+          ++n;
+        }
+      stream.insert(stream.end(), a.begin(), a.end());
+      stream.insert(stream.end(), b.begin(), b.end());
+    }
+    CHECK(n == r.records[k]);
+  }
+  CHECK(seen.size() == 1010);
+  for (const auto* v : {&samples, &splats})
+    for (const pbrtfilm::DumpRecord& rec : *v) CHECK(seen.count(Key(rec)) == 1);
+  // the first 337 records of the dump (its first block's) are shard 0's
+  CHECK(seen.at(Key(samples[0])) == 0);
+  CHECK(seen.at(Key(samples[336])) == 0);
+  CHECK(seen.at(Key(samples[337])) == 1);
+  CHECK(seen.at(Key(samples[999])) == 2);
+  // the shards read as one stream make the dump's image
+  pbrtfilm::ReconstructSettings f;
+  f.filter = "gaussian";
+  const pbrtfilm::FilmImage whole = pbrtfilm::ReconstructDump({path}, f);
+  const pbrtfilm::FilmImage parts = pbrtfilm::ReconstructDump(r.shards, f);
+  CHECK(parts.samples == 1000);
+  CHECK(parts.splats == 10);
+  REQUIRE(parts.rgb.size() == whole.rgb.size());
+  CHECK(std::memcmp(parts.rgb.data(), whole.rgb.data(), whole.rgb.size() * 4) == 0);
+}
+
+TEST_CASE("API: SplitDump refuses more shards than records and writes nothing", "[api]") {
+  const std::string path = WriteDump("split-few.bin", 4, 4, {{1, {{{0.5f, 0.5f}, {1, 1, 1}, 1}, {{1.5f, 0.5f}, {1, 1, 1}, 1}}}});
+  pbrtfilm::SplitSettings s;
+  s.shards = 3;
+  CHECK_THROWS_WITH(pbrtfilm::SplitDump({path}, Temp("few"), s), Catch::Contains("2 records cannot make 3 non-empty shards"));
+  CHECK_FALSE(Exists(Temp("few-0.bin")));
+  s.shards = 0;
+  CHECK_THROWS_AS(pbrtfilm::SplitDump({path}, Temp("none"), s), pbrtfilm::Error);
+  // an input among the outputs
+  s.shards = 1;
+  CHECK_THROWS_AS(pbrtfilm::SplitDump({Temp("self-0.bin")}, Temp("self"), s), pbrtfilm::Error);
+}
+
+TEST_CASE("API: CompareImageFiles judges an image against a reference, as pbrtfilm compare", "[api]") {
+  const int w = 8, h = 4;
+  std::vector<float> ref(size_t(w) * h * 3);
+  for (size_t i = 0; i < ref.size(); ++i) ref[i] = float(i % 7) * 0.125f;
+  std::vector<float> img = ref;
+  img[(size_t(1) * w + 5) * 3 + 2] += 0.01f;  // pixel (5, 1), blue
+  WritePfm(Temp("ref.pfm"), w, h, ref);
+  WritePfm(Temp("img.pfm"), w, h, img);
+  pbrtfilm::CompareSettings pass;
+  pass.failThreshold = 0.1;
+  const pbrtfilm::ImageComparison p = pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), pass);
+  CHECK(p.verdict == "pass");
+  CHECK(p.pass);
+  CHECK(p.exitCode == 0);
+  CHECK(p.reasons.empty());
+  CHECK(p.comparable);
+  CHECK(p.pixels == 32);
+  CHECK(p.values == 96);
+  CHECK(p.pixelsFailing == 0);
+  CHECK(p.maxAbs == Approx(0.01).epsilon(1e-4));
+  CHECK(p.maxX == 5);
+  CHECK(p.maxY == 1);
+  CHECK(p.maxChannel == 2);
+  CHECK(p.rmse == Approx(std::sqrt(double(p.maxAbs) * p.maxAbs / 96)).epsilon(1e-6));
+
+  pbrtfilm::CompareSettings fail;
+  fail.failThreshold = 0.001;
+  const pbrtfilm::ImageComparison f = pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), fail);
+  CHECK(f.verdict == "fail");
+  CHECK_FALSE(f.pass);
+  CHECK(f.exitCode == 3);
+  CHECK(f.pixelsFailing == 1);
+  REQUIRE(f.reasons.size() == 1);
+  CHECK(f.json.find("\"schema\": \"pbrtfilm-compare/2\"") != std::string::npos);
+  CHECK(f.json.find("\"verdict\": \"fail\"") != std::string::npos);
+  // one failing pixel allowed: a pass; a metric limit alone judges alone
+  fail.allowFailures = "1";
+  CHECK(pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), fail).verdict == "pass");
+  pbrtfilm::CompareSettings rmse;
+  rmse.failRmse = 1e-4;
+  CHECK(pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), rmse).verdict == "fail");
+  rmse.failRmse = 1e-2;
+  CHECK(pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), rmse).verdict == "pass");
+  // the default (no threshold): idiff's 1e-6 fails the changed pixel; the same image passes
+  CHECK(pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm")).verdict == "fail");
+  CHECK(pbrtfilm::CompareImageFiles(Temp("ref.pfm"), Temp("ref.pfm")).verdict == "pass");
+
+  // what cannot be judged is a verdict, not an exception; a bad threshold is an error naming it
+  const pbrtfilm::ImageComparison u = pbrtfilm::CompareImageFiles(Temp("missing.pfm"), Temp("ref.pfm"));
+  CHECK(u.verdict == "cannot-judge");
+  CHECK(u.exitCode == 4);
+  CHECK_FALSE(u.comparable);
+  CHECK(std::isnan(u.rmse));
+  REQUIRE(u.reasons.size() == 1);
+  CHECK(u.reasons[0].find("missing.pfm") != std::string::npos);
+  pbrtfilm::CompareSettings bad;
+  bad.allowFailures = "lots";
+  CHECK_THROWS_WITH(pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), bad), Catch::Contains("--allow-failures"));
+
+  // the report is the command line's, byte for byte
+  const char* bin = std::getenv("PBRTFILM");
+  if (!bin) return;
+  fail.allowFailures.clear();
+  const pbrtfilm::ImageComparison again = pbrtfilm::CompareImageFiles(Temp("img.pfm"), Temp("ref.pfm"), fail);
+  CHECK(Run(std::string(bin) + " compare " + Temp("img.pfm") + " " + Temp("ref.pfm") +
+            " --fail-threshold 0.001 --json 2>/dev/null") == again.json);
 }
