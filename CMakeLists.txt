@@ -48,59 +48,67 @@ include(GNUInstallDirs)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
-# Compressed dumps (src/compress.h): Debian's libzstd-dev and zlib1g-dev.
+# Compressed dumps (src/dump/compress.h): Debian's libzstd-dev and zlib1g-dev.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(ZLIB REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
-configure_file(src/version.h.in ${CMAKE_BINARY_DIR}/generated/pbrtfilm/version.h @ONLY)
+configure_file(src/api/version.h.in ${CMAKE_BINARY_DIR}/generated/pbrtfilm/version.h @ONLY)
 
 add_library(pbrtfilm_core STATIC
-  src/color.cpp
-  src/errors.cpp
-  src/filters.cpp
-  src/filter_table.cpp
-  src/sample_reader.cpp
-  src/compress.cpp
-  src/dump_settings.cpp
-  src/sample_reader_json.cpp
-  src/film.cpp
-  src/develop.cpp
-  src/validity.cpp
-  src/samples.cpp
-  src/engine_options.cpp
-  src/accumulate_kernel.cpp
-  src/accumulate_kernel_portable.cpp
-  src/accumulate_kernel_avx2.cpp
-  src/tile_scheduler.cpp
-  src/image_writer.cpp
-  src/display_transform.cpp
-  src/image_info.cpp
-  src/reconstruct.cpp
-  src/reconstruct_options.cpp
-  src/chunk_feed.cpp
-  src/sample_select.cpp
-  src/film_output.cpp
-  src/report.cpp
-  src/reference_error.cpp
-  src/bench.cpp
-  src/verdict.cpp
-  src/compare.cpp
-  src/compare_verdict.cpp
-  src/info.cpp
-  src/partial.cpp
-  src/dump_writer.cpp
-  src/shard_split.cpp
-  src/synth.cpp
-  src/output_file.cpp
-  src/memory_budget.cpp
-  src/pbrt_scene.cpp
-  src/settings_resolve.cpp
-  src/annotate.cpp
-  src/replay.cpp
-  src/explain.cpp
+  # base/: errors, geometry, threads, memory, checked output files
+  src/base/color.cpp
+  src/base/errors.cpp
+  src/base/memory_budget.cpp
+  src/base/output_file.cpp
+  # filter/: pbrt-v3's filters and their tables
+  src/filter/filter_table.cpp
+  src/filter/filters.cpp
+  # scene/: pbrt-v3/v4 scene files
+  src/scene/pbrt_scene.cpp
+  # dump/: reading and writing dumps
+  src/dump/compress.cpp
+  src/dump/dump_settings.cpp
+  src/dump/dump_writer.cpp
+  src/dump/sample_reader.cpp
+  src/dump/sample_reader_json.cpp
+  src/dump/samples.cpp
+  src/dump/validity.cpp
+  # film/: the film, its tiles and kernel
+  src/film/accumulate_kernel.cpp
+  src/film/accumulate_kernel_avx2.cpp
+  src/film/accumulate_kernel_portable.cpp
+  src/film/engine_options.cpp
+  src/film/film.cpp
+  src/film/tile_scheduler.cpp
+  # image/: developing, writing, reading and comparing images; partial films
+  src/image/compare.cpp
+  src/image/compare_verdict.cpp
+  src/image/develop.cpp
+  src/image/display_transform.cpp
+  src/image/image_info.cpp
+  src/image/image_writer.cpp
+  src/image/partial.cpp
+  src/image/reference_error.cpp
+  src/image/verdict.cpp
+  # pipeline/: a reconstruction run and its reports
+  src/pipeline/chunk_feed.cpp
+  src/pipeline/film_output.cpp
+  src/pipeline/reconstruct.cpp
+  src/pipeline/reconstruct_options.cpp
+  src/pipeline/replay.cpp
+  src/pipeline/report.cpp
+  src/pipeline/sample_select.cpp
+  src/pipeline/settings_resolve.cpp
+  # tools/: the commands built on the pipeline
+  src/tools/annotate.cpp
+  src/tools/bench.cpp
+  src/tools/explain.cpp
+  src/tools/info.cpp
+  src/tools/shard_split.cpp
+  src/tools/synth.cpp
 )
 target_include_directories(pbrtfilm_core PUBLIC src include ${CMAKE_BINARY_DIR}/generated)
 # Position-independent, so the shared library of the public API can hold it.
@@ -109,8 +117,8 @@ target_compile_options(pbrtfilm_core PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm_core PUBLIC OpenEXR::OpenEXR
   nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS} PkgConfig::ZSTD ZLIB::ZLIB)
 
-# OpenImageIO, loaded with dlopen only for PNG/TIFF/HDR output (src/oiio_module.h).
-add_library(pbrtfilm_oiio MODULE src/oiio_module.cpp)
+# OpenImageIO, loaded with dlopen only for PNG/TIFF/HDR output (src/image/oiio_module.h).
+add_library(pbrtfilm_oiio MODULE src/image/oiio_module.cpp)
 target_include_directories(pbrtfilm_oiio PRIVATE src)
 target_compile_options(pbrtfilm_oiio PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm_oiio PRIVATE PkgConfig::OIIO nlohmann_json::nlohmann_json)
@@ -122,7 +130,7 @@ endif()
 
 # The public API (include/pbrtfilm/): libpbrtfilm.so, exporting only the API's
 # symbols (the core it holds is hidden, so it cannot clash with a renderer's).
-add_library(pbrtfilm_lib SHARED src/api.cpp)
+add_library(pbrtfilm_lib SHARED src/api/api.cpp)
 add_library(pbrtfilm::pbrtfilm ALIAS pbrtfilm_lib)
 target_compile_definitions(pbrtfilm_lib PRIVATE PBRTFILM_BUILDING_LIBRARY=1)
 target_compile_options(pbrtfilm_lib PRIVATE ${PBRTFILM_WARNINGS})

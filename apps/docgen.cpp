@@ -5,7 +5,7 @@
 #include <sstream>
 #include <vector>
 
-#include "filters.h"
+#include "filter/filters.h"
 #include "pbrtfilm/version.h"
 
 namespace {

@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "accumulate_kernel.h"
-#include "engine_options.h"
-#include "filter_table.h"
-#include "samples.h"
-#include "tile_layout.h"
+#include "film/accumulate_kernel.h"
+#include "film/engine_options.h"
+#include "filter/filter_table.h"
+#include "dump/samples.h"
+#include "film/tile_layout.h"
 
 using namespace pbrtfilm;
 

@@ -75,6 +75,8 @@ add_test(NAME readme_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_usage.sh $
 # Every example of every subcommand's --help footer runs.
 add_test(NAME help_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_examples.sh $<TARGET_FILE:pbrtfilm> ${CMAKE_SOURCE_DIR})
 # The docs stand alone: README.md's and docs/*.md's relative links resolve inside the repository.
+# The include rules of src/'s layers (scripts/check_layers.py), and that the checker finds broken ones.
+add_test(NAME layers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME doc_links COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/doc_links.sh ${CMAKE_SOURCE_DIR})
 
 # Compressed dumps: gzip/zstd streams and kind-3 blocks give the raw dump's

@@ -1,4 +1,4 @@
-// Compressed dumps (src/compress.h): the byte-plane codec, the compressed
+// Compressed dumps (src/dump/compress.h): the byte-plane codec, the compressed
 // record block (kind 3) and gzip / zstd streams, read back bit for bit; every
 // truncation and corruption is an InputError, never fewer records.
 #include <catch2/catch.hpp>
@@ -10,11 +10,11 @@
 #include <cstring>
 #include <limits>
 
-#include "compress.h"
-#include "dump_settings.h"
-#include "dump_writer.h"
-#include "errors.h"
-#include "sample_reader.h"
+#include "dump/compress.h"
+#include "dump/dump_settings.h"
+#include "dump/dump_writer.h"
+#include "base/errors.h"
+#include "dump/sample_reader.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

@@ -10,11 +10,11 @@
 #include <cstring>
 #include <random>
 
-#include "develop.h"
-#include "film.h"
-#include "reconstruct.h"
+#include "image/develop.h"
+#include "film/film.h"
+#include "pipeline/reconstruct.h"
 #include "test_util.h"
-#include "tile_scheduler.h"
+#include "film/tile_scheduler.h"
 
 using namespace pbrtfilm;
 using namespace pbrtfilm::test;

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <random>
 
-#include "errors.h"
-#include "explain.h"
-#include "reconstruct.h"
+#include "base/errors.h"
+#include "tools/explain.h"
+#include "pipeline/reconstruct.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

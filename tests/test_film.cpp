@@ -6,13 +6,13 @@
 #include <cstring>
 #include <random>
 
-#include "color.h"
-#include "develop.h"
-#include "engine_options.h"
-#include "errors.h"
-#include "film.h"
+#include "base/color.h"
+#include "image/develop.h"
+#include "film/engine_options.h"
+#include "base/errors.h"
+#include "film/film.h"
 #include "test_util.h"
-#include "tile_scheduler.h"
+#include "film/tile_scheduler.h"
 
 using namespace pbrtfilm;
 using namespace pbrtfilm::test;

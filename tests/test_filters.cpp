@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "errors.h"
-#include "filter_table.h"
-#include "filters.h"
+#include "base/errors.h"
+#include "filter/filter_table.h"
+#include "filter/filters.h"
 
 using namespace pbrtfilm;
 

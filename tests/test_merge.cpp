@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstring>
 
-#include "errors.h"
-#include "partial.h"
-#include "reconstruct.h"
+#include "base/errors.h"
+#include "image/partial.h"
+#include "pipeline/reconstruct.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

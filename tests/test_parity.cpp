@@ -15,8 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pbrt_scene.h"
-#include "reconstruct.h"
+#include "scene/pbrt_scene.h"
+#include "pipeline/reconstruct.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

@@ -11,13 +11,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "color.h"
-#include "engine_options.h"
-#include "errors.h"
-#include "output_file.h"
-#include "reconstruct.h"
-#include "report.h"
-#include "tile_scheduler.h"
+#include "base/color.h"
+#include "film/engine_options.h"
+#include "base/errors.h"
+#include "base/output_file.h"
+#include "pipeline/reconstruct.h"
+#include "pipeline/report.h"
+#include "film/tile_scheduler.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

@@ -13,8 +13,8 @@
 #include <mutex>
 #include <thread>
 
-#include "errors.h"
-#include "sample_reader.h"
+#include "base/errors.h"
+#include "dump/sample_reader.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

@@ -1,4 +1,4 @@
-// --precision pbrt-v3 (src/replay.h) on dumps that are not pbrt-v3
+// --precision pbrt-v3 (src/pipeline/replay.h) on dumps that are not pbrt-v3
 // recordings: a dump whose blocks are pbrt-v3's tiles in tile order, the
 // same records as one block, and as JSON give the same bits (blocks that are
 // tiles are FilmTiles merged in file order; other records are tiled by their
@@ -9,9 +9,9 @@
 #include <limits>
 #include <random>
 
-#include "explain.h"
-#include "info.h"
-#include "reconstruct.h"
+#include "tools/explain.h"
+#include "tools/info.h"
+#include "pipeline/reconstruct.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

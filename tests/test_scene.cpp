@@ -1,13 +1,13 @@
-// --pbrt-scene: the pbrt scene-file reader (src/pbrt_scene.h) on each
+// --pbrt-scene: the pbrt scene-file reader (src/scene/pbrt_scene.h) on each
 // statement that decides a setting (Film, PixelFilter, Sampler, Integrator,
 // Include), pbrt-v3's syntax rules, pbrt-v4's names, and malformed files.
 #include <catch2/catch.hpp>
 
 #include <fstream>
 
-#include "errors.h"
-#include "pbrt_scene.h"
-#include "reconstruct.h"
+#include "base/errors.h"
+#include "scene/pbrt_scene.h"
+#include "pipeline/reconstruct.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

@@ -7,11 +7,11 @@
 #include <cmath>
 #include <cstdio>
 
-#include "color.h"
-#include "develop.h"
-#include "film.h"
+#include "base/color.h"
+#include "image/develop.h"
+#include "film/film.h"
 #include "test_util.h"
-#include "tile_scheduler.h"
+#include "film/tile_scheduler.h"
 
 using namespace pbrtfilm;
 using namespace pbrtfilm::test;

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "reconstruct.h"
-#include "synth.h"
+#include "pipeline/reconstruct.h"
+#include "tools/synth.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

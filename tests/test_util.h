@@ -11,8 +11,8 @@
 
 #include <unistd.h>
 
-#include "film.h"
-#include "samples.h"
+#include "film/film.h"
+#include "dump/samples.h"
 
 namespace pbrtfilm::test {
 

@@ -1,13 +1,13 @@
-// The verdict (src/verdict.h): thresholds -> pass / warn / fail / cannot judge.
+// The verdict (src/image/verdict.h): thresholds -> pass / warn / fail / cannot judge.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <limits>
 #include <vector>
 
-#include "compare.h"
-#include "errors.h"
-#include "verdict.h"
+#include "image/compare.h"
+#include "base/errors.h"
+#include "image/verdict.h"
 
 using namespace pbrtfilm;
 

@@ -1,13 +1,13 @@
 // pbrtfilm annotate: a copy of a dump with its scene's settings record.
 #include <cstdio>
 
-#include "annotate.h"
-#include "compress.h"
+#include "tools/annotate.h"
+#include "dump/compress.h"
 #include "commands.h"
-#include "dump_settings.h"
-#include "errors.h"
+#include "dump/dump_settings.h"
+#include "base/errors.h"
 #include "options.h"
-#include "output_file.h"
+#include "base/output_file.h"
 
 namespace pbrtfilm::cli {
 

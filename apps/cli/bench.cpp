@@ -1,4 +1,4 @@
-// pbrtfilm bench: time against error over a cross product of configurations (src/bench.h).
+// pbrtfilm bench: time against error over a cross product of configurations (src/tools/bench.h).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -7,12 +7,12 @@
 #include <cstdlib>
 #include <optional>
 
-#include "bench.h"
+#include "tools/bench.h"
 #include "commands.h"
-#include "errors.h"
+#include "base/errors.h"
 #include "film_args.h"
 #include "options.h"
-#include "output_file.h"
+#include "base/output_file.h"
 
 namespace pbrtfilm::cli {
 

@@ -1,14 +1,14 @@
-// pbrtfilm compare A B: error metrics and a verdict (src/compare_verdict.h),
+// pbrtfilm compare A B: error metrics and a verdict (src/image/compare_verdict.h),
 // and the difference images.
 #include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "commands.h"
-#include "compare_verdict.h"
-#include "errors.h"
+#include "image/compare_verdict.h"
+#include "base/errors.h"
 #include "options.h"
-#include "output_file.h"
+#include "base/output_file.h"
 
 namespace pbrtfilm::cli {
 

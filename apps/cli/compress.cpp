@@ -4,11 +4,11 @@
 #include <cstdio>
 
 #include "commands.h"
-#include "annotate.h"
-#include "compress.h"
-#include "errors.h"
+#include "tools/annotate.h"
+#include "dump/compress.h"
+#include "base/errors.h"
 #include "options.h"
-#include "output_file.h"
+#include "base/output_file.h"
 
 namespace pbrtfilm::cli {
 

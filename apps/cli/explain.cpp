@@ -1,9 +1,9 @@
-// pbrtfilm explain: the records that make a pixel's value (src/explain.h).
+// pbrtfilm explain: the records that make a pixel's value (src/tools/explain.h).
 #include <cstdio>
 
 #include "commands.h"
-#include "errors.h"
-#include "explain.h"
+#include "base/errors.h"
+#include "tools/explain.h"
 #include "film_args.h"
 #include "options.h"
 

@@ -4,12 +4,12 @@
 #include <cstdlib>
 #include <map>
 
-#include "accumulate_kernel.h"
-#include "errors.h"
-#include "output_file.h"
-#include "pbrt_scene.h"
-#include "reconstruct.h"
-#include "settings_resolve.h"
+#include "film/accumulate_kernel.h"
+#include "base/errors.h"
+#include "base/output_file.h"
+#include "scene/pbrt_scene.h"
+#include "pipeline/reconstruct.h"
+#include "pipeline/settings_resolve.h"
 
 namespace pbrtfilm::cli {
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "options.h"
-#include "reconstruct_options.h"
+#include "pipeline/reconstruct_options.h"
 
 namespace pbrtfilm::cli {
 

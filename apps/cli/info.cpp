@@ -6,12 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "dump_settings.h"
-#include "errors.h"
-#include "image_info.h"
-#include "info.h"
+#include "dump/dump_settings.h"
+#include "base/errors.h"
+#include "image/image_info.h"
+#include "tools/info.h"
 #include "options.h"
-#include "sample_reader.h"
+#include "dump/sample_reader.h"
 
 namespace pbrtfilm::cli {
 

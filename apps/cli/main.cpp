@@ -15,9 +15,9 @@
 
 #include "commands.h"
 #include "docgen.h"
-#include "errors.h"
+#include "base/errors.h"
 #include "options.h"
-#include "output_file.h"
+#include "base/output_file.h"
 #include "pbrtfilm/version.h"
 
 using namespace pbrtfilm;

@@ -1,14 +1,14 @@
-// pbrtfilm merge PART... and develop PARTIAL: partial films summed exactly (src/partial.h) and developed.
+// pbrtfilm merge PART... and develop PARTIAL: partial films summed exactly (src/image/partial.h) and developed.
 #include <cstdio>
 
 #include "commands.h"
-#include "errors.h"
-#include "film_output.h"
+#include "base/errors.h"
+#include "pipeline/film_output.h"
 #include "options.h"
-#include "output_file.h"
-#include "partial.h"
-#include "reconstruct.h"
-#include "report.h"
+#include "base/output_file.h"
+#include "image/partial.h"
+#include "pipeline/reconstruct.h"
+#include "pipeline/report.h"
 
 namespace pbrtfilm::cli {
 

@@ -7,9 +7,9 @@
 #include <optional>
 #include <utility>
 
-#include "errors.h"
-#include "image_writer.h"
-#include "settings_resolve.h"
+#include "base/errors.h"
+#include "image/image_writer.h"
+#include "pipeline/settings_resolve.h"
 
 namespace pbrtfilm::cli {
 

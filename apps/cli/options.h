@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "display_transform.h"
-#include "filters.h"
-#include "reconstruct_options.h"
-#include "verdict.h"
+#include "image/display_transform.h"
+#include "filter/filters.h"
+#include "pipeline/reconstruct_options.h"
+#include "image/verdict.h"
 
 namespace pbrtfilm::cli {
 
@@ -68,7 +68,7 @@ NonfinitePolicy ParseNonfinite(const std::string& v);
 
 void AddCompressOptions(CLI::App* s, bool& compress, int& level, const std::string& help);
 
-// ---- thresholds (compare, reconstruct --reference): one group, one meaning (src/verdict.h) ----
+// ---- thresholds (compare, reconstruct --reference): one group, one meaning (src/image/verdict.h) ----
 
 struct VerdictArgs {
   std::map<std::string, double> numbers;  // by option name

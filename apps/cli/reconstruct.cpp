@@ -5,11 +5,11 @@
 #include <cstdio>
 
 #include "commands.h"
-#include "errors.h"
+#include "base/errors.h"
 #include "film_args.h"
 #include "options.h"
-#include "reconstruct.h"
-#include "report.h"
+#include "pipeline/reconstruct.h"
+#include "pipeline/report.h"
 
 namespace pbrtfilm::cli {
 

@@ -1,12 +1,12 @@
-// pbrtfilm split: dumps dealt into N shards for merge (src/shard_split.h).
+// pbrtfilm split: dumps dealt into N shards for merge (src/tools/shard_split.h).
 #include <sys/stat.h>
 
 #include <cstdio>
 
 #include "commands.h"
-#include "errors.h"
+#include "base/errors.h"
 #include "options.h"
-#include "shard_split.h"
+#include "tools/shard_split.h"
 
 namespace pbrtfilm::cli {
 

@@ -5,13 +5,13 @@
 #include <optional>
 
 #include "commands.h"
-#include "dump_settings.h"
-#include "errors.h"
-#include "image_writer.h"
+#include "dump/dump_settings.h"
+#include "base/errors.h"
+#include "image/image_writer.h"
 #include "options.h"
-#include "output_file.h"
-#include "reconstruct.h"
-#include "synth.h"
+#include "base/output_file.h"
+#include "pipeline/reconstruct.h"
+#include "tools/synth.h"
 #include "pbrtfilm/version.h"
 
 namespace pbrtfilm::cli {

@@ -1,5 +1,5 @@
 """Compressed dumps (docs/SAMPLE_FORMAT.md "Compressed dumps"), as
-src/compress.cpp reads and writes them: gzip and zstd streams decoded as the
+src/dump/compress.cpp reads and writes them: gzip and zstd streams decoded as the
 bytes arrive, and the compressed record block (kind 3: the records' bytes as
 24 planes, one zstd frame). zstd needs the ``zstandard`` module (Debian:
 python3-zstandard); gzip needs only the standard library."""
@@ -40,7 +40,7 @@ def max_payload(count: int) -> int:
 
 
 def sub_header_problem(layout: int, kind: int, count: int, reserved: int, payload_bytes: int) -> str:
-    """PackedHeaderProblem in src/compress.cpp: '' or what is wrong."""
+    """PackedHeaderProblem in src/dump/compress.cpp: '' or what is wrong."""
     if layout != LAYOUT_PLANES:
         return f"layout {layout} unknown to this version (expected 1, byte planes)"
     if kind not in (1, 2):

@@ -1,5 +1,5 @@
 """The sample dump format (docs/SAMPLE_FORMAT.md, versions 1 and 2) and the header
-checks of pbrtfilm's C++ reader (src/sample_reader.cpp), with its messages."""
+checks of pbrtfilm's C++ reader (src/dump/sample_reader.cpp), with its messages."""
 from __future__ import annotations
 
 import math
@@ -163,7 +163,7 @@ def _mix64(z: np.ndarray) -> np.ndarray:
 
 
 def records_hash(kind: int, records: np.ndarray) -> int:
-    """pbrtfilm's order-independent records hash (src/samples.cpp RecordsHash): the
+    """pbrtfilm's order-independent records hash (src/dump/samples.cpp RecordsHash): the
     sum mod 2^64 of a mix of each record's 24 bytes and its kind (1 or 2). Hashes of
     parts add up (mod 2^64) to the hash of the whole."""
     recs = np.ascontiguousarray(records, dtype=RECORD_DTYPE)

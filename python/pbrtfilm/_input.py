@@ -1,5 +1,5 @@
 """A file or stdin read with bounded reads, knowing its name, offset and size
-(as ByteInput in src/sample_reader.cpp): the encoding is judged from the first
+(as ByteInput in src/dump/sample_reader.cpp): the encoding is judged from the first
 bytes as they arrive, records are read straight into numpy arrays."""
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Streaming dump readers: binary versions 1 and 2 (one bounded read per block
 piece; version 2's settings record and extension blocks) and JSON, with the
-C++ reader's checks and messages (src/sample_reader.cpp)."""
+C++ reader's checks and messages (src/dump/sample_reader.cpp)."""
 from __future__ import annotations
 
 import json
@@ -272,7 +272,7 @@ def _shown(v: str, max_bytes: int = 40) -> str:
     return out.decode("utf-8", "replace")
 
 
-#: The settings record's limits in a JSON dump (Capture in src/sample_reader_json.cpp).
+#: The settings record's limits in a JSON dump (Capture in src/dump/sample_reader_json.cpp).
 _SETTINGS_MAX_LEVELS, _SETTINGS_MAX_VALUES = 64, 65536
 #: No container of a valid dump lies deeper than this (the top object, then the settings
 #: record's levels); the JSON text is cut at the first one that does (J.decode).

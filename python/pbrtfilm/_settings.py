@@ -1,6 +1,6 @@
 """The settings record of format version 2 (docs/SAMPLE_FORMAT.md "Version 2"):
 one JSON object saying what film recorded a dump. parse_settings checks it as
-the C++ reader does (src/dump_settings.cpp ParseSettings), with its messages
+the C++ reader does (src/dump/dump_settings.cpp ParseSettings), with its messages
 ("WHERE: filter.B: expected a number, found a string")."""
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import numpy as np
 MAX_SETTINGS_BYTES = 1 << 20  # the payload of a settings block, at most
 KIND_SETTINGS = 128
 
-# pbrtfilm's filters (src/filters.cpp): name -> (default radius, parameters
+# pbrtfilm's filters (src/filter/filters.cpp): name -> (default radius, parameters
 # [(name, default, must be positive)]).
 _FILTERS = {
     "box": (0.5, []),

@@ -53,7 +53,7 @@ def read_pfm(path: str) -> np.ndarray:
     return data.reshape(h, w, 3)[::-1].astype(np.float32)
 
 
-# pbrt-v3's XYZ -> RGB coefficients as decimals in double (src/color.cpp XYZToRGBExact).
+# pbrt-v3's XYZ -> RGB coefficients as decimals in double (src/base/color.cpp XYZToRGBExact).
 _XYZ_TO_RGB = np.array([[3.240479, -1.537150, -0.498535],
                         [-0.969256, 1.875991, 0.041556],
                         [0.055648, -0.204043, 1.057311]], dtype=np.float64)

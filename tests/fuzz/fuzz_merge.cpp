@@ -27,11 +27,11 @@
 #include <string>
 #include <vector>
 
-#include "develop.h"
-#include "errors.h"
-#include "film.h"
-#include "partial.h"
-#include "tile_scheduler.h"
+#include "image/develop.h"
+#include "base/errors.h"
+#include "film/film.h"
+#include "image/partial.h"
+#include "film/tile_scheduler.h"
 
 using namespace pbrtfilm;
 

@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <cstring>
 
-#include "develop.h"
-#include "errors.h"
-#include "film.h"
-#include "sample_reader.h"
-#include "tile_scheduler.h"
+#include "image/develop.h"
+#include "base/errors.h"
+#include "film/film.h"
+#include "dump/sample_reader.h"
+#include "film/tile_scheduler.h"
 
 using namespace pbrtfilm;
 

@@ -1,0 +1,193 @@
+#include "image/compare.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cctype>
+#include <cstring>
+#include <limits>
+
+#include "base/errors.h"
+#include "image/image_writer.h"
+#include "base/memory_budget.h"
+#include "image/oiio_module.h"
+
+namespace pbrtfilm {
+
+std::string InputName(const std::string& path) { return path == "-" ? "stdin" : path; }
+
+std::string SniffImageFormat(const std::string& s) {
+  auto starts = [&](const char* m, size_t n) { return s.size() >= n && std::memcmp(s.data(), m, n) == 0; };
+  if (starts("\x76\x2f\x31\x01", 4)) return "exr";
+  if ((starts("PF", 2) || starts("Pf", 2)) && s.size() > 2 && std::isspace(static_cast<unsigned char>(s[2]))) return "pfm";
+  if (starts("\x89PNG", 4)) return "png";
+  if (starts("II*\0", 4) || starts("MM\0*", 4)) return "tif";
+  if (starts("#?", 2)) return "hdr";
+  if (starts("\xff\xd8\xff", 3)) return "jpg";
+  return "";
+}
+
+namespace {
+
+// A stream ("-", a pipe, a FIFO, a device) read whole; regular files are read
+// by OpenImageIO itself. Throws CannotJudgeError naming it.
+bool ReadStream(const std::string& path, std::string& bytes) {
+  struct stat st {};
+  if (path != "-" && (::stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode) || S_ISDIR(st.st_mode))) return false;
+  const int fd = path == "-" ? 0 : ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw CannotJudgeError(InputName(path) + ": cannot open: " + std::strerror(errno));
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t k = ::read(fd, buf, sizeof buf);
+    if (k == 0) break;
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) {
+      const int e = errno;
+      if (fd != 0) ::close(fd);
+      throw CannotJudgeError(InputName(path) + ": read failed: " + std::strerror(e));
+    }
+    bytes.append(buf, size_t(k));
+  }
+  if (fd != 0) ::close(fd);
+  if (bytes.empty()) throw CannotJudgeError(InputName(path) + ": empty (no image on the stream)");
+  return true;
+}
+
+struct Input {
+  std::string name, path, bytes;
+  bool stream = false;
+  PbrtfilmOiioInput c{};
+};
+
+void Prepare(const std::string& path, Input& in) {
+  in.name = InputName(path);
+  in.path = path;
+  in.stream = ReadStream(path, in.bytes);
+  if (in.stream) {
+    const std::string ext = SniffImageFormat(in.bytes);
+    in.path = in.name == "stdin" ? "stdin" : "stream";
+    if (!ext.empty()) in.path += "." + ext;
+  }
+  in.c = {in.name.c_str(), in.path.c_str(), in.stream ? in.bytes.data() : nullptr,
+          (unsigned long long)in.bytes.size()};
+}
+
+}  // namespace
+
+CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts) {
+  if (a == "-" && b == "-") throw UsageError("compare: A and B cannot both be stdin (-)");
+  auto fn = reinterpret_cast<PbrtfilmOiioReadPairFn>(OiioSymbol("pbrtfilm_oiio_read_pair", "compare"));
+  Input ia, ib;
+  Prepare(a, ia);
+  Prepare(b, ib);
+  const MemoryLimit lim = ProcessMemoryLimit();
+  const uint64_t rss = CurrentRssBytes();
+  CompareResult r;
+  PbrtfilmOiioPairRequest req{lim.bytes > rss ? lim.bytes - rss : 0, &r.a, &r.b};
+  PbrtfilmOiioPair p{};
+  char err[1024] = "";
+  const int rc = fn(&ia.c, &ib.c, &req, &p, err, sizeof err);
+  if (rc == 2) throw UsageError(std::string("compare: ") + err);
+  if (rc != 0) throw CannotJudgeError(err);
+  r.channelsA = p.channelsA;
+  r.channelsB = p.channelsB;
+  r.sameDataWindow = p.sameDataWindow != 0;
+  r.fullResolution = {p.fullWidth, p.fullHeight};
+  r.window = {{p.roiX, p.roiY}, {p.roiX + p.roiW, p.roiY + p.roiH}};
+  DiffAccumulator acc(opts.rules, opts.relEps);
+  for (int y = 0; y < p.roiH; ++y)
+    for (int x = 0; x < p.roiW; ++x) {
+      const size_t i = (size_t(y) * size_t(p.roiW) + size_t(x)) * 3;
+      acc.AddPixel(&r.a[i], &r.b[i], 3, p.roiX + x, p.roiY + y);
+    }
+  r.stats = acc.Finish();
+  if (!opts.keepPixels) {
+    r.a = {};
+    r.b = {};
+  }
+  return r;
+}
+
+namespace {
+
+Image Blank(const CompareResult& r) {
+  Image img;
+  img.fullResolution = r.fullResolution;
+  img.dataWindow = r.window;
+  img.rgb.resize(r.a.size());
+  return img;
+}
+
+bool SameClass(float x, float y) { return (std::isnan(x) && std::isnan(y)) || (std::isinf(x) && x == y); }
+
+}  // namespace
+
+Image AbsDiffImage(const CompareResult& r, double scale) {
+  Image img = Blank(r);
+  for (size_t i = 0; i < r.a.size(); ++i) {
+    const float x = r.a[i], y = r.b[i];
+    img.rgb[i] = std::isfinite(x) && std::isfinite(y) ? float(std::abs(double(x) - double(y)) * scale)
+                 : SameClass(x, y)                    ? 0.f
+                                                      : std::numeric_limits<float>::infinity();
+  }
+  return img;
+}
+
+Image SignedDiffImage(const CompareResult& r, double scale) {
+  Image img = Blank(r);
+  for (size_t i = 0; i < r.a.size(); ++i) {
+    const float x = r.a[i], y = r.b[i];
+    img.rgb[i] = SameClass(x, y) ? 0.f : float((double(x) - double(y)) * scale);
+  }
+  return img;
+}
+
+void Viridis(double t, float rgb[3]) {
+  // viridis at 0, 1/8, ..., 1 (sRGB, 8-bit), interpolated in between
+  static const unsigned char kAnchors[9][3] = {{68, 1, 84},    {71, 44, 122},  {59, 81, 139},
+                                                {44, 113, 142}, {33, 144, 141}, {39, 173, 129},
+                                                {92, 200, 99},  {170, 220, 50}, {253, 231, 37}};
+  t = std::isnan(t) ? 0 : std::min(1.0, std::max(0.0, t));
+  const double f = t * 8;
+  const int i = std::min(7, int(f));
+  const double w = f - i;
+  for (int c = 0; c < 3; ++c) {
+    const double s = ((1 - w) * kAnchors[i][c] + w * kAnchors[i + 1][c]) / 255.0;  // sRGB encoded
+    rgb[c] = float(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
+  }
+}
+
+Heatmap HeatmapImage(const CompareResult& r, double top, bool log) {
+  Heatmap h;
+  h.image = Blank(r);
+  h.log = log;
+  h.top = top > 0 ? top : r.stats.maxAbs;
+  h.bottom = log ? h.top * 1e-6 : 0;
+  const double span = log ? std::log10(h.top) - std::log10(h.bottom) : h.top;
+  for (size_t p = 0; p < r.a.size() / 3; ++p) {
+    double m = 0;
+    bool mismatch = false;
+    for (int c = 0; c < 3; ++c) {
+      const float x = r.a[3 * p + c], y = r.b[3 * p + c];
+      if (std::isfinite(x) && std::isfinite(y))
+        m = std::max(m, std::abs(double(x) - double(y)));
+      else
+        mismatch |= !SameClass(x, y);
+    }
+    float* out = &h.image.rgb[3 * p];
+    if (mismatch) {
+      out[0] = 1, out[1] = 0, out[2] = 1;
+      continue;
+    }
+    double t = 0;
+    if (h.top > 0) t = log ? (m > h.bottom ? (std::log10(m) - std::log10(h.bottom)) / span : 0) : m / span;
+    Viridis(t, out);
+  }
+  return h;
+}
+
+}  // namespace pbrtfilm
