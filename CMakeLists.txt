@@ -93,6 +93,9 @@ add_library(pbrtfilm_core STATIC
   src/image/partial.cpp
   src/image/reference_error.cpp
   src/image/verdict.cpp
+  src/image/write_exr.cpp
+  src/image/write_oiio.cpp
+  src/image/write_pfm.cpp
   # pipeline/: a reconstruction run and its reports
   src/pipeline/chunk_feed.cpp
   src/pipeline/film_output.cpp

@@ -62,7 +62,7 @@ std::vector<DiffOutput> OpenDiffOutputs(const CompareArgs& c) {
                            {"--diff-signed", c.diffSigned}, {"--diff-heatmap", c.diffHeatmap}}) {
     if (path.empty()) continue;
     const ImageFormat f = FormatFromPath(path);
-    if (std::string(opt) == "--diff-heatmap" && (f == ImageFormat::PFM || f == ImageFormat::HDR))
+    if (std::string(opt) == "--diff-heatmap" && SpecOf(f).attributes == Attributes::None)
       throw UsageError(std::string("--diff-heatmap ") + path + ": " + SpecOf(f).label +
                        " cannot hold the map's scale; write EXR, PNG or TIFF");
     outs.push_back({opt, path, f, nullptr});

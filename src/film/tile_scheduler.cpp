@@ -1,4 +1,5 @@
 #include "film/tile_scheduler.h"
+#include "base/clock.h"
 
 #include <algorithm>
 #include <chrono>
@@ -430,7 +431,6 @@ void TileScheduler::AccumulateTile(size_t k) {
 }
 
 void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& side, const AfterTasks& after) {
-  using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   size_t segments = 0;
   if (incoming) {
@@ -455,7 +455,7 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
   filledRecords_ = nullptr;
   filledHalf_ = nullptr;
   const auto t1 = Clock::now();
-  for (SchedulerStats& st : stats_) st.accumulateSeconds += std::chrono::duration<double>(t1 - t0).count();
+  for (SchedulerStats& st : stats_) st.accumulateSeconds += Seconds(t0, t1);
   if (incoming) {
     if (incoming->samples.empty()) {
       activeTiles_.clear();
@@ -467,14 +467,14 @@ void TileScheduler::Process(SampleChunk* incoming, const std::function<void()>& 
     } else {
       Fill(*incoming, after);
     }
-    for (SchedulerStats& st : stats_) st.binSeconds += std::chrono::duration<double>(Clock::now() - t1).count();
+    for (SchedulerStats& st : stats_) st.binSeconds += SecondsSince(t1);
   } else {
     ParallelFor(threads_, after.Count(), after.run);
   }
 }
 
 void TileScheduler::AddSplats(const SampleChunk& chunk, size_t f) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   Film& film = *films_[f];
   SchedulerStats& stats = stats_[f];
   const Bounds2i cpb = film.GetCroppedPixelBounds();
@@ -509,7 +509,7 @@ void TileScheduler::AddSplats(const SampleChunk& chunk, size_t f) {
     }
     film.AddSplat({int(fx), int(fy)}, v);
   }
-  stats.splatsSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.splatsSeconds += SecondsSince(t0);
 }
 
 void TileScheduler::ReleaseBuffers() {

@@ -118,7 +118,7 @@ Image DiffOutputImage(const CompareResult& r, DiffKind kind, const DiffImageOpti
   md.strings.push_back({"heatmap_colormap", "viridis"});
   md.strings.push_back({"heatmap_of", "max over R, G, B of |A - B|; magenta: NaN/Inf in A that B lacks"});
   md.strings.push_back({"heatmap_scale", h.log ? "log10" : "linear"});
-  if (format == ImageFormat::PNG) {  // PNG keeps text only
+  if (SpecOf(format).attributes == Attributes::Text) {  // PNG keeps text only
     char top[32], bottom[32];
     std::snprintf(top, sizeof top, "%.9g", h.top);
     std::snprintf(bottom, sizeof bottom, "%.9g", h.bottom);

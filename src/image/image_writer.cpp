@@ -1,48 +1,30 @@
 #include "image/image_writer.h"
 
-#include <unistd.h>
-#include <sys/stat.h>
-
 #include <dlfcn.h>
-#include <fcntl.h>
-
-#include <Imath/half.h>
-#include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfIO.h>
-#include <OpenEXR/ImfOutputFile.h>
-#include <Iex.h>
-#include <OpenEXR/ImfStandardAttributes.h>
-#include <OpenEXR/ImfStringAttribute.h>
-#include <OpenEXR/ImfThreading.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <cstdlib>
-#include <memory>
 #include <mutex>
 
-#include "base/color.h"
 #include "base/errors.h"
-#include "image/exr_output.h"
-#include "base/memory_budget.h"
-#include "image/oiio_module.h"
+#include "image/format_writers.h"
 
 namespace pbrtfilm {
 
 const std::vector<FormatSpec>& AllFormats() {
   // EXR and PFM have pbrtfilm's own writers; the others go through OpenImageIO.
-  //                                              8-bit  half   extra  banded reads image
+  using A = Attributes;
+  //                                               8-bit  half   extra  attributes reads image
   static const std::vector<FormatSpec> kFormats = {
-      {ImageFormat::EXR, "EXR", "openexr", {"exr"}, false, true, true, true, true},
-      {ImageFormat::PNG, "PNG", "png", {"png"}, true, false, false, false, false},
-      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, true, true},
-      {ImageFormat::TIFF, "TIFF", "tiff", {"tif", "tiff"}, false, false, true, false, false},
-      {ImageFormat::HDR, "HDR", "hdr", {"hdr"}, false, false, false, false, false},
+      {ImageFormat::EXR, "EXR", "openexr", {"exr"}, false, true, true, A::Typed, true, WriteExrImage, WriteExrBands},
+      {ImageFormat::PNG, "PNG", "png", {"png"}, true, false, false, A::Text, false, WriteOiioImage, nullptr},
+      {ImageFormat::PFM, "PFM", "pfm", {"pfm"}, false, false, false, A::None, true, WritePfmImage, WritePfmBands},
+      {ImageFormat::TIFF, "TIFF", "tiff", {"tif", "tiff"}, false, false, true, A::Typed, false, WriteOiioImage, nullptr},
+      {ImageFormat::HDR, "HDR", "hdr", {"hdr"}, false, false, false, A::None, false, WriteOiioImage, nullptr},
   };
   return kFormats;
 }
@@ -120,36 +102,6 @@ Metadata WithDisplay(const Metadata& md, ImageFormat fmt, const DisplayTransform
   return m;
 }
 
-void WritePFM(OutputFile& out, const Image& img) {
-  // pbrt-v3 WriteImagePFM (imageio.cpp 437-480): "PF", size, -1 (little endian),
-  // rows bottom to top, crop region only.
-  const int w = img.Width(), h = img.Height();
-  char head[64];
-  const int n = std::snprintf(head, sizeof head, "PF\n%d %d\n%f\n", w, h, -1.0);
-  out.Write(head, size_t(n));
-  for (int y = h - 1; y >= 0; --y) out.Write(img.rgb.data() + size_t(y) * size_t(w) * 3, sizeof(float) * size_t(w) * 3);
-}
-
-// OpenEXR's output stream over an OutputFile.
-class ExrStream final : public Imf::OStream {
- public:
-  explicit ExrStream(OutputFile& out) : Imf::OStream(out.Target().c_str()), out_(out) {}
-  void write(const char c[], int n) override {
-    try {
-      out_.WriteAt(c, size_t(n), pos_);
-    } catch (const std::exception& e) {
-      throw Iex::IoExc(e.what());  // OpenEXR's own exception type; the OutputFile keeps the failure
-    }
-    pos_ += uint64_t(n);
-  }
-  uint64_t tellp() override { return pos_; }
-  void seekp(uint64_t pos) override { pos_ = pos; }
-
- private:
-  OutputFile& out_;
-  uint64_t pos_ = 0;
-};
-
 }  // namespace
 
 std::string OiioModulePath() {
@@ -200,175 +152,35 @@ void* OiioSymbol(const char* name, const std::string& what) {
   return f;
 }
 
-namespace {
-
-// The OpenImageIO module's writes, into the OutputFile (which records a failure).
-int SinkWrite(void* ctx, const void* data, size_t n, unsigned long long offset) {
-  auto& out = *static_cast<OutputFile*>(ctx);
-  try {
-    out.WriteAt(data, n, offset);
-    return 0;
-  } catch (const std::exception&) {
-    return 1;
-  }
-}
-
-}  // namespace
-
 void* OiioModuleFunction(const char* name, const std::string& what) { return OiioSymbol(name, what); }
 
-namespace {
-
-PbrtfilmOiioWriteFn LoadOiioWriter(const std::string& target) {
-  return reinterpret_cast<PbrtfilmOiioWriteFn>(OiioSymbol("pbrtfilm_oiio_write", "output " + target));
-}
-
-Imf::Compression ParseCompression(const std::string& c) {
-  if (c.empty()) return Imf::NO_COMPRESSION;
-  static const std::pair<const char*, Imf::Compression> kinds[] = {
-      {"none", Imf::NO_COMPRESSION}, {"rle", Imf::RLE_COMPRESSION},     {"zips", Imf::ZIPS_COMPRESSION},
-      {"zip", Imf::ZIP_COMPRESSION}, {"piz", Imf::PIZ_COMPRESSION},     {"pxr24", Imf::PXR24_COMPRESSION},
-      {"b44", Imf::B44_COMPRESSION}, {"b44a", Imf::B44A_COMPRESSION},   {"dwaa", Imf::DWAA_COMPRESSION},
-      {"dwab", Imf::DWAB_COMPRESSION}};
-  for (auto& k : kinds)
-    if (c == k.first) return k.second;
-  throw UsageError("unknown EXR compression \"" + c + "\", expected none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa or dwab");
-}
-
-void WriteImageEXR(OutputFile& file, const Image& img, const WriteOptions& opts, const Metadata& md,
-                   const std::vector<std::string>& names, const float* buf, int nch) {
-  const bool half = opts.half;
-  const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(img.fullResolution.x - 1, img.fullResolution.y - 1));
-  const Imath::Box2i data(Imath::V2i(img.dataWindow.pMin.x, img.dataWindow.pMin.y),
-                          Imath::V2i(img.dataWindow.pMax.x - 1, img.dataWindow.pMax.y - 1));
-  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y,
-                     ParseCompression(opts.exrCompression));
-  for (auto& n : names) header.channels().insert(n, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
-  for (auto& kv : md.strings) header.insert("pbrtfilm:" + kv.first, Imf::StringAttribute(kv.second));
-  for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
-  const size_t w = size_t(img.Width());
-  std::vector<Imath::half> hbuf;
-  if (half) hbuf.assign(buf, buf + w * size_t(img.Height()) * size_t(nch));
-  const size_t es = half ? sizeof(Imath::half) : sizeof(float);
-  const size_t xs = es * size_t(nch), ys = xs * w;
-  // The frame buffer is addressed by absolute pixel coordinates of the data window.
-  const char* data0 = half ? reinterpret_cast<const char*>(hbuf.data()) : reinterpret_cast<const char*>(buf);
-  const char* base = data0 - ptrdiff_t(img.dataWindow.pMin.x) * ptrdiff_t(xs) -
-                     ptrdiff_t(img.dataWindow.pMin.y) * ptrdiff_t(ys);
-  Imf::FrameBuffer fb;
-  for (int c = 0; c < nch; ++c)
-    fb.insert(names[size_t(c)],
-              Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
-  // Uncompressed lines are copied, not encoded: OpenEXR's worker threads
-  // would only add a hand-off per line (a futex round trip each; measured in
-  // bench/NOTES.md, "EXR: no OpenEXR worker threads when uncompressed").
-  WriteExr(file, header, fb, header.compression() == Imf::NO_COMPRESSION ? 0 : std::max(1, opts.threads));
-}
-
-}  // namespace
-
-void WriteExr(OutputFile& out, const Imf::Header& header, const Imf::FrameBuffer& fb, int threads) {
-  try {
-    if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
-    ExrStream stream(out);
-    Imf::OutputFile exr(stream, header, threads);
-    exr.setFrameBuffer(fb);
-    exr.writePixels(header.dataWindow().max.y - header.dataWindow().min.y + 1);
-    // the destructor writes the line offset table (its errors stay in `out`)
-  } catch (const std::exception& e) {
-    out.ThrowIfFailed();  // the OS reason, when the write failed
-    throw InputError("output " + out.Target() + ": " + e.what());
-  }
-  out.ThrowIfFailed();
-}
-
 WriteStats WriteImageRows(OutputFile& out, ImageFormat fmt, Point2i fullResolution, const Bounds2i& dw,
-                          const RowSource& sourceRows, const WriteOptions& opts, const Metadata& sourceMd) {
+                          const RowSource& sourceRows, const WriteOptions& opts, const Metadata& md) {
+  const FormatSpec& spec = SpecOf(fmt);
   WriteStats st;
+  if (!spec.banded()) {  // through a whole image, which WriteImage scales by --exposure
+    Image img;
+    img.fullResolution = fullResolution;
+    img.dataWindow = dw;
+    img.rgb.resize(size_t(dw.Area()) * 3);
+    const int bandRows = BandRows(dw.Width(), dw.Height());
+    const size_t rowFloats = size_t(dw.Width()) * 3;
+    for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows)
+      sourceRows(y0, std::min(dw.pMax.y, y0 + bandRows), img.rgb.data() + size_t(y0 - dw.pMin.y) * rowFloats);
+    return WriteImage(out, fmt, img, opts, md);
+  }
   // --exposure scales each band as it is produced; the metadata records it
   const float factor = opts.display.Factor();
   const RowSource rows = [&](int y0, int y1, float* rgb) {
     sourceRows(y0, y1, rgb);
     ScaleValues(rgb, size_t(y1 - y0) * size_t(dw.Width()) * 3, factor);
   };
-  const Metadata md = WithDisplay(sourceMd, fmt, opts.display);
-  const int w = dw.Width(), h = dw.Height();
-  const size_t rowFloats = size_t(w) * 3;
-  const int bandRows = BandRows(w, h);
-  std::vector<float> band(rowFloats * size_t(bandRows));
-  if (fmt == ImageFormat::PFM) {
-    // pbrt-v3's layout: rows bottom to top
-    char head[64];
-    const int n = std::snprintf(head, sizeof head, "PF\n%d %d\n%f\n", w, h, -1.0);
-    out.Write(head, size_t(n));
-    for (int y1 = dw.pMax.y; y1 > dw.pMin.y;) {
-      const int y0 = std::max(dw.pMin.y, y1 - bandRows);
-      rows(y0, y1, band.data());
-      for (int y = y1 - 1; y >= y0; --y) out.Write(band.data() + size_t(y - y0) * rowFloats, sizeof(float) * rowFloats);
-      y1 = y0;
-    }
-    return st;
-  }
-  if (!SpecOf(fmt).banded) {
-    Image img;
-    img.fullResolution = fullResolution;
-    img.dataWindow = dw;
-    img.rgb.resize(size_t(dw.Area()) * 3);
-    for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows)
-      sourceRows(y0, std::min(dw.pMax.y, y0 + bandRows), img.rgb.data() + size_t(y0 - dw.pMin.y) * rowFloats);
-    return WriteImage(out, fmt, img, opts, sourceMd);  // which applies the display transform
-  }
-  const bool half = opts.half;
-  const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i(fullResolution.x - 1, fullResolution.y - 1));
-  const Imath::Box2i data(Imath::V2i(dw.pMin.x, dw.pMin.y), Imath::V2i(dw.pMax.x - 1, dw.pMax.y - 1));
-  Imf::Header header(display, data, 1.f, Imath::V2f(0, 0), 1.f, Imf::INCREASING_Y, ParseCompression(opts.exrCompression));
-  for (const char* n : {"R", "G", "B"}) header.channels().insert(n, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
-  for (auto& kv : md.strings) header.insert("pbrtfilm:" + kv.first, Imf::StringAttribute(kv.second));
-  for (auto& kv : md.floats) header.insert("pbrtfilm:" + kv.first, Imf::FloatAttribute(kv.second));
-  const int threads = header.compression() == Imf::NO_COMPRESSION ? 0 : std::max(1, opts.threads);
-  std::vector<Imath::half> hband(half ? band.size() : 0);
-  const size_t es = half ? sizeof(Imath::half) : sizeof(float), xs = es * 3, ys = xs * size_t(w);
-  try {
-    if (threads > 1 && Imf::globalThreadCount() < threads) Imf::setGlobalThreadCount(threads);
-    ExrStream stream(out);
-    Imf::OutputFile exr(stream, header, threads);
-    for (int y0 = dw.pMin.y; y0 < dw.pMax.y; y0 += bandRows) {
-      const int y1 = std::min(dw.pMax.y, y0 + bandRows);
-      rows(y0, y1, band.data());
-      const size_t nv = size_t(y1 - y0) * rowFloats;
-      if (half)
-        for (size_t i = 0; i < nv; ++i) {
-          float v = band[i];
-          if (std::isfinite(v) && std::abs(v) > 65504.f) {  // inf stays inf; finite overflow is clamped
-            v = std::copysign(65504.f, v);
-            ++st.halfOverflow;
-          }
-          hband[i] = Imath::half(v);
-        }
-      // the band's frame buffer, addressed by absolute pixel coordinates
-      const char* data0 = half ? reinterpret_cast<const char*>(hband.data()) : reinterpret_cast<const char*>(band.data());
-      const char* base = data0 - ptrdiff_t(dw.pMin.x) * ptrdiff_t(xs) - ptrdiff_t(y0) * ptrdiff_t(ys);
-      Imf::FrameBuffer fb;
-      for (int c = 0; c < 3; ++c)
-        fb.insert(c == 0 ? "R" : c == 1 ? "G" : "B",
-                  Imf::Slice(half ? Imf::HALF : Imf::FLOAT, const_cast<char*>(base) + size_t(c) * es, xs, ys));
-      exr.setFrameBuffer(fb);
-      exr.writePixels(y1 - y0);
-    }
-  } catch (const std::bad_alloc&) {
-    throw;
-  } catch (const InputError&) {
-    throw;  // from the rows (a policy), or the output's own failure
-  } catch (const std::exception& e) {
-    out.ThrowIfFailed();
-    throw InputError("output " + out.Target() + ": " + e.what());
-  }
-  out.ThrowIfFailed();
+  spec.writeBands(out, fullResolution, dw, rows, opts, WithDisplay(md, fmt, opts.display), st);
   return st;
 }
 
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
-                      const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
+                      const ExtraChannels& extra) {
   const ImageFormat fmt = FormatFromPath(path);
   ValidateWriteOptions(fmt, opts, extra.size());
   OutputFile out(path, opts.output);
@@ -378,7 +190,7 @@ WriteStats WriteImage(const std::string& path, const Image& img, const WriteOpti
 }
 
 WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& source, const WriteOptions& opts,
-                      const Metadata& sourceMd, const std::vector<std::pair<std::string, std::vector<float>>>& extra) {
+                      const Metadata& md, const ExtraChannels& extra) {
   // --exposure: the image scaled (a copy: the caller's stays as developed)
   const float factor = opts.display.Factor();
   Image scaled;
@@ -386,91 +198,19 @@ WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& source, con
     scaled = source;
     ScaleValues(scaled.rgb.data(), scaled.rgb.size(), factor);
   }
-  const Image& img = factor != 1.f ? scaled : source;
-  const Metadata md = WithDisplay(sourceMd, fmt, opts.display);
-  const Tonemap curve = opts.display.tonemap;
   WriteStats st;
-  if (fmt == ImageFormat::PFM) {
-    WritePFM(out, img);
-    return st;
-  }
-  const int w = img.Width(), h = img.Height();
-  const FormatSpec& spec = SpecOf(fmt);
-  const bool eightBit = spec.eightBit;
-  const bool extraOk = spec.extraChannels;
-  const int nch = 3 + (extraOk ? int(extra.size()) : 0);
-  std::vector<std::string> names = {"R", "G", "B"};
-  if (extraOk)
-    for (auto& e : extra) names.push_back(e.first);
-
-  const size_t npix = size_t(w) * size_t(h);
-  std::vector<float, DefaultInitAllocator<float>> fbuf;
-  std::vector<uint8_t> bbuf;
-  // a plain float RGB EXR is written straight from the image
-  const bool direct = fmt == ImageFormat::EXR && nch == 3 && !opts.half;
-  if (direct) {
-  } else if (eightBit) {
-    bbuf.resize(npix * 3);
-    for (size_t i = 0; i < npix * 3; ++i) {
-      st.nanWritten += std::isnan(img.rgb[i]);
-      bbuf[i] = ToSRGB8(ApplyTonemap(curve, img.rgb[i]));
-    }
-  } else {
-    fbuf.resize(npix * size_t(nch));
-    for (size_t p = 0; p < npix; ++p) {
-      for (int c = 0; c < 3; ++c) fbuf[p * size_t(nch) + size_t(c)] = img.rgb[p * 3 + size_t(c)];
-      for (int e = 3; e < nch; ++e) fbuf[p * size_t(nch) + size_t(e)] = extra[size_t(e - 3)].second[p];
-    }
-    if (fmt == ImageFormat::EXR && opts.half)
-      for (float& v : fbuf)
-        if (std::isfinite(v) && std::abs(v) > 65504.f) {  // inf stays inf; finite overflow is clamped
-          v = std::copysign(65504.f, v);
-          ++st.halfOverflow;
-        }
-  }
-
-  if (fmt == ImageFormat::EXR) {
-    WriteImageEXR(out, img, opts, md, names, direct ? img.rgb.data() : fbuf.data(), nch);
-    return st;
-  }
-
-  std::vector<std::string> keys;
-  std::vector<const char*> names_c, skeys, svals, fkeys;
-  std::vector<float> fvals;
-  for (auto& n : names) names_c.push_back(n.c_str());
-  for (auto& kv : md.strings) keys.push_back("pbrtfilm:" + kv.first);
-  for (auto& kv : md.floats) keys.push_back("pbrtfilm:" + kv.first);
-  for (size_t i = 0; i < md.strings.size(); ++i) {
-    skeys.push_back(keys[i].c_str());
-    svals.push_back(md.strings[i].second.c_str());
-  }
-  for (size_t i = 0; i < md.floats.size(); ++i) {
-    fkeys.push_back(keys[md.strings.size() + i].c_str());
-    fvals.push_back(md.floats[i].second);
-  }
-  PbrtfilmOiioImage oi{};
-  oi.width = w;
-  oi.height = h;
-  oi.x = img.dataWindow.pMin.x;
-  oi.y = img.dataWindow.pMin.y;
-  oi.fullWidth = img.fullResolution.x;
-  oi.fullHeight = img.fullResolution.y;
-  oi.channels = eightBit ? 3 : nch;
-  oi.channelNames = names_c.data();
-  oi.isUint8 = eightBit;
-  oi.data = eightBit ? static_cast<const void*>(bbuf.data()) : static_cast<const void*>(fbuf.data());
-  oi.nStrings = int(skeys.size());
-  oi.stringKeys = skeys.data();
-  oi.stringValues = svals.data();
-  oi.nFloats = int(fkeys.size());
-  oi.floatKeys = fkeys.data();
-  oi.floatValues = fvals.data();
-  PbrtfilmOiioSink sink{&out, &SinkWrite, out.Target().c_str()};
-  char err[1024] = "";
-  const int rc = LoadOiioWriter(out.Target())(FormatName(fmt), &sink, &oi, err, sizeof err);
-  out.ThrowIfFailed();  // a failed write, with its OS reason
-  if (rc != 0) throw InputError("output " + out.Target() + ": " + err);
+  SpecOf(fmt).write(out, fmt, factor != 1.f ? scaled : source, opts, WithDisplay(md, fmt, opts.display), extra, st);
   return st;
+}
+
+std::vector<float, DefaultInitAllocator<float>> InterleaveChannels(const Image& img, const ExtraChannels& extra) {
+  const size_t npix = size_t(img.Width()) * size_t(img.Height()), nch = 3 + extra.size();
+  std::vector<float, DefaultInitAllocator<float>> out(npix * nch);
+  for (size_t p = 0; p < npix; ++p) {
+    for (size_t c = 0; c < 3; ++c) out[p * nch + c] = img.rgb[p * 3 + c];
+    for (size_t e = 0; e < extra.size(); ++e) out[p * nch + 3 + e] = extra[e].second[p];
+  }
+  return out;
 }
 
 void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extraChannels) {
@@ -481,7 +221,7 @@ void ValidateWriteOptions(ImageFormat fmt, const WriteOptions& opts, size_t extr
     if (!opts.exrCompression.empty())
       throw UsageError("--exr-compression applies to EXR output only, not " + name);
   } else if (!opts.exrCompression.empty()) {
-    ParseCompression(opts.exrCompression);
+    CheckExrCompression(opts.exrCompression);
   }
   if (extraChannels && !spec.extraChannels)
     throw UsageError("--aov channels need EXR or TIFF output; " + name + " has only R, G, B");

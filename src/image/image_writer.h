@@ -16,10 +16,28 @@ namespace pbrtfilm {
 
 enum class ImageFormat { EXR, PNG, PFM, TIFF, HDR };
 
+// What a format keeps of the metadata: nothing (PFM, HDR), text only (PNG:
+// a float is kept only if written as a string), strings and floats (EXR, TIFF).
+enum class Attributes { None, Text, Typed };
+struct WriteOptions;
+struct Metadata;
+struct WriteStats;
+using ExtraChannels = std::vector<std::pair<std::string, std::vector<float>>>;
+// An image produced band by band: fills rows [y0, y1) of the data window
+// (image coordinates), width * 3 floats per row, into `rgb`.
+using RowSource = std::function<void(int y0, int y1, float* rgb)>;
+// A format's writers (format_writers.h; one file per writer). The image is
+// already scaled by --exposure and the metadata records the display options.
+using WholeImageWriter = void (*)(OutputFile& out, ImageFormat fmt, const Image& img, const WriteOptions& opts,
+                                  const Metadata& md, const ExtraChannels& extra, WriteStats& st);
+using BandWriter = void (*)(OutputFile& out, Point2i fullResolution, const Bounds2i& dataWindow, const RowSource& rows,
+                            const WriteOptions& opts, const Metadata& md, WriteStats& st);
+
 // Each output format described in one place: how it is named and recognised,
-// what it stores and how it is written. WriteImage, the option checks, the
-// band-by-band path and the memory estimate read it; a new format is a row
-// here (and, written through OpenImageIO, nothing else).
+// what it stores and the functions that write it. WriteImage and
+// WriteImageRows dispatch through it, the option checks and the memory
+// estimate read it: a new format is a row here and its writer's file (a
+// format OpenImageIO writes: the row alone).
 struct FormatSpec {
   ImageFormat format;
   const char* label;               // "EXR", in messages
@@ -28,9 +46,12 @@ struct FormatSpec {
   bool eightBit;                   // 8-bit sRGB (values clamped, NaN written as 0)
   bool halfAndCompression;         // --half and --exr-compression apply
   bool extraChannels;              // --aov channels after R, G, B
-  bool banded;                     // WriteImageRows writes it band by band, never whole
+  Attributes attributes;           // which of the pbrtfilm:* attributes it keeps
   bool readsImage;                 // float R, G, B written from the image itself (no interleaved copy),
                                    // unless extra channels or --half make the writer build one
+  WholeImageWriter write;          // the whole image
+  BandWriter writeBands;           // band by band, never whole (R, G, B only); nullptr: through a whole image
+  bool banded() const { return writeBands != nullptr; }
 };
 const std::vector<FormatSpec>& AllFormats();
 const FormatSpec& SpecOf(ImageFormat f);
@@ -71,14 +92,11 @@ struct WriteStats {
 // Writes `img` to `path` atomically. Extra channels (name, values) are written
 // after R, G, B (EXR, TIFF).
 WriteStats WriteImage(const std::string& path, const Image& img, const WriteOptions& opts, const Metadata& md,
-                      const std::vector<std::pair<std::string, std::vector<float>>>& extra = {});
+                      const ExtraChannels& extra = {});
 // The same into an OutputFile opened before the work; the caller commits it.
 WriteStats WriteImage(OutputFile& out, ImageFormat fmt, const Image& img, const WriteOptions& opts, const Metadata& md,
-                      const std::vector<std::pair<std::string, std::vector<float>>>& extra = {});
+                      const ExtraChannels& extra = {});
 
-// An image produced band by band: fills rows [y0, y1) of the data window
-// (image coordinates), width * 3 floats per row, into `rgb`.
-using RowSource = std::function<void(int y0, int y1, float* rgb)>;
 // Writes the image `rows` produces without holding it whole: EXR (RGB, float
 // or half) in bands of 64 rows from the top, PFM in bands from the bottom;
 // the same bytes as WriteImage of the whole image. Other formats (and extra

@@ -1,4 +1,5 @@
 #include "pipeline/chunk_feed.h"
+#include "base/clock.h"
 
 #include <chrono>
 #include <cstdio>
@@ -9,10 +10,6 @@
 
 namespace pbrtfilm {
 
-using Clock = std::chrono::steady_clock;
-static double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 namespace {
 

@@ -1,4 +1,5 @@
 #include "pipeline/film_output.h"
+#include "base/clock.h"
 
 #include <chrono>
 #include <cmath>
@@ -10,10 +11,6 @@
 
 namespace pbrtfilm {
 
-using Clock = std::chrono::steady_clock;
-static double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 // Counts the non-finite pixels of rows starting at image row y0 (and zeroes
 // them when `zero`), in row order, so the first one is the first in the image.
@@ -59,7 +56,7 @@ FilmOutputResult WriteFilm(OutputFile& out, std::shared_ptr<Film> filmPtr, const
     return r;
   }
   const Bounds2i dw = film.GetCroppedPixelBounds();
-  if (SpecOf(job.format).banded && job.aovs.empty() && !job.halves) {
+  if (SpecOf(job.format).banded() && job.aovs.empty() && !job.halves) {
     // the counts the metadata needs, from a first pass in bands; the writer
     // develops the bands again as it writes them
     const int bandRows = BandRows(dw.Width(), dw.Height());

@@ -1,4 +1,5 @@
 #include "pipeline/reconstruct.h"
+#include "base/clock.h"
 #include "pipeline/report.h"
 #include "pipeline/replay.h"
 
@@ -35,10 +36,6 @@
 
 namespace pbrtfilm {
 
-using Clock = std::chrono::steady_clock;
-static double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
@@ -572,7 +569,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   uint64_t out = 0;
   if (o.write.partial) {
     out = px * (uint64_t(planes) + 3) * 2 * sizeof(float);  // hi/lo float pairs of every plane
-  } else if (o.write.deferDevelop && o.develop.aovs.empty() && !o.write.output.empty() && SpecOf(OutputFormat(o.write.output, o.write.format)).banded) {
+  } else if (o.write.deferDevelop && o.develop.aovs.empty() && !o.write.output.empty() && SpecOf(OutputFormat(o.write.output, o.write.format)).banded()) {
     const Bounds2i cb = CroppedPixelBounds(h.fullResolution, crop);
     // the band of the stats pass and the writer's band (+ its half copy)
     out = uint64_t(cb.Width()) * uint64_t(BandRows(cb.Width(), cb.Height())) * 3 * (2 * sizeof(float) + 2);

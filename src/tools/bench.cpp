@@ -1,4 +1,5 @@
 #include "tools/bench.h"
+#include "base/clock.h"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -30,7 +31,6 @@ namespace pbrtfilm {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string Num(double v, const char* fmt = "%.4g") {
@@ -214,7 +214,7 @@ BenchResult RunBench(const BenchOptions& o) {
     for (int k = 0; k < o.repeat; ++k) {
       const auto t0 = Clock::now();
       ReconstructResult r = Reconstruct(ro);
-      row.walls.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      row.walls.push_back(SecondsSince(t0));
       phases.push_back(r.timings);
       if (k + 1 == o.repeat) last = std::move(r);
     }
