@@ -9,6 +9,27 @@
 
 namespace pbrtfilm {
 
+const StreamFormat* StreamFormatOf(const std::function<int(size_t)>& byte) {
+  static const StreamFormat kFormats[] = {
+      {"gzip", "\x1f\x8b", 2, true, StreamCodec::Gzip, ""},
+      {"zstd", "\x28\xb5\x2f\xfd", 4, true, StreamCodec::Zstd, ""},
+      {"xz", "\xfd" "7zXZ\0", 6, false, StreamCodec::Gzip, "xzcat"},
+      {"bzip2", "BZh", 3, false, StreamCodec::Gzip, "bzcat"},  // and a block size digit
+  };
+  for (const StreamFormat& f : kFormats) {
+    size_t i = 0;
+    while (i < f.magicBytes && byte(i) == int(static_cast<unsigned char>(f.magic[i]))) ++i;
+    if (i < f.magicBytes) continue;
+    if (f.name == std::string("bzip2") && !(byte(3) >= '1' && byte(3) <= '9')) continue;
+    return &f;
+  }
+  return nullptr;
+}
+
+const StreamFormat* StreamFormatOf(const unsigned char* bytes, size_t n) {
+  return StreamFormatOf([&](size_t i) { return i < n ? int(bytes[i]) : -1; });
+}
+
 const char* StreamCodecName(StreamCodec c) { return c == StreamCodec::Gzip ? "gzip" : "zstd"; }
 
 namespace {

@@ -23,6 +23,24 @@ namespace pbrtfilm {
 enum class StreamCodec { Gzip, Zstd };
 const char* StreamCodecName(StreamCodec c);
 
+// The compressed streams a dump may arrive in, told by their first bytes:
+// gzip and zstd are decoded as they arrive; xz and bzip2 are named, with the
+// tool that decodes them.
+struct StreamFormat {
+  const char* name;      // "gzip"
+  const char* magic;
+  size_t magicBytes;
+  bool decoded;          // pbrtfilm decodes it (codec); else `tool` does
+  StreamCodec codec;
+  const char* tool;      // "xzcat"
+};
+// The stream format whose magic the input starts with, or nullptr. byte(i)
+// gives the input's byte i (-1 past its end), asked for only as far as the
+// bytes match, so that a pipe need not send more than it has.
+const StreamFormat* StreamFormatOf(const std::function<int(size_t)>& byte);
+// The same for the first n bytes of a buffer.
+const StreamFormat* StreamFormatOf(const unsigned char* bytes, size_t n);
+
 // Decodes one compressed stream (gzip members or zstd frames, one after the
 // other) pulled through `pull` (one read: returns what arrived, 0 at the end).
 // Decode throws InputError naming `name`, the offset in the decompressed

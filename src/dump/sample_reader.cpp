@@ -775,20 +775,6 @@ bool StartsWith(ByteInput& in, const char* magic, size_t n) {
   return true;
 }
 
-struct Compression {
-  const char* name;
-  const char* magic;
-  size_t magicBytes;
-  const char* tools;
-};
-
-const Compression kCompressions[] = {
-    {"gzip", "\x1f\x8b", 2, ""},
-    {"zstd", "\x28\xb5\x2f\xfd", 4, ""},
-    {"xz", "\xfd" "7zXZ\0", 6, "xzcat"},
-    {"bzip2", "BZh", 3, "bzcat"},  // and a block size digit, checked below
-};
-
 bool IsBlank(int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 
 }  // namespace
@@ -798,20 +784,14 @@ std::unique_ptr<SampleSource> OpenDump(std::unique_ptr<ByteInput> in, const Read
   // may not send more until we answer).
   // gzip and zstd are decoded here, below both readers (so a compressed JSON
   // dump reads too); the other two are named with their tool.
-  for (const Compression& c : kCompressions) {
-    if (!StartsWith(*in, c.magic, c.magicBytes)) continue;
-    if (c.name == std::string("bzip2")) {
-      const int level = in->PeekByte(3);
-      if (level < '1' || level > '9') continue;
-    }
-    const bool ours = c.name == std::string("gzip") || c.name == std::string("zstd");
+  if (const StreamFormat* c = StreamFormatOf([&](size_t i) { return in->PeekByte(i); })) {
     if (in->Decoding())
-      throw InputError::AtOffset(in->Name(), 0, std::string("compressed twice (") + c.name +
+      throw InputError::AtOffset(in->Name(), 0, std::string("compressed twice (") + c->name +
                                                     " inside the outer stream): decompress the outer one first");
-    if (!ours)
-      throw InputError::AtOffset(in->Name(), 0, std::string("compressed input (") + c.name + "): decompress with " +
-                                                    c.tools + " and read from -");
-    in->StartDecoding(c.name == std::string("gzip") ? StreamCodec::Gzip : StreamCodec::Zstd);
+    if (!c->decoded)
+      throw InputError::AtOffset(in->Name(), 0, std::string("compressed input (") + c->name + "): decompress with " +
+                                                    c->tool + " and read from -");
+    in->StartDecoding(c->codec);
     return OpenDump(std::move(in), opts);
   }
   // JSON: the first byte that is not blank (after a UTF-8 byte order mark)

@@ -1,4 +1,5 @@
 #include "image/image_info.h"
+#include "dump/compress.h"
 
 #include <sys/stat.h>
 
@@ -25,8 +26,7 @@ bool LooksLikeDump(const std::string& path) {
   auto starts = [&](const char* magic, size_t len) { return n >= len && std::memcmp(b, magic, len) == 0; };
   if (starts("PBRTSMP", 7)) return true;
   // compressed (gzip, zstd, xz, bzip2): the dump reader names the decompressor
-  if (starts("\x1f\x8b", 2) || starts("\x28\xb5\x2f\xfd", 4) || starts("\xfd" "7zXZ", 5) || starts("BZh", 3))
-    return true;
+  if (StreamFormatOf(b, n)) return true;
   size_t i = starts("\xef\xbb\xbf", 3) ? 3 : 0;  // a byte order mark
   while (i < n && (b[i] == ' ' || b[i] == '\t' || b[i] == '\n' || b[i] == '\r')) ++i;
   return i < n && b[i] == '{';
