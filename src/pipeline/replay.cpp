@@ -120,181 +120,156 @@ struct ReadyBlock {
   std::vector<Record> recs;
 };
 
-}  // namespace
+// The block being read: its records while they all lie in one tile.
+struct OpenBlock {
+  bool open = false, scattered = false;
+  uint32_t input = 0;
+  uint64_t block = 0;
+  int minX = 0, maxX = 0, minY = 0, maxY = 0;
+  std::vector<Record> recs;
+};
 
-ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t firstSample,
-                          const std::vector<InputInfo>* inputs) {
-  const FilmSettings& fs = o.film;
-  if (fs.tableSize != 16) throw UsageError("--precision pbrt-v3 uses pbrt-v3's 16-bin filter table (--filter-table 16)");
-  const Bounds2i cpb = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
-  if (cpb.Empty()) throw UsageError("the crop window covers no pixel");
-  const Bounds2i sb = SampleBounds(cpb, fs.filter.radius);
-  const FilterTable table = FilterTable::Make(fs.filter, 16);
-  const Consts c{&table, fs.filter.radius, {1 / fs.filter.radius.x, 1 / fs.filter.radius.y}, fs.maxSampleLuminance};
-  const bool xyzInput = fs.header.color == ColorSpace::XYZ;
-  const int tilesX = (sb.Width() + kPbrtTile - 1) / kPbrtTile, tilesY = (sb.Height() + kPbrtTile - 1) / kPbrtTile;
-  auto tileSampleBounds = [&](int tile) {
-    const int tx = tile % tilesX, ty = tile / tilesX;
-    Bounds2i b;
-    b.pMin = {sb.pMin.x + kPbrtTile * tx, sb.pMin.y + kPbrtTile * ty};
-    b.pMax = {std::min(b.pMin.x + kPbrtTile, sb.pMax.x), std::min(b.pMin.y + kPbrtTile, sb.pMax.y)};
-    return b;
-  };
+// pbrt-v3's 16 x 16 tiles of the sample bounds, and where each camera sample
+// goes: a block whose records all lie in one tile becomes that tile's
+// FilmTile, as pbrt-v3 rendered it; the records of the other blocks go to a
+// fallback tile per tile, in dump order.
+class TileRouter {
+ public:
+  TileRouter(const Bounds2i& sb, const Bounds2i& cpb, const Consts& c, int threads, ReplayResult& res)
+      : sb_(sb), cpb_(cpb), c_(c), threads_(threads), res_(res),
+        tilesX_((sb.Width() + kPbrtTile - 1) / kPbrtTile), tilesY_((sb.Height() + kPbrtTile - 1) / kPbrtTile),
+        fallback_(size_t(tilesX_) * size_t(tilesY_)), pending_(fallback_.size()) {}
 
-  FloatFilm film(cpb);
-  ReplayResult res;
-  SchedulerStats& st = res.stats;
-  std::vector<std::unique_ptr<FloatTile>> fallback(size_t(tilesX) * size_t(tilesY));
-  std::vector<std::vector<Record>> pending(fallback.size());
-  std::vector<int> pendingTiles;
-  std::vector<ReadyBlock> ready;
-
-  // The block being read: its records while they all lie in one tile.
-  struct Open {
-    bool open = false, scattered = false;
-    uint32_t input = 0;
-    uint64_t block = 0;
-    int minX = 0, maxX = 0, minY = 0, maxY = 0;
-    std::vector<Record> recs;
-  } cur;
-  auto toFallback = [&](const Record& r) {
-    const int x = std::min(std::max(FloorToInt(r.px), sb.pMin.x), sb.pMax.x - 1);
-    const int y = std::min(std::max(FloorToInt(r.py), sb.pMin.y), sb.pMax.y - 1);
-    const int tile = ((y - sb.pMin.y) / kPbrtTile) * tilesX + (x - sb.pMin.x) / kPbrtTile;
-    if (pending[size_t(tile)].empty()) pendingTiles.push_back(tile);
-    pending[size_t(tile)].push_back(r);
-  };
-  // The tile whose closed 16 x 16 box holds pixels [minX, maxX] x [minY, maxY]
-  // (a pixel on the far edge: pFilm = pixel + u rounded up to the next
-  // integer), or -1.
-  auto fittingTile = [&](const Open& b) {
-    if (b.minX < sb.pMin.x || b.minY < sb.pMin.y) return -1;
-    const int tx = FloorDiv(b.minX - sb.pMin.x, kPbrtTile), ty = FloorDiv(b.minY - sb.pMin.y, kPbrtTile);
-    if (tx >= tilesX || ty >= tilesY) return -1;
-    if (b.maxX > sb.pMin.x + kPbrtTile * tx + kPbrtTile || b.maxY > sb.pMin.y + kPbrtTile * ty + kPbrtTile) return -1;
-    return ty * tilesX + tx;
-  };
-  auto close = [&] {
-    if (!cur.open) return;
-    if (!cur.scattered && !cur.recs.empty()) {
-      ready.push_back({fittingTile(cur), std::move(cur.recs)});
-      ++res.tileBlocks;
-    } else if (cur.scattered) {
-      ++res.fallbackBlocks;
+  void Add(const Record& r, uint32_t input, uint64_t block) {
+    if (!cur_.open || cur_.input != input || cur_.block != block) {
+      Close();
+      cur_.open = true;
+      cur_.input = input;
+      cur_.block = block;
     }
-    cur = Open{};
-  };
-  auto add = [&](const Record& r, uint32_t input, uint64_t block) {
-    if (!cur.open || cur.input != input || cur.block != block) {
-      close();
-      cur.open = true;
-      cur.input = input;
-      cur.block = block;
-    }
-    if (cur.scattered) return toFallback(r);
+    if (cur_.scattered) return ToFallback(r);
     const int x = FloorToInt(r.px), y = FloorToInt(r.py);
-    if (cur.recs.empty()) {
-      cur.minX = cur.maxX = x;
-      cur.minY = cur.maxY = y;
+    if (cur_.recs.empty()) {
+      cur_.minX = cur_.maxX = x;
+      cur_.minY = cur_.maxY = y;
     } else {
-      cur.minX = std::min(cur.minX, x);
-      cur.maxX = std::max(cur.maxX, x);
-      cur.minY = std::min(cur.minY, y);
-      cur.maxY = std::max(cur.maxY, y);
+      cur_.minX = std::min(cur_.minX, x);
+      cur_.maxX = std::max(cur_.maxX, x);
+      cur_.minY = std::min(cur_.minY, y);
+      cur_.maxY = std::max(cur_.maxY, y);
     }
-    if (fittingTile(cur) < 0) {  // not one pbrt-v3 tile: this block is tiled by pixel
-      cur.scattered = true;
-      for (const Record& q : cur.recs) toFallback(q);
-      std::vector<Record>().swap(cur.recs);
-      toFallback(r);
+    if (FittingTile(cur_) < 0) {  // not one pbrt-v3 tile: this block is tiled by pixel
+      cur_.scattered = true;
+      for (const Record& q : cur_.recs) ToFallback(q);
+      std::vector<Record>().swap(cur_.recs);
+      ToFallback(r);
       return;
     }
-    cur.recs.push_back(r);
-  };
+    cur_.recs.push_back(r);
+  }
+
+  void Close() {
+    if (!cur_.open) return;
+    if (!cur_.scattered && !cur_.recs.empty()) {
+      ready_.push_back({FittingTile(cur_), std::move(cur_.recs)});
+      ++res_.tileBlocks;
+    } else if (cur_.scattered) {
+      ++res_.fallbackBlocks;
+    }
+    cur_ = OpenBlock{};
+  }
+
   // Builds the finished blocks' FilmTiles on the workers and merges them in
   // file order; adds the pending records to their fallback tiles (one worker
   // per tile, records in dump order).
-  auto flush = [&] {
-    std::vector<std::unique_ptr<FloatTile>> built(ready.size());
-    ParallelFor(o.threads, ready.size(), [&](size_t i) {
-      built[i] = std::make_unique<FloatTile>(TilePixelBounds(tileSampleBounds(ready[i].tile), c.radius, cpb));
-      for (const Record& r : ready[i].recs) AddSample(*built[i], c, r);
+  void Flush(FloatFilm& film) {
+    std::vector<std::unique_ptr<FloatTile>> built(ready_.size());
+    ParallelFor(threads_, ready_.size(), [&](size_t i) {
+      built[i] = std::make_unique<FloatTile>(TilePixelBounds(TileSampleBounds(ready_[i].tile), c_.radius, cpb_));
+      for (const Record& r : ready_[i].recs) AddSample(*built[i], c_, r);
     });
     for (auto& t : built) film.Merge(*t);
-    ready.clear();
-    ParallelFor(o.threads, pendingTiles.size(), [&](size_t k) {
-      const size_t tile = size_t(pendingTiles[k]);
-      if (!fallback[tile]) {
-        fallback[tile] = std::make_unique<FloatTile>(TilePixelBounds(tileSampleBounds(int(tile)), c.radius, cpb));
-        ++res.fallbackTiles;  // (one worker per tile: no race)
+    ready_.clear();
+    ParallelFor(threads_, pendingTiles_.size(), [&](size_t k) {
+      const size_t tile = size_t(pendingTiles_[k]);
+      if (!fallback_[tile]) {
+        fallback_[tile] = std::make_unique<FloatTile>(TilePixelBounds(TileSampleBounds(int(tile)), c_.radius, cpb_));
+        ++res_.fallbackTiles;  // (one worker per tile: no race)
       }
-      for (const Record& r : pending[tile]) AddSample(*fallback[tile], c, r);
-      std::vector<Record>().swap(pending[tile]);
+      for (const Record& r : pending_[tile]) AddSample(*fallback_[tile], c_, r);
+      std::vector<Record>().swap(pending_[tile]);
     });
-    pendingTiles.clear();
-  };
-
-  SampleChunk chunk;
-  uint64_t nSamples = firstSample, nSplats = 0;
-  const std::vector<InputInfo> names = inputs ? *inputs : src.Inputs();
-  const RecordRules rules{cpb, fs.filter.radius, ColorSpace::RGB, {fs.invalid, fs.negative}, false};
-  RecordTally tally;
-  while (src.Next(chunk)) try {
-    DecodeBlocks(chunk);  // a run's source leaves compressed blocks to its consumer
-    chunk.firstSample = nSamples;
-    chunk.firstSplat = nSplats;
-    if (xyzInput)  // pbrt-v3 films are RGB: each record's XYZ to RGB first, in float
-      for (RecordVector* v : {&chunk.samples, &chunk.splats})
-        for (Record& r : *v) {
-          float rgb[3];
-          XYZToRGBf(r.L, rgb);
-          for (int k = 0; k < 3; ++k) r.L[k] = rgb[k];
-        }
-    // camera samples in file order, each with its span's block; splats in
-    // file order as Film::AddSplat (film.cpp 142-167)
-    size_t span = 0;
-    VisitRecords(
-        chunk, rules, tally,
-        [&](const Record& r, size_t i, int) {
-          const std::vector<RecordSpan>& sp = chunk.spans;
-          while (span < sp.size() && (sp[span].kind != 1 || i >= sp[span].first + sp[span].count)) ++span;
-          add(r, chunk.input, span < sp.size() ? sp[span].block : 0);
-        },
-        [&](const Record& r, float* v, size_t, int) {
-          const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
-          if (!cpb.InsideExclusive(p)) {
-            ++st.splatsOutside;
-            return;
-          }
-          if (Yf(v) > fs.maxSampleLuminance) {
-            const float s = fs.maxSampleLuminance / Yf(v);
-            for (int k = 0; k < 3; ++k) v[k] *= s;
-          }
-          float x3[3];
-          RGBToXYZf(v, x3);
-          const size_t pi = film.Index(p.x, p.y);
-          for (int k = 0; k < 3; ++k) film.splat[pi * 3 + size_t(k)] += x3[k];
-        });
-    nSamples += chunk.samples.size();
-    nSplats += chunk.splats.size();
-    flush();
-  } catch (const PolicyError& e) {  // the file and where in it
-    throw InputError(chunk.Where(names.at(chunk.input).name, e.kind, e.indexInChunk) + ": " + e.what());
+    pendingTiles_.clear();
   }
-  close();
-  flush();
-  // the fallback tiles after the blocks, in tile order
-  for (auto& t : fallback)
-    if (t) film.Merge(*t);
-  st.samples = nSamples - firstSample;
-  st.splats = nSplats;
-  st.sampleInvalid = std::move(tally.samples);
-  st.splatInvalid = std::move(tally.splats);
-  st.samplesZeroed = tally.zeroed;
 
-  // Film::WriteImage (film.cpp 169-211), in float
+  // The fallback tiles, after the blocks, in tile order.
+  void MergeFallback(FloatFilm& film) const {
+    for (auto& t : fallback_)
+      if (t) film.Merge(*t);
+  }
+
+ private:
+  Bounds2i TileSampleBounds(int tile) const {
+    const int tx = tile % tilesX_, ty = tile / tilesX_;
+    Bounds2i b;
+    b.pMin = {sb_.pMin.x + kPbrtTile * tx, sb_.pMin.y + kPbrtTile * ty};
+    b.pMax = {std::min(b.pMin.x + kPbrtTile, sb_.pMax.x), std::min(b.pMin.y + kPbrtTile, sb_.pMax.y)};
+    return b;
+  }
+  void ToFallback(const Record& r) {
+    const int x = std::min(std::max(FloorToInt(r.px), sb_.pMin.x), sb_.pMax.x - 1);
+    const int y = std::min(std::max(FloorToInt(r.py), sb_.pMin.y), sb_.pMax.y - 1);
+    const int tile = ((y - sb_.pMin.y) / kPbrtTile) * tilesX_ + (x - sb_.pMin.x) / kPbrtTile;
+    if (pending_[size_t(tile)].empty()) pendingTiles_.push_back(tile);
+    pending_[size_t(tile)].push_back(r);
+  }
+  // The tile whose closed 16 x 16 box holds pixels [minX, maxX] x [minY, maxY]
+  // (a pixel on the far edge: pFilm = pixel + u rounded up to the next
+  // integer), or -1.
+  int FittingTile(const OpenBlock& b) const {
+    if (b.minX < sb_.pMin.x || b.minY < sb_.pMin.y) return -1;
+    const int tx = FloorDiv(b.minX - sb_.pMin.x, kPbrtTile), ty = FloorDiv(b.minY - sb_.pMin.y, kPbrtTile);
+    if (tx >= tilesX_ || ty >= tilesY_) return -1;
+    if (b.maxX > sb_.pMin.x + kPbrtTile * tx + kPbrtTile || b.maxY > sb_.pMin.y + kPbrtTile * ty + kPbrtTile) return -1;
+    return ty * tilesX_ + tx;
+  }
+
+  const Bounds2i sb_, cpb_;
+  const Consts& c_;
+  const int threads_;
+  ReplayResult& res_;
+  const int tilesX_, tilesY_;
+  std::vector<std::unique_ptr<FloatTile>> fallback_;
+  std::vector<std::vector<Record>> pending_;
+  std::vector<int> pendingTiles_;
+  std::vector<ReadyBlock> ready_;
+  OpenBlock cur_;
+};
+
+// Film::AddSplat (film.cpp 142-167): a splat outside the crop is counted, a
+// bright one clamped, the rest added in XYZ.
+void AddSplatV3(FloatFilm& film, const Bounds2i& cpb, float maxSampleLuminance, const Record& r, float* v,
+                SchedulerStats& st) {
+  const Point2i p{FloorToInt(r.px), FloorToInt(r.py)};
+  if (!cpb.InsideExclusive(p)) {
+    ++st.splatsOutside;
+    return;
+  }
+  if (Yf(v) > maxSampleLuminance) {
+    const float s = maxSampleLuminance / Yf(v);
+    for (int k = 0; k < 3; ++k) v[k] *= s;
+  }
+  float x3[3];
+  RGBToXYZf(v, x3);
+  const size_t pi = film.Index(p.x, p.y);
+  for (int k = 0; k < 3; ++k) film.splat[pi * 3 + size_t(k)] += x3[k];
+}
+
+// Film::WriteImage (film.cpp 169-211), in float.
+void DevelopV3(const FloatFilm& film, const ReplayOptions& o, ReplayResult& res) {
+  const Bounds2i& cpb = film.cpb;
   Image& img = res.image;
-  img.fullResolution = fs.header.fullResolution;
+  img.fullResolution = o.film.header.fullResolution;
   img.dataWindow = cpb;
   img.rgb.resize(size_t(cpb.Area()) * 3);
   for (int y = cpb.pMin.y; y < cpb.pMax.y; ++y)
@@ -322,6 +297,65 @@ ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t fi
         img.rgb[i * 3 + size_t(k)] = rgb[k];
       }
     }
+}
+
+}  // namespace
+
+ReplayResult ReplayPbrtV3(SampleSource& src, const ReplayOptions& o, uint64_t firstSample,
+                          const std::vector<InputInfo>* inputs) {
+  const FilmSettings& fs = o.film;
+  if (fs.tableSize != 16) throw UsageError("--precision pbrt-v3 uses pbrt-v3's 16-bin filter table (--filter-table 16)");
+  const Bounds2i cpb = CroppedPixelBounds(fs.header.fullResolution, fs.crop);
+  if (cpb.Empty()) throw UsageError("the crop window covers no pixel");
+  const Bounds2i sb = SampleBounds(cpb, fs.filter.radius);
+  const FilterTable table = FilterTable::Make(fs.filter, 16);
+  const Consts c{&table, fs.filter.radius, {1 / fs.filter.radius.x, 1 / fs.filter.radius.y}, fs.maxSampleLuminance};
+  const bool xyzInput = fs.header.color == ColorSpace::XYZ;
+  FloatFilm film(cpb);
+  ReplayResult res;
+  SchedulerStats& st = res.stats;
+  TileRouter router(sb, cpb, c, o.threads, res);
+  SampleChunk chunk;
+  uint64_t nSamples = firstSample, nSplats = 0;
+  const std::vector<InputInfo> names = inputs ? *inputs : src.Inputs();
+  const RecordRules rules{cpb, fs.filter.radius, ColorSpace::RGB, {fs.invalid, fs.negative}, false};
+  RecordTally tally;
+  while (src.Next(chunk)) try {
+    DecodeBlocks(chunk);  // a run's source leaves compressed blocks to its consumer
+    chunk.firstSample = nSamples;
+    chunk.firstSplat = nSplats;
+    if (xyzInput)  // pbrt-v3 films are RGB: each record's XYZ to RGB first, in float
+      for (RecordVector* v : {&chunk.samples, &chunk.splats})
+        for (Record& r : *v) {
+          float rgb[3];
+          XYZToRGBf(r.L, rgb);
+          for (int k = 0; k < 3; ++k) r.L[k] = rgb[k];
+        }
+    // camera samples in file order, each with its span's block; splats in file order
+    size_t span = 0;
+    VisitRecords(
+        chunk, rules, tally,
+        [&](const Record& r, size_t i, int) {
+          const std::vector<RecordSpan>& sp = chunk.spans;
+          while (span < sp.size() && (sp[span].kind != 1 || i >= sp[span].first + sp[span].count)) ++span;
+          router.Add(r, chunk.input, span < sp.size() ? sp[span].block : 0);
+        },
+        [&](const Record& r, float* v, size_t, int) { AddSplatV3(film, cpb, fs.maxSampleLuminance, r, v, st); });
+    nSamples += chunk.samples.size();
+    nSplats += chunk.splats.size();
+    router.Flush(film);
+  } catch (const PolicyError& e) {  // the file and where in it
+    throw InputError(chunk.Where(names.at(chunk.input).name, e.kind, e.indexInChunk) + ": " + e.what());
+  }
+  router.Close();
+  router.Flush(film);
+  router.MergeFallback(film);
+  st.samples = nSamples - firstSample;
+  st.splats = nSplats;
+  st.sampleInvalid = std::move(tally.samples);
+  st.splatInvalid = std::move(tally.splats);
+  st.samplesZeroed = tally.zeroed;
+  DevelopV3(film, o, res);
   return res;
 }
 
