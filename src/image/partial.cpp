@@ -477,13 +477,11 @@ std::string ProvenanceJson(const std::vector<SourceComponent>& comps) {
   return nlohmann::json{{"schema", "pbrtfilm-provenance/1"}, {"components", list}}.dump();
 }
 
-MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOptions& opts) {
-  if (paths.empty()) throw UsageError("merge: no partial films given");
-  std::vector<Part> parts;
-  for (auto& p : paths) parts.push_back(ReadHeader(p));
-  std::vector<std::vector<SourceComponent>> comps;
-  for (const Part& p : parts) comps.push_back(ParseProvenance(p));
-  MergeResult m;
+namespace {
+
+// Every part against the first: the same resolution, film settings, filter
+// and accumulator planes. Returns the union of their windows.
+Bounds2i CheckMergeable(const std::vector<Part>& parts) {
   const Part& a = parts[0];
   Bounds2i all = a.window;
   for (size_t i = 1; i < parts.size(); ++i) {
@@ -525,24 +523,28 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
       return o;
     };
     if (strip(ca) != strip(cb)) refuse("different accumulator planes");
-    all.pMin = {std::min(all.pMin.x, b.window.pMin.x), std::min(all.pMin.y, b.window.pMin.y)};
-    all.pMax = {std::max(all.pMax.x, b.window.pMax.x), std::max(all.pMax.y, b.window.pMax.y)};
+    all = Union(all, b.window);
   }
 
-  // the settings agree: now whether the records would count twice
-  CheckProvenance(parts, comps, opts, m.warnings);
-  {
-    // the merged film over the union of the windows, and one part's buffer at a time
-    MemoryEstimate e;
-    e.baseline = CurrentRssBytes();
-    e.Add("film", Film::RequiredBytes(all, int(a.channels.size())));
-    uint64_t largest = 0;
-    for (const Part& p : parts)
-      largest = std::max<uint64_t>(largest, uint64_t(p.window.Area()) * p.channels.size() * 2 * sizeof(float));
-    e.Add("part buffer", largest);
-    e.Add("image", uint64_t(all.Area()) * 3 * sizeof(float));
-    CheckMemory(e, "merge", "merge fewer or smaller partial films at a time (merge --partial, then merge those)");
-  }
+  return all;
+}
+
+// The merged film over the union of the windows, and one part's buffer at a time.
+void CheckMergeMemory(const std::vector<Part>& parts, const Bounds2i& all) {
+  const Part& a = parts[0];
+  MemoryEstimate e;
+  e.baseline = CurrentRssBytes();
+  e.Add("film", Film::RequiredBytes(all, int(a.channels.size())));
+  uint64_t largest = 0;
+  for (const Part& p : parts)
+    largest = std::max<uint64_t>(largest, uint64_t(p.window.Area()) * p.channels.size() * 2 * sizeof(float));
+  e.Add("part buffer", largest);
+  e.Add("image", uint64_t(all.Area()) * 3 * sizeof(float));
+  CheckMemory(e, "merge", "merge fewer or smaller partial films at a time (merge --partial, then merge those)");
+}
+
+// The film the parts were made with, over the union of their windows.
+FilmSettings MergedFilmSettings(const Part& a, const Bounds2i& all) {
   FilmSettings fs;
   fs.header.fullResolution = a.res;
   fs.header.color = a.strings.count("color") && a.strings.at("color") == "xyz" ? ColorSpace::XYZ : ColorSpace::RGB;
@@ -558,72 +560,68 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
   fs.cropPixels = all;
   fs.crop = {float(all.pMin.x) / float(a.res.x), float(all.pMax.x) / float(a.res.x), float(all.pMin.y) / float(a.res.y),
              float(all.pMax.y) / float(a.res.y)};
-  m.film = std::make_shared<Film>(fs);
-  Film& film = *m.film;
-  std::vector<std::string> names = PlaneNames(film);
-  if (int(names.size()) != film.Planes() || std::count(names.begin(), names.end(), std::string()) != 0)
-    throw InputError(a.path + ": plane layout does not match its settings");
-  for (const Part& p : parts) {
-    for (auto& n : names)
-      if (std::find(p.channels.begin(), p.channels.end(), n) == p.channels.end())
-        throw InputError(p.path + ": missing accumulator plane " + n);
-  }
-  for (const Part& p : parts) {
-    const size_t w = size_t(p.window.Width()), h = size_t(p.window.Height());
-    const int np = int(p.channels.size());
-    std::vector<float> buf(w * h * size_t(2 * np));
-    try {
-      Imf::InputFile in(p.path.c_str());
-      const size_t xs = sizeof(float) * size_t(2 * np), ys = xs * w;
-      char* base = reinterpret_cast<char*>(buf.data()) - ptrdiff_t(p.window.pMin.x) * ptrdiff_t(xs) -
-                   ptrdiff_t(p.window.pMin.y) * ptrdiff_t(ys);
-      Imf::FrameBuffer fb;
-      for (int k = 0; k < np; ++k) {
-        fb.insert(p.channels[size_t(k)] + ".hi", Imf::Slice(Imf::FLOAT, base + size_t(2 * k) * sizeof(float), xs, ys));
-        fb.insert(p.channels[size_t(k)] + ".lo",
-                  Imf::Slice(Imf::FLOAT, base + size_t(2 * k + 1) * sizeof(float), xs, ys));
-      }
-      in.setFrameBuffer(fb);
-      in.readPixels(p.window.pMin.y, p.window.pMax.y - 1);
-    } catch (const std::exception& e) {
-      throw InputError(p.path + ": cannot read pixels: " + e.what());
-    }
-    std::vector<int> planeOf(size_t(np), -1);
+  return fs;
+}
+
+// One part's sums (each plane as its hi + lo pair) added to the merged film.
+void AddPart(const Part& p, Film& film, const std::vector<std::string>& names) {
+  const size_t w = size_t(p.window.Width()), h = size_t(p.window.Height());
+  const int np = int(p.channels.size());
+  std::vector<float> buf(w * h * size_t(2 * np));
+  try {
+    Imf::InputFile in(p.path.c_str());
+    const size_t xs = sizeof(float) * size_t(2 * np), ys = xs * w;
+    char* base = reinterpret_cast<char*>(buf.data()) - ptrdiff_t(p.window.pMin.x) * ptrdiff_t(xs) -
+                 ptrdiff_t(p.window.pMin.y) * ptrdiff_t(ys);
+    Imf::FrameBuffer fb;
     for (int k = 0; k < np; ++k) {
-      const std::string& n = p.channels[size_t(k)];
-      for (int q = 0; q < int(names.size()); ++q)
-        if (names[size_t(q)] == n) planeOf[size_t(k)] = q;
-      if (n == "splat.R") planeOf[size_t(k)] = 100;
-      if (n == "splat.G") planeOf[size_t(k)] = 101;
-      if (n == "splat.B") planeOf[size_t(k)] = 102;
+      fb.insert(p.channels[size_t(k)] + ".hi", Imf::Slice(Imf::FLOAT, base + size_t(2 * k) * sizeof(float), xs, ys));
+      fb.insert(p.channels[size_t(k)] + ".lo",
+                Imf::Slice(Imf::FLOAT, base + size_t(2 * k + 1) * sizeof(float), xs, ys));
     }
-    std::vector<double> vals(static_cast<size_t>(np)), planes(names.size());
-    for (int y = p.window.pMin.y; y < p.window.pMax.y; ++y)
-      for (int x = p.window.pMin.x; x < p.window.pMax.x; ++x) {
-        const float* v = &buf[(size_t(y - p.window.pMin.y) * w + size_t(x - p.window.pMin.x)) * size_t(2 * np)];
-        std::fill(planes.begin(), planes.end(), 0.0);
-        for (int k = 0; k < np; ++k) {
-          const double val = double(v[2 * k]) + double(v[2 * k + 1]);
-          if (!std::isfinite(val))
-            throw InputError(p.path + ": accumulator " + p.channels[size_t(k)] + " at (" + std::to_string(x) + ", " +
-                             std::to_string(y) + ") is " + (std::isnan(val) ? "NaN" : "infinite") +
-                             " (a partial film holds finite sums only)");
-          vals[size_t(k)] = val;
-          if (planeOf[size_t(k)] >= 0 && planeOf[size_t(k)] < 100) planes[size_t(planeOf[size_t(k)])] = val;
-        }
-        CheckPixelSums(p, film, {x, y}, planes);
-        for (int k = 0; k < np; ++k) {
-          const int q = planeOf[size_t(k)];
-          if (q >= 100)
-            film.AddToSplat({x, y}, q - 100, vals[size_t(k)]);
-          else if (q >= 0)
-            film.AddToPlane({x, y}, q, vals[size_t(k)]);
-        }
-      }
-    m.samples += StrictCount(p, "samples");
-    m.splats += StrictCount(p, "splats");
+    in.setFrameBuffer(fb);
+    in.readPixels(p.window.pMin.y, p.window.pMax.y - 1);
+  } catch (const std::exception& e) {
+    throw InputError(p.path + ": cannot read pixels: " + e.what());
   }
-  m.parts = int(parts.size());
+  std::vector<int> planeOf(size_t(np), -1);
+  for (int k = 0; k < np; ++k) {
+    const std::string& n = p.channels[size_t(k)];
+    for (int q = 0; q < int(names.size()); ++q)
+      if (names[size_t(q)] == n) planeOf[size_t(k)] = q;
+    if (n == "splat.R") planeOf[size_t(k)] = 100;
+    if (n == "splat.G") planeOf[size_t(k)] = 101;
+    if (n == "splat.B") planeOf[size_t(k)] = 102;
+  }
+  std::vector<double> vals(static_cast<size_t>(np)), planes(names.size());
+  for (int y = p.window.pMin.y; y < p.window.pMax.y; ++y)
+    for (int x = p.window.pMin.x; x < p.window.pMax.x; ++x) {
+      const float* v = &buf[(size_t(y - p.window.pMin.y) * w + size_t(x - p.window.pMin.x)) * size_t(2 * np)];
+      std::fill(planes.begin(), planes.end(), 0.0);
+      for (int k = 0; k < np; ++k) {
+        const double val = double(v[2 * k]) + double(v[2 * k + 1]);
+        if (!std::isfinite(val))
+          throw InputError(p.path + ": accumulator " + p.channels[size_t(k)] + " at (" + std::to_string(x) + ", " +
+                           std::to_string(y) + ") is " + (std::isnan(val) ? "NaN" : "infinite") +
+                           " (a partial film holds finite sums only)");
+        vals[size_t(k)] = val;
+        if (planeOf[size_t(k)] >= 0 && planeOf[size_t(k)] < 100) planes[size_t(planeOf[size_t(k)])] = val;
+      }
+      CheckPixelSums(p, film, {x, y}, planes);
+      for (int k = 0; k < np; ++k) {
+        const int q = planeOf[size_t(k)];
+        if (q >= 100)
+          film.AddToSplat({x, y}, q - 100, vals[size_t(k)]);
+        else if (q >= 0)
+          film.AddToPlane({x, y}, q, vals[size_t(k)]);
+      }
+    }
+}
+
+// The merged film's metadata: the first part's, with the merged counts,
+// window and every part's provenance.
+void MergedMetadata(MergeResult& m, const Part& a, const std::vector<std::vector<SourceComponent>>& comps,
+                    const FilmSettings& fs) {
   m.splatScale = a.floats.count("splat_scale") ? a.floats.at("splat_scale") : 1.f;
   m.scale = a.floats.count("scale") ? a.floats.at("scale") : 1.f;
   for (auto& kv : a.strings)
@@ -640,6 +638,40 @@ MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOpti
   std::ostringstream crop;
   crop << fs.crop[0] << " " << fs.crop[1] << " " << fs.crop[2] << " " << fs.crop[3];
   m.metadata.strings.push_back({"crop_window", crop.str()});
+}
+
+}  // namespace
+
+MergeResult MergePartials(const std::vector<std::string>& paths, const MergeOptions& opts) {
+  if (paths.empty()) throw UsageError("merge: no partial films given");
+  std::vector<Part> parts;
+  for (auto& p : paths) parts.push_back(ReadHeader(p));
+  std::vector<std::vector<SourceComponent>> comps;
+  for (const Part& p : parts) comps.push_back(ParseProvenance(p));
+  MergeResult m;
+  const Part& a = parts[0];
+  const Bounds2i all = CheckMergeable(parts);
+  // the settings agree: now whether the records would count twice
+  CheckProvenance(parts, comps, opts, m.warnings);
+  CheckMergeMemory(parts, all);
+  const FilmSettings fs = MergedFilmSettings(a, all);
+  m.film = std::make_shared<Film>(fs);
+  Film& film = *m.film;
+  std::vector<std::string> names = PlaneNames(film);
+  if (int(names.size()) != film.Planes() || std::count(names.begin(), names.end(), std::string()) != 0)
+    throw InputError(a.path + ": plane layout does not match its settings");
+  for (const Part& p : parts) {
+    for (auto& n : names)
+      if (std::find(p.channels.begin(), p.channels.end(), n) == p.channels.end())
+        throw InputError(p.path + ": missing accumulator plane " + n);
+  }
+  for (const Part& p : parts) {
+    AddPart(p, film, names);
+    m.samples += StrictCount(p, "samples");
+    m.splats += StrictCount(p, "splats");
+  }
+  m.parts = int(parts.size());
+  MergedMetadata(m, a, comps, fs);
   return m;
 }
 
