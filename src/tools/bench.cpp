@@ -128,10 +128,12 @@ void BenchOptions::Validate() const {
   if (!reference.empty()) CheckReferenceName(reference);
 }
 
-BenchResult RunBench(const BenchOptions& o) {
-  o.Validate();
-  const std::vector<int> threadList = o.threads.empty() ? std::vector<int>{HardwareThreads()} : o.threads;
-  // The cross product, in the order the options list it.
+namespace {
+
+// The cross product, in the order the options list it, with the render's own
+// configuration; the combinations that cannot be made are left out and said.
+std::vector<BenchConfig> Configurations(const BenchOptions& o, const std::vector<int>& threadList,
+                                        std::optional<BenchConfig>& render, std::vector<std::string>& skipped) {
   std::vector<BenchConfig> configs;
   for (const FilterParams& f : o.filters)
     for (int t : o.tables)
@@ -140,32 +142,123 @@ BenchResult RunBench(const BenchOptions& o) {
           for (int th : threadList) configs.push_back(BenchConfig{f, t, p, k, th});
   // The render's own configuration is always a row: its filter, pbrt-v3's
   // table, every sample, and pbrt-v3's own film where --precision lists it.
-  std::optional<BenchConfig> render;
   if (o.recorded) {
     const bool v3 = std::find(o.precisions.begin(), o.precisions.end(), "pbrt-v3") != o.precisions.end();
     render = BenchConfig{*o.recorded, 16, v3 ? "pbrt-v3" : o.precisions[0], 0, threadList[0]};
     if (std::none_of(configs.begin(), configs.end(), [&](const BenchConfig& c) { return SameFilm(c, *render); }))
       configs.push_back(*render);
   }
-  // Combinations that cannot be made (pbrt-v3's replay with another table)
-  // are left out and said.
-  std::vector<std::string> skipped;
-  {
-    std::vector<BenchConfig> valid;
-    for (const BenchConfig& c : configs) try {
-        FilmOptionsFor(o, c).Validate();
-        valid.push_back(c);
-      } catch (const UsageError& e) {
-        const std::string line = SeriesLabel(c) + ": " + e.what();
-        if (std::find(skipped.begin(), skipped.end(), line) == skipped.end()) skipped.push_back(line);
-      }
-    // (the render's own row alone is not what was asked for)
-    if (std::none_of(valid.begin(), valid.end(), [&](const BenchConfig& c) { return !render || !SameFilm(c, *render) ||
-                                                                                     c.precision != render->precision; }) &&
-        !skipped.empty())
-      throw UsageError("bench: none of the configurations asked for can be made (" + skipped[0] + ")");
-    configs = std::move(valid);
+  // (pbrt-v3's replay with another table, for instance)
+  std::vector<BenchConfig> valid;
+  for (const BenchConfig& c : configs) try {
+      FilmOptionsFor(o, c).Validate();
+      valid.push_back(c);
+    } catch (const UsageError& e) {
+      const std::string line = SeriesLabel(c) + ": " + e.what();
+      if (std::find(skipped.begin(), skipped.end(), line) == skipped.end()) skipped.push_back(line);
+    }
+  // (the render's own row alone is not what was asked for)
+  if (std::none_of(valid.begin(), valid.end(), [&](const BenchConfig& c) { return !render || !SameFilm(c, *render) ||
+                                                                                   c.precision != render->precision; }) &&
+      !skipped.empty())
+    throw UsageError("bench: none of the configurations asked for can be made (" + skipped[0] + ")");
+  return valid;
+}
+
+// Each configuration's full image first: without a reference, it is the
+// reference of that configuration's rows with fewer samples.
+std::vector<BenchConfig> FullImagesFirst(const std::vector<BenchConfig>& configs) {
+  std::vector<std::string> order;
+  for (const BenchConfig& c : configs)
+    if (std::find(order.begin(), order.end(), SeriesKey(c)) == order.end()) order.push_back(SeriesKey(c));
+  std::vector<BenchConfig> sorted;
+  for (const std::string& key : order)
+    for (int full = 1; full >= 0; --full)
+      for (const BenchConfig& c : configs)
+        if (SeriesKey(c) == key && (c.spp == 0) == bool(full)) sorted.push_back(c);
+  return sorted;
+}
+
+// One row's times: --repeat runs, their median and minimum and the phases of
+// the run nearest the median; then the estimate from one more run, untimed,
+// with the half buffers (they cost 40-100 % more: docs/ERROR_ESTIMATE.md;
+// pbrt-v3's film has none). Returns the last timed run.
+ReconstructResult TimeRow(const BenchOptions& o, const ReconstructOptions& ro, BenchRow& row) {
+  ReconstructResult last;
+  std::vector<Timings> phases;
+  for (int k = 0; k < o.repeat; ++k) {
+    const auto t0 = Clock::now();
+    ReconstructResult r = Reconstruct(ro);
+    row.walls.push_back(SecondsSince(t0));
+    phases.push_back(r.timings);
+    if (k + 1 == o.repeat) last = std::move(r);
   }
+  row.wallMin = *std::min_element(row.walls.begin(), row.walls.end());
+  row.wallMedian = Median(row.walls);
+  size_t mid = 0;
+  for (size_t k = 1; k < row.walls.size(); ++k)
+    if (std::fabs(row.walls[k] - row.wallMedian) < std::fabs(row.walls[mid] - row.wallMedian)) mid = k;
+  row.phases = phases[mid];
+  row.samples = last.stats.samples;
+  if (!ro.film.pbrtReplay) {
+    ReconstructOptions halves = ro;
+    halves.film.halfBuffers = true;
+    const ReconstructResult h = Reconstruct(halves);
+    if (h.errorEstimate.have) {
+      row.rmseEstimate = h.errorEstimate.rmse;
+      row.relMseEstimate = h.errorEstimate.relMse;
+    }
+  }
+  return last;
+}
+
+// A row's error: against the reference, else (fewer spp) against its
+// configuration's full image, made untimed when no row has it.
+void MeasureError(const BenchOptions& o, const std::optional<Image>& given, const Image& image,
+                  std::map<std::string, Image>& fullImages, BenchRow& row) {
+  const BenchConfig& c = row.config;
+  if (given) {
+    row.error = ImageError(image, *given, o.reference);
+    row.errorAgainst = "reference";
+    if (!row.error.Comparable())  // as reconstruct --reference: never a table of nothing
+      throw CannotJudgeError(o.reference + ": nothing comparable: no value is finite in both the reference and the " +
+                             SeriesLabel(c) + " image");
+  } else if (c.spp == 0) {
+    fullImages[SeriesKey(c)] = image;
+  } else {
+    auto it = fullImages.find(SeriesKey(c));
+    if (it == fullImages.end()) {
+      BenchConfig full = c;
+      full.spp = 0;
+      it = fullImages.emplace(SeriesKey(c), Reconstruct(FilmOptionsFor(o, full)).image).first;
+    }
+    row.error = ImageError(image, it->second, "the full image");
+    row.errorAgainst = "full dump image";
+  }
+}
+
+// The Pareto front of (median time, error): no other row is at least as
+// fast and at least as accurate, and better in one.
+void MarkPareto(std::vector<BenchRow>& rows) {
+  for (BenchRow& a : rows) {
+    const double ea = a.Error();
+    if (!std::isfinite(ea)) continue;
+    a.pareto = std::none_of(rows.begin(), rows.end(), [&](const BenchRow& b) {
+      const double eb = b.Error();
+      return &a != &b && std::isfinite(eb) && b.wallMedian <= a.wallMedian && eb <= ea &&
+             (b.wallMedian < a.wallMedian || eb < ea);
+    });
+  }
+}
+
+}  // namespace
+
+BenchResult RunBench(const BenchOptions& o) {
+  o.Validate();
+  const std::vector<int> threadList = o.threads.empty() ? std::vector<int>{HardwareThreads()} : o.threads;
+  std::optional<BenchConfig> render;
+  std::vector<std::string> skipped;
+  const std::vector<BenchConfig> configs = FullImagesFirst(Configurations(o, threadList, render, skipped));
   ReadOptions probe = o.base.read;
   const Header header = ProbeInputs(probe);
   BenchResult res;
@@ -186,19 +279,6 @@ BenchResult RunBench(const BenchOptions& o) {
     res.referenceNote = "no --reference: rows with fewer spp are measured against the dump's full image of the same "
                         "configuration; rows with every sample have only the reference-free estimate";
   }
-  // Without a reference, each configuration's full image comes first: the
-  // reference of its rows with fewer samples.
-  {
-    std::vector<std::string> order;
-    for (const BenchConfig& c : configs)
-      if (std::find(order.begin(), order.end(), SeriesKey(c)) == order.end()) order.push_back(SeriesKey(c));
-    std::vector<BenchConfig> sorted;
-    for (const std::string& key : order)
-      for (int full = 1; full >= 0; --full)
-        for (const BenchConfig& c : configs)
-          if (SeriesKey(c) == key && (c.spp == 0) == bool(full)) sorted.push_back(c);
-    configs = std::move(sorted);
-  }
   std::map<std::string, Image> fullImages;
   size_t done = 0;
   for (const BenchConfig& c : configs) {
@@ -209,70 +289,16 @@ BenchResult RunBench(const BenchOptions& o) {
     row.config = c;
     row.render = render && SameFilm(c, *render);
     const ReconstructOptions ro = FilmOptionsFor(o, c);
-    ReconstructResult last;
-    std::vector<Timings> phases;
-    for (int k = 0; k < o.repeat; ++k) {
-      const auto t0 = Clock::now();
-      ReconstructResult r = Reconstruct(ro);
-      row.walls.push_back(SecondsSince(t0));
-      phases.push_back(r.timings);
-      if (k + 1 == o.repeat) last = std::move(r);
-    }
-    row.wallMin = *std::min_element(row.walls.begin(), row.walls.end());
-    row.wallMedian = Median(row.walls);
-    // the phases of the run whose wall time is nearest the median
-    size_t mid = 0;
-    for (size_t k = 1; k < row.walls.size(); ++k)
-      if (std::fabs(row.walls[k] - row.wallMedian) < std::fabs(row.walls[mid] - row.wallMedian)) mid = k;
-    row.phases = phases[mid];
-    row.samples = last.stats.samples;
-    // The estimate from one more run, untimed, with the half buffers (they
-    // cost 40-100 % more: docs/ERROR_ESTIMATE.md); pbrt-v3's film has none.
-    if (!ro.film.pbrtReplay) {
-      ReconstructOptions halves = ro;
-      halves.film.halfBuffers = true;
-      const ReconstructResult h = Reconstruct(halves);
-      if (h.errorEstimate.have) {
-        row.rmseEstimate = h.errorEstimate.rmse;
-        row.relMseEstimate = h.errorEstimate.relMse;
-      }
-    }
+    const ReconstructResult last = TimeRow(o, ro, row);
     for (const std::string& line : ReportLines(last, ro))
       if (line.rfind("warning: ", 0) == 0 && std::find(res.warnings.begin(), res.warnings.end(), line) == res.warnings.end())
         res.warnings.push_back(line);
-    if (given) {
-      row.error = ImageError(last.image, *given, o.reference);
-      row.errorAgainst = "reference";
-      if (!row.error.Comparable())  // as reconstruct --reference: never a table of nothing
-        throw CannotJudgeError(o.reference + ": nothing comparable: no value is finite in both the reference and the " +
-                               SeriesLabel(c) + " image");
-    } else if (c.spp == 0) {
-      fullImages[SeriesKey(c)] = last.image;
-    } else {
-      auto it = fullImages.find(SeriesKey(c));
-      if (it == fullImages.end()) {  // no full row of this configuration: make its image, untimed
-        BenchConfig full = c;
-        full.spp = 0;
-        it = fullImages.emplace(SeriesKey(c), Reconstruct(FilmOptionsFor(o, full)).image).first;
-      }
-      row.error = ImageError(last.image, it->second, "the full image");
-      row.errorAgainst = "full dump image";
-    }
+    MeasureError(o, given, last.image, fullImages, row);
     res.rows.push_back(std::move(row));
     ++done;
   }
   DrawProgress(o.progress, done, configs.size(), "");
-  // The Pareto front of (median time, error): no other row is at least as
-  // fast and at least as accurate, and better in one.
-  for (BenchRow& a : res.rows) {
-    const double ea = a.Error();
-    if (!std::isfinite(ea)) continue;
-    a.pareto = std::none_of(res.rows.begin(), res.rows.end(), [&](const BenchRow& b) {
-      const double eb = b.Error();
-      return &a != &b && std::isfinite(eb) && b.wallMedian <= a.wallMedian && eb <= ea &&
-             (b.wallMedian < a.wallMedian || eb < ea);
-    });
-  }
+  MarkPareto(res.rows);
   std::stable_sort(res.rows.begin(), res.rows.end(),
                    [](const BenchRow& a, const BenchRow& b) { return a.wallMedian < b.wallMedian; });
   return res;
