@@ -100,3 +100,16 @@ add_test(NAME robustness COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.sh 
 if(NOT PBRTFILM_SANITIZE)
   add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 endif()
+
+# The longest tests first (CTest starts the costliest first; a clean clone has
+# no timings of its own yet): their seconds under ASan, the slowest stage, so
+# that `ctest -j` never ends on one long test while the other cores wait.
+foreach(_cost spp_half:135 cli:66 compress:56 robustness:37 error_estimate:33 install:28 python:22
+              readme_usage:20 help_examples:19 parity.pbrt_v3:8)
+  string(REPLACE ":" ";" _cost "${_cost}")
+  list(GET _cost 0 _name)
+  list(GET _cost 1 _seconds)
+  if(TEST ${_name})
+    set_tests_properties(${_name} PROPERTIES COST ${_seconds})
+  endif()
+endforeach()
