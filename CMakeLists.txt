@@ -103,6 +103,7 @@ add_library(pbrtfilm_core STATIC
   src/pipeline/reconstruct_options.cpp
   src/pipeline/replay.cpp
   src/pipeline/report.cpp
+  src/pipeline/run.cpp
   src/pipeline/sample_select.cpp
   src/pipeline/settings_resolve.cpp
   # tools/: the commands built on the pipeline

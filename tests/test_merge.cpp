@@ -6,6 +6,7 @@
 #include "base/errors.h"
 #include "image/partial.h"
 #include "pipeline/reconstruct.h"
+#include "pipeline/run.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

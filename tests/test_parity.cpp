@@ -17,6 +17,7 @@
 
 #include "scene/pbrt_scene.h"
 #include "pipeline/reconstruct.h"
+#include "pipeline/run.h"
 #include "test_util.h"
 
 using namespace pbrtfilm;

@@ -16,6 +16,7 @@
 #include "base/errors.h"
 #include "base/output_file.h"
 #include "pipeline/reconstruct.h"
+#include "pipeline/run.h"
 #include "pipeline/report.h"
 #include "film/tile_scheduler.h"
 #include "test_util.h"

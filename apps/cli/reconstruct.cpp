@@ -9,6 +9,7 @@
 #include "film_args.h"
 #include "options.h"
 #include "pipeline/reconstruct.h"
+#include "pipeline/run.h"
 #include "pipeline/report.h"
 
 namespace pbrtfilm::cli {

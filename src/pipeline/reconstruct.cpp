@@ -15,7 +15,6 @@
 #include <sstream>
 #include <thread>
 
-#include <nlohmann/json.hpp>
 
 #include <cerrno>
 #include <cmath>
@@ -24,7 +23,6 @@
 
 #include "dump/compress.h"
 #include "base/errors.h"
-#include "pipeline/json_util.h"
 #include "image/partial.h"
 #include "pipeline/chunk_feed.h"
 #include "pipeline/film_output.h"
@@ -32,7 +30,6 @@
 #include "film/engine_options.h"
 #include "filter/footprint.h"
 #include "pipeline/sample_select.h"
-#include "pbrtfilm/version.h"
 
 namespace pbrtfilm {
 
@@ -218,7 +215,7 @@ static std::vector<FilmRun> PrepareRuns(const std::vector<ReconstructOptions>& f
 
 // The error estimate from a film's half buffers (none with fewer than two
 // camera samples in every pixel: a half is then empty).
-static ErrorEstimate HalfEstimate(const ReconstructResult& res, const Image& img) {
+ErrorEstimate HalfEstimate(const ReconstructResult& res, const Image& img) {
   if (res.halves.size() != 2) return {};
   const uint32_t kept = res.spp.limit ? std::min(res.spp.limit, res.spp.maxSamplesPerPixel) : res.spp.maxSamplesPerPixel;
   if (kept < 2) {
@@ -595,7 +592,7 @@ MemoryEstimate EstimateMemory(const ReconstructOptions& o, const Header& h, cons
   return e;
 }
 
-static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructOptions>& films) {
+std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructOptions>& films) {
   for (const ReconstructOptions& f : films) f.Validate();
   const ReconstructOptions& opts = films[0];
   ReaderOptions ro;
@@ -619,100 +616,5 @@ static std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructO
   }
   return rs;
 }
-
-ReconstructResult DryRun(const ReconstructOptions& opts) { return std::move(DryRunFilms({opts})[0]); }
-
-ReconstructResult RunReconstruct(const ReconstructOptions& opts) { return std::move(RunReconstructFilms({opts})[0]); }
-
-std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& filmsIn) {
-  if (filmsIn.empty()) throw UsageError("no film to reconstruct");
-  // Images without AOVs are developed band by band into their writer.
-  std::vector<ReconstructOptions> films = filmsIn;
-  const ReconstructOptions& opts = films[0];  // inputs, stats file, dry run, fsync: shared
-  std::vector<NamedPath> outputs;
-  for (const ReconstructOptions& f : films) {
-    if (f.write.output.empty() && !opts.report.dryRun) throw UsageError("no output given (-o OUT)");
-    if (!opts.report.dryRun) outputs.push_back({"output", f.write.output});
-  }
-  if (!opts.report.statsJson.empty()) outputs.push_back({"--stats-json", opts.report.statsJson});
-  std::vector<std::string> inputs = opts.read.inputs;
-  if (!opts.report.reference.empty()) inputs.push_back(opts.report.reference);  // never overwritten
-  CheckOutputPaths(inputs, outputs);
-  for (ReconstructOptions& f : films) {
-    f.Validate();
-    f.write.deferDevelop = !f.film.pbrtReplay;  // developed by WriteFilm, into the writer (the replay: its own image)
-  }
-  // Every output file is opened now: an unwritable place fails before the work,
-  // and a signal during the work removes them.
-  const OutputOptions oo{opts.write.fsync};
-  std::vector<std::unique_ptr<OutputFile>> images;
-  std::optional<OutputFile> stats;
-  if (!opts.report.dryRun)
-    for (const ReconstructOptions& f : films) images.push_back(std::make_unique<OutputFile>(f.write.output, oo));
-  if (!opts.report.statsJson.empty()) stats.emplace(opts.report.statsJson, oo);
-  // One document: the film's own, or {"schema", "version", "films": [one per film]}.
-  auto statsDocument = [&](const std::vector<ReconstructResult>& rs) {
-    if (rs.size() == 1) return StatsJson(rs[0], films[0]);
-    nlohmann::json all = {{"schema", "pbrtfilm-stats/1"}, {"version", PBRTFILM_VERSION}, {"inputs", opts.read.inputs}};
-    all["films"] = nlohmann::json::array();
-    for (size_t k = 0; k < rs.size(); ++k) all["films"].push_back(nlohmann::json::parse(StatsJson(rs[k], films[k])));
-    return all.dump(2) + "\n";
-  };
-  if (opts.report.dryRun) {
-    const std::vector<ReconstructResult> rs = DryRunFilms(films);
-    if (stats) {
-      stats->Write(statsDocument(rs));
-      stats->Commit();
-    }
-    return rs;
-  }
-  std::vector<ReconstructResult> rs = ReconstructFilms(films);
-  for (size_t k = 0; k < rs.size(); ++k) {
-    const ReconstructOptions& f = films[k];
-    ReconstructResult& res = rs[k];
-    const WriteOptions wo = WriteOptionsFor(f, res.threads);
-    const ImageFormat fmt = OutputFormat(f.write.output, f.write.format);
-    if (!res.film) {  // --precision pbrt-v3: the replay's image
-      const auto t1 = Clock::now();
-      res.write = WriteImage(*images[k], fmt, res.image, wo, MakeMetadata(res, f), res.aovs);
-      res.timings.write = Seconds(t1, Clock::now());
-    } else {
-      FilmOutputJob job{fmt, wo, DevelopOptions{res.developSplatScale, f.develop.scale, res.threads},
-                        f.develop.nonfinite, f.develop.aovs, f.write.partial, res.reference.get(),
-                        f.report.reference, f.report.verdict.rules};
-      if (!res.halves.empty()) {
-        job.halves = &res.halves;
-        job.halfWeights = &res.halfWeights;
-      }
-      const FilmOutputResult w = WriteFilm(*images[k], std::move(res.film), job, [&](const DevelopStats& d, const NonfiniteStats& n) {
-        res.develop = d;
-        res.nonfinite = n;
-        return MakeMetadata(res, f);
-      });
-      res.write = w.write;
-      res.error = w.error;
-      if (!res.halves.empty()) {
-        res.errorEstimate = w.estimate;
-        if (std::min(res.spp.limit ? res.spp.limit : UINT32_MAX, res.spp.maxSamplesPerPixel) < 2)
-          res.errorEstimate = HalfEstimate(res, Image{});
-        res.halves.clear();
-        res.halfWeights.clear();
-      }
-      res.timings.develop += w.developSeconds;
-      res.timings.write = w.writeSeconds;
-      res.timings.total += w.developSeconds;
-      res.film.reset();
-    }
-    res.timings.total += res.timings.write;
-    res.peakRssBytes = PeakRssBytes();
-  }
-  if (stats) stats->Write(statsDocument(rs));
-  // A stream (stdout) first: if it fails, no image appears either.
-  if (stats && stats->InPlace()) stats->Commit();
-  for (auto& img : images) img->Commit();
-  if (stats) stats->Commit();
-  return rs;
-}
-
 
 }  // namespace pbrtfilm

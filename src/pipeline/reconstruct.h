@@ -57,13 +57,12 @@ ReconstructResult Reconstruct(const ReconstructOptions& opts);
 // share their crop and --invalid/--negative policies. Each film's result is
 // bit-identical to its own Reconstruct.
 std::vector<ReconstructResult> ReconstructFilms(const std::vector<ReconstructOptions>& films);
-// The whole command: checks the output first, reconstructs, writes atomically.
-ReconstructResult RunReconstruct(const ReconstructOptions& opts);
-// The same for several films of one pass (ReconstructFilms): every output is
-// checked and opened first; --stats-json (films[0]'s) holds one document with
-// a "films" array.
-std::vector<ReconstructResult> RunReconstructFilms(const std::vector<ReconstructOptions>& films);
-
+// The films resolved from the dump's header and settings, without reading a
+// record (--dry-run; RunReconstructFilms writes nothing then).
+std::vector<ReconstructResult> DryRunFilms(const std::vector<ReconstructOptions>& films);
+// The error estimate from a film's half buffers (none with fewer than two
+// camera samples in every pixel: a half is then empty).
+ErrorEstimate HalfEstimate(const ReconstructResult& res, const Image& img);
 
 int HardwareThreads();
 uint64_t PeakRssBytes();

@@ -89,6 +89,8 @@ static nlohmann::json ErrorJson(const ReconstructResult& r, const ReconstructOpt
           {"reasons", v.Reasons()}};
 }
 
+const char* const kStatsSchema = "pbrtfilm-stats/1";
+
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
   using nlohmann::json;
   const FilterParams& f = o.film.filter;
@@ -96,7 +98,7 @@ std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o) {
   for (auto& [name, value] : FilterParamValues(f)) filter[name] = value;
   const double busy = r.timings.total > 0 ? r.timings.total : 1;
   json j = {
-      {"schema", "pbrtfilm-stats/1"},
+      {"schema", kStatsSchema},
       {"version", PBRTFILM_VERSION},
       {"inputs", o.read.inputs},
       {"output", o.write.output},
@@ -368,5 +370,13 @@ Metadata MakeMetadata(const ReconstructResult& r, const ReconstructOptions& o) {
   return md;
 }
 
+
+std::string StatsDocument(const std::vector<ReconstructResult>& rs, const std::vector<ReconstructOptions>& films) {
+  if (rs.size() == 1) return StatsJson(rs[0], films[0]);
+  nlohmann::json all = {{"schema", kStatsSchema}, {"version", PBRTFILM_VERSION}, {"inputs", films[0].read.inputs}};
+  all["films"] = nlohmann::json::array();
+  for (size_t k = 0; k < rs.size(); ++k) all["films"].push_back(nlohmann::json::parse(StatsJson(rs[k], films[k])));
+  return all.dump(2) + "\n";
+}
 
 }  // namespace pbrtfilm

@@ -16,6 +16,9 @@ namespace pbrtfilm {
 std::vector<std::string> ReportLines(const ReconstructResult& r, const ReconstructOptions& o);
 // The --stats-json document (schema "pbrtfilm-stats/1", documented in docs/STATS.md).
 std::string StatsJson(const ReconstructResult& r, const ReconstructOptions& o);
+// The --stats-json document of a run: the film's own, or for several films
+// {"schema", "version", "inputs", "films": [one per film]}.
+std::string StatsDocument(const std::vector<ReconstructResult>& rs, const std::vector<ReconstructOptions>& films);
 // {"filter": {"source": "dump", "from": "a.bin"}, ...}: where each film setting came from.
 nlohmann::json SettingsSourcesJson(const ReconstructOptions& o);
 // The run's findings (settings_resolve.h Findings) from its evidence.
