@@ -333,7 +333,8 @@ ReconstructOptions ToOptions(const ReconstructSettings& s) {
       {"alpha", &s.alpha}, {"B", &s.B}, {"C", &s.C}, {"tau", &s.tau}, {"sigma", &s.sigma}};
   for (const auto& [name, value] : given) {
     if (!*value) continue;
-    const std::string param = std::string(name) == "sigma" ? "alpha" : name;
+    const FilterParamSpec* v4Form = FindPbrtV4Form(name);  // sigma: pbrt-v4's form of alpha
+    const std::string param = v4Form ? v4Form->name : name;
     if (const FilterParamSpec* p = FindParam(f.kind, param)) {
       if (param == name) f.*p->field = **value;
       continue;
@@ -346,7 +347,7 @@ ReconstructOptions ToOptions(const ReconstructSettings& s) {
   if (s.alpha && s.sigma) throw UsageError("alpha and sigma contradict each other");
   if (s.sigma) {
     if (!(*s.sigma > 0)) throw UsageError("sigma must be positive");
-    f.alpha = float(1.0 / (2.0 * double(*s.sigma) * double(*s.sigma)));
+    f.alpha = AlphaFromSigma(double(*s.sigma));
   }
   ValidateFilterParams(f);
   o.film.filter = f;

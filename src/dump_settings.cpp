@@ -71,16 +71,15 @@ FilterParams ParseFilter(const json& f, const Checker& c, RecordedSettings& s) {
   if (!f.contains("name")) c.Fail("filter", "missing key \"name\"");
   s.filterName = c.String(f["name"], "filter.name");
   const bool v4 = s.PbrtV4Names();
-  const std::string kindName = s.filterName == "lanczos" ? "sinc" : s.filterName;
   FilterKind kind;
   try {
-    kind = ParseFilterKind(kindName);
+    kind = ParseFilterKind(s.filterName);  // the name or alias ("lanczos")
   } catch (const UsageError&) {
-    c.Fail("filter.name", "unknown filter \"" + Shown(s.filterName) + "\" (box, triangle, gaussian, mitchell, sinc)");
+    c.Fail("filter.name", "unknown filter \"" + Shown(s.filterName) + "\" (" + FilterNameList(false) + ")");
   }
-  FilterParams fp = DefaultFilterParams(kind);
-  if (v4 && kind == FilterKind::Gaussian) fp.radius = {1.5f, 1.5f};  // pbrt-v4's default
-  const std::string xr = v4 ? "xradius" : "xwidth", yr = v4 ? "yradius" : "ywidth";
+  FilterParams fp = PbrtDefaultFilterParams(kind, v4);
+  const char* const* radii = v4 ? kPbrtV4RadiusNames : kPbrtV3RadiusNames;
+  const std::string xr = radii[0], yr = radii[1];
   for (const auto& [key, value] : f.items()) {
     const std::string path = "filter." + key;
     if (key == "name") continue;
@@ -88,13 +87,15 @@ FilterParams ParseFilter(const json& f, const Checker& c, RecordedSettings& s) {
       fp.radius.x = c.Float(value, path);
     } else if (key == yr) {
       fp.radius.y = c.Float(value, path);
-    } else if (v4 && kind == FilterKind::Gaussian && key == "sigma") {
-      const double sigma = value.is_number() ? value.get<double>() : 0;
-      c.Float(value, path);
-      if (!(sigma > 0)) c.Fail(path, "must be positive");
-      fp.alpha = float(1.0 / (2.0 * sigma * sigma));
-    } else if (const FilterParamSpec* p = FindParam(kind, key); p && !(v4 && key == "alpha")) {
-      fp.*p->field = c.Float(value, path);
+    } else if (const FilterParamSpec* p = FindPbrtParam(kind, key, v4)) {
+      if (v4 && p->fromPbrtV4) {  // pbrt-v4's sigma: the double recorded, converted once
+        const double v = value.is_number() ? value.get<double>() : 0;
+        c.Float(value, path);
+        if (!(v > 0)) c.Fail(path, "must be positive");
+        fp.*p->field = p->fromPbrtV4(v);
+      } else {
+        fp.*p->field = c.Float(value, path);
+      }
     } else {
       s.unknown.push_back(path);
     }
@@ -225,13 +226,15 @@ RecordedSettings SettingsFromScene(const PbrtScene& sc, const std::string& scene
   const FilterParams& f = sc.filter;
   // pbrt-v4 names its Lanczos-windowed sinc "sinc", as pbrt-v3 does.
   v.filterName = FilterName(f.kind);
-  v.filterParameters.push_back({v4 ? "xradius" : "xwidth", std::strtod(FloatText(f.radius.x).c_str(), nullptr)});
-  v.filterParameters.push_back({v4 ? "yradius" : "ywidth", std::strtod(FloatText(f.radius.y).c_str(), nullptr)});
-  for (const auto& [name, value] : FilterParamValues(f)) {
-    if (v4 && name == "alpha")
-      v.filterParameters.push_back({"sigma", std::sqrt(1.0 / (2.0 * double(value)))});
+  const char* const* radii = v4 ? kPbrtV4RadiusNames : kPbrtV3RadiusNames;
+  v.filterParameters.push_back({radii[0], std::strtod(FloatText(f.radius.x).c_str(), nullptr)});
+  v.filterParameters.push_back({radii[1], std::strtod(FloatText(f.radius.y).c_str(), nullptr)});
+  for (const FilterParamSpec& p : SpecOf(f.kind).params) {
+    const float value = f.*p.field;
+    if (v4 && p.toPbrtV4)
+      v.filterParameters.push_back({p.pbrtV4Name, p.toPbrtV4(double(value))});
     else
-      v.filterParameters.push_back({name, std::strtod(FloatText(value).c_str(), nullptr)});
+      v.filterParameters.push_back({v4 ? p.pbrtV4Name : p.pbrtV3Name, std::strtod(FloatText(value).c_str(), nullptr)});
   }
   v.splatScale = sc.splatScale;
   v.splatScaleFrom = sc.splatScaleWhy;

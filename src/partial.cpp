@@ -148,16 +148,16 @@ uint64_t StrictCount(const Part& p, const std::string& key) {
   return std::stoull(v);
 }
 
-void OneOf(const Part& p, const std::string& key, std::initializer_list<const char*> allowed, bool required) {
+void OneOf(const Part& p, const std::string& key, const std::vector<std::string>& allowed, bool required) {
   auto it = p.strings.find(key);
   if (it == p.strings.end()) {
     if (required) BadField(p, key, "missing");
     return;
   }
   std::string list;
-  for (const char* a : allowed) {
+  for (const std::string& a : allowed) {
     if (it->second == a) return;
-    list += (list.empty() ? "" : ", ") + std::string(a);
+    list += (list.empty() ? "" : ", ") + a;
   }
   BadField(p, key, "\"" + QuotedText(it->second) + "\" is not one of " + list);
 }
@@ -179,7 +179,9 @@ void ValidatePart(const Part& p) {
   if (cpb->second != expect.str())
     BadField(p, "cropped_pixel_bounds",
              "\"" + QuotedText(cpb->second) + "\" does not match the data window (" + expect.str() + ")");
-  OneOf(p, "filter", {"box", "triangle", "gaussian", "mitchell", "sinc"}, true);
+  std::vector<std::string> filters;
+  for (const FilterSpec& f : AllFilters()) filters.push_back(f.name);
+  OneOf(p, "filter", filters, true);
   OneOf(p, "color", {"rgb", "xyz"}, true);
   OneOf(p, "invalid_policy", {"drop", "zero", "error"}, false);
   OneOf(p, "negative_policy", {"keep", "drop", "zero", "error"}, false);

@@ -464,6 +464,20 @@ class SceneParser {
       return T(v);
     }
   }
+  // The other version's names of the filter's parameters are errors.
+  void WrongVersionFilterNames(Stmt& p, bool v4) {
+    if (v4) {
+      std::string mine;
+      for (const std::string& n : PbrtOnlyFilterNames(true)) mine += (mine.empty() ? "" : ", ") + n;
+      for (const std::string& wrong : PbrtOnlyFilterNames(false))
+        if (Param* q = Find(p, wrong))
+          throw InputError(p.where + ": PixelFilter: \"" + q->type + " " + wrong + "\" is pbrt-v3's name, in a pbrt-v4 scene (" +
+                           mine + ")");
+    } else {
+      for (const std::string& wrong : PbrtOnlyFilterNames(true))
+        if (Find(p, wrong)) throw InputError(p.where + ": PixelFilter: pbrt-v4's \"" + wrong + "\" in a pbrt-v3 scene");
+    }
+  }
   void Unused(Stmt& st, const std::string& why) {
     for (Param& p : st.params)
       if (!p.used)
@@ -482,8 +496,9 @@ class SceneParser {
     if (filter_) {
       Stmt& p = *filter_;
       // Without a Film statement (whose type decides), pbrt-v4's filter names do.
-      if (!film_ && (Find(p, "xradius") || Find(p, "yradius") || Find(p, "sigma")))
-        s_.pbrtVersion = 4;
+      if (!film_)
+        for (const std::string& name : PbrtOnlyFilterNames(true))
+          if (Find(p, name)) s_.pbrtVersion = 4;
     }
     const bool v4 = s_.pbrtVersion == 4;
     if (film_) {
@@ -534,48 +549,29 @@ class SceneParser {
       // pbrt-v3 and pbrt-v4 both name the Lanczos-windowed sinc "sinc"
       // (pbrt-v4's filters.cpp creates LanczosSincFilter for "sinc");
       // "lanczos" is pbrtfilm's alias on its command line, no pbrt name.
-      FilterKind kind = FilterKind::Box;
-      bool known = p.name != "lanczos";
-      if (known) try {
-          kind = ParseFilterKind(p.name);
-        } catch (const UsageError&) {
-          known = false;
-        }
-      if (!known)
-        throw InputError(p.where + ": PixelFilter \"" + Shorten(p.name) +
-                         "\": unknown filter (pbrt-v3 and pbrt-v4: box, gaussian, mitchell, sinc, triangle)");
-      FilterParams fp = DefaultFilterParams(kind);
-      if (v4 && kind == FilterKind::Gaussian) fp.radius = {1.5f, 1.5f};  // pbrt-v4's default radius; sigma 0.5 = alpha 2
-      const char* xr = v4 ? "xradius" : "xwidth";
-      const char* yr = v4 ? "yradius" : "ywidth";
-      if (auto x = One<float>(p, xr, "float")) fp.radius.x = *x;
-      if (auto y = One<float>(p, yr, "float")) fp.radius.y = *y;
-      if (v4) {
-        for (const char* wrong : {"xwidth", "ywidth", "alpha"})
-          if (Param* q = Find(p, wrong))
-            throw InputError(p.where + ": PixelFilter: \"" + q->type + " " + wrong +
-                             "\" is pbrt-v3's name, in a pbrt-v4 scene (xradius, yradius, sigma)");
-      } else {
-        for (const char* wrong : {"xradius", "yradius", "sigma"})
-          if (Find(p, wrong)) throw InputError(p.where + ": PixelFilter: pbrt-v4's \"" + std::string(wrong) + "\" in a pbrt-v3 scene");
-      }
-      if (kind == FilterKind::Gaussian) {
-        if (v4) {
-          if (auto sigma = One<float>(p, "sigma", "float")) {
-            if (!(*sigma > 0) || !std::isfinite(*sigma))
-              throw InputError(p.where + ": PixelFilter: \"float sigma\" must be positive and finite");
-            fp.alpha = float(1.0 / (2.0 * double(*sigma) * double(*sigma)));
-          }
-        } else if (auto a = One<float>(p, "alpha", "float")) {
-          fp.alpha = *a;
+      const FilterSpec* spec = nullptr;
+      for (const FilterSpec& f : AllFilters())
+        if (p.name == f.name) spec = &f;
+      if (!spec)
+        throw InputError(p.where + ": PixelFilter \"" + Shorten(p.name) + "\": unknown filter (pbrt-v3 and pbrt-v4: " +
+                         FilterNameList(true) + ")");
+      FilterParams fp = PbrtDefaultFilterParams(spec->kind, v4);
+      const char* const* radii = v4 ? kPbrtV4RadiusNames : kPbrtV3RadiusNames;
+      if (auto x = One<float>(p, radii[0], "float")) fp.radius.x = *x;
+      if (auto y = One<float>(p, radii[1], "float")) fp.radius.y = *y;
+      WrongVersionFilterNames(p, v4);
+      for (const FilterParamSpec& q : spec->params) {
+        const char* name = v4 ? q.pbrtV4Name : q.pbrtV3Name;
+        auto v = One<float>(p, name, "float");
+        if (!v) continue;
+        if (v4 && q.fromPbrtV4) {
+          if (!(*v > 0) || !std::isfinite(*v))
+            throw InputError(p.where + ": PixelFilter: \"float " + name + "\" must be positive and finite");
+          fp.*q.field = q.fromPbrtV4(double(*v));
+        } else {
+          fp.*q.field = *v;
         }
       }
-      if (kind == FilterKind::Mitchell) {
-        if (auto b = One<float>(p, "B", "float")) fp.B = *b;
-        if (auto c = One<float>(p, "C", "float")) fp.C = *c;
-      }
-      if (kind == FilterKind::Sinc)
-        if (auto tau = One<float>(p, "tau", "float")) fp.tau = *tau;
       try {
         ValidateFilterParams(fp);
       } catch (const UsageError& e) {

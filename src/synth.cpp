@@ -7,6 +7,7 @@
 #include "memory_budget.h"
 #include "dump_writer.h"
 #include "errors.h"
+#include "gauss_legendre.h"
 #include "parallel.h"
 
 namespace pbrtfilm {
@@ -63,29 +64,7 @@ double Gradient(const Geometry& g, double x) { return 0.1 + 0.9 * x / g.W; }
 // x of the edge at height y: left of it (x < EdgeX(y)) is the bright side
 double EdgeX(const Geometry& g, double y) { return g.ex - (y - g.ey) * std::tan(kEdgeAngle); }
 
-// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence).
-struct GL {
-  std::vector<double> x, w;
-  explicit GL(int n) : x(size_t(n)), w(size_t(n)) {
-    for (int i = 0; i < n; ++i) {
-      double z = std::cos(kPi * (i + 0.75) / (n + 0.5)), pp = 0;
-      for (int it = 0; it < 100; ++it) {
-        double p1 = 1, p2 = 0;
-        for (int j = 1; j <= n; ++j) {
-          const double p3 = p2;
-          p2 = p1;
-          p1 = ((2 * j - 1) * z * p2 - (j - 1) * p3) / j;
-        }
-        pp = n * (z * p1 - p2) / (z * z - 1);
-        const double dz = p1 / pp;
-        z -= dz;
-        if (std::abs(dz) < 1e-16) break;
-      }
-      x[size_t(i)] = z;
-      w[size_t(i)] = 2 / ((1 - z * z) * pp * pp);
-    }
-  }
-};
+using GL = GaussLegendre;
 
 // Integral of fn over [a, b] cut at the sorted breakpoints inside it.
 template <typename Fn>

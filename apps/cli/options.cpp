@@ -49,9 +49,11 @@ void AddFilterOptions(CLI::App* r, FilterArgs& a) {
     for (const FilterParamSpec& p : s.params) {
       if (a.params.count(p.name)) continue;
       r->add_option(std::string("--") + p.name, a.params[p.name], p.help);
-      if (std::string(p.name) == "alpha")
-        r->add_option("--sigma", a.sigma, "Gaussian standard deviation, pbrt-v4's parameter: alpha = 1 / (2 sigma^2)")
-            ->excludes(r->get_option("--alpha"));
+      if (p.fromPbrtV4) {  // pbrt-v4's form of the parameter (--sigma), right after it
+        a.params[p.pbrtV4Name] = NAN;
+        r->add_option(std::string("--") + p.pbrtV4Name, a.params[p.pbrtV4Name], p.pbrtV4Help)
+            ->excludes(r->get_option(std::string("--") + p.name));
+      }
     }
 }
 
@@ -92,7 +94,8 @@ void CheckParamOwners(const std::vector<FilterParams>& kinds, CLI::App& sub) {
   };
   for (const std::string& opt : FilterParamOptions()) {
     if (!sub.count(opt)) continue;
-    const std::string name = opt == "--sigma" ? "alpha" : opt.substr(2);
+    const FilterParamSpec* v4Form = FindPbrtV4Form(opt.substr(2));
+    const std::string name = v4Form ? v4Form->name : opt.substr(2);
     std::string owners;
     bool listed = false;
     for (const FilterSpec& s : AllFilters())
@@ -137,15 +140,20 @@ std::vector<FilterParams> FinishFilterList(const FilterArgs& a, CLI::App& sub, c
     for (const std::string& n : SplitList(a.filter)) kinds.push_back(DefaultFilterParams(ParseFilterKind(n)));
   }
   CheckParamOwners(kinds, sub);
-  if (sub.count("--sigma") && (!(a.sigma > 0) || !std::isfinite(a.sigma)))
-    throw UsageError("--sigma must be positive and finite");
+  for (const FilterSpec& s : AllFilters())
+    for (const FilterParamSpec& p : s.params) {
+      if (!p.fromPbrtV4 || !sub.count(std::string("--") + p.pbrtV4Name)) continue;
+      const float v = a.params.at(p.pbrtV4Name);  // --sigma
+      if (!(v > 0) || !std::isfinite(v)) throw UsageError(std::string("--") + p.pbrtV4Name + " must be positive and finite");
+    }
   const auto radii = RadiusList(a, sub);
   std::vector<FilterParams> out;
   for (FilterParams f : kinds) {
-    for (const FilterParamSpec& p : SpecOf(f.kind).params)
+    for (const FilterParamSpec& p : SpecOf(f.kind).params) {
       if (sub.count(std::string("--") + p.name)) f.*p.field = a.params.at(p.name);
-    if (f.kind == FilterKind::Gaussian && sub.count("--sigma"))
-      f.alpha = float(1.0 / (2.0 * double(a.sigma) * double(a.sigma)));
+      if (p.fromPbrtV4 && sub.count(std::string("--") + p.pbrtV4Name))
+        f.*p.field = p.fromPbrtV4(double(a.params.at(p.pbrtV4Name)));
+    }
     for (const auto& r : radii) {
       FilterParams g = f;
       if (r.first) g.radius.x = *r.first;

@@ -30,8 +30,7 @@ void PrintWarnings(const std::vector<std::string>& warnings);
 struct FilterArgs {
   std::string filter = "box";            // a comma list on reconstruct (several films)
   std::string radius, xradius, yradius;  // comma lists of numbers
-  std::map<std::string, float> params;   // --NAME for each filter parameter (filters.h AllFilters)
-  float sigma = NAN;
+  std::map<std::string, float> params;   // --NAME for each filter parameter (filters.h AllFilters), and --sigma
 };
 
 // "box | triangle | ... | sinc (lanczos)", from the filter table.
