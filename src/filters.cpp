@@ -287,9 +287,13 @@ void ValidateFilterParams(const FilterParams& f) {
   }
 }
 
-float Evaluate1D(const FilterParams& f, int axis, float d) { return SpecOf(f.kind).eval(f, axis, d); }
+// The film's exact tables call these per pixel of a sample's footprint: the
+// row by index (AllFilters is in the order of FilterKind; a test checks it).
+float Evaluate1D(const FilterParams& f, int axis, float d) { return AllFilters()[size_t(f.kind)].eval(f, axis, d); }
 
-double Evaluate1DExact(const FilterParams& f, int axis, double d) { return SpecOf(f.kind).evalExact(f, axis, d); }
+double Evaluate1DExact(const FilterParams& f, int axis, double d) {
+  return AllFilters()[size_t(f.kind)].evalExact(f, axis, d);
+}
 
 double FilterQuadrature1D(const FilterParams& f, int axis) {
   static const GaussLegendre gl(20);

@@ -134,24 +134,33 @@ std::vector<FilterParams> SpecFilterCases() {
   return cases;
 }
 
-}  // namespace
-
-TEST_CASE("every filter's exact evaluation integrates to its Integral", "[filters]") {
+// Every case's integral along each axis by `integrate(f, axis, r, want)`
+// within `tolerance` of FilterIntegral1D (relative); prints the worst.
+template <typename Integrate>
+void CheckIntegrals(const char* what, double tolerance, const Integrate& integrate) {
   double worst = 0;
   std::string worstFilter;
   for (const FilterParams& f : SpecFilterCases()) {
     CAPTURE(DescribeFilter(f));
     for (int axis = 0; axis < 2; ++axis) {
       const double r = axis == 0 ? f.radius.x : f.radius.y, want = FilterIntegral1D(f, axis);
-      const double got = Integrate([&](double d) { return Evaluate1DExact(f, axis, d); }, -r, r, 1e-13 * r);
+      const double got = integrate(f, axis, r, want);
       CAPTURE(axis, got, want);
       REQUIRE(want > 0);
-      CHECK(std::abs(got - want) <= 1e-9 * want);
+      CHECK(std::abs(got - want) <= tolerance * want);
       if (std::abs(got - want) / want > worst) worst = std::abs(got - want) / want, worstFilter = DescribeFilter(f);
     }
     CHECK(FilterIntegral(f) == FilterIntegral1D(f, 0) * FilterIntegral1D(f, 1));
   }
-  std::printf("filter integrals: exact evaluation vs Integral, max relative error %.3g (%s)\n", worst, worstFilter.c_str());
+  std::printf("filter integrals: %s vs Integral, max relative error %.3g (%s)\n", what, worst, worstFilter.c_str());
+}
+
+}  // namespace
+
+TEST_CASE("every filter's exact evaluation integrates to its Integral", "[filters]") {
+  CheckIntegrals("exact evaluation", 1e-9, [](const FilterParams& f, int axis, double r, double) {
+    return Integrate([&](double d) { return Evaluate1DExact(f, axis, d); }, -r, r, 1e-13 * r);
+  });
 }
 
 TEST_CASE("the closed forms of the integrals", "[filters]") {
@@ -216,20 +225,9 @@ TEST_CASE("the film's tables integrate to the filter's Integral", "[filters]") {
 TEST_CASE("the float evaluation integrates to the filter's Integral", "[filters]") {
   // Evaluate1D in float: relative rounding of a few 1e-7 per value (the
   // gaussian's difference of exponentials near its edge loses some more).
-  double worst = 0;
-  std::string worstFilter;
-  for (const FilterParams& f : SpecFilterCases()) {
-    CAPTURE(DescribeFilter(f));
-    for (int axis = 0; axis < 2; ++axis) {
-      const double r = axis == 0 ? f.radius.x : f.radius.y, want = FilterIntegral1D(f, axis);
-      const double got =
-          Integrate([&](double d) { return double(Evaluate1D(f, axis, float(d))); }, -r, r, 1e-9 * want);
-      CAPTURE(axis, got, want);
-      CHECK(std::abs(got - want) <= 2e-6 * want);
-      if (std::abs(got - want) / want > worst) worst = std::abs(got - want) / want, worstFilter = DescribeFilter(f);
-    }
-  }
-  std::printf("filter integrals: float evaluation vs Integral, max relative error %.3g (%s)\n", worst, worstFilter.c_str());
+  CheckIntegrals("float evaluation", 2e-6, [](const FilterParams& f, int axis, double r, double want) {
+    return Integrate([&](double d) { return double(Evaluate1D(f, axis, float(d))); }, -r, r, 1e-9 * want);
+  });
 }
 
 TEST_CASE("the spec's rows are complete and in the order of FilterKind", "[filters]") {
