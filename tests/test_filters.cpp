@@ -8,6 +8,7 @@
 #include "errors.h"
 #include "filter_table.h"
 #include "filters.h"
+#include "gauss_legendre.h"
 
 using namespace pbrtfilm;
 
@@ -225,8 +226,18 @@ TEST_CASE("the film's tables integrate to the filter's Integral", "[filters]") {
 TEST_CASE("the float evaluation integrates to the filter's Integral", "[filters]") {
   // Evaluate1D in float: relative rounding of a few 1e-7 per value (the
   // gaussian's difference of exponentials near its edge loses some more).
-  CheckIntegrals("float evaluation", 2e-6, [](const FilterParams& f, int axis, double r, double want) {
-    return Integrate([&](double d) { return double(Evaluate1D(f, axis, float(d))); }, -r, r, 1e-9 * want);
+  // A fixed rule (adaptive Simpson would chase the rounding noise): 256
+  // panels of 10 Gauss-Legendre points on [-r, r], the kinks at 0 and +-r/2
+  // panel ends.
+  static const GaussLegendre gl(10);
+  CheckIntegrals("float evaluation", 2e-6, [](const FilterParams& f, int axis, double r, double) {
+    const int panels = 256;
+    const double h = 2 * r / panels;
+    double sum = 0;
+    for (int i = 0; i < panels; ++i)
+      for (size_t k = 0; k < gl.x.size(); ++k)
+        sum += gl.w[k] * double(Evaluate1D(f, axis, float(-r + (i + 0.5 + 0.5 * gl.x[k]) * h)));
+    return sum * h / 2;
   });
 }
 
