@@ -485,6 +485,16 @@ class SceneParser {
   }
 
   void Finish() {
+    DecideVersion();
+    const bool v4 = s_.pbrtVersion == 4;
+    if (film_) FinishFilm(*film_, v4);
+    if (filter_) FinishFilter(*filter_, v4);
+    if (sampler_) FinishSampler(*sampler_, v4);
+    FinishIntegrator(v4);
+  }
+
+  // pbrt-v3 or pbrt-v4, from the Film statement, else from the filter's names.
+  void DecideVersion() {
     // Film. pbrt-v3 has "image"; pbrt-v4 "rgb", "gbuffer", "spectral".
     if (film_) {
       Stmt& f = *film_;
@@ -500,122 +510,127 @@ class SceneParser {
         for (const std::string& name : PbrtOnlyFilterNames(true))
           if (Find(p, name)) s_.pbrtVersion = 4;
     }
-    const bool v4 = s_.pbrtVersion == 4;
-    if (film_) {
-      Stmt& f = *film_;
-      if (auto x = One<int>(f, "xresolution", "integer")) s_.xresolution = *x, s_.haveResolution = true;
-      if (auto y = One<int>(f, "yresolution", "integer")) s_.yresolution = *y, s_.haveResolution = true;
-      if (s_.xresolution < 1 || s_.yresolution < 1)
-        throw InputError(f.where + ": Film: resolution " + std::to_string(s_.xresolution) + " x " +
-                         std::to_string(s_.yresolution) + " is not positive");
-      if (Param* c = Find(f, "cropwindow")) {
-        c->used = true;
-        if (c->type != "float" || c->numbers.size() != 4)
-          throw InputError(f.where + ": Film: \"cropwindow\": expected \"float cropwindow\" with 4 values, found \"" +
-                           c->type + "\" with " + std::to_string(c->numbers.size() + c->strings.size()));
-        float v[4];
-        for (int i = 0; i < 4; ++i) v[i] = float(c->numbers[i]);
-        for (int i = 0; i < 4; ++i)
-          if (!std::isfinite(v[i])) throw InputError(f.where + ": Film: \"cropwindow\" value is not finite");
-        auto clamp01 = [](float x) { return x < 0.f ? 0.f : x > 1.f ? 1.f : x; };
-        // pbrt-v3's CreateFilm: each pair ordered, then clamped to [0, 1].
-        s_.cropWindow = std::array<float, 4>{clamp01(std::min(v[0], v[1])), clamp01(std::max(v[0], v[1])),
-                                             clamp01(std::min(v[2], v[3])), clamp01(std::max(v[2], v[3]))};
+  }
+
+  // Film: the resolution, the crop window, pbrt-v3's luminance clamp and scale.
+  void FinishFilm(Stmt& f, bool v4) {
+    if (auto x = One<int>(f, "xresolution", "integer")) s_.xresolution = *x, s_.haveResolution = true;
+    if (auto y = One<int>(f, "yresolution", "integer")) s_.yresolution = *y, s_.haveResolution = true;
+    if (s_.xresolution < 1 || s_.yresolution < 1)
+      throw InputError(f.where + ": Film: resolution " + std::to_string(s_.xresolution) + " x " +
+                       std::to_string(s_.yresolution) + " is not positive");
+    if (Param* c = Find(f, "cropwindow")) {
+      c->used = true;
+      if (c->type != "float" || c->numbers.size() != 4)
+        throw InputError(f.where + ": Film: \"cropwindow\": expected \"float cropwindow\" with 4 values, found \"" +
+                         c->type + "\" with " + std::to_string(c->numbers.size() + c->strings.size()));
+      float v[4];
+      for (int i = 0; i < 4; ++i) v[i] = float(c->numbers[i]);
+      for (int i = 0; i < 4; ++i)
+        if (!std::isfinite(v[i])) throw InputError(f.where + ": Film: \"cropwindow\" value is not finite");
+      auto clamp01 = [](float x) { return x < 0.f ? 0.f : x > 1.f ? 1.f : x; };
+      // pbrt-v3's CreateFilm: each pair ordered, then clamped to [0, 1].
+      s_.cropWindow = std::array<float, 4>{clamp01(std::min(v[0], v[1])), clamp01(std::max(v[0], v[1])),
+                                           clamp01(std::min(v[2], v[3])), clamp01(std::max(v[2], v[3]))};
+    }
+    if (!v4) {
+      s_.maxSampleLuminance = One<float>(f, "maxsampleluminance", "float");
+      s_.scale = One<float>(f, "scale", "float");
+    } else {
+      for (const char* name : {"maxcomponentvalue", "iso", "exposuretime", "whitebalance", "sensor", "pixelbounds"})
+        if (Param* p = Find(f, name))
+          throw InputError(f.where + ": Film \"" + f.name + "\": \"" + p->type + " " + name +
+                           "\" changes the image in a way pbrt-v3's film (and pbrtfilm) cannot reproduce; "
+                           "remove it or reconstruct with explicit options");
+    }
+    for (const char* name : {"filename", "diagonal", "savefp16", "writefp16", "outputfile"})
+      if (Param* p = Find(f, name)) {
+        p->used = true;
+        s_.notes.push_back(f.where + ": Film: \"" + p->type + " " + name + "\" ignored (" +
+                           (std::string(name) == "diagonal" ? "the sensor size does not change the pixels"
+                                                            : "the output is -o") + ")");
       }
-      if (!v4) {
-        s_.maxSampleLuminance = One<float>(f, "maxsampleluminance", "float");
-        s_.scale = One<float>(f, "scale", "float");
+    Unused(f, "is not a film setting pbrtfilm knows; ignored");
+  }
+
+  // PixelFilter: its parameters by the spec's names for this version.
+  void FinishFilter(Stmt& p, bool v4) {
+    s_.haveFilter = true;
+    s_.filterName = p.name;
+    // pbrt-v3 and pbrt-v4 both name the Lanczos-windowed sinc "sinc"
+    // (pbrt-v4's filters.cpp creates LanczosSincFilter for "sinc");
+    // "lanczos" is pbrtfilm's alias on its command line, no pbrt name.
+    const FilterSpec* spec = nullptr;
+    for (const FilterSpec& f : AllFilters())
+      if (p.name == f.name) spec = &f;
+    if (!spec)
+      throw InputError(p.where + ": PixelFilter \"" + Shorten(p.name) + "\": unknown filter (pbrt-v3 and pbrt-v4: " +
+                       FilterNameList(true) + ")");
+    FilterParams fp = PbrtDefaultFilterParams(spec->kind, v4);
+    const char* const* radii = v4 ? kPbrtV4RadiusNames : kPbrtV3RadiusNames;
+    if (auto x = One<float>(p, radii[0], "float")) fp.radius.x = *x;
+    if (auto y = One<float>(p, radii[1], "float")) fp.radius.y = *y;
+    WrongVersionFilterNames(p, v4);
+    for (const FilterParamSpec& q : spec->params) {
+      const char* name = v4 ? q.pbrtV4Name : q.pbrtV3Name;
+      auto v = One<float>(p, name, "float");
+      if (!v) continue;
+      if (v4 && q.fromPbrtV4) {
+        if (!(*v > 0) || !std::isfinite(*v))
+          throw InputError(p.where + ": PixelFilter: \"float " + name + "\" must be positive and finite");
+        fp.*q.field = q.fromPbrtV4(double(*v));
       } else {
-        for (const char* name : {"maxcomponentvalue", "iso", "exposuretime", "whitebalance", "sensor", "pixelbounds"})
-          if (Param* p = Find(f, name))
-            throw InputError(f.where + ": Film \"" + f.name + "\": \"" + p->type + " " + name +
-                             "\" changes the image in a way pbrt-v3's film (and pbrtfilm) cannot reproduce; "
-                             "remove it or reconstruct with explicit options");
+        fp.*q.field = *v;
       }
-      for (const char* name : {"filename", "diagonal", "savefp16", "writefp16", "outputfile"})
-        if (Param* p = Find(f, name)) {
-          p->used = true;
-          s_.notes.push_back(f.where + ": Film: \"" + p->type + " " + name + "\" ignored (" +
-                             (std::string(name) == "diagonal" ? "the sensor size does not change the pixels"
-                                                              : "the output is -o") + ")");
-        }
-      Unused(f, "is not a film setting pbrtfilm knows; ignored");
     }
-    // PixelFilter.
-    if (filter_) {
-      Stmt& p = *filter_;
-      s_.haveFilter = true;
-      s_.filterName = p.name;
-      // pbrt-v3 and pbrt-v4 both name the Lanczos-windowed sinc "sinc"
-      // (pbrt-v4's filters.cpp creates LanczosSincFilter for "sinc");
-      // "lanczos" is pbrtfilm's alias on its command line, no pbrt name.
-      const FilterSpec* spec = nullptr;
-      for (const FilterSpec& f : AllFilters())
-        if (p.name == f.name) spec = &f;
-      if (!spec)
-        throw InputError(p.where + ": PixelFilter \"" + Shorten(p.name) + "\": unknown filter (pbrt-v3 and pbrt-v4: " +
-                         FilterNameList(true) + ")");
-      FilterParams fp = PbrtDefaultFilterParams(spec->kind, v4);
-      const char* const* radii = v4 ? kPbrtV4RadiusNames : kPbrtV3RadiusNames;
-      if (auto x = One<float>(p, radii[0], "float")) fp.radius.x = *x;
-      if (auto y = One<float>(p, radii[1], "float")) fp.radius.y = *y;
-      WrongVersionFilterNames(p, v4);
-      for (const FilterParamSpec& q : spec->params) {
-        const char* name = v4 ? q.pbrtV4Name : q.pbrtV3Name;
-        auto v = One<float>(p, name, "float");
-        if (!v) continue;
-        if (v4 && q.fromPbrtV4) {
-          if (!(*v > 0) || !std::isfinite(*v))
-            throw InputError(p.where + ": PixelFilter: \"float " + name + "\" must be positive and finite");
-          fp.*q.field = q.fromPbrtV4(double(*v));
-        } else {
-          fp.*q.field = *v;
-        }
-      }
-      try {
-        ValidateFilterParams(fp);
-      } catch (const UsageError& e) {
-        throw InputError(p.where + ": PixelFilter \"" + p.name + "\": " + e.what());
-      }
-      s_.filter = fp;
-      Unused(p, std::string("is not a parameter of the ") + p.name + " filter; ignored");
+    try {
+      ValidateFilterParams(fp);
+    } catch (const UsageError& e) {
+      throw InputError(p.where + ": PixelFilter \"" + p.name + "\": " + e.what());
     }
-    // The splat scale pbrt passes to Film::WriteImage.
-    if (sampler_) {
-      Stmt& sm = *sampler_;
-      s_.sampler = sm.name;
-      const std::string& n = sm.name;
-      long long spp = 0;
-      if (n == "stratified") {
-        const int xs = One<int>(sm, "xsamples", "integer").value_or(4), ys = One<int>(sm, "ysamples", "integer").value_or(4);
-        spp = (long long)xs * ys;
-      } else if (n == "halton" || n == "sobol" || n == "02sequence" || n == "lowdiscrepancy" || n == "maxmindist" ||
-                 n == "zsobol" || n == "paddedsobol" || n == "pmj02bn") {
-        spp = One<int>(sm, "pixelsamples", "integer").value_or(16);
-      } else if (n == "random" || n == "independent") {
-        spp = One<int>(sm, "pixelsamples", "integer").value_or(4);
-      } else {
-        throw InputError(sm.where + ": Sampler \"" + Shorten(n) + "\": unknown sampler");
-      }
-      if (spp < 1) throw InputError(sm.where + ": Sampler \"" + n + "\": " + std::to_string(spp) + " samples per pixel");
-      auto roundUpPow2 = [](long long v) {
-        long long p = 1;
-        while (p < v) p <<= 1;
-        return p;
-      };
-      if (!v4) {
-        // pbrt-v3's samplers round some counts: ZeroTwoSequence and Sobol up to
-        // a power of two; MaxMinDist at most 2^17 - 1, then up to a power of two.
-        if (n == "sobol" || n == "02sequence" || n == "lowdiscrepancy") spp = roundUpPow2(spp);
-        if (n == "maxmindist") {
-          int log2 = 0;
-          while ((1ll << (log2 + 1)) <= spp) ++log2;
-          if (log2 >= 17) spp = (1ll << 17) - 1;
-          spp = roundUpPow2(spp);
-        }
-      }
-      s_.samplesPerPixel = spp;
+    s_.filter = fp;
+    Unused(p, std::string("is not a parameter of the ") + p.name + " filter; ignored");
+  }
+
+  // Sampler: its samples per pixel, which give the splat scale pbrt passes
+  // to Film::WriteImage.
+  void FinishSampler(Stmt& sm, bool v4) {
+    s_.sampler = sm.name;
+    const std::string& n = sm.name;
+    long long spp = 0;
+    if (n == "stratified") {
+      const int xs = One<int>(sm, "xsamples", "integer").value_or(4), ys = One<int>(sm, "ysamples", "integer").value_or(4);
+      spp = (long long)xs * ys;
+    } else if (n == "halton" || n == "sobol" || n == "02sequence" || n == "lowdiscrepancy" || n == "maxmindist" ||
+               n == "zsobol" || n == "paddedsobol" || n == "pmj02bn") {
+      spp = One<int>(sm, "pixelsamples", "integer").value_or(16);
+    } else if (n == "random" || n == "independent") {
+      spp = One<int>(sm, "pixelsamples", "integer").value_or(4);
+    } else {
+      throw InputError(sm.where + ": Sampler \"" + Shorten(n) + "\": unknown sampler");
     }
+    if (spp < 1) throw InputError(sm.where + ": Sampler \"" + n + "\": " + std::to_string(spp) + " samples per pixel");
+    auto roundUpPow2 = [](long long v) {
+      long long p = 1;
+      while (p < v) p <<= 1;
+      return p;
+    };
+    if (!v4) {
+      // pbrt-v3's samplers round some counts: ZeroTwoSequence and Sobol up to
+      // a power of two; MaxMinDist at most 2^17 - 1, then up to a power of two.
+      if (n == "sobol" || n == "02sequence" || n == "lowdiscrepancy") spp = roundUpPow2(spp);
+      if (n == "maxmindist") {
+        int log2 = 0;
+        while ((1ll << (log2 + 1)) <= spp) ++log2;
+        if (log2 >= 17) spp = (1ll << 17) - 1;
+        spp = roundUpPow2(spp);
+      }
+    }
+    s_.samplesPerPixel = spp;
+  }
+
+  // Integrator: whether it splats, and with what scale.
+  void FinishIntegrator(bool v4) {
     if (integrator_) s_.integrator = integrator_->name;
     const std::string where = integrator_ ? integrator_->where : s_.file;
     if (s_.integrator == "sppm")
