@@ -2,12 +2,13 @@
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for
 # SECONDS (default 60) from the seed corpus in tests/fuzz/corpus; new inputs
 # go to build-fuzz/corpus-*, crashes to build-fuzz/findings-* (exit 1 if any).
-#   scripts/fuzz.sh [SECONDS] [binary|json|merge|all]
+#   scripts/fuzz.sh [SECONDS] [binary|json|merge|all]   (SECONDS 0: build only)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH=${1:-60}; WHICH=${2:-all}
 CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG" -DPBRTFILM_FUZZ=ON -DBUILD_TESTING=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target fuzz_binary fuzz_json fuzz_merge >/dev/null
+[ "$SECONDS_EACH" != 0 ] || exit 0
 for kind in binary json merge; do
   [ "$WHICH" = all ] || [ "$WHICH" = both ] || [ "$WHICH" = "$kind" ] || continue
   mkdir -p "build-fuzz/corpus-$kind" "build-fuzz/findings-$kind" "tests/fuzz/corpus/$kind"

@@ -6,23 +6,25 @@
 # The measurements (label statistics: the error estimate's factor) run in the
 # release stage only: their code paths are covered by the other suites.
 # (-Werror is off here: the release build in scripts/test.sh keeps it.)
-#   scripts/sanitize.sh [asan|tsan|both]
+#   scripts/sanitize.sh [asan|tsan|both] [build|test|all]
+# `build` only builds (.ci/run builds beside the tests of an earlier stage),
+# `test` only runs the tests of a finished build; `all` (the default) both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-WHICH=${1:-both}
+WHICH=${1:-both}; STEP=${2:-all}
 scripts/setup.sh
 SAN_CMAKE=(-DBUILD_TESTING=ON -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG" -DPBRTFILM_WERROR=OFF)
 export CC=clang CXX=clang++
 if [ "$WHICH" != tsan ]; then
-  BUILD_DIR=build-asan scripts/build.sh "${SAN_CMAKE[@]}" -DPBRTFILM_SANITIZE=address,undefined
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  [ "$STEP" = test ] || BUILD_DIR=build-asan scripts/build.sh "${SAN_CMAKE[@]}" -DPBRTFILM_SANITIZE=address,undefined
+  [ "$STEP" = build ] || ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:use_tls=0:print_suppressions=0 \
     ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -LE statistics
 fi
 if [ "$WHICH" != asan ]; then
   # only the unit tests run here: only their program is built
-  BUILD_DIR=build-tsan BUILD_TARGETS=pbrtfilm_tests scripts/build.sh "${SAN_CMAKE[@]}" -DPBRTFILM_SANITIZE=thread
+  [ "$STEP" = test ] || BUILD_DIR=build-tsan BUILD_TARGETS=pbrtfilm_tests scripts/build.sh "${SAN_CMAKE[@]}" -DPBRTFILM_SANITIZE=thread
   # the tests that run several threads: the tile workers (which also read the next chunk), the JSON parser thread
-  TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+  [ "$STEP" = build ] || TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
     ctest --test-dir build-tsan --output-on-failure -j"$(nproc)" -R '^unit\.(film|pipeline|invalid|reader|stress)\.'
 fi

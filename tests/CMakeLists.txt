@@ -4,6 +4,9 @@ include(Catch)
 
 add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp test_compress.cpp)
 target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
+# Catch2's runner (CATCH_CONFIG_MAIN) is seconds of code generation and no
+# test time: built without optimisation.
+set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS -O0)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_tests PRIVATE

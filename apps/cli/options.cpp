@@ -96,16 +96,11 @@ void CheckParamOwners(const std::vector<FilterParams>& kinds, CLI::App& sub) {
     if (!sub.count(opt)) continue;
     const FilterParamSpec* v4Form = FindPbrtV4Form(opt.substr(2));
     const std::string name = v4Form ? v4Form->name : opt.substr(2);
-    std::string owners;
     bool listed = false;
-    for (const FilterSpec& s : AllFilters())
-      if (FindParam(s.kind, name)) {
-        owners += std::string(owners.empty() ? "" : " or ") + s.name;
-        listed |= has(s.kind);
-      }
+    for (const FilterSpec& s : AllFilters()) listed |= FindParam(s.kind, name) && has(s.kind);
     if (!listed)
-      throw UsageError(opt + " applies to the " + owners + " filter, not " + FilterName(kinds[0].kind) +
-                       (kinds.size() > 1 ? " (nor the others listed)" : ""));
+      throw UsageError(ParamOfOtherFilters(opt, name, std::string(FilterName(kinds[0].kind)) +
+                                                          (kinds.size() > 1 ? " (nor the others listed)" : "")));
   }
 }
 

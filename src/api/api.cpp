@@ -339,10 +339,7 @@ ReconstructOptions ToOptions(const ReconstructSettings& s) {
       if (param == name) f.*p->field = **value;
       continue;
     }
-    std::string owners;
-    for (const FilterSpec& spec : AllFilters())
-      if (FindParam(spec.kind, param)) owners += std::string(owners.empty() ? "" : " or ") + spec.name;
-    throw UsageError(std::string(name) + " applies to the " + owners + " filter, not " + FilterName(f.kind));
+    throw UsageError(ParamOfOtherFilters(name, param, FilterName(f.kind)));
   }
   if (s.alpha && s.sigma) throw UsageError("alpha and sigma contradict each other");
   if (s.sigma) {

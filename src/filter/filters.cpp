@@ -225,6 +225,13 @@ std::string DescribeFilter(const FilterParams& f, const char* paramPrefix) {
 
 const char* FilterName(FilterKind k) { return SpecOf(k).name; }
 
+std::string ParamOfOtherFilters(const std::string& option, const std::string& param, const std::string& given) {
+  std::string owners;
+  for (const FilterSpec& spec : AllFilters())
+    if (FindParam(spec.kind, param)) owners += std::string(owners.empty() ? "" : " or ") + spec.name;
+  return option + " applies to the " + owners + " filter, not " + given;
+}
+
 std::string FilterNameList(bool sorted) {
   std::vector<std::string> names;
   for (const FilterSpec& s : AllFilters()) names.push_back(s.name);

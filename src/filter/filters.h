@@ -98,6 +98,10 @@ const char* FilterName(FilterKind k);
 // Every filter's name in the spec's order, or sorted, joined by ", " ("box,
 // triangle, gaussian, mitchell, sinc").
 std::string FilterNameList(bool sorted);
+// "OPTION applies to the gaussian filter, not GIVEN": the message for a
+// parameter given to a filter without it (`param` by its spec name; the
+// filters that have it, from the spec).
+std::string ParamOfOtherFilters(const std::string& option, const std::string& param, const std::string& given);
 // Parses a filter name ("box", ...); throws UsageError on an unknown one.
 FilterKind ParseFilterKind(const std::string& name);
 // pbrt-v3's defaults for that filter (radius and parameters).
