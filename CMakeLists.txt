@@ -91,6 +91,7 @@ add_library(pbrtfilm_core STATIC
   src/image/image_info.cpp
   src/image/image_writer.cpp
   src/image/partial.cpp
+  src/image/read_image.cpp
   src/image/reference_error.cpp
   src/image/verdict.cpp
   src/image/write_exr.cpp

@@ -3,6 +3,8 @@
 # threaded tests under ThreadSanitizer (each in its own build folder), built
 # with clang at -O1 with line tables only: a third of the build time of GCC's
 # -O2 -g, and clang's -fsanitize=undefined also checks float-to-int casts.
+# The ASan build also builds the libFuzzer targets (its core carries
+# libFuzzer's coverage as well), so that CI compiles that core once.
 # The measurements (label statistics: the error estimate's factor) run in the
 # release stage only: their code paths are covered by the other suites.
 # (-Werror is off here: the release build in scripts/test.sh keeps it.)
@@ -16,7 +18,9 @@ scripts/setup.sh
 SAN_CMAKE=(-DBUILD_TESTING=ON -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG" -DPBRTFILM_WERROR=OFF)
 export CC=clang CXX=clang++
 if [ "$WHICH" != tsan ]; then
-  [ "$STEP" = test ] || BUILD_DIR=build-asan scripts/build.sh "${SAN_CMAKE[@]}" -DPBRTFILM_SANITIZE=address,undefined
+  # the fuzz targets are built here too (their core needs ASan+UBSan and
+  # libFuzzer's coverage): `FUZZ_BUILD_DIR=build-asan scripts/fuzz.sh` runs them
+  [ "$STEP" = test ] || BUILD_DIR=build-asan scripts/build.sh "${SAN_CMAKE[@]}" -DPBRTFILM_SANITIZE=address,undefined -DPBRTFILM_FUZZ=ON
   [ "$STEP" = build ] || ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:use_tls=0:print_suppressions=0 \
     ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -LE statistics

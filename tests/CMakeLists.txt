@@ -2,11 +2,15 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
 
-add_executable(pbrtfilm_tests test_main.cpp test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp test_compress.cpp)
-target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO Catch2::Catch2)
-# Catch2's runner (CATCH_CONFIG_MAIN) is seconds of code generation and no
-# test time: built without optimisation.
-set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS -O0)
+# Catch2's implementation is seconds of code generation and no test time:
+# built once, without optimisation, for the three test programs (each test
+# file includes only the header; catch_runner.cpp also has their main).
+add_library(catch_runner OBJECT catch_runner.cpp)
+target_link_libraries(catch_runner PUBLIC Catch2::Catch2)
+target_compile_options(catch_runner PRIVATE -O0)
+
+add_executable(pbrtfilm_tests test_filters.cpp test_film.cpp test_reader.cpp test_pipeline.cpp test_stress.cpp test_merge.cpp test_synth.cpp test_scene.cpp test_exact.cpp test_replay.cpp test_explain.cpp test_verdict.cpp test_compress.cpp)
+target_link_libraries(pbrtfilm_tests PRIVATE pbrtfilm_core PkgConfig::OIIO catch_runner)
 add_dependencies(pbrtfilm_tests pbrtfilm_oiio)
 target_compile_options(pbrtfilm_tests PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_tests PRIVATE
@@ -38,7 +42,7 @@ set_tests_properties(unit.other PROPERTIES LABELS other)
 
 # The public API, linked as a renderer links it (the shared library only).
 add_executable(pbrtfilm_api_tests test_api.cpp)
-target_link_libraries(pbrtfilm_api_tests PRIVATE pbrtfilm::pbrtfilm Threads::Threads)
+target_link_libraries(pbrtfilm_api_tests PRIVATE pbrtfilm::pbrtfilm Threads::Threads catch_runner)
 target_compile_options(pbrtfilm_api_tests PRIVATE ${PBRTFILM_WARNINGS})
 add_test(NAME api COMMAND pbrtfilm_api_tests)
 set_tests_properties(api PROPERTIES ENVIRONMENT "PBRTFILM=$<TARGET_FILE:pbrtfilm>")
@@ -54,7 +58,7 @@ endif()
 # Parity with the images pbrt-v3 itself wrote (shared/data/pbrt-v3). Exits 4
 # (reported as skipped, loudly) only when that folder is absent.
 add_executable(pbrtfilm_parity test_parity.cpp)
-target_link_libraries(pbrtfilm_parity PRIVATE pbrtfilm_core PkgConfig::OIIO)
+target_link_libraries(pbrtfilm_parity PRIVATE pbrtfilm_core PkgConfig::OIIO catch_runner)
 target_compile_options(pbrtfilm_parity PRIVATE ${PBRTFILM_WARNINGS})
 target_compile_definitions(pbrtfilm_parity PRIVATE PBRTFILM_SHARED_DATA="${PBRTFILM_SHARED_DATA}"
   PBRTFILM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,6 +1,5 @@
 // The public API (include/pbrtfilm/), linked as a renderer links it: the
 // shared library only, no internal header.
-#define CATCH_CONFIG_MAIN
 #include <catch2/catch.hpp>
 
 #include <sys/stat.h>

@@ -2,7 +2,6 @@
 // reconstructed with the manifest's film and filter settings, must match the
 // .pfm pbrt-v3 wrote to 2e-5 relative per channel (1e-6 absolute where the
 // value is below 1e-3), and our EXR's windows must match pbrt-v3's EXR.
-#define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
 #include <OpenImageIO/imagebuf.h>
@@ -201,11 +200,12 @@ TEST_CASE("--precision pbrt-v3 reproduces pbrt-v3's image bit for bit on every c
   }
 }
 
-int main(int argc, char** argv) {
+// Before Catch2's session (catch_runner.cpp): without the data, exit 4.
+extern "C" int pbrtfilm_test_prelude() {
   struct stat st {};
   if (stat((kData + "/manifest.json").c_str(), &st) != 0) {
     std::fprintf(stderr, "SKIPPED: no pbrt-v3 reference data at %s (set -DPBRTFILM_SHARED_DATA)\n", kData.c_str());
     return 4;
   }
-  return Catch::Session().run(argc, argv);
+  return -1;
 }

@@ -2,12 +2,16 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
 #include <vector>
 
 #include "image/compare.h"
 #include "base/errors.h"
 #include "image/verdict.h"
+#include "image/image_writer.h"
+#include "test_util.h"
 
 using namespace pbrtfilm;
 
@@ -178,4 +182,125 @@ TEST_CASE("verdict: viridis runs dark to bright and the stream formats are recog
   CHECK(SniffImageFormat("PF\n4 4\n-1\n") == "pfm");
   CHECK(SniffImageFormat("\x89PNG\r\n") == "png");
   CHECK(SniffImageFormat("PBRTSMP") == "");
+}
+
+namespace {
+
+// An image of `full` with data window `dw`: values from a hash of the pixel,
+// some huge (half overflows), some NaN and Inf, negative ones.
+Image Pattern(Point2i full, Bounds2i dw, unsigned seed) {
+  Image img;
+  img.fullResolution = full;
+  img.dataWindow = dw;
+  img.rgb.resize(size_t(dw.Area()) * 3);
+  for (size_t i = 0; i < img.rgb.size(); ++i) {
+    const unsigned h = (unsigned(i) + seed) * 2654435761u;
+    img.rgb[i] = h % 97 == 0   ? std::numeric_limits<float>::quiet_NaN()
+                 : h % 89 == 0 ? std::numeric_limits<float>::infinity()
+                 : h % 83 == 0 ? 1e6f
+                               : float(int(h % 2001) - 1000) / 7.f;
+  }
+  return img;
+}
+
+void WriteBytes(const std::string& path, const std::string& bytes) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  REQUIRE(f);
+  REQUIRE(std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size());
+  REQUIRE(std::fclose(f) == 0);
+}
+
+// The same image by both readers: pixels (bit for bit), windows and counts.
+void SameReading(const std::string& a, const std::string& b, bool native) {
+  INFO(a << " vs " << b);
+  CompareOptions o;
+  o.keepPixels = true;
+  const CompareResult got = CompareImages(a, b, o);
+  CHECK(got.readNatively == native);
+  o.reader = CompareReader::OpenImageIO;
+  const CompareResult want = CompareImages(a, b, o);
+  CHECK_FALSE(want.readNatively);
+  CHECK(got.channelsA == want.channelsA);
+  CHECK(got.channelsB == want.channelsB);
+  CHECK(got.sameDataWindow == want.sameDataWindow);
+  CHECK(got.fullResolution.x == want.fullResolution.x);
+  CHECK(got.fullResolution.y == want.fullResolution.y);
+  CHECK(got.window == want.window);
+  REQUIRE(got.a.size() == want.a.size());
+  REQUIRE(got.b.size() == want.b.size());
+  CHECK(std::memcmp(got.a.data(), want.a.data(), got.a.size() * sizeof(float)) == 0);
+  CHECK(std::memcmp(got.b.data(), want.b.data(), got.b.size() * sizeof(float)) == 0);
+  CHECK(got.stats.values == want.stats.values);
+  CHECK(got.stats.maxAbs == want.stats.maxAbs);
+}
+
+std::string PfmBytes(const char* magic, int w, int h, const char* scale, const std::vector<float>& v, bool big) {
+  std::string s = std::string(magic) + "\n" + std::to_string(w) + " " + std::to_string(h) + "\n" + scale + "\n";
+  for (float f : v) {
+    uint32_t u;
+    std::memcpy(&u, &f, 4);
+    if (big) u = __builtin_bswap32(u);
+    s.append(reinterpret_cast<const char*>(&u), 4);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("compare: its own EXR and PFM reading is OpenImageIO's, and it declines what it cannot vouch for",
+          "[verdict]") {
+  const Point2i full{37, 23};
+  const Bounds2i all{{0, 0}, {37, 23}}, crop{{5, 3}, {30, 20}}, other{{1, 9}, {36, 22}};
+  const std::string d = test::TempPath("compare-readers");
+  Metadata md;
+  WriteOptions half;
+  half.half = true;
+  WriteOptions zip;
+  zip.exrCompression = "piz";
+  WriteImage(d + "-full.exr", Pattern(full, all, 1), {}, md);
+  WriteImage(d + "-full2.exr", Pattern(full, all, 2), zip, md);
+  WriteImage(d + "-half.exr", Pattern(full, all, 3), half, md);
+  WriteImage(d + "-crop.exr", Pattern(full, crop, 4), {}, md);
+  WriteImage(d + "-other.exr", Pattern(full, other, 5), half, md);
+  WriteImage(d + "-aov.exr", Pattern(full, crop, 6), {}, md,
+             {{"variance.R", std::vector<float>(size_t(crop.Area()), 0.5f)},
+              {"half0.B", std::vector<float>(size_t(crop.Area()), -2.f)},
+              {"A", std::vector<float>(size_t(crop.Area()), 1.f)}});
+  WriteImage(d + "-full.pfm", Pattern(full, all, 7), {}, md);
+  WriteImage(d + "-crop.pfm", Pattern({25, 17}, {{0, 0}, {25, 17}}, 8), {}, md);
+  const Image small = Pattern({4, 3}, {{0, 0}, {4, 3}}, 9);
+  const std::vector<float> v(small.rgb.begin(), small.rgb.end());
+  WriteBytes(d + "-le.pfm", PfmBytes("PF", 4, 3, "-1.0", v, false));
+  WriteBytes(d + "-be.pfm", PfmBytes("PF", 4, 3, "1", v, true));
+
+  // read by pbrtfilm: the same as OpenImageIO, pair by pair
+  SameReading(d + "-full.exr", d + "-full2.exr", true);
+  SameReading(d + "-full.exr", d + "-half.exr", true);
+  SameReading(d + "-crop.exr", d + "-full.exr", true);
+  SameReading(d + "-crop.exr", d + "-other.exr", true);  // the union of two windows
+  SameReading(d + "-aov.exr", d + "-crop.exr", true);    // R, G, B first, whatever the channels' names
+  SameReading(d + "-full.pfm", d + "-full.exr", true);   // rows bottom to top
+  SameReading(d + "-le.pfm", d + "-be.pfm", true);       // either byte order
+  // pbrt-v3's own images (its EXR and PFM of each case, cropped ones too)
+  for (const char* c : {"A-killeroo-path-gaussian", "C-killeroo-path-triangle-crop"}) {
+    const std::string base = std::string(PBRTFILM_SHARED_DATA) + "/pbrt-v3/" + c;
+    SameReading(base + ".exr", base + ".exr", true);
+    SameReading(base + ".pfm", base + ".pfm", true);
+  }
+
+  // declined, and read by OpenImageIO to the same result
+  WriteBytes(d + "-scale2.pfm", PfmBytes("PF", 4, 3, "-2", v, false));  // OpenImageIO multiplies by 2
+  SameReading(d + "-scale2.pfm", d + "-le.pfm", false);
+  WriteBytes(d + "-trail.pfm", PfmBytes("PF", 4, 3, "-1", v, false) + "tail");
+  SameReading(d + "-trail.pfm", d + "-le.pfm", false);
+  WriteImage(d + "-crop.png", Pattern(full, all, 10), {}, md);
+  SameReading(d + "-crop.png", d + "-full.exr", false);
+  // refusals are OpenImageIO's, with its messages
+  WriteBytes(d + "-short.pfm", PfmBytes("PF", 4, 3, "-1", v, false).substr(0, 40));
+  CompareOptions o;
+  CHECK_THROWS_AS(CompareImages(d + "-short.pfm", d + "-le.pfm", o), CannotJudgeError);
+  CHECK_THROWS_WITH(CompareImages(d + "-full.exr", d + "-crop.pfm", o), Catch::Contains("display windows differ"));
+  for (const char* s : {"-full.exr", "-full2.exr", "-half.exr", "-crop.exr", "-other.exr", "-aov.exr", "-full.pfm",
+                        "-crop.pfm", "-le.pfm", "-be.pfm", "-scale2.pfm", "-trail.pfm", "-crop.png", "-short.pfm"})
+    std::remove((d + s).c_str());
 }

@@ -15,6 +15,7 @@
 #include "image/image_writer.h"
 #include "base/memory_budget.h"
 #include "image/oiio_module.h"
+#include "image/read_image.h"
 
 namespace pbrtfilm {
 
@@ -78,21 +79,97 @@ void Prepare(const std::string& path, Input& in) {
 
 }  // namespace
 
+namespace {
+
+// The pair as OpenImageIO reads it (oiio_module.cpp): any format it knows.
+void ReadPairOiio(const Input& a, const Input& b, uint64_t maxBytes, CompareResult& r, PbrtfilmOiioPair& p) {
+  auto fn = reinterpret_cast<PbrtfilmOiioReadPairFn>(OiioSymbol("pbrtfilm_oiio_read_pair", "compare"));
+  PbrtfilmOiioPairRequest req{maxBytes, &r.a, &r.b};
+  char err[1024] = "";
+  const int rc = fn(&a.c, &b.c, &req, &p, err, sizeof err);
+  if (rc == 2) throw UsageError(std::string("compare: ") + err);
+  if (rc != 0) throw CannotJudgeError(err);
+}
+
+// The pair read by pbrtfilm itself when both are EXR or PFM (read_image.h),
+// to the same result as OpenImageIO's reading: the same R, G, B over the
+// union of the data windows, the same windows and channel counts. It
+// declines (false) what it cannot vouch for: another format, an EXR without
+// R, G, B as half or float, a PFM scale other than -1 or 1 (OpenImageIO
+// multiplies by it), bytes after a PFM's pixels, and every refusal or error
+// (a partial film, the memory limit, other display windows, a damaged file).
+// OpenImageIO then reads both and gives its own verdict and message.
+bool ReadPairNative(const Input& a, const Input& b, uint64_t maxBytes, CompareResult& r, PbrtfilmOiioPair& p) {
+  FloatImageFormat fa, fb;
+  for (const Input* in : {&a, &b}) {
+    FloatImageFormat& f = in == &a ? fa : fb;
+    if (in->stream) {
+      if (!SniffFloatImage(in->bytes.data(), in->bytes.size(), &f)) return false;
+    } else {
+      char head[4] = {};
+      const int fd = ::open(in->path.c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0) return false;
+      const ssize_t k = ::read(fd, head, sizeof head);
+      ::close(fd);
+      if (k <= 0 || !SniffFloatImage(head, size_t(k), &f)) return false;
+    }
+  }
+  try {
+    FloatImageFile A(a.name, a.path, a.stream ? &a.bytes : nullptr);
+    FloatImageFile B(b.name, b.path, b.stream ? &b.bytes : nullptr);
+    const Bounds2i u = Union(A.dataWindow(), B.dataWindow());
+    const double need = 4.0 * (double(A.dataWindow().Area()) * double(A.channels()) +
+                               double(B.dataWindow().Area()) * double(B.channels()) + 12.0 * double(u.Area()));
+    for (const FloatImageFile* f : {&A, &B})
+      if (!f->HasRgb() || !f->StringAttribute("pbrtfilm:partial").empty() ||
+          (f->format() == FloatImageFormat::Pfm && std::abs(f->pfmScale()) != 1))
+        return false;
+    if (need > double(maxBytes) || A.fullResolution().x != B.fullResolution().x ||
+        A.fullResolution().y != B.fullResolution().y || A.displayOrigin().x != B.displayOrigin().x ||
+        A.displayOrigin().y != B.displayOrigin().y)
+      return false;
+    const Image ia = A.ReadRgb(), ib = B.ReadRgb();
+    const int w = u.Width(), h = u.Height();
+    for (const Image* im : {&ia, &ib}) {
+      std::vector<float>& out = im == &ia ? r.a : r.b;
+      out.assign(size_t(w) * size_t(h) * 3, 0.f);
+      const Bounds2i d = im->dataWindow;
+      for (int y = d.pMin.y; y < d.pMax.y; ++y)
+        std::copy_n(im->rgb.data() + (size_t(y - d.pMin.y) * size_t(d.Width())) * 3, size_t(d.Width()) * 3,
+                    out.data() + (size_t(y - u.pMin.y) * size_t(w) + size_t(d.pMin.x - u.pMin.x)) * 3);
+    }
+    p.fullWidth = A.fullResolution().x;
+    p.fullHeight = A.fullResolution().y;
+    p.channelsA = A.channels();
+    p.channelsB = B.channels();
+    p.sameDataWindow = A.dataWindow() == B.dataWindow();
+    p.roiX = u.pMin.x;
+    p.roiY = u.pMin.y;
+    p.roiW = w;
+    p.roiH = h;
+    return true;
+  } catch (const InputError&) {
+    r.a = {};
+    r.b = {};
+    return false;
+  }
+}
+
+}  // namespace
+
 CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts) {
   if (a == "-" && b == "-") throw UsageError("compare: A and B cannot both be stdin (-)");
-  auto fn = reinterpret_cast<PbrtfilmOiioReadPairFn>(OiioSymbol("pbrtfilm_oiio_read_pair", "compare"));
+  if (opts.reader == CompareReader::OpenImageIO) OiioSymbol("pbrtfilm_oiio_read_pair", "compare");  // before the inputs are read
   Input ia, ib;
   Prepare(a, ia);
   Prepare(b, ib);
   const MemoryLimit lim = ProcessMemoryLimit();
   const uint64_t rss = CurrentRssBytes();
+  const uint64_t maxBytes = lim.bytes > rss ? lim.bytes - rss : 0;
   CompareResult r;
-  PbrtfilmOiioPairRequest req{lim.bytes > rss ? lim.bytes - rss : 0, &r.a, &r.b};
   PbrtfilmOiioPair p{};
-  char err[1024] = "";
-  const int rc = fn(&ia.c, &ib.c, &req, &p, err, sizeof err);
-  if (rc == 2) throw UsageError(std::string("compare: ") + err);
-  if (rc != 0) throw CannotJudgeError(err);
+  r.readNatively = opts.reader == CompareReader::Auto && ReadPairNative(ia, ib, maxBytes, r, p);
+  if (!r.readNatively) ReadPairOiio(ia, ib, maxBytes, r, p);
   r.channelsA = p.channelsA;
   r.channelsB = p.channelsB;
   r.sameDataWindow = p.sameDataWindow != 0;

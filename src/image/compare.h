@@ -1,5 +1,6 @@
-// compare: two images read through OpenImageIO (any format it reads; a
-// stream, "-" or a pipe such as /dev/fd/63, is read into memory first), their
+// compare: two images read by pbrtfilm itself (EXR, PFM) or through
+// OpenImageIO (any format it reads; a stream, "-" or a pipe such as
+// /dev/fd/63, is read into memory first), their
 // figures and pixel counts against the verdict's rules (verdict.h), and the
 // difference images.
 #pragma once
@@ -11,10 +12,15 @@
 
 namespace pbrtfilm {
 
+// Who reads the two images: Auto, pbrtfilm itself when both are EXR or PFM
+// it can vouch for (read_image.h), else OpenImageIO; OpenImageIO, always
+// (the tests compare the two readings).
+enum class CompareReader { Auto, OpenImageIO };
 struct CompareOptions {
   double relEps = 1e-2;   // relMSE = mean((A-B)^2 / (B^2 + eps))
   PixelRules rules;       // the pixels over each are counted
   bool keepPixels = false;  // keep A and B (CompareResult::a, b) for the difference images
+  CompareReader reader = CompareReader::Auto;
 };
 struct CompareResult {
   DiffStats stats;            // over the union of the data windows, R, G, B
@@ -23,6 +29,7 @@ struct CompareResult {
   Point2i fullResolution;
   Bounds2i window;            // the union of the data windows
   std::vector<float> a, b;    // R, G, B over `window` (keepPixels); 0 outside an image's data window
+  bool readNatively = false;  // read by pbrtfilm itself (CompareReader::Auto), not by OpenImageIO
 };
 // Throws CannotJudgeError naming the input (unreadable, other display
 // windows, fewer than 3 channels), UsageError (a partial film; both "-").

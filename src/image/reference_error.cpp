@@ -1,20 +1,12 @@
 #include "image/reference_error.h"
 
-#include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfInputFile.h>
-
 #include <sys/stat.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
-#include <sstream>
 
 #include "base/errors.h"
+#include "image/read_image.h"
 
 namespace pbrtfilm {
 
@@ -24,82 +16,30 @@ static void CheckSize(const std::string& path, int w, int h, Point2i full) {
                      std::to_string(full.x) + " x " + std::to_string(full.y));
 }
 
-static Image ReadPfm(const std::string& path, Point2i full, const Bounds2i* crop) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CannotJudgeError(path + ": cannot open the reference image: " + std::strerror(errno));
-  std::string magic;
-  int w = 0, h = 0;
-  double scale = 0;
-  in >> magic >> w >> h >> scale;
-  const int sep = in.get();  // the one whitespace byte before the data
-  if (!in || magic != "PF" || w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || scale == 0 || !std::isfinite(scale))
-    throw CannotJudgeError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
-  if (sep != '\n' && sep != ' ' && sep != '\t')
-    throw CannotJudgeError(path + ": PFM: expected one whitespace byte (a newline) after the scale");
-  Image img;
-  img.fullResolution = {w, h};
-  img.dataWindow = {{0, 0}, {w, h}};
-  // A PFM has no windows: one of the crop's size is the crop (pbrt-v3
-  // writes a cropped render so).
-  if (crop && (w != full.x || h != full.y) && w == crop->Width() && h == crop->Height()) {
-    img.fullResolution = full;
-    img.dataWindow = *crop;
-  } else {
-    CheckSize(path, w, h, full);
+// A PFM has no windows: one of the crop's size is the crop (pbrt-v3 writes a
+// cropped render so). An EXR's display window must start at (0, 0) and hold
+// its data window.
+static void CheckWindows(const std::string& path, const FloatImageFile& f, Point2i full, const Bounds2i* crop,
+                         Image* placed) {
+  const Point2i size = f.fullResolution();
+  if (f.format() == FloatImageFormat::Pfm) {
+    if (!f.HasRgb()) throw CannotJudgeError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
+    if (crop && (size.x != full.x || size.y != full.y) && size.x == crop->Width() && size.y == crop->Height()) {
+      placed->fullResolution = full;
+      placed->dataWindow = *crop;
+      return;
+    }
+    CheckSize(path, size.x, size.y, full);
+    return;
   }
-  img.rgb.resize(size_t(w) * size_t(h) * 3);
-  const bool little = scale < 0;
-  uint32_t probe = 1;
-  const bool hostLittle = *reinterpret_cast<uint8_t*>(&probe) == 1;
-  for (int y = h - 1; y >= 0; --y) {  // rows bottom to top
-    float* row = img.rgb.data() + size_t(y) * size_t(w) * 3;
-    if (!in.read(reinterpret_cast<char*>(row), std::streamsize(sizeof(float) * size_t(w) * 3)))
-      throw CannotJudgeError(path + ": PFM data ends early (row " + std::to_string(h - 1 - y) + " of " + std::to_string(h) + ")");
-    if (little != hostLittle)
-      for (size_t i = 0; i < size_t(w) * 3; ++i) {
-        uint32_t v;
-        std::memcpy(&v, row + i, 4);
-        v = __builtin_bswap32(v);
-        std::memcpy(row + i, &v, 4);
-      }
-  }
-  if (in.peek() != std::char_traits<char>::eof())
-    throw CannotJudgeError(path + ": PFM: bytes after the " + std::to_string(w) + " x " + std::to_string(h) +
-                     " pixels (a header that is not what it says?)");
-  return img;
-}
-
-static Image ReadExr(const std::string& path, Point2i full) {
-  try {
-    Imf::InputFile in(path.c_str());
-    const Imath::Box2i dispw = in.header().displayWindow(), dataw = in.header().dataWindow();
-    if (dispw.min.x != 0 || dispw.min.y != 0) throw CannotJudgeError(path + ": the display window does not start at (0, 0)");
-    CheckSize(path, dispw.max.x + 1, dispw.max.y + 1, full);
-    if (dataw.min.x < 0 || dataw.min.y < 0 || dataw.max.x > dispw.max.x || dataw.max.y > dispw.max.y ||
-        dataw.min.x > dataw.max.x || dataw.min.y > dataw.max.y)
-      throw CannotJudgeError(path + ": the data window is empty or not inside the display window");
-    for (const char* c : {"R", "G", "B"})
-      if (!in.header().channels().findChannel(c))
-        throw CannotJudgeError(path + ": the reference has no " + c + " channel");
-    Image img;
-    img.fullResolution = {dispw.max.x + 1, dispw.max.y + 1};
-    img.dataWindow = {{dataw.min.x, dataw.min.y}, {dataw.max.x + 1, dataw.max.y + 1}};
-    const int w = img.dataWindow.Width(), h = img.dataWindow.Height();
-    img.rgb.resize(size_t(w) * size_t(h) * 3);
-    const size_t xs = 3 * sizeof(float), ys = xs * size_t(w);
-    char* base = reinterpret_cast<char*>(img.rgb.data()) - ptrdiff_t(dataw.min.x) * ptrdiff_t(xs) -
-                 ptrdiff_t(dataw.min.y) * ptrdiff_t(ys);
-    Imf::FrameBuffer fb;
-    for (int c = 0; c < 3; ++c)
-      fb.insert(c == 0 ? "R" : c == 1 ? "G" : "B", Imf::Slice(Imf::FLOAT, base + size_t(c) * sizeof(float), xs, ys));
-    in.setFrameBuffer(fb);
-    in.readPixels(dataw.min.y, dataw.max.y);
-    return img;
-  } catch (const CannotJudgeError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw CannotJudgeError(path + ": cannot read the reference image: " + e.what());
-  }
+  if (f.displayOrigin().x != 0 || f.displayOrigin().y != 0)
+    throw CannotJudgeError(path + ": the display window does not start at (0, 0)");
+  CheckSize(path, size.x, size.y, full);
+  const Bounds2i dw = f.dataWindow();
+  if (dw.pMin.x < 0 || dw.pMin.y < 0 || dw.pMax.x > size.x || dw.pMax.y > size.y || dw.pMin.x >= dw.pMax.x ||
+      dw.pMin.y >= dw.pMax.y)
+    throw CannotJudgeError(path + ": the data window is empty or not inside the display window");
+  if (!f.HasRgb()) throw CannotJudgeError(path + ": the reference has no R, G, B channels (half or float)");
 }
 
 static std::string Extension(const std::string& path) {
@@ -121,8 +61,17 @@ Image ReadReferenceImage(const std::string& path, Point2i full, const Bounds2i* 
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
     throw CannotJudgeError(path + ": the reference must be a regular file (it is read before the work)");
-  if (ext == "pfm") return ReadPfm(path, full, crop);
-  return ReadExr(path, full);
+  FloatImageFile f(path, path);
+  if (f.format() != (ext == "pfm" ? FloatImageFormat::Pfm : FloatImageFormat::Exr))
+    throw CannotJudgeError(path + ": its bytes are not the ." + ext + " its name says");
+  Image placed;
+  CheckWindows(path, f, full, crop, &placed);
+  Image img = f.ReadRgb();
+  if (placed.dataWindow.Width() > 0) {
+    img.fullResolution = placed.fullResolution;
+    img.dataWindow = placed.dataWindow;
+  }
+  return img;
 }
 
 ErrorAccumulator::ErrorAccumulator(const Image& reference, const std::string& path, Point2i full, const Bounds2i& dw,
