@@ -186,7 +186,14 @@ if(PBRTFILM_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "PBRTFILM_FUZZ needs clang (CXX=clang++)")
   endif()
-  target_compile_options(pbrtfilm_core PRIVATE -fsanitize=fuzzer-no-link,address,undefined ${PBRTFILM_LINE_TABLES})
+  target_compile_options(pbrtfilm_core PRIVATE -fsanitize=address,undefined ${PBRTFILM_LINE_TABLES})
+  # libFuzzer's coverage on the code the targets run (the dump reader, the
+  # filters, the film and its kernel, developing, partial films), none on the
+  # rest: the ASan build that CI also fuzzes with (scripts/sanitize.sh) runs
+  # its other code (synth, bench, explain, the pipeline's reports) at full speed.
+  get_target_property(_core_sources pbrtfilm_core SOURCES)
+  list(FILTER _core_sources INCLUDE REGEX "^src/(base|filter|dump|film)/|^src/image/(develop|partial)\\.cpp$")
+  set_property(SOURCE ${_core_sources} APPEND PROPERTY COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
   foreach(kind binary json)
     add_executable(fuzz_${kind} tests/fuzz/fuzz_reader.cpp)
     target_compile_options(fuzz_${kind} PRIVATE -fsanitize=fuzzer,address,undefined ${PBRTFILM_LINE_TABLES})

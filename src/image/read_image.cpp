@@ -69,8 +69,9 @@ struct FloatImageFile::Impl {
   double scale = 1;
 };
 
-FloatImageFile::FloatImageFile(const std::string& name, const std::string& path, const std::string* bytes)
-    : impl_(std::make_unique<Impl>()), name_(name) {
+FloatImageFile::FloatImageFile(const std::string& name, const std::string& path, const std::string* bytes,
+                               const std::string& noun)
+    : impl_(std::make_unique<Impl>()), name_(name), noun_(noun) {
   char head[4] = {};
   size_t got = 0;
   if (bytes) {
@@ -78,7 +79,7 @@ FloatImageFile::FloatImageFile(const std::string& name, const std::string& path,
     std::memcpy(head, bytes->data(), got);
   } else {
     std::ifstream f(path, std::ios::binary);
-    if (!f) throw CannotJudgeError(name + ": cannot open: " + std::strerror(errno));
+    if (!f) throw CannotJudgeError(name + ": cannot read the " + noun + ": " + std::strerror(errno));
     f.read(head, 4);
     got = size_t(f.gcount());
   }
@@ -92,7 +93,7 @@ FloatImageFile::FloatImageFile(const std::string& name, const std::string& path,
         impl_->exr = std::make_unique<Imf::InputFile>(path.c_str());
       }
     } catch (const std::exception& e) {
-      throw CannotJudgeError(name + ": cannot read the EXR image: " + e.what());
+      throw CannotJudgeError(name + ": cannot read the " + noun + ": " + e.what());
     }
     const Imf::Header& h = impl_->exr->header();
     const Imath::Box2i d = h.displayWindow(), dw = h.dataWindow();
@@ -114,7 +115,7 @@ FloatImageFile::FloatImageFile(const std::string& name, const std::string& path,
     impl_->pfm = std::make_unique<std::istream>(impl_->buf.get());
   } else {
     auto f = std::make_unique<std::ifstream>(path, std::ios::binary);
-    if (!*f) throw CannotJudgeError(name + ": cannot open: " + std::strerror(errno));
+    if (!*f) throw CannotJudgeError(name + ": cannot read the " + noun + ": " + std::strerror(errno));
     impl_->pfm = std::move(f);
   }
   std::istream& in = *impl_->pfm;
@@ -164,7 +165,7 @@ Image FloatImageFile::ReadRgb() {
       impl_->exr->setFrameBuffer(fb);
       impl_->exr->readPixels(data_.pMin.y, data_.pMax.y - 1);
     } catch (const std::exception& e) {
-      throw CannotJudgeError(name_ + ": cannot read the EXR image: " + e.what());
+      throw CannotJudgeError(name_ + ": cannot read the " + noun_ + ": " + e.what());
     }
     return img;
   }

@@ -23,8 +23,10 @@ bool SniffFloatImage(const char* bytes, size_t n, FloatImageFormat* format);
 class FloatImageFile {
  public:
   // `bytes`, when not null, is the whole file (a stream read into memory),
-  // else the file at `path` is read. `name` is the input's name in messages.
-  FloatImageFile(const std::string& name, const std::string& path, const std::string* bytes = nullptr);
+  // else the file at `path` is read. `name` is the input's name in messages,
+  // `noun` what it is ("NAME: cannot read the NOUN: reason").
+  FloatImageFile(const std::string& name, const std::string& path, const std::string* bytes = nullptr,
+                 const std::string& noun = "image");
   ~FloatImageFile();
   FloatImageFile(const FloatImageFile&) = delete;
   FloatImageFile& operator=(const FloatImageFile&) = delete;
@@ -49,7 +51,7 @@ class FloatImageFile {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  std::string name_;
+  std::string name_, noun_;
   FloatImageFormat format_ = FloatImageFormat::Exr;
   Point2i displayOrigin_, full_;
   Bounds2i data_;

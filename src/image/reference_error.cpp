@@ -61,7 +61,7 @@ Image ReadReferenceImage(const std::string& path, Point2i full, const Bounds2i* 
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
     throw CannotJudgeError(path + ": the reference must be a regular file (it is read before the work)");
-  FloatImageFile f(path, path);
+  FloatImageFile f(path, path, nullptr, "reference image");
   if (f.format() != (ext == "pfm" ? FloatImageFormat::Pfm : FloatImageFormat::Exr))
     throw CannotJudgeError(path + ": its bytes are not the ." + ext + " its name says");
   Image placed;
