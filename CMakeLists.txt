@@ -167,9 +167,12 @@ target_compile_options(pbrtfilm PRIVATE ${PBRTFILM_WARNINGS})
 target_link_libraries(pbrtfilm PRIVATE pbrtfilm_core CLI11::CLI11)
 # The command line only parses options and prints (the work is in the
 # library): no time is spent there, while CLI11, header-only, costs seconds of
-# code generation in each of its files. At -O0 the CLI's files build in half
-# the time (76 against 146 CPU seconds in Release, measured on a quiet machine).
-target_compile_options(pbrtfilm PRIVATE -O0)
+# code generation in each of its files, so they build at -O1. Not -O0: the
+# templates the CLI's files share with the library (std::vector of the film's
+# types...) are weak symbols, and the linker keeps the first copy it sees, the
+# CLI's: at -O0 the library's hot loops called unoptimised copies (the pbrt-v3
+# replay ran 10% slower; bench/NOTES.md, "The CLI's optimisation level").
+target_compile_options(pbrtfilm PRIVATE -O1)
 add_dependencies(pbrtfilm pbrtfilm_oiio)
 
 include(CTest)

@@ -16,6 +16,7 @@ namespace {
 // pixels a record reaches follows pbrt-v3's float rule, as in the table path.
 void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
   const FilterParams& f = job.table->filter;
+  double (*const eval)(const FilterParams&, int, double) = job.table->evalExact;
   const size_t ps = job.planeStride;
   const Bounds2i& tb = job.tile;
   std::vector<double> wx, wy;
@@ -38,8 +39,8 @@ void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* ind
     const int x0 = fp.x0, x1 = fp.x1, y0 = fp.y0, y1 = fp.y1;
     wx.resize(size_t(x1 - x0));
     wy.resize(size_t(y1 - y0));
-    for (int x = x0; x < x1; ++x) wx[size_t(x - x0)] = Evaluate1DExact(f, 0, double(x) + 0.5 - double(r.px));
-    for (int y = y0; y < y1; ++y) wy[size_t(y - y0)] = Evaluate1DExact(f, 1, double(y) + 0.5 - double(r.py));
+    for (int x = x0; x < x1; ++x) wx[size_t(x - x0)] = eval(f, 0, double(x) + 0.5 - double(r.px));
+    for (int y = y0; y < y1; ++y) wy[size_t(y - y0)] = eval(f, 1, double(y) + 0.5 - double(r.py));
     for (int y = y0; y < y1; ++y) {
       double* row = job.pixels + size_t(y - tb.pMin.y) * kTileRowStride + size_t(x0 - tb.pMin.x);
       for (int x = x0; x < x1; ++x, ++row) {

@@ -82,7 +82,7 @@ PF_FN inline void Transpose8(const v8f* in, float (*out)[16]) {
 PF_FN inline v8f LaneWeights(const Axis& a, const FilterParams& filter, int axis, v8i p, v8i in, v8f d) {
   v8f v;
   if (a.exact) {
-    for (int l = 0; l < 8; ++l) v[l] = in[l] ? Evaluate1D(filter, axis, float(p[l]) - d[l]) : 0.f;
+    for (int l = 0; l < 8; ++l) v[l] = in[l] ? a.eval(filter, axis, float(p[l]) - d[l]) : 0.f;
     return v;
   }
   const v8f pf = __builtin_convertvector(p, v8f);

@@ -29,6 +29,7 @@ struct Axis {
   float inv, bins, radius;
   unsigned last;
   const float* tab;
+  float (*eval)(const FilterParams& f, int axis, float d);  // exact: the filter's evaluation
   v8f lo, hi;  // tab[0..15] as two vectors when the table has <= 16 bins
   bool exact;  // evaluate the filter (no table)
   bool small;  // <= 16 bins: lookups by permutes
@@ -42,6 +43,7 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
   a.last = unsigned(t.size > 0 ? t.size - 1 : 0);
   a.tab = t.size > 0 ? (axis == 0 ? t.tx.data() : t.ty.data()) : nullptr;
   a.exact = t.size == 0;
+  a.eval = t.eval;
   a.small = t.size > 0 && t.size <= 16;
   for (int i = 0; i < 8 && t.size > 0; ++i) {
     a.lo[i] = a.tab[std::min(i, t.size - 1)];
