@@ -16,7 +16,8 @@ namespace {
 // pixels a record reaches follows pbrt-v3's float rule, as in the table path.
 void AddSamplesExact(const TileJob& job, const Record* base, const uint32_t* index, size_t n) {
   const FilterParams& f = job.table->filter;
-  double (*const eval)(const FilterParams&, int, double) = job.table->evalExact;
+  // the spec row's evaluation, looked up once (it is called for every pixel of a footprint)
+  double (*const eval)(const FilterParams&, int, double) = SpecOf(f.kind).evalExact;
   const size_t ps = job.planeStride;
   const Bounds2i& tb = job.tile;
   std::vector<double> wx, wy;

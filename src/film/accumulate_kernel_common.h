@@ -43,7 +43,7 @@ inline Axis MakeAxis(const FilterTable& t, int axis) {
   a.last = unsigned(t.size > 0 ? t.size - 1 : 0);
   a.tab = t.size > 0 ? (axis == 0 ? t.tx.data() : t.ty.data()) : nullptr;
   a.exact = t.size == 0;
-  a.eval = t.eval;
+  a.eval = SpecOf(t.filter.kind).eval;  // looked up once per tile job, called per pixel
   a.small = t.size > 0 && t.size <= 16;
   for (int i = 0; i < 8 && t.size > 0; ++i) {
     a.lo[i] = a.tab[std::min(i, t.size - 1)];

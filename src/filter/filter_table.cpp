@@ -16,8 +16,6 @@ FilterTable FilterTable::Make(const FilterParams& f, int size) {
   t.filter = f;
   t.size = size;
   t.invRadius = {1 / f.radius.x, 1 / f.radius.y};
-  t.eval = SpecOf(f.kind).eval;
-  t.evalExact = SpecOf(f.kind).evalExact;
   if (size > 0) {
     t.tx.resize(size_t(size));
     t.ty.resize(size_t(size));

@@ -27,10 +27,6 @@ struct FilterTable {
   int size = 16;  // bins per axis over [0, radius]; 0 = exact evaluation
   Point2f invRadius;
   std::vector<float> tx, ty;  // bin-centre values per axis (empty if exact)
-  // The filter's spec row's evaluation (Evaluate1D, Evaluate1DExact), looked
-  // up once here: the exact path calls it for every pixel of a footprint.
-  float (*eval)(const FilterParams& f, int axis, float d) = nullptr;
-  double (*evalExact)(const FilterParams& f, int axis, double d) = nullptr;
 
   static FilterTable Make(const FilterParams& f, int size);
 
@@ -46,7 +42,7 @@ struct FilterTable {
   // (pFilm - 0.5) along `axis`.
   float Weight(int axis, int p, float d) const {
     const float delta = float(p) - d;
-    if (size == 0) return eval(filter, axis, delta);
+    if (size == 0) return Evaluate1D(filter, axis, delta);
     const float inv = axis == 0 ? invRadius.x : invRadius.y;
     const float f = std::abs(delta * inv * float(size));
     int i = int(f);  // f >= 0: truncation is floor

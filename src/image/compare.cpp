@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cctype>
 #include <cstring>
 #include <limits>
 
@@ -22,9 +21,9 @@ namespace pbrtfilm {
 std::string InputName(const std::string& path) { return path == "-" ? "stdin" : path; }
 
 std::string SniffImageFormat(const std::string& s) {
+  FloatImageFormat f;
+  if (SniffFloatImage(s.data(), s.size(), &f)) return f == FloatImageFormat::Exr ? "exr" : "pfm";
   auto starts = [&](const char* m, size_t n) { return s.size() >= n && std::memcmp(s.data(), m, n) == 0; };
-  if (starts("\x76\x2f\x31\x01", 4)) return "exr";
-  if ((starts("PF", 2) || starts("Pf", 2)) && s.size() > 2 && std::isspace(static_cast<unsigned char>(s[2]))) return "pfm";
   if (starts("\x89PNG", 4)) return "png";
   if (starts("II*\0", 4) || starts("MM\0*", 4)) return "tif";
   if (starts("#?", 2)) return "hdr";
@@ -100,20 +99,6 @@ void ReadPairOiio(const Input& a, const Input& b, uint64_t maxBytes, CompareResu
 // (a partial film, the memory limit, other display windows, a damaged file).
 // OpenImageIO then reads both and gives its own verdict and message.
 bool ReadPairNative(const Input& a, const Input& b, uint64_t maxBytes, CompareResult& r, PbrtfilmOiioPair& p) {
-  FloatImageFormat fa, fb;
-  for (const Input* in : {&a, &b}) {
-    FloatImageFormat& f = in == &a ? fa : fb;
-    if (in->stream) {
-      if (!SniffFloatImage(in->bytes.data(), in->bytes.size(), &f)) return false;
-    } else {
-      char head[4] = {};
-      const int fd = ::open(in->path.c_str(), O_RDONLY | O_CLOEXEC);
-      if (fd < 0) return false;
-      const ssize_t k = ::read(fd, head, sizeof head);
-      ::close(fd);
-      if (k <= 0 || !SniffFloatImage(head, size_t(k), &f)) return false;
-    }
-  }
   try {
     FloatImageFile A(a.name, a.path, a.stream ? &a.bytes : nullptr);
     FloatImageFile B(b.name, b.path, b.stream ? &b.bytes : nullptr);
@@ -148,9 +133,7 @@ bool ReadPairNative(const Input& a, const Input& b, uint64_t maxBytes, CompareRe
     p.roiW = w;
     p.roiH = h;
     return true;
-  } catch (const InputError&) {
-    r.a = {};
-    r.b = {};
+  } catch (const InputError&) {  // not EXR or PFM, or unreadable: OpenImageIO's turn
     return false;
   }
 }
@@ -159,7 +142,6 @@ bool ReadPairNative(const Input& a, const Input& b, uint64_t maxBytes, CompareRe
 
 CompareResult CompareImages(const std::string& a, const std::string& b, const CompareOptions& opts) {
   if (a == "-" && b == "-") throw UsageError("compare: A and B cannot both be stdin (-)");
-  if (opts.reader == CompareReader::OpenImageIO) OiioSymbol("pbrtfilm_oiio_read_pair", "compare");  // before the inputs are read
   Input ia, ib;
   Prepare(a, ia);
   Prepare(b, ib);

@@ -65,7 +65,6 @@ struct FloatImageFile::Impl {
   // PFM
   std::unique_ptr<MemoryBuf> buf;
   std::unique_ptr<std::istream> pfm;
-  bool little = true;
   double scale = 1;
 };
 
@@ -133,7 +132,6 @@ FloatImageFile::FloatImageFile(const std::string& name, const std::string& path,
   data_ = {{0, 0}, {w, h}};
   channels_ = magic == "PF" ? 3 : 1;
   hasRgb_ = channels_ == 3;
-  impl_->little = scale < 0;
   impl_->scale = scale;
 }
 
@@ -177,7 +175,7 @@ Image FloatImageFile::ReadRgb() {
     if (!in.read(reinterpret_cast<char*>(row), std::streamsize(sizeof(float) * size_t(w) * 3)))
       throw CannotJudgeError(name_ + ": PFM data ends early (row " + std::to_string(h - 1 - y) + " of " +
                              std::to_string(h) + ")");
-    if (impl_->little != hostLittle)
+    if ((impl_->scale < 0) != hostLittle)  // negative scale: little-endian
       for (size_t i = 0; i < size_t(w) * 3; ++i) {
         uint32_t v;
         std::memcpy(&v, row + i, 4);

@@ -17,20 +17,16 @@ static void CheckSize(const std::string& path, int w, int h, Point2i full) {
 }
 
 // A PFM has no windows: one of the crop's size is the crop (pbrt-v3 writes a
-// cropped render so). An EXR's display window must start at (0, 0) and hold
-// its data window.
-static void CheckWindows(const std::string& path, const FloatImageFile& f, Point2i full, const Bounds2i* crop,
-                         Image* placed) {
+// cropped render so); returns whether it is. An EXR's display window must
+// start at (0, 0) and hold its data window.
+static bool CheckWindows(const std::string& path, const FloatImageFile& f, Point2i full, const Bounds2i* crop) {
   const Point2i size = f.fullResolution();
   if (f.format() == FloatImageFormat::Pfm) {
     if (!f.HasRgb()) throw CannotJudgeError(path + ": not a colour PFM (expected \"PF\", width, height, scale)");
-    if (crop && (size.x != full.x || size.y != full.y) && size.x == crop->Width() && size.y == crop->Height()) {
-      placed->fullResolution = full;
-      placed->dataWindow = *crop;
-      return;
-    }
+    if (crop && (size.x != full.x || size.y != full.y) && size.x == crop->Width() && size.y == crop->Height())
+      return true;
     CheckSize(path, size.x, size.y, full);
-    return;
+    return false;
   }
   if (f.displayOrigin().x != 0 || f.displayOrigin().y != 0)
     throw CannotJudgeError(path + ": the display window does not start at (0, 0)");
@@ -40,6 +36,7 @@ static void CheckWindows(const std::string& path, const FloatImageFile& f, Point
       dw.pMin.y >= dw.pMax.y)
     throw CannotJudgeError(path + ": the data window is empty or not inside the display window");
   if (!f.HasRgb()) throw CannotJudgeError(path + ": the reference has no R, G, B channels (half or float)");
+  return false;
 }
 
 static std::string Extension(const std::string& path) {
@@ -64,12 +61,11 @@ Image ReadReferenceImage(const std::string& path, Point2i full, const Bounds2i* 
   FloatImageFile f(path, path, nullptr, "reference image");
   if (f.format() != (ext == "pfm" ? FloatImageFormat::Pfm : FloatImageFormat::Exr))
     throw CannotJudgeError(path + ": its bytes are not the ." + ext + " its name says");
-  Image placed;
-  CheckWindows(path, f, full, crop, &placed);
+  const bool asCrop = CheckWindows(path, f, full, crop);
   Image img = f.ReadRgb();
-  if (placed.dataWindow.Width() > 0) {
-    img.fullResolution = placed.fullResolution;
-    img.dataWindow = placed.dataWindow;
+  if (asCrop) {
+    img.fullResolution = full;
+    img.dataWindow = *crop;
   }
   return img;
 }
